@@ -1,0 +1,37 @@
+# flexaxis: `make demo` runs the main job, `make test` runs the whole suite.
+# Both create .venv on first use and install the pinned lock file plus the
+# three packages (editable).
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+PKGS   := src/flexaxis_msgs_py src/flexaxis_planner src/flexaxis_sim
+PKG_FILES := $(foreach p,$(PKGS),$(p)/setup.py $(p)/setup.cfg $(p)/package.xml)
+
+.PHONY: demo test test-core test-graph bench clean
+
+$(STAMP): requirements.lock $(PKG_FILES)
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements.lock
+	$(PY) -m pip install --quiet --no-deps $(foreach p,$(PKGS),-e $(p))
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/flexaxis demo
+
+test: $(STAMP)
+	$(PY) -m pytest test
+
+test-core: $(STAMP)
+	$(PY) -m pytest test -m "not graph"
+
+test-graph: $(STAMP)
+	$(PY) -m pytest test -m graph
+
+bench: $(STAMP)
+	$(PY) bench/run_all.py
+
+clean:
+	rm -rf $(VENV) build install log .pytest_cache
