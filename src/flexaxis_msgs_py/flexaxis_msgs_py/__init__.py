@@ -1,0 +1,1 @@
+"""flexaxis_msgs_py."""

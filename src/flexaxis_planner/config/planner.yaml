@@ -1,0 +1,1 @@
+# planner parameters: see README

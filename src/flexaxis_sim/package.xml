@@ -1,0 +1,24 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>flexaxis_sim</name>
+  <version>0.1.0</version>
+  <description>Simulated flexible axis (two-mass plant in a cascaded loop), residual-vibration metrics, the axis and monitor nodes, MCAP logging and bag analysis.</description>
+  <maintainer email="flexaxis@example.com">flexaxis developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>flexaxis_msgs_py</exec_depend>
+  <exec_depend>flexaxis_planner</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>mcap</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
