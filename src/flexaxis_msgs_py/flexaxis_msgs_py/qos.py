@@ -1,0 +1,51 @@
+"""QoS profiles of the flexaxis topics.
+
+- Setpoints and encoder samples are RELIABLE with a history deep enough for a burst:
+  a drive that misses a cycle is at fault, and a ros2_control or MoveIt consumer
+  (reliable by default) must be able to connect.
+- Goals are reliable; status and move reports are reliable and TRANSIENT_LOCAL so a
+  late subscriber (``flexaxis move``) still gets the latest ones.
+- Monitoring subscriptions use sensor-data QoS (BEST_EFFORT): they may drop samples
+  under load and must count what they lost from the stamps. Their history is deeper
+  than rclpy's ``qos_profile_sensor_data`` (5) because samples arrive at 1 kHz.
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
+
+SERVO_HISTORY_DEPTH = 1000
+"""One second of samples at 1 kHz."""
+
+SETPOINT_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=SERVO_HISTORY_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+ENCODER_QOS = SETPOINT_QOS
+GOAL_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+REPORT_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+STATUS_QOS = REPORT_QOS
+MONITOR_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=SERVO_HISTORY_DEPTH,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Sensor-data (best-effort) QoS for monitoring subscribers."""

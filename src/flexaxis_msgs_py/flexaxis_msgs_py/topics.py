@@ -1,0 +1,41 @@
+"""Topic names of the flexaxis graph.
+
+Names are relative, so a node started in a namespace (``--ros-args -r __ns:=/gantry``)
+uses ``/gantry/flexaxis/setpoint`` and so on; remap any of them with ``-r``.
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+GOAL: Final = "flexaxis/goal"
+"""trajectory_msgs/JointTrajectory: the last point holds the target positions of the named joints."""
+
+SETPOINT: Final = "flexaxis/setpoint"
+"""trajectory_msgs/JointTrajectory: one point per servo tick, header.stamp = sample time."""
+
+JOINT_STATES: Final = "flexaxis/joint_states"
+"""sensor_msgs/JointState: motor encoder position, stamped with the setpoint it answers."""
+
+LOAD_STATES: Final = "flexaxis/load_states"
+"""sensor_msgs/JointState: load (tool) position of the simulated axis."""
+
+MOVE_REPORT: Final = "flexaxis/move_report"
+"""diagnostic_msgs/DiagnosticArray: one status per finished move, with its metrics."""
+
+PLANNER_STATUS: Final = "flexaxis/planner_status"
+"""diagnostic_msgs/DiagnosticArray: planner state, accepted goals and rejections with their reason."""
+
+AXIS_STATUS: Final = "flexaxis/axis_status"
+"""diagnostic_msgs/DiagnosticArray: gaps and duplicates the axis saw in the setpoint stream."""
+
+TYPES: Final[dict[str, str]] = {
+    GOAL: "trajectory_msgs/msg/JointTrajectory",
+    SETPOINT: "trajectory_msgs/msg/JointTrajectory",
+    JOINT_STATES: "sensor_msgs/msg/JointState",
+    LOAD_STATES: "sensor_msgs/msg/JointState",
+    MOVE_REPORT: "diagnostic_msgs/msg/DiagnosticArray",
+    PLANNER_STATUS: "diagnostic_msgs/msg/DiagnosticArray",
+    AXIS_STATUS: "diagnostic_msgs/msg/DiagnosticArray",
+}
+"""ROS type name of every topic, as rosbag2 writes it."""
