@@ -1,0 +1,1 @@
+# flexaxis shared parameter file (filled in by the graph work)
