@@ -21,6 +21,7 @@ import numpy as np
 from ._axis_base import AxisModel, AxisResponse, AxisSample, AxisStepper
 from .axis_parameters import DEFAULT_SERVO_PERIOD_S, AxisParameters
 from .reduced_model import ReducedModel
+from .two_mass import TwoMassAxis, TwoMassParameters, closed_loop_mode, tune_transmission
 
 __all__ = [
     "AxisModel",
@@ -30,6 +31,10 @@ __all__ = [
     "AxisStepper",
     "DEFAULT_SERVO_PERIOD_S",
     "ReducedModel",
+    "TwoMassAxis",
+    "TwoMassParameters",
+    "closed_loop_mode",
+    "tune_transmission",
     "simulate_many",
 ]
 
