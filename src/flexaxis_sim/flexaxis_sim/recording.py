@@ -22,7 +22,7 @@ lists every file, with counts as of its last rewrite.
 
 Splitting (rosbag2's ``max_bagfile_size`` / ``max_bagfile_duration``): before a message
 would take the current file past ``max_bytes`` (bytes on disk plus the uncompressed size of
-the open chunk), or when its log time is ``max_duration_s`` or more after the file's first
+the open chunk and its index), or when its log time is ``max_duration_s`` or more after the file's first
 message, the file is finished and the next one started. A file always holds at least one
 message; its summary section comes on top of ``max_bytes``.
 """
@@ -54,8 +54,9 @@ BAG_FORMAT_VERSION = 9
 COMPRESSIONS = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}
 MIN_SPLIT_BYTES = 1024
 """Smallest ``max_bytes`` accepted (rosbag2_storage_mcap's minimum split size)."""
-MESSAGE_RECORD_OVERHEAD = 31
-"""Bytes of an MCAP Message record besides its data: opcode, length, channel, sequence, 2 times."""
+MESSAGE_RECORD_OVERHEAD = 31 + 16
+"""Bytes a message adds to a file besides its data: the Message record (opcode, length,
+channel, sequence, two times) and its MessageIndex entry (time, offset)."""
 METADATA_REWRITE_INTERVAL_S = 1.0
 
 _NO_INTERNAL_CHUNKING = 2**62  # chunks are closed by BagWriter, never by the mcap Writer itself

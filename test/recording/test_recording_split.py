@@ -1,0 +1,111 @@
+"""Splitting by size and by duration: several files, all readable in order, nothing lost."""
+
+from __future__ import annotations
+
+import struct
+
+import pytest
+import yaml
+from mcap.reader import make_reader
+from rosbags.rosbag2 import Reader as Rosbag2Reader
+from recording_helpers import DT_NS, as_tuples, message_stream, record
+
+from flexaxis_sim.bag_reader import bag_summary, open_bag
+from flexaxis_sim.recording import MESSAGE_RECORD_OVERHEAD
+
+
+def _check_bag(path, written):
+    """Every reader sees every message once, in order; metadata.yaml agrees with the files."""
+    files = sorted(path.glob("*.mcap"), key=lambda p: int(p.stem.rsplit("_", 1)[1]))
+    info = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["relative_file_paths"] == [p.name for p in files]
+    assert [p.name for p in files] == [f"{path.name}_{i}.mcap" for i in range(len(files))]
+
+    per_file = []
+    for file in files:
+        with open(file, "rb") as handle:
+            reader = make_reader(handle)
+            messages = [(c.topic, s.name, m.data, m.log_time) for s, c, m in reader.iter_messages(log_time_order=False)]
+            assert reader.get_summary().statistics.message_count == len(messages)
+        assert messages, f"{file.name} holds no message"
+        per_file.append(messages)
+    assert [m for chunk in per_file for m in chunk] == as_tuples(written)
+    assert [f["message_count"] for f in info["files"]] == [len(m) for m in per_file]
+    assert [f["starting_time"]["nanoseconds_since_epoch"] for f in info["files"]] == [m[0][3] for m in per_file]
+    assert info["message_count"] == len(written)
+
+    with Rosbag2Reader(path) as reader:
+        assert [(c.topic, bytes(d), t) for c, t, d in reader.messages()] == [
+            (w.topic, w.data, w.log_time_ns) for w in written
+        ]
+    bag = open_bag(path)
+    assert [tuple(m) for m in bag] == as_tuples(written)
+    assert bag.problems == []
+    summary = bag_summary(path)
+    assert summary.complete and summary.message_count == len(written)
+    return files, per_file
+
+
+@pytest.mark.parametrize("compression", ["none", "zstd"])
+def test_split_by_size(tmp_path, compression):
+    written = message_stream(4000)
+    max_bytes = 40_000
+    writer = record(tmp_path / "bag", written, max_bytes=max_bytes, chunk_size=8 * 1024, compression=compression)
+    files, per_file = _check_bag(tmp_path / "bag", written)
+    assert len(files) >= 3
+    assert writer.files == files
+    largest = max(len(w.data) for w in written) + MESSAGE_RECORD_OVERHEAD
+    for file in files[:-1]:
+        data_section = _data_section_bytes(file)
+        assert data_section <= max_bytes + 200  # + the DataEnd record, last chunk header
+        if compression == "none":
+            # It was closed because the next message would not fit: it was nearly full.
+            assert data_section > max_bytes - largest - 200
+
+
+def _data_section_bytes(file) -> int:
+    """Bytes before the summary, without the rosbag2 metadata record written at the end."""
+    with open(file, "rb") as handle:
+        data = handle.read()
+        handle.seek(0)
+        (meta,) = list(make_reader(handle).iter_metadata())
+    # Footer: opcode(1) length(8) summary_start(8) summary_offset_start(8) crc(4), then magic(8).
+    summary_start = struct.unpack_from("<Q", data, len(data) - 8 - 20)[0]
+    meta_record = 9 + 4 + len(meta.name.encode()) + 4 + sum(
+        8 + len(k.encode()) + len(v.encode()) for k, v in meta.metadata.items()
+    )
+    return summary_start - meta_record
+
+
+def test_split_by_duration(tmp_path):
+    written = message_stream(3500)  # 3.5 s at 1 kHz
+    record(tmp_path / "bag", written, max_duration_s=1.0, chunk_size=8 * 1024)
+    files, per_file = _check_bag(tmp_path / "bag", written)
+    assert len(files) == 4
+    for messages in per_file:
+        assert messages[-1][3] - messages[0][3] < 1_000_000_000
+    for earlier, later in zip(per_file, per_file[1:]):
+        # the split came exactly when the next log time reached 1 s after the file start
+        assert later[0][3] - earlier[0][3] >= 1_000_000_000
+        assert later[0][3] - earlier[0][3] <= 1_000_000_000 + DT_NS
+
+
+def test_split_by_size_and_duration_together(tmp_path):
+    written = message_stream(3000)
+    record(tmp_path / "bag", written, max_duration_s=0.7, max_bytes=30_000, chunk_size=4096)
+    files, per_file = _check_bag(tmp_path / "bag", written)
+    assert len(files) >= 5
+
+
+def test_a_message_larger_than_max_bytes_gets_a_file_of_its_own(tmp_path):
+    from recording_helpers import ENCODER_TOPIC, ENCODER_TYPE
+
+    from flexaxis_sim.recording import BagWriter
+
+    with BagWriter(tmp_path / "bag", max_bytes=1024, compression="none") as bag:
+        bag.add_topic(ENCODER_TOPIC, ENCODER_TYPE)
+        payloads = [bytes([i]) * 3000 for i in range(3)]  # opaque payloads: the writer never decodes
+        for i, payload in enumerate(payloads):
+            bag.write(ENCODER_TOPIC, payload, i)
+    assert len(bag.files) == 3
+    assert [m.data for m in open_bag(tmp_path / "bag")] == payloads
