@@ -27,6 +27,9 @@ setup(
             "flexaxis-axis = flexaxis_sim.axis_node:main",
             "flexaxis-monitor = flexaxis_sim.monitor_node:main",
         ],
-        "flexaxis.verbs": [],
+        "flexaxis.verbs": [
+            "launch = flexaxis_sim.verbs.launch",
+            "move = flexaxis_sim.verbs.move",
+        ],
     },
 )

@@ -59,7 +59,12 @@ def run_node(
 
     signal.signal(signal.SIGINT, request_stop)
     signal.signal(signal.SIGTERM, request_stop)
-    node = make_node()
+    try:
+        node = make_node()
+    except ValueError as exc:  # a parameter override outside its range, named by the message
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
     executor = EventsExecutor()
     executor.add_node(node)
     try:

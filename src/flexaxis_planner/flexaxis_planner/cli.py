@@ -25,7 +25,11 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, ModuleType]]:
     sub = parser.add_subparsers(dest="verb", metavar="VERB")
     loaded: dict[str, ModuleType] = {}
     for name, ep in sorted(_verbs().items()):
-        module = ep.load()
+        try:
+            module = ep.load()
+        except ImportError as exc:  # one broken verb must not take the others down
+            sub.add_parser(name, help=f"(unavailable: {exc})")
+            continue
         loaded[name] = module
         verb_parser = sub.add_parser(name, help=module.DESCRIPTION, description=module.DESCRIPTION)
         module.add_arguments(verb_parser)
@@ -38,6 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.verb is None:
         parser.print_help()
         return 2
+    if args.verb not in verbs:
+        parser.error(f"verb {args.verb!r} is unavailable in this install")
     try:
         return int(verbs[args.verb].main(args) or 0)
     except ValueError as exc:

@@ -1,1 +1,41 @@
-# flexaxis shared parameter file (filled in by the graph work)
+# One parameter file for planner, axis and monitor (`flexaxis launch --params`,
+# `ros2 launch flexaxis_sim bench.launch.py`, or `--ros-args --params-file`).
+# The paper's X axis: mode 9.8 Hz, damping 0.0132, k_v = 14 1/s, 2 m/s, 4 m/s^2,
+# stroke 1000 mm. SI units.
+/**:
+  ros__parameters:
+    joints: [x]
+    servo_rate_hz: 1000.0
+    kv: 14.0
+    kfv: 1.0
+
+planner:
+  ros__parameters:
+    law: jerk
+    frequency_hz: 9.8
+    damping_ratio: 0.0132
+    jerk_multiple: 1
+    tolerance: 0.05
+    insensitivity: 0.3
+    max_velocity: [2.0]
+    max_acceleration: [4.0]
+    max_jerk: [100.0]
+    min_position: [0.0]
+    max_position: [1.0]
+    initial_position: [0.0]
+    pacing: realtime
+
+axis:
+  ros__parameters:
+    model: two_mass
+    initial_position: [0.0]
+    stiffness_scale: 1.0
+    stiffness_variation: 0.0
+    coulomb_friction_n: 0.0
+    publish_load: true
+
+monitor:
+  ros__parameters:
+    output_dir: runs
+    settle_s: 1.5
+    band_m: 0.0002

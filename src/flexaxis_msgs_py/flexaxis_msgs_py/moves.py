@@ -1,0 +1,101 @@
+"""Move events of the contract: the planner announces each move, the monitor reports it.
+
+The planner publishes a ``flexaxis/planner`` status with ``event=move_started`` on
+``flexaxis/planner_status`` when it accepts a goal. It names the move, the law, the
+stamp of the move's first setpoint, the reference duration T_f and the targets,
+so that a monitor (or a bag analysis) can cut the setpoint stream into moves.
+The monitor answers with one ``flexaxis/move`` status per joint on
+``flexaxis/move_report``, whose values carry :data:`REPORT_KEYS`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from flexaxis_msgs_py.convert import Report
+from flexaxis_msgs_py.validation import ContractError, finite_vector, joint_names
+
+PLANNER_STATUS_NAME = "flexaxis/planner"
+MOVE_REPORT_NAME = "flexaxis/move"
+MOVE_STARTED = "move_started"
+
+REPORT_KEYS = (
+    "move_id",
+    "law",
+    "case",
+    "target_m",
+    "start_stamp_ns",
+    "duration_s",
+    "t_final_s",
+    "residual_vibration_m",
+    "max_error_after_m",
+    "cycle_time_s",
+    "settled",
+    "overshoot_m",
+    "peak_following_error_m",
+    "identified_frequency_hz",
+    "identified_damping_ratio",
+    "lost_setpoints",
+    "lost_encoder",
+    "preempted",
+)
+"""Values of every move report (per joint); times in s from the move's first setpoint."""
+
+
+@dataclass(frozen=True)
+class MoveStart:
+    """A move the planner has started: its first setpoint has stamp ``start_ns``."""
+
+    move_id: int
+    law: str
+    start_ns: int
+    duration_s: float
+    joint_names: tuple[str, ...]
+    targets: np.ndarray
+    case: str = ""
+
+    def to_report(self, message: str = "") -> Report:
+        values: dict[str, str | float | int] = {
+            "event": MOVE_STARTED,
+            "move_id": self.move_id,
+            "law": self.law,
+            "case": self.case,
+            "start_stamp_ns": self.start_ns,
+            "duration_s": float(self.duration_s),
+            "joints": ",".join(self.joint_names),
+            "targets_m": ",".join(repr(float(x)) for x in self.targets),
+        }
+        return Report(PLANNER_STATUS_NAME, message or f"move {self.move_id} started", "ok", "", values)
+
+
+def move_start_from_report(report: Report) -> MoveStart | None:
+    """The move a planner status announces, or None for other statuses."""
+    if report.name != PLANNER_STATUS_NAME or report.values.get("event") != MOVE_STARTED:
+        return None
+    try:
+        names = joint_names("joints", str(report.values["joints"]).split(","))
+        targets = finite_vector("targets_m", [float(x) for x in str(report.values["targets_m"]).split(",")], len(names))
+        duration = float(report.values["duration_s"])
+        if not np.isfinite(duration) or duration < 0:
+            raise ContractError(f"duration_s must be finite and >= 0, got {duration}")
+        return MoveStart(
+            move_id=int(report.values["move_id"]),
+            law=str(report.values["law"]),
+            start_ns=int(report.values["start_stamp_ns"]),
+            duration_s=duration,
+            joint_names=names,
+            targets=targets,
+            case=str(report.values.get("case", "")),
+        )
+    except KeyError as exc:
+        raise ContractError(f"move_started status lacks value {exc.args[0]!r}") from None
+
+
+def joint_index(names: Sequence[str], joint: str) -> int:
+    try:
+        return list(names).index(joint)
+    except ValueError:
+        raise ContractError(f"joint {joint!r} is not among {list(names)}") from None

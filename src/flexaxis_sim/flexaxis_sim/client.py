@@ -1,0 +1,140 @@
+"""A small client of the flexaxis graph: set parameters, send goals, wait for reports.
+
+Used by ``flexaxis move``, ``flexaxis demo`` and the graph tests. It talks to the
+nodes only through their topics and parameter services.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from flexaxis_msgs_py import qos, topics
+from flexaxis_msgs_py.convert import Goal, Report, goal_to_msg, reports_from_msg
+from flexaxis_msgs_py.moves import MoveStart, move_start_from_report
+from rcl_interfaces.srv import SetParameters
+
+
+class GoalRejected(ValueError):
+    """The planner refused a goal; the text is its reason."""
+
+
+class GraphClient:
+    """Owns one node in its own context; call :meth:`close` (or use ``with``)."""
+
+    def __init__(self, name: str = "flexaxis_client", namespace: str = "") -> None:
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = Node(name, namespace=namespace, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.statuses: list[Report] = []
+        self.reports: list[Report] = []
+        self.axis_statuses: list[Report] = []
+        self.goal_pub = self.node.create_publisher(JointTrajectory, topics.GOAL, qos.GOAL_QOS)
+        for topic, store in (
+            (topics.PLANNER_STATUS, self.statuses),
+            (topics.MOVE_REPORT, self.reports),
+            (topics.AXIS_STATUS, self.axis_statuses),
+        ):
+            self.node.create_subscription(
+                DiagnosticArray, topic, lambda msg, store=store: store.extend(reports_from_msg(msg)), qos.STATUS_QOS
+            )
+
+    def spin_until(self, condition: Callable[[], Any], timeout_s: float) -> Any:
+        """Spin until ``condition()`` is truthy (returns it) or the timeout (returns None)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            value = condition()
+            if value:
+                return value
+            self.executor.spin_once(timeout_sec=0.02)
+        return condition() or None
+
+    def wait_for_nodes(self, names: Sequence[str] = ("planner", "axis", "monitor"), timeout_s: float = 20.0) -> None:
+        def ready() -> bool:
+            present = set(self.node.get_node_names())
+            return set(names) <= present and self.goal_pub.get_subscription_count() > 0 if "planner" in names else set(names) <= present
+
+        if not self.spin_until(ready, timeout_s):
+            raise TimeoutError(f"nodes {list(names)} not on the graph after {timeout_s} s; seen {self.node.get_node_names()}")
+
+    def set_parameters(self, node_name: str, values: Mapping[str, Any], timeout_s: float = 5.0) -> list[tuple[bool, str]]:
+        """Set parameters of a node; returns (successful, reason) per parameter."""
+        client = self.node.create_client(SetParameters, f"/{node_name}/set_parameters")
+        try:
+            if not client.wait_for_service(timeout_sec=timeout_s):
+                raise TimeoutError(f"/{node_name}/set_parameters not available")
+            request = SetParameters.Request()
+            request.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
+            future = client.call_async(request)
+            self.spin_until(future.done, timeout_s)
+            if not future.done():
+                raise TimeoutError(f"/{node_name}/set_parameters did not answer")
+            return [(r.successful, r.reason) for r in future.result().results]
+        finally:
+            self.node.destroy_client(client)
+
+    def reset_axis(self, timeout_s: float = 5.0) -> None:
+        client = self.node.create_client(Trigger, "/axis/reset")
+        try:
+            if not client.wait_for_service(timeout_sec=timeout_s):
+                raise TimeoutError("/axis/reset not available")
+            future = client.call_async(Trigger.Request())
+            self.spin_until(future.done, timeout_s)
+        finally:
+            self.node.destroy_client(client)
+
+    def send_goal(self, joints: Sequence[str], targets: Sequence[float], timeout_s: float = 10.0) -> MoveStart:
+        """Publish a goal; returns the move the planner started, or raises GoalRejected."""
+        seen = len(self.statuses)
+        self.goal_pub.publish(goal_to_msg(Goal(tuple(joints), np.asarray(targets, dtype=float))))
+
+        def answer() -> MoveStart | Report | None:
+            for report in self.statuses[seen:]:
+                move = move_start_from_report(report)
+                if move is not None:
+                    return move
+                if report.values.get("event") == "goal_rejected":
+                    return report
+            return None
+
+        result = self.spin_until(answer, timeout_s)
+        if result is None:
+            raise TimeoutError(f"the planner did not answer the goal within {timeout_s} s")
+        if isinstance(result, Report):
+            raise GoalRejected(str(result.values.get("reason", result.message)))
+        return result
+
+    def wait_report(self, move_id: int, timeout_s: float = 60.0) -> list[Report]:
+        """The move reports (one per joint) of ``move_id``."""
+
+        def found() -> list[Report]:
+            return [r for r in self.reports if r.values.get("move_id") == str(move_id)]
+
+        result = self.spin_until(found, timeout_s)
+        if not result:
+            raise TimeoutError(f"no move report for move {move_id} within {timeout_s} s")
+        return result
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self) -> GraphClient:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

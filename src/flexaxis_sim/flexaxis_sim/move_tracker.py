@@ -1,0 +1,152 @@
+"""Cut setpoint and encoder streams into moves and measure each one (pure, no ROS).
+
+The monitor node feeds it live; ``flexaxis analyze`` feeds it a recording, so both
+compute the same numbers from the same samples. A move opens with the planner's
+``move_started`` event and closes when the encoder reaches start + T_f + settle_s,
+or when the next move starts (the move is then marked preempted). Samples are
+matched by stamp; what the stamps show missing is counted, never interpolated.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from flexaxis_msgs_py.convert import EncoderSample, Report, Setpoint
+from flexaxis_msgs_py.moves import MOVE_REPORT_NAME, MoveStart
+from flexaxis_sim.metrics import move_metrics
+
+NS = 1e-9
+
+
+@dataclass(frozen=True)
+class MoveResult:
+    """The metrics of one joint's move, in SI units, times from the move's first setpoint."""
+
+    move: MoveStart
+    joint: str
+    values: Mapping[str, Any]
+
+    def to_report(self) -> Report:
+        settled = bool(self.values.get("settled", False))
+        message = (
+            f"move {self.move.move_id} ({self.move.law}) on {self.joint}: "
+            f"residual {self.values['residual_vibration_m'] * 1e3:.4f} mm, "
+            + (f"cycle time {self.values['cycle_time_s']:.4f} s" if settled else "not settled in the window")
+        )
+        level = "ok" if settled and not self.values.get("preempted") else "warn"
+        return Report(MOVE_REPORT_NAME, message, level, self.joint, dict(self.values))
+
+
+@dataclass
+class _OpenMove:
+    move: MoveStart
+    end_ns: int
+    setpoints: dict[int, np.ndarray] = field(default_factory=dict)
+    encoder: dict[int, np.ndarray] = field(default_factory=dict)
+
+
+class MoveTracker:
+    """Collects the samples of the open move and measures it when its window closes."""
+
+    def __init__(
+        self,
+        period_ns: int,
+        *,
+        settle_s: float = 1.5,
+        band_m: float = 2e-4,
+        metric_options: Mapping[str, Any] | None = None,
+    ) -> None:
+        if period_ns <= 0:
+            raise ValueError(f"period_ns must be > 0, got {period_ns}")
+        if not (math.isfinite(settle_s) and settle_s > 0):
+            raise ValueError(f"settle_s must be finite and > 0, got {settle_s}")
+        if not (math.isfinite(band_m) and band_m > 0):
+            raise ValueError(f"band_m must be finite and > 0, got {band_m}")
+        self.period_ns = period_ns
+        self.settle_s = settle_s
+        self.band_m = band_m
+        self.metric_options = dict(metric_options or {})
+        self._open: _OpenMove | None = None
+
+    @property
+    def open_move(self) -> MoveStart | None:
+        return None if self._open is None else self._open.move
+
+    def start(self, move: MoveStart) -> list[MoveResult]:
+        """Open ``move``; a move still open is closed as preempted and returned."""
+        results = self._close(preempted=True) if self._open is not None else []
+        end_ns = move.start_ns + round((move.duration_s + self.settle_s) / (self.period_ns * NS)) * self.period_ns
+        self._open = _OpenMove(move, end_ns)
+        return results
+
+    def add_setpoint(self, sample: Setpoint) -> None:
+        if self._open is not None and self._open.move.start_ns <= sample.stamp_ns <= self._open.end_ns:
+            self._open.setpoints[sample.stamp_ns] = np.asarray(sample.position, dtype=float)
+
+    def add_encoder(self, sample: EncoderSample) -> list[MoveResult]:
+        """Add one encoder sample; returns the results of a move whose window it closes."""
+        if self._open is None:
+            return []
+        if self._open.move.start_ns <= sample.stamp_ns <= self._open.end_ns:
+            self._open.encoder[sample.stamp_ns] = np.asarray(sample.position, dtype=float)
+        if sample.stamp_ns >= self._open.end_ns:
+            return self._close(preempted=False)
+        return []
+
+    def finish(self) -> list[MoveResult]:
+        """Close the open move with what has arrived (end of a recording)."""
+        return self._close(preempted=False) if self._open is not None else []
+
+    def _close(self, preempted: bool) -> list[MoveResult]:
+        open_move, self._open = self._open, None
+        assert open_move is not None
+        move = open_move.move
+        expected = (open_move.end_ns - move.start_ns) // self.period_ns + 1
+        stamps = np.array(sorted(set(open_move.setpoints) & set(open_move.encoder)), dtype=np.int64)
+        results = []
+        for j, joint in enumerate(move.joint_names):
+            values: dict[str, Any] = {
+                "move_id": move.move_id,
+                "law": move.law,
+                "case": move.case,
+                "target_m": float(move.targets[j]),
+                "start_stamp_ns": move.start_ns,
+                "duration_s": move.duration_s,
+                "lost_setpoints": int(expected - len(open_move.setpoints)),
+                "lost_encoder": int(expected - len(open_move.encoder)),
+                "preempted": preempted,
+            }
+            values.update(self._measure(move, stamps, open_move, j))
+            results.append(MoveResult(move, joint, values))
+        return results
+
+    def _measure(self, move: MoveStart, stamps: np.ndarray, open_move: _OpenMove, j: int) -> dict[str, Any]:
+        if stamps.size < 4:
+            return {key: math.nan for key in _METRIC_KEYS} | {"settled": False}
+        t = (stamps - move.start_ns) * NS
+        reference = np.array([open_move.setpoints[s][j] for s in stamps])
+        position = np.array([open_move.encoder[s][j] for s in stamps])
+        metrics = move_metrics(
+            t, reference, position, float(move.targets[j]), band=self.band_m,
+            t_final=move.duration_s, **self.metric_options,
+        )
+        out = {key: float(metrics.get(key, math.nan)) for key in _METRIC_KEYS}
+        out["settled"] = bool(math.isfinite(out["cycle_time_s"]))
+        return out
+
+
+_METRIC_KEYS = (
+    "t_final_s",
+    "residual_vibration_m",
+    "max_error_after_m",
+    "cycle_time_s",
+    "overshoot_m",
+    "peak_following_error_m",
+    "identified_frequency_hz",
+    "identified_damping_ratio",
+)

@@ -1,0 +1,43 @@
+"""`flexaxis launch`: planner, axis and monitor as three processes with one parameter file."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import time
+from pathlib import Path
+
+from flexaxis_sim.launcher import Graph, default_params_file
+
+DESCRIPTION = "Start planner, axis and monitor (three processes, one YAML parameter file); Ctrl-C stops all."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--params", type=Path, default=None, help="YAML parameter file (default: the shipped flexaxis.yaml)")
+    parser.add_argument("--output-dir", type=Path, default=None, help="where the monitor writes its bag (default: runs/)")
+    parser.add_argument("ros_args", nargs=argparse.REMAINDER, help="--ros-args ... passed to all three nodes")
+
+
+def main(args: argparse.Namespace) -> int:
+    params = args.params or default_params_file()
+    if not params.is_file():
+        raise ValueError(f"--params must name a YAML file, {params} does not exist")
+    ros_args = [a for a in args.ros_args if a != "--ros-args"]
+    node_args = {"monitor": ["-p", f"output_dir:={args.output_dir}"]} if args.output_dir else {}
+    stop = {"now": False}
+    signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
+    graph = Graph(params_file=params, ros_args=ros_args, node_args=node_args).start()
+    print(f"flexaxis launch: planner, axis and monitor running with {params}; Ctrl-C to stop")
+    try:
+        while not stop["now"]:
+            graph.check_alive()
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        pass
+    except RuntimeError as exc:
+        print(f"flexaxis launch: {exc}")
+        graph.stop()
+        return 1
+    codes = graph.stop()
+    print("flexaxis launch: stopped " + ", ".join(f"{k} ({v})" for k, v in codes.items()))
+    return 0 if all(c == 0 for c in codes.values()) else 1
