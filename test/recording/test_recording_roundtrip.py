@@ -239,3 +239,43 @@ def test_writer_arguments_are_validated(tmp_path, kwargs, match):
     with pytest.raises(ValueError, match=match):
         BagWriter(tmp_path / "b", **kwargs)
     assert not (tmp_path / "b").exists()
+
+
+def test_concurrent_writers_lose_nothing(tmp_path):
+    import threading
+
+    written = message_stream(4000, report_every=0)
+    by_topic = {SETPOINT_TOPIC: [w for w in written if w.topic == SETPOINT_TOPIC],
+                ENCODER_TOPIC: [w for w in written if w.topic == ENCODER_TOPIC]}
+    with BagWriter(tmp_path / "b", chunk_size=4096, max_bytes=50_000, background_flush=True,
+                   chunk_interval_s=0.01) as bag:
+        for topic in by_topic:
+            bag.add_topic(topic, TYPES[topic])
+
+        def feed(items):
+            for item in items:
+                bag.write(item.topic, item.data, item.log_time_ns)
+
+        threads = [threading.Thread(target=feed, args=(items,)) for items in by_topic.values()]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+    got = list(open_bag(tmp_path / "b"))
+    assert len(bag.files) > 1
+    for topic, items in by_topic.items():
+        assert [(m.data, m.log_time_ns) for m in got if m.topic == topic] == [(w.data, w.log_time_ns) for w in items]
+    with Rosbag2Reader(tmp_path / "b") as reader:
+        assert sum(1 for _ in reader.messages()) == len(written)
+
+
+def test_recording_and_reading_modules_do_not_import_rclpy():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; import flexaxis_sim.recording, flexaxis_sim.bag_reader, flexaxis_sim.msgdefs; "
+        "flexaxis_sim.msgdefs.message_definition('sensor_msgs/msg/JointState'); "
+        "assert 'rclpy' not in sys.modules, 'rclpy imported'"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

@@ -204,3 +204,13 @@ def test_empty_last_file_in_a_directory_is_a_problem_not_an_error(tmp_path):
         "bag_1.mcap is not listed in metadata.yaml; read after the listed files",
         "bag_1.mcap: only 0 bytes, cut off before the MCAP header",
     ]
+
+
+@pytest.mark.parametrize("text", ["", "[1, 2", "rosbag2_bagfile_information: 3\n", "other: {}\n"])
+def test_unreadable_metadata_yaml_falls_back_to_the_files(tmp_path, text):
+    written = message_stream(200, report_every=0)
+    record(tmp_path / "bag", written, max_bytes=8_000, chunk_size=2048)
+    (tmp_path / "bag" / "metadata.yaml").write_text(text)
+    bag = open_bag(tmp_path / "bag")
+    assert [tuple(m) for m in bag] == as_tuples(written)
+    assert len(bag.problems) == 1 and bag.problems[0].startswith("metadata.yaml is unreadable")

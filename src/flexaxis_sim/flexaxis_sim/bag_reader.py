@@ -81,8 +81,8 @@ class Bag:
     problems: list[str] = field(default_factory=list)
     topics: dict[str, TopicInfo] = field(default_factory=dict)
     metadata_records: list[tuple[str, dict[str, str]]] = field(default_factory=list)
-    _open_problems: list[str] = field(default_factory=list, repr=False)
-    _cut_at_start: set[Path] = field(default_factory=set, repr=False)
+    _open_problems: list[str] = field(default_factory=list, repr=False, init=False)
+    _cut_at_start: set[Path] = field(default_factory=set, repr=False, init=False)
 
     def __iter__(self) -> Iterator[BagMessage]:
         return self.messages()
@@ -134,6 +134,8 @@ def _open_directory(root: Path) -> Bag:
         try:
             loaded = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
             metadata = loaded["rosbag2_bagfile_information"]
+            if not isinstance(metadata, dict) or not isinstance(metadata["relative_file_paths"], list):
+                raise TypeError("rosbag2_bagfile_information.relative_file_paths is not a list")
             listed = [root / Path(str(p)).name for p in metadata["relative_file_paths"]]
         except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
             problems.append(f"metadata.yaml is unreadable ({type(err).__name__}: {err}); using the .mcap files found")

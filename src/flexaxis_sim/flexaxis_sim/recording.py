@@ -14,17 +14,17 @@ it reaches ``chunk_size`` bytes or when ``chunk_interval_s`` has passed since th
 optional background thread calls so that an idle recorder also closes its chunk), with an
 ``os.fsync`` too if ``fsync=True``. After a ``kill -9`` every closed chunk is on disk: the
 current file lacks its summary and footer, and :mod:`.bag_reader` reads it up to its last
-complete chunk and reports the truncation; rosbags and ``ros2 bag`` need the footer, so
-they read only the finished files (``ros2 bag reindex`` can finish the last one).
-``metadata.yaml`` is replaced atomically at the start, on every new topic, on every split,
-at most once a second while recording, and on close: after a crash it is valid YAML that
-lists every file, with counts as of its last rewrite.
+complete chunk and reports the truncation. rosbags needs the footer: it reads the finished
+files of a split bag one by one, not the unfinished last one (nor the directory, whose
+metadata.yaml lists it). ``metadata.yaml`` is replaced atomically at the start, on every
+new topic, on every split, at most once a second while recording, and on close: after a
+crash it is valid YAML that lists every file, with counts as of its last rewrite.
 
 Splitting (rosbag2's ``max_bagfile_size`` / ``max_bagfile_duration``): before a message
-would take the current file past ``max_bytes`` (bytes on disk plus the uncompressed size of
-the open chunk and its index), or when its log time is ``max_duration_s`` or more after the file's first
-message, the file is finished and the next one started. A file always holds at least one
-message; its summary section comes on top of ``max_bytes``.
+would take the current file past ``max_bytes`` (bytes on disk plus the uncompressed size
+of the open chunk and its index), or when its log time is ``max_duration_s`` or more after
+the file's first message, the file is finished and the next one started. A file always
+holds at least one message; its summary section comes on top of ``max_bytes``.
 """
 
 from __future__ import annotations
@@ -46,7 +46,9 @@ from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
 from . import msgdefs
-from .qos_yaml import dump_qos_profiles, qos_profile_dicts
+from .qos_yaml import dump_qos_profiles, offered_qos_profiles_yaml, qos_profile_dicts
+
+__all__ = ["BagWriter", "offered_qos_profiles_yaml"]
 
 BAG_FORMAT_VERSION = 9
 """rosbag2 metadata version written by Jazzy (QoS policies as names, profiles as a list)."""
@@ -59,6 +61,7 @@ MESSAGE_RECORD_OVERHEAD = 31 + 16
 channel, sequence, two times) and its MessageIndex entry (time, offset)."""
 METADATA_REWRITE_INTERVAL_S = 1.0
 
+_U64_END = 2**64
 _NO_INTERNAL_CHUNKING = 2**62  # chunks are closed by BagWriter, never by the mcap Writer itself
 _YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
@@ -84,15 +87,6 @@ class _FileStats:
     start_ns: int = 0
     end_ns: int = 0
     message_count: int = 0
-
-    def add(self, log_time_ns: int) -> None:
-        if self.message_count == 0:
-            self.start_ns = self.end_ns = log_time_ns
-        elif log_time_ns < self.start_ns:
-            self.start_ns = log_time_ns
-        elif log_time_ns > self.end_ns:
-            self.end_ns = log_time_ns
-        self.message_count += 1
 
 
 @dataclass
@@ -123,7 +117,7 @@ def _timestamp(name: str, value: Any) -> int:
         stamp = operator.index(value)
     except TypeError:
         raise ValueError(f"{name} must be an integer number of ns in [0, 2**64), got {value!r}") from None
-    if not 0 <= stamp < 2**64:
+    if not 0 <= stamp < _U64_END:
         raise ValueError(f"{name} must be an integer number of ns in [0, 2**64), got {value!r}")
     return stamp
 
@@ -276,33 +270,36 @@ class BagWriter:
         """Append one serialized message; ``publish_time_ns`` defaults to ``log_time_ns``."""
         if not isinstance(data, (bytes, bytearray, memoryview)):
             raise ValueError(f"data must be serialized CDR bytes, got {type(data).__name__}")
-        log_time_ns = _timestamp("log_time_ns", log_time_ns)
-        publish_time_ns = log_time_ns if publish_time_ns is None else _timestamp("publish_time_ns", publish_time_ns)
+        if type(log_time_ns) is not int or not 0 <= log_time_ns < _U64_END:
+            log_time_ns = _timestamp("log_time_ns", log_time_ns)
+        if publish_time_ns is None:
+            publish_time_ns = log_time_ns
+        elif type(publish_time_ns) is not int or not 0 <= publish_time_ns < _U64_END:
+            publish_time_ns = _timestamp("publish_time_ns", publish_time_ns)
         size = MESSAGE_RECORD_OVERHEAD + len(data)
         with self._lock:
             state = self._topics.get(topic)
-            if state is None:
+            if state is None or self._closed:
                 self._check_open()
                 raise ValueError(f"topic {topic!r} was not added; known topics: {sorted(self._topics)}")
-            self._check_open()
-            current = self._file.stats
-            if current.message_count and self._split_due(size, log_time_ns - current.start_ns):
+            stats = self._file.stats
+            if stats.message_count and self._split_due(size, log_time_ns - stats.start_ns):
                 self._split()
+                stats = self._file.stats
             open_file = self._file
             open_file.mcap.add_message(
-                open_file.channel_ids[topic],
-                log_time_ns,
-                data,
-                publish_time_ns,
-                state.message_count & 0xFFFFFFFF,
+                open_file.channel_ids[topic], log_time_ns, data, publish_time_ns, state.message_count & 0xFFFFFFFF
             )
             state.message_count += 1
-            open_file.stats.add(log_time_ns)
+            if stats.message_count == 0:
+                stats.start_ns = stats.end_ns = log_time_ns
+            elif log_time_ns > stats.end_ns:
+                stats.end_ns = log_time_ns
+            elif log_time_ns < stats.start_ns:
+                stats.start_ns = log_time_ns
+            stats.message_count += 1
             self._pending_bytes += size
-            if (
-                self._pending_bytes >= self._chunk_size
-                or time.monotonic() - self._last_flush >= self._chunk_interval_s
-            ):
+            if self._pending_bytes >= self._chunk_size or time.monotonic() - self._last_flush >= self._chunk_interval_s:
                 self._flush_chunk()
 
     def flush(self) -> None:
