@@ -379,7 +379,15 @@ class _StepTables:
 
 
 class _NonlinearCore:
-    """Per-step path for saturation, friction and varying stiffness, in physical states."""
+    """Per-step path for saturation, friction and varying stiffness, in physical states.
+
+    Within a period the loop is linear in one of three modes (unsaturated,
+    saturated +, saturated -). The step is exact in its mode; when the force
+    command crosses the limit inside the period, the crossing instant is found
+    by bisection and the rest of the period is stepped exactly in the new mode.
+    """
+
+    _BISECTIONS = 40
 
     def __init__(self, tables: _StepTables, x0: np.ndarray) -> None:
         self._tables = tables
@@ -387,6 +395,56 @@ class _NonlinearCore:
 
     def reset(self, x0: np.ndarray) -> None:
         self._x = np.array(x0, dtype=float)
+        self._mode = _LINEAR
+
+    def _command(self, x: np.ndarray, u5: np.ndarray) -> float:
+        return float(self._tables.kx @ x + self._tables.ku @ u5)
+
+    def _mode_for(self, command: float, previous: int) -> int:
+        limit = self._tables.force_limit
+        if command > limit or (previous == _SAT_POS and command >= limit):
+            return _SAT_POS
+        if command < -limit or (previous == _SAT_NEG and command <= -limit):
+            return _SAT_NEG
+        return _LINEAR
+
+    def _partial(self, mode: int, load_position: float, h: float) -> tuple[np.ndarray, np.ndarray]:
+        tables = self._tables
+        low, high = tables.stroke
+        frac = min(max((load_position - low) / (high - low), 0.0), 1.0)
+        k = tables.k_low + frac * (tables.k_high - tables.k_low)
+        a, b = closed_loop_matrices(tables.parameters, k, saturated=mode != _LINEAR)
+        return zoh_discretize(a, b, h)
+
+    def _propagate(self, x: np.ndarray, u5: np.ndarray) -> np.ndarray:
+        tables = self._tables
+        limit = tables.force_limit
+        mode = self._mode_for(self._command(x, u5), self._mode)
+        u5[4] = limit if mode == _SAT_POS else -limit if mode == _SAT_NEG else 0.0
+        ad, bd = tables.matrices(mode, float(x[2]))
+        x_next = ad @ x + bd @ u5
+        switched = self._mode_for(self._command(x_next, u5), mode)
+        if math.isinf(limit) or switched == mode:
+            self._mode = mode
+            return x_next
+        # The command crossed the limit inside the period: find when, then finish in the new mode.
+        boundary = limit if (mode == _SAT_POS or switched == _SAT_POS) else -limit
+        sign = math.copysign(1.0, self._command(x, u5) - boundary)
+        lo, hi = 0.0, tables.dt
+        for _ in range(self._BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            a_mid, b_mid = self._partial(mode, float(x[2]), mid)
+            if math.copysign(1.0, self._command(a_mid @ x + b_mid @ u5, u5) - boundary) == sign:
+                lo = mid
+            else:
+                hi = mid
+        a_cross, b_cross = self._partial(mode, float(x[2]), hi)
+        x_cross = a_cross @ x + b_cross @ u5
+        new_mode = switched if switched != _LINEAR else _LINEAR
+        u5[4] = limit if new_mode == _SAT_POS else -limit if new_mode == _SAT_NEG else 0.0
+        a_rest, b_rest = self._partial(new_mode, float(x_cross[2]), tables.dt - hi)
+        self._mode = new_mode
+        return a_rest @ x_cross + b_rest @ u5
 
     def step(self, u: Any) -> tuple[float, float]:
         tables = self._tables
@@ -394,19 +452,12 @@ class _NonlinearCore:
         motor, load = float(x[0]), float(x[2])
         u5 = np.zeros(5)
         u5[:3] = u
-        command = float(tables.kx @ x + tables.ku @ u5)
-        mode = _LINEAR
-        if command > tables.force_limit:
-            mode, u5[4] = _SAT_POS, tables.force_limit
-        elif command < -tables.force_limit:
-            mode, u5[4] = _SAT_NEG, -tables.force_limit
-        ad, bd = tables.matrices(mode, load)
-        x_next = ad @ x + bd @ u5
         if tables.friction > 0.0:
             # Friction held over the period: stop the load within it if +-F_c can, else oppose the motion.
-            gain = bd[3, 3]
-            stopping = -x_next[3] / gain
-            force = min(max(stopping, -tables.friction), tables.friction)
-            x_next = x_next + bd[:, 3] * force
-        self._x = x_next
+            mode = self._mode_for(self._command(x, u5), self._mode)
+            u5[4] = tables.force_limit if mode == _SAT_POS else -tables.force_limit if mode == _SAT_NEG else 0.0
+            ad, bd = tables.matrices(mode, load)
+            free_velocity = float(ad[3] @ x + bd[3] @ u5)
+            u5[3] = min(max(-free_velocity / bd[3, 3], -tables.friction), tables.friction)
+        self._x = self._propagate(x, u5)
         return motor, load
