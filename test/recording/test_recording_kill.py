@@ -13,8 +13,9 @@ from pathlib import Path
 import pytest
 import yaml
 from mcap.reader import make_reader
+from rosbags.rosbag2 import Reader as Rosbag2Reader
 
-from flexaxis_sim.bag_reader import deserialize, open_bag
+from flexaxis_sim.bag_reader import deserialize, open_bag, recover_bag
 
 CHUNK_INTERVAL_S = 0.2
 
@@ -88,6 +89,11 @@ def test_kill_9_leaves_a_readable_prefix(tmp_path, max_bytes):
     assert len(messages) >= safe[-1]
     assert len(messages) <= progress[-1][0]
     assert any("without summary and footer" in p or "cut off" in p for p in bag.problems)
+
+    # The recovered copy is a finished bag that rosbags reads in full.
+    recover_bag(bag_path, tmp_path / "recovered")
+    with Rosbag2Reader(tmp_path / "recovered") as reader:
+        assert [bytes(d) for _, _, d in reader.messages()] == [m.data for m in messages]
 
     info = yaml.safe_load((bag_path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     files = sorted(bag_path.glob("*.mcap"), key=lambda p: int(p.stem.rsplit("_", 1)[1]))

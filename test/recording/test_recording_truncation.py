@@ -214,3 +214,41 @@ def test_unreadable_metadata_yaml_falls_back_to_the_files(tmp_path, text):
     bag = open_bag(tmp_path / "bag")
     assert [tuple(m) for m in bag] == as_tuples(written)
     assert len(bag.problems) == 1 and bag.problems[0].startswith("metadata.yaml is unreadable")
+
+
+def test_recover_bag_turns_an_unfinished_copy_into_a_finished_bag(tmp_path):
+    from rosbags.rosbag2 import Reader as Rosbag2Reader
+    from rosbags.rosbag2 import ReaderError
+
+    from flexaxis_sim.bag_reader import recover_bag
+
+    written = message_stream(1200)
+    live = BagWriter(tmp_path / "live", max_bytes=40_000, chunk_size=4096, custom_data={"flexaxis.law": "ei"})
+    for topic, type_name in {(w.topic, w.type_name) for w in written}:
+        live.add_topic(topic, type_name, "- {history: keep_last, depth: 3, reliability: reliable, durability: volatile,"
+                       " deadline: {sec: 0, nsec: 0}, lifespan: {sec: 0, nsec: 0}, liveliness: automatic,"
+                       " liveliness_lease_duration: {sec: 0, nsec: 0}, avoid_ros_namespace_conventions: false}")
+    for i, item in enumerate(written):
+        live.write(item.topic, item.data, item.log_time_ns, publish_time_ns=item.log_time_ns - i)
+    live.flush()
+    shutil.copytree(tmp_path / "live", tmp_path / "crashed")  # as a kill -9 would leave it
+    live.close()
+
+    with pytest.raises(ReaderError, match="magic"):  # rosbags refuses the unfinished last file
+        with Rosbag2Reader(tmp_path / "crashed") as reader:
+            list(reader.messages())
+    problems = recover_bag(tmp_path / "crashed", tmp_path / "recovered", compression="none")
+    assert any("without summary and footer" in p for p in problems)
+
+    with Rosbag2Reader(tmp_path / "recovered") as reader:
+        got = [(c.topic, bytes(d), t) for c, t, d in reader.messages()]
+        assert {c.ext.offered_qos_profiles[0].depth for c in reader.connections} == {3}
+    assert got == [(w.topic, w.data, w.log_time_ns) for w in written]
+    publish = []
+    for file in sorted((tmp_path / "recovered").glob("*.mcap")):
+        with open(file, "rb") as handle:
+            publish += [m.publish_time for _, _, m in make_reader(handle).iter_messages(log_time_order=False)]
+    assert publish == [w.log_time_ns - i for i, w in enumerate(written)]
+    info = yaml.safe_load((tmp_path / "recovered" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["custom_data"] == {"flexaxis.law": "ei"}
+    assert open_bag(tmp_path / "recovered").problems == []

@@ -7,8 +7,9 @@ sequentially, so a file that lacks its summary and footer (the writer was killed
 were cut off) yields every message up to its last complete chunk; what went wrong is then
 listed in ``Bag.problems`` instead of raised. A file that is not a ros2 MCAP at all gives
 a :class:`BagError` with the reason. ``bag_summary(path)`` scans a bag and reports topics,
-types, counts, time range and problems. ``deserialize(data, type_name)`` turns CDR bytes
-into an rclpy message (rclpy is imported there and only there).
+types, counts, time range and problems. ``recover_bag(source, destination)``
+rewrites what is readable of an unfinished bag as a finished one. ``deserialize(data,
+type_name)`` turns CDR bytes into an rclpy message (rclpy is imported there and only there).
 """
 
 from __future__ import annotations
@@ -54,6 +55,14 @@ class BagMessage(NamedTuple):
     log_time_ns: int
 
 
+class _Record(NamedTuple):
+    topic: str
+    type_name: str
+    data: bytes
+    log_time_ns: int
+    publish_time_ns: int
+
+
 @dataclass
 class TopicInfo:
     """A topic as the recording declares it (from its MCAP Channel and Schema records)."""
@@ -89,12 +98,15 @@ class Bag:
 
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
         """Messages of all files in order, optionally only those of ``topics``."""
-        wanted = None if topics is None else set(topics)
+        for record in self._records(None if topics is None else set(topics)):
+            yield BagMessage(*record[:4])
+
+    def _records(self, wanted: set[str] | None) -> Iterator[_Record]:
         self.problems = list(self._open_problems)
         self.metadata_records = []
         for path in self.files:
             if path not in self._cut_at_start:
-                yield from _FileScan(self, path).messages(wanted)
+                yield from _FileScan(self, path).records(wanted)
 
     @property
     def complete(self) -> bool:
@@ -216,7 +228,7 @@ class _FileScan:
     def problem(self, text: str) -> None:
         self.bag.problems.append(f"{self.path.name}: {text}")
 
-    def messages(self, wanted: set[str] | None) -> Iterator[BagMessage]:
+    def records(self, wanted: set[str] | None) -> Iterator[_Record]:
         try:
             handle = open(self.path, "rb")
         except OSError as err:
@@ -226,7 +238,7 @@ class _FileScan:
             handle.seek(len(MCAP_MAGIC))  # open_bag checked the magic and the header
             yield from self._records(handle, wanted)
 
-    def _records(self, handle: BinaryIO, wanted: set[str] | None) -> Iterator[BagMessage]:
+    def _records(self, handle: BinaryIO, wanted: set[str] | None) -> Iterator[_Record]:
         """Walk the top-level records; stop with a problem at the first incomplete one."""
         size = os.fstat(handle.fileno()).st_size
         offset = len(MCAP_MAGIC)
@@ -266,7 +278,7 @@ class _FileScan:
                     self.problem("the footer is not followed by the closing MCAP magic")
                 return
 
-    def _chunk(self, body: memoryview, offset: int, wanted: set[str] | None) -> Iterator[BagMessage]:
+    def _chunk(self, body: memoryview, offset: int, wanted: set[str] | None) -> Iterator[_Record]:
         try:
             chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
             records = _decompress(chunk)
@@ -296,11 +308,11 @@ class _FileScan:
             elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
                 self._declaration(opcode, inner)
 
-    def _message(self, body: memoryview, offset: int, wanted: set[str] | None) -> BagMessage | None:
+    def _message(self, body: memoryview, offset: int, wanted: set[str] | None) -> _Record | None:
         if len(body) < _MESSAGE_HEAD.size:
             self.problem(f"message record near offset {offset} is too short ({len(body)} bytes)")
             return None
-        channel_id, _sequence, log_time, _publish_time = _MESSAGE_HEAD.unpack_from(body, 0)
+        channel_id, _sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(body, 0)
         channel = self.channels.get(channel_id)
         if channel is None:
             if channel_id not in self.unknown_channels:
@@ -311,7 +323,7 @@ class _FileScan:
             return None
         schema = self.schemas.get(channel.schema_id)
         type_name = schema.name if schema is not None else ""
-        return BagMessage(channel.topic, type_name, bytes(body[_MESSAGE_HEAD.size :]), log_time)
+        return _Record(channel.topic, type_name, bytes(body[_MESSAGE_HEAD.size :]), log_time, publish_time)
 
     def _declaration(self, opcode: int, body: memoryview) -> None:
         try:
@@ -464,6 +476,47 @@ def bag_summary(path: str | Path) -> BagSummary:
         end_ns=end,
         problems=problems,
     )
+
+
+# -- recovery -----------------------------------------------------------------------------
+
+
+def recover_bag(source: str | Path, destination: str | Path, **writer_options: Any) -> list[str]:
+    """Copy what is readable of ``source`` into a new, finished bag directory ``destination``.
+
+    Meant for a bag that a crash left unfinished (its last file has no summary and footer,
+    so rosbags and the MCAP index readers refuse it): every message up to the last complete
+    chunk is written again, with its log and publish times, topics, types and offered QoS,
+    through :class:`~flexaxis_sim.recording.BagWriter` (``writer_options`` go to it). The
+    types must be installed here (their schemas are rebuilt from the .msg files). Returns
+    the problems found in ``source``.
+    """
+    from .recording import BagWriter
+
+    bag = open_bag(source)
+    options = dict(writer_options)
+    if bag.metadata is not None:
+        custom = bag.metadata.get("custom_data")
+        if isinstance(custom, dict) and "custom_data" not in options:
+            options["custom_data"] = {str(k): str(v) for k, v in custom.items()}
+        if isinstance(bag.metadata.get("ros_distro"), str) and "ros_distro" not in options:
+            options["ros_distro"] = bag.metadata["ros_distro"] or None
+    with BagWriter(destination, **options) as writer:
+        added: set[str] = set()
+
+        def declare(topic: str) -> None:
+            info = bag.topics[topic]
+            writer.add_topic(topic, info.type_name, info.offered_qos_profiles or None)
+            added.add(topic)
+
+        for record in bag._records(None):
+            if record.topic not in added:
+                declare(record.topic)
+            writer.write(record.topic, record.data, record.log_time_ns, record.publish_time_ns)
+        for topic in bag.topics:
+            if topic not in added:
+                declare(topic)
+    return list(bag.problems)
 
 
 # -- deserialization ----------------------------------------------------------------------
