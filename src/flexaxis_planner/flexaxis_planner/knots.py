@@ -1,0 +1,130 @@
+"""Piecewise-polynomial profiles in the truncated-power basis.
+
+A profile is
+
+    p(t) = p0 + Σ_k c_k · R_{m_k}(t − t_k),      R_m(x) = x₊^m / m!
+
+(R_0 is the unit step, right-continuous). Each knot (t_k, m_k, c_k) is a jump of
+size c_k in the m_k-th derivative at t_k: a bang-bang acceleration profile has
+order-2 knots (acceleration steps), a jerk-limited one order-3 knots (jerk steps).
+
+The basis makes filtering exact and cheap: a linear filter with impulse response h
+maps R_m to its (m+1)-fold integral H_{m+1} = h * R_m, so the filtered profile is
+p0 + Σ c_k H_{m_k+1}(t − t_k) — a closed form for impulse trains and boxes (which map
+knots to knots, see ``filters``) and for the damped box.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["KnotProfile", "ramp"]
+
+_FACTORIAL = np.array([math.factorial(m) for m in range(12)], dtype=float)
+
+
+def ramp(order: int, x: np.ndarray, *, left: bool = False) -> np.ndarray:
+    """R_m(x) = x₊^m/m!; R_0 is the step (1 at x = 0 unless ``left``); zero for m < 0 (almost everywhere)."""
+    x = np.asarray(x, dtype=float)
+    if order < 0:
+        return np.zeros_like(x)
+    active = x > 0 if left else x >= 0
+    if order == 0:
+        return active.astype(float)
+    return np.where(active, x, 0.0) ** order / _FACTORIAL[order]
+
+
+@dataclass(frozen=True)
+class KnotProfile:
+    """p(t) = initial + Σ coefficients[k]·R_{orders[k]}(t − times[k]); knots sorted by time."""
+
+    initial: float
+    times: np.ndarray
+    orders: np.ndarray
+    coefficients: np.ndarray
+
+    @staticmethod
+    def build(initial: float, knots: list[tuple[float, int, float]]) -> "KnotProfile":
+        """From (time, order, jump) triples; zero jumps are dropped, equal (time, order) merged."""
+        merged: dict[tuple[float, int], float] = {}
+        for t, m, c in knots:
+            if c != 0.0:
+                key = (float(t), int(m))
+                merged[key] = merged.get(key, 0.0) + float(c)
+        items = sorted((k[0], k[1], c) for k, c in merged.items() if c != 0.0)
+        times = np.array([i[0] for i in items], dtype=float)
+        orders = np.array([i[1] for i in items], dtype=int)
+        coefficients = np.array([i[2] for i in items], dtype=float)
+        return KnotProfile(float(initial), times, orders, coefficients)
+
+    @staticmethod
+    def from_arrays(initial: float, times: np.ndarray, orders: np.ndarray, coefficients: np.ndarray) -> "KnotProfile":
+        keep = coefficients != 0.0
+        times, orders, coefficients = times[keep], orders[keep], coefficients[keep]
+        idx = np.argsort(times, kind="stable")
+        return KnotProfile(float(initial), times[idx].astype(float), orders[idx].astype(int),
+                           coefficients[idx].astype(float))
+
+    @property
+    def end_time(self) -> float:
+        """Time of the last knot (the profile is polynomial after it)."""
+        return float(self.times[-1]) if self.times.size else 0.0
+
+    def derivative(self, t: np.ndarray | float, order: int = 0, *, left: bool = False) -> np.ndarray:
+        """The ``order``-th derivative at ``t`` (right limits unless ``left``)."""
+        t_arr = np.asarray(t, dtype=float)
+        flat = np.atleast_1d(t_arr).ravel()
+        out = np.full(flat.shape, self.initial if order == 0 else 0.0)
+        for m in np.unique(self.orders):
+            r = int(m) - order
+            if r < 0:
+                continue
+            sel = self.orders == m
+            x = flat[:, None] - self.times[sel][None, :]
+            out += ramp(r, x, left=left) @ self.coefficients[sel]
+        return out.reshape(t_arr.shape) if t_arr.ndim else out[0]
+
+    def state(self, t: float, *, left: bool = False) -> tuple[float, float, float, float]:
+        """(p, v, a, j) at ``t``."""
+        return tuple(float(self.derivative(t, r, left=left)) for r in range(4))  # type: ignore[return-value]
+
+    def scaled(self, factor: float, offset: float = 0.0) -> "KnotProfile":
+        """factor·p(t) + offset."""
+        return KnotProfile(self.initial * factor + offset, self.times, self.orders, self.coefficients * factor)
+
+    def delayed(self, delay: float, weight: float = 1.0) -> "KnotProfile":
+        """weight·(p(t − delay) − p0) knots only (initial value 0): a building block for filters."""
+        return KnotProfile(0.0, self.times + delay, self.orders, self.coefficients * weight)
+
+    def truncated(self, t_cut: float) -> "KnotProfile":
+        """The same profile with the knots at or after ``t_cut`` removed."""
+        keep = self.times < t_cut
+        return KnotProfile(self.initial, self.times[keep], self.orders[keep], self.coefficients[keep])
+
+    @staticmethod
+    def concatenate(initial: float, parts: list["KnotProfile"]) -> "KnotProfile":
+        """initial + the knots of every part (their ``initial`` values are ignored)."""
+        if not parts:
+            return KnotProfile(float(initial), np.zeros(0), np.zeros(0, dtype=int), np.zeros(0))
+        return KnotProfile.from_arrays(
+            initial,
+            np.concatenate([p.times for p in parts]),
+            np.concatenate([p.orders for p in parts]),
+            np.concatenate([p.coefficients for p in parts]),
+        )
+
+    def closed(self, t_end: float, target: float, max_order: int = 3) -> "KnotProfile":
+        """Append knots at ``t_end`` that make the profile exactly ``target`` at rest from ``t_end`` on.
+
+        The jumps are the (round-off sized) residual p − target, v, a, j at ``t_end``.
+        """
+        extra = []
+        for r in range(max_order, -1, -1):
+            value = float(self.derivative(t_end, r))
+            residual = value - (target if r == 0 else 0.0)
+            extra.append((t_end, r, -residual))
+        knots = list(zip(self.times.tolist(), self.orders.tolist(), self.coefficients.tolist())) + extra
+        return KnotProfile.build(self.initial, knots)

@@ -1,0 +1,327 @@
+"""Motion laws: every law is a base profile convolved with a filter, sampled at servo rate.
+
+``plan(law, start, target, limits, mode, dt, **options) -> Trajectory``
+
+Laws (``LAW_NAMES``):
+
+- ``bangbang``: the time-optimal bang-bang in acceleration (trapezoidal velocity), unfiltered;
+- shaper laws ``zv``, ``zvd``, ``zvdd``, ``mzv``, ``ei``, ``2hump_ei``, ``3hump_ei``, ``si``,
+  ``um_zv``: the bang-bang base convolved with that shaper; when ``limits.max_jerk`` is
+  given the base is Ruckig's time-optimal jerk-limited profile instead, so that a
+  positive shaper keeps v, a and j within the limits;
+- ``jerk``: the bang-bang base with T1, T2 ≥ T_j convolved with the box of width
+  T_j = k/f (option ``jerk_multiple`` k, default 1, or ``jerk_time_s``): the 7-segment
+  jerk-limited law with jerk J = a/T_j (eq. (6) corrected: J = A_m/T_j = A_m·ω/2π);
+  with ``max_jerk`` the acceleration is lowered to a ≤ j_max·T_j;
+- ``damped_jerk``: the same with the damped box (T_j = k/f_d, zeros on the damped poles);
+- smooth laws ``sine``, ``square_sine``, ``minjerk``: the shortest duration that respects
+  v_max, a_max (and j_max if given).
+
+``mode`` is a ``Mode`` or a sequence of them; several modes cascade one filter per mode.
+
+Conventions: samples at t_k = k·dt exactly, k = 0..N with N = ⌈T_f/dt⌉; the last sample
+is exactly the target at rest. Arrays are (N+1,) for a scalar start/target and
+(N+1, J) for 1-D start/target (J joints, time-synchronised: every joint's base is
+stretched to the slowest joint's base duration, so all joints finish together).
+Derivatives are exact (analytic or convolved form); the jerk of a law whose acceleration
+steps (bang-bang or impulse-shaped bang-bang) is reported as its one-sided value, 0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .filters import Box, Cascade, Filter, ImpulseShaper, damped_box_for_mode, box_for_mode
+from .knots import KnotProfile
+from .parameters import Limits, Mode
+from .profiles import size_bangbang, stretch_bangbang
+from .ruckig_profiles import ruckig_move
+from .shapers import SHAPER_NAMES, make_shaper, shaper_options
+from .smooth_laws import SMOOTH_LAWS, SmoothMove
+from .validation import require_choice, require_int, require_known_options, require_positive, require_vector
+
+__all__ = [
+    "LAW_NAMES",
+    "SHAPER_LAWS",
+    "JERK_LAWS",
+    "SMOOTH_LAW_NAMES",
+    "Trajectory",
+    "Motion",
+    "plan",
+    "build_motion",
+    "law_options",
+    "sample_grid",
+    "MAX_SAMPLES",
+]
+
+SHAPER_LAWS: tuple[str, ...] = SHAPER_NAMES
+JERK_LAWS: tuple[str, ...] = ("jerk", "damped_jerk")
+SMOOTH_LAW_NAMES: tuple[str, ...] = tuple(SMOOTH_LAWS)
+LAW_NAMES: tuple[str, ...] = (
+    "bangbang", "jerk", "zv", "zvd", "zvdd", "mzv", "ei", "2hump_ei", "3hump_ei", "si", "um_zv",
+    "sine", "square_sine", "minjerk", "damped_jerk",
+)
+MAX_SAMPLES = 10_000_000
+_JERK_OPTIONS = ("jerk_multiple", "jerk_time_s")
+
+
+def law_options(law: str) -> tuple[str, ...]:
+    """Keyword options ``plan`` accepts for ``law``."""
+    require_choice("law", law, LAW_NAMES)
+    if law in SHAPER_LAWS:
+        return shaper_options(law)
+    if law in JERK_LAWS:
+        return _JERK_OPTIONS
+    return ()
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A law sampled at t_k = k·dt: arrays (N+1,) for one joint, (N+1, J) for J joints.
+
+    ``duration_s`` is T_f, the instant the reference stops (t[-1] = ⌈T_f/dt⌉·dt ≥ T_f).
+    ``metadata`` holds the base duration, filter, shaper impulses, T_j, design jerk,
+    ``needs_headroom`` and the limits the law ``promises`` to hold.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+    duration_s: float
+    law: str
+    dt: float
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def joints_count(self) -> int:
+        return 1 if self.position.ndim == 1 else int(self.position.shape[1])
+
+    @property
+    def start(self) -> np.ndarray:
+        return self.position[0]
+
+    @property
+    def target(self) -> np.ndarray:
+        return self.position[-1]
+
+
+@dataclass
+class Motion:
+    """The continuous-time law for J joints: per-joint bases and one filter, or smooth moves."""
+
+    law: str
+    start: np.ndarray
+    target: np.ndarray
+    duration_s: float
+    limits: list[Limits]
+    filter: Filter | None = None
+    bases: list[KnotProfile] | None = None
+    smooth: list[SmoothMove] | None = None
+    base_kind: str = "bangbang"
+    base_duration_s: float = 0.0
+    acceleration_caps: list[float] = field(default_factory=list)
+    spacing_s: float = 0.0
+    metadata: dict[str, Any] = field(default_factory=dict)
+    _shaped: list[KnotProfile] | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.bases is not None and self.filter is not None:
+            shaped = [self.filter.shape_knots(b) for b in self.bases]
+            self._shaped = None if any(s is None for s in shaped) else shaped  # type: ignore[assignment]
+
+    @property
+    def joints_count(self) -> int:
+        return int(self.start.size)
+
+    def evaluate(self, t: np.ndarray, order: int) -> np.ndarray:
+        """``order``-th derivative of every joint at times ``t``: shape (len(t), J)."""
+        t = np.asarray(t, dtype=float)
+        cols: list[np.ndarray] = []
+        for j in range(self.joints_count):
+            if self.smooth is not None:
+                cols.append(self.smooth[j].derivative(t, order))
+            elif self._shaped is not None:
+                cols.append(self._shaped[j].derivative(t, order))
+            elif self.filter is None:
+                cols.append(self.bases[j].derivative(t, order))  # type: ignore[index]
+            else:
+                cols.append(self.filter.evaluate(self.bases[j], t, order))  # type: ignore[index]
+        return np.stack(cols, axis=-1)
+
+
+def sample_grid(duration_s: float, dt: float) -> np.ndarray:
+    """t_k = k·dt for k = 0..⌈T_f/dt⌉ (a tick within 1e-9·dt of T_f counts as T_f)."""
+    n = max(0, int(math.ceil(duration_s / dt - 1e-9)))
+    if n + 1 > MAX_SAMPLES:
+        raise ValueError(f"dt={dt} gives {n + 1} samples for a {duration_s:g} s move; at most {MAX_SAMPLES} allowed")
+    return np.arange(n + 1) * dt
+
+
+def _modes(mode: Mode | Sequence[Mode] | None, law: str) -> list[Mode]:
+    if mode is None:
+        return []
+    modes = [mode] if isinstance(mode, Mode) else list(mode)
+    for m in modes:
+        if not isinstance(m, Mode):
+            raise ValueError(f"mode must be a Mode or a sequence of Mode, got {type(m).__name__}")
+    return modes
+
+
+def _jerk_widths(modes: list[Mode], options: dict[str, Any], damped: bool) -> list[float]:
+    if "jerk_time_s" in options and "jerk_multiple" in options:
+        raise ValueError("give either jerk_time_s or jerk_multiple, not both")
+    if "jerk_time_s" in options:
+        widths = np.atleast_1d(np.asarray(options["jerk_time_s"], dtype=object))
+        if widths.size != len(modes):
+            raise ValueError(f"jerk_time_s must give one value per mode ({len(modes)}), got {widths.size}")
+        return [require_positive("jerk_time_s", w) for w in widths]
+    k = require_int("jerk_multiple", options.get("jerk_multiple", 1), minimum=1)
+    return [k / (m.damped_frequency_hz if damped else m.frequency_hz) for m in modes]
+
+
+def law_filter(law: str, modes: list[Mode], options: dict[str, Any]) -> Filter | None:
+    """The filter of ``law`` for ``modes`` (None for unfiltered laws)."""
+    if law == "bangbang" or law in SMOOTH_LAWS:
+        return None
+    if not modes:
+        raise ValueError(f"mode is required for law '{law}' (a Mode(frequency_hz, damping_ratio))")
+    if law in SHAPER_LAWS:
+        parts: list[Filter] = [make_shaper(law, m.frequency_hz, m.damping_ratio, **options) for m in modes]
+    elif law == "jerk":
+        parts = [box_for_mode(m, width_s=w) for m, w in zip(modes, _jerk_widths(modes, options, False))]
+    else:
+        parts = [damped_box_for_mode(m, width_s=w) for m, w in zip(modes, _jerk_widths(modes, options, True))]
+    return parts[0] if len(parts) == 1 else Cascade(parts)
+
+
+def _bangbang_bases(distances: np.ndarray, limits: list[Limits], caps: list[float], spacing: float,
+                    start: np.ndarray) -> tuple[list[KnotProfile], float, list[float]]:
+    minimal = [size_bangbang(d, lim.max_velocity, a, spacing) for d, lim, a in zip(distances, limits, caps)]
+    base_duration = max(b.duration_s for b in minimal)
+    bases, used = [], []
+    for d, lim, a, s, b in zip(distances, limits, caps, start, minimal):
+        bb = b if b.duration_s == base_duration else stretch_bangbang(d, lim.max_velocity, a, base_duration, spacing)
+        bases.append(bb.profile(float(s)))
+        used.append(bb.acceleration)
+    return bases, base_duration, used
+
+
+def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[Limits],
+                 modes: list[Mode], options: dict[str, Any]) -> Motion:
+    """The continuous-time law for validated inputs (see ``plan``)."""
+    require_known_options(f"law '{law}'", options, law_options(law))
+    distances = target - start
+    filt = law_filter(law, modes, options)
+    jerk_limited = all(lim.max_jerk is not None for lim in limits)
+    meta: dict[str, Any] = {"modes": [(m.frequency_hz, m.damping_ratio) for m in modes], "options": dict(options)}
+
+    if law in SMOOTH_LAWS:
+        shape = SMOOTH_LAWS[law]
+        duration = max(shape.shortest_duration(d, lim.max_velocity, lim.max_acceleration, lim.max_jerk)
+                       for d, lim in zip(distances, limits))
+        moves = [SmoothMove(shape, float(s), float(d), duration) for s, d in zip(start, distances)]
+        promises = ("velocity", "acceleration") + (("jerk",) if jerk_limited else ())
+        meta.update(base="smooth", base_duration_s=duration, filter_duration_s=0.0, needs_headroom=False,
+                    promises=promises, peak_jerk=[shape.peak_jerk * abs(d) / duration**3 if duration else 0.0
+                                                  for d in distances])
+        return Motion(law, start, target, duration, limits, smooth=moves, base_kind="smooth",
+                      base_duration_s=duration, metadata=meta)
+
+    filter_duration = filt.duration_s if filt is not None else 0.0
+    if law in SHAPER_LAWS and jerk_limited:
+        if np.all(distances == 0):
+            move_bases = [KnotProfile.build(float(s), []) for s in start]
+            base_duration = 0.0
+        else:
+            rm = ruckig_move(start, np.zeros_like(start), np.zeros_like(start), target, limits, second_order=False)
+            move_bases, base_duration = rm.profiles, rm.duration_s
+        caps = [float(lim.max_acceleration) for lim in limits]
+        base_kind, spacing, used = "jerk_limited", 0.0, caps
+    else:
+        caps = [float(lim.max_acceleration) for lim in limits]
+        spacing = 0.0
+        base_kind = "bangbang"
+        if law in JERK_LAWS:
+            assert filt is not None
+            spacing = filter_duration
+            base_kind = "spaced_bangbang"
+            caps = [min(a, float(lim.max_jerk) / filt.kernel_peak) if lim.max_jerk is not None else a
+                    for a, lim in zip(caps, limits)]
+        move_bases, base_duration, used = _bangbang_bases(distances, limits, caps, spacing, start)
+
+    needs_headroom = bool(filt is not None and filt.needs_headroom)
+    promises: tuple[str, ...] = ("velocity", "acceleration")
+    if needs_headroom:
+        promises = ()
+    elif law in JERK_LAWS or (law in SHAPER_LAWS and jerk_limited):
+        promises += ("jerk",)
+    meta.update(base=base_kind, base_duration_s=base_duration, filter_duration_s=filter_duration,
+                needs_headroom=needs_headroom, promises=promises, acceleration_used=used,
+                filter=filt.name if filt is not None else "none")
+    if filt is not None:
+        shaper = filt if isinstance(filt, ImpulseShaper) else (
+            filt.shaper if isinstance(filt, Cascade) and not filt.boxes and filt.damped is None else None)
+        if shaper is not None:
+            meta["shaper_amplitudes"] = shaper.amplitudes.tolist()
+            meta["shaper_times"] = shaper.times.tolist()
+        if law in JERK_LAWS:
+            widths = [f.duration_s for f in (filt.parts if isinstance(filt, Cascade) else [filt])]
+            meta["jerk_time_s"] = widths[0] if len(widths) == 1 else widths
+            meta["design_jerk"] = [a * filt.kernel_peak for a in used]
+    total = base_duration + filter_duration if base_duration > 0 else 0.0
+    return Motion(law, start, target, total, limits, filter=filt, bases=move_bases, base_kind=base_kind,
+                  base_duration_s=base_duration, acceleration_caps=caps, spacing_s=spacing, metadata=meta)
+
+
+def sample_motion(motion: Motion, dt: float, scalar: bool) -> Trajectory:
+    """Sample ``motion`` on t_k = k·dt; the last sample is the target at rest exactly."""
+    t = sample_grid(motion.duration_s, dt)
+    n = t.size - 1
+    values = [np.empty((t.size, motion.joints_count)) for _ in range(4)]
+    for order in range(4):
+        if n > 0:
+            values[order][:n] = motion.evaluate(t[:n], order)
+        values[order][n] = motion.target if order == 0 else 0.0
+    if scalar:
+        values = [v[:, 0] for v in values]
+    for v in values:
+        v.setflags(write=False)
+    t.setflags(write=False)
+    return Trajectory(t, values[0], values[1], values[2], values[3], motion.duration_s, motion.law, dt,
+                      dict(motion.metadata))
+
+
+def validate_move(start: Any, target: Any, limits: Limits) -> tuple[np.ndarray, np.ndarray, list[Limits], bool]:
+    """Start/target as (J,) arrays, per-joint scalar limits, and whether the move is scalar."""
+    if not isinstance(limits, Limits):
+        raise ValueError(f"limits must be a Limits, got {type(limits).__name__}")
+    scalar = np.ndim(start) == 0 and np.ndim(target) == 0
+    s = require_vector("start", start)
+    g = require_vector("target", target)
+    if s.size != g.size:
+        raise ValueError(f"start and target must have the same length, got {s.size} and {g.size}")
+    if scalar and limits.joints_count not in (None, 1):
+        raise ValueError(f"a scalar move needs scalar limits, got {limits.joints_count} joints")
+    return np.array(s), np.array(g), limits.per_joint(s.size), scalar
+
+
+def plan(law: str, start: Any, target: Any, limits: Limits, mode: Mode | Sequence[Mode] | None = None,
+         dt: float = 1e-3, **options: Any) -> Trajectory:
+    """Plan ``law`` from ``start`` to ``target`` (scalars, or 1-D arrays one per joint) and sample it at ``dt``.
+
+    ``limits`` may hold per-joint arrays; ``mode`` is required by every filtered law.
+    Options: ``tolerance`` (EI family, SI), ``band_hz``/``band_fraction`` (SI),
+    ``jerk_multiple``/``jerk_time_s`` (jerk laws). Raises ValueError on bad input.
+    """
+    require_choice("law", law, LAW_NAMES)
+    step = require_positive("dt", dt)
+    s, g, per_joint, scalar = validate_move(start, target, limits)
+    motion = build_motion(law, s, g, per_joint, _modes(mode, law), options)
+    return sample_motion(motion, step, scalar)
