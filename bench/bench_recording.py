@@ -5,7 +5,8 @@ JointState encoder samples, alternating, 1 ms apart), the same schemas and chann
 metadata, the same chunk size and compression. The mcap Writer is the peer: it has no
 time-based chunk closing, no flush to the OS per chunk, no splitting, no metadata.yaml and
 no locking. The ratio is BagWriter's rate divided by the peer's, measured in the same run
-(best of ``repeats``).
+(best of ``repeats``). The read rate of bag_reader is compared the same way with the mcap
+reader (file order) and rosbags' rosbag2 Reader on the bag BagWriter wrote.
 
 Run: ``.venv/bin/python bench/bench_recording.py [--messages N]``
 """
@@ -90,12 +91,44 @@ def write_plain_mcap(path: Path, messages, compression: str) -> float:
     return time.perf_counter() - start
 
 
+def read_ours(path: Path) -> float:
+    from flexaxis_sim.bag_reader import open_bag
+
+    start = time.perf_counter()
+    count = sum(1 for _ in open_bag(path))
+    elapsed = time.perf_counter() - start
+    assert count > 0
+    return elapsed
+
+
+def read_mcap(path: Path) -> float:
+    from mcap.reader import make_reader
+
+    start = time.perf_counter()
+    for file in sorted(path.glob("*.mcap")):
+        with open(file, "rb") as handle:
+            for _ in make_reader(handle).iter_messages(log_time_order=False):
+                pass
+    return time.perf_counter() - start
+
+
+def read_rosbags(path: Path) -> float:
+    from rosbags.rosbag2 import Reader
+
+    start = time.perf_counter()
+    with Reader(path) as reader:
+        for _ in reader.messages():
+            pass
+    return time.perf_counter() - start
+
+
 def _size(path: Path) -> int:
     return sum(p.stat().st_size for p in path.glob("*.mcap"))
 
 
 def run(messages: int = 100_000, repeats: int = 3) -> dict:
-    """Messages/s of both writers for compression "zstd" and "none"; ratio = ours / plain."""
+    """Write: messages/s of both writers for "zstd" and "none", ratio = ours / plain mcap.
+    Read ("read"): messages/s of bag_reader, the mcap reader and rosbags on one zstd bag."""
     data = make_messages(messages)
     results: dict[str, dict[str, float]] = {}
     root = Path(tempfile.mkdtemp(prefix="bench_recording_"))
@@ -117,6 +150,17 @@ def run(messages: int = 100_000, repeats: int = 3) -> dict:
                 "bagwriter_bytes": sizes["bagwriter"],
                 "mcap_bytes": sizes["mcap"],
             }
+        # Read rates of the same zstd bag: bag_reader against the mcap reader and rosbags.
+        path = root / "read"
+        write_bagwriter(path, data, "zstd")
+        best = {name: min(fn(path) for _ in range(repeats))
+                for name, fn in (("bag_reader", read_ours), ("mcap", read_mcap), ("rosbags", read_rosbags))}
+        results["read"] = {
+            "messages": messages,
+            **{f"{name}_msgs_per_s": messages / t for name, t in best.items()},
+            "ratio_vs_mcap": best["mcap"] / best["bag_reader"],
+            "ratio_vs_rosbags": best["rosbags"] / best["bag_reader"],
+        }
     finally:
         shutil.rmtree(root, ignore_errors=True)
     return results
@@ -129,12 +173,18 @@ def main() -> None:
     args = parser.parse_args()
     results = run(args.messages, args.repeats)
     print(f"{'compression':<12}{'BagWriter msg/s':>17}{'mcap Writer msg/s':>19}{'ratio':>8}{'BagWriter MB':>14}{'mcap MB':>9}")
-    for compression, r in results.items():
+    for compression in ("zstd", "none"):
+        r = results[compression]
         print(
             f"{compression:<12}{r['bagwriter_msgs_per_s']:>17,.0f}{r['mcap_msgs_per_s']:>19,.0f}"
             f"{r['ratio']:>8.2f}{r['bagwriter_bytes'] / 1e6:>14.2f}{r['mcap_bytes'] / 1e6:>9.2f}"
         )
     print(f"({results['zstd']['messages']} messages each, best of {args.repeats}; ratio = BagWriter rate / mcap Writer rate)")
+    r = results["read"]
+    print()
+    print(f"{'read (zstd)':<12}{'bag_reader msg/s':>17}{'mcap reader msg/s':>19}{'rosbags msg/s':>15}")
+    print(f"{'':<12}{r['bag_reader_msgs_per_s']:>17,.0f}{r['mcap_msgs_per_s']:>19,.0f}{r['rosbags_msgs_per_s']:>15,.0f}")
+    print(f"(ratios: bag_reader / mcap reader {r['ratio_vs_mcap']:.2f}, bag_reader / rosbags {r['ratio_vs_rosbags']:.2f})")
 
 
 if __name__ == "__main__":

@@ -87,3 +87,34 @@ def test_unknown_package_or_type_is_a_clear_error():
         msgdefs.message_definition("no_such_pkg/msg/Thing")
     with pytest.raises(ValueError, match="no .msg definition for sensor_msgs/msg/NoSuchType"):
         msgdefs.message_definition("sensor_msgs/msg/NoSuchType")
+
+
+def test_ament_prefix_path_package_with_nested_and_shared_dependencies(tmp_path, monkeypatch):
+    msg_dir = tmp_path / "share" / "fake_pkg" / "msg"
+    msg_dir.mkdir(parents=True)
+    texts = {
+        "Root": "# root\nfake_pkg/Leaf first\nMiddle[] middles\nstd_msgs/Header header\n",
+        "Middle": "Leaf[2] leaves\nfloat64 x\n",
+        "Leaf": "uint8 KIND=1\nstring name\n",
+    }
+    for name, text in texts.items():
+        (msg_dir / f"{name}.msg").write_text(text)
+    monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path))
+    for cached in (msgdefs.package_share_directory, msgdefs._msg_text, msgdefs.message_definition):
+        cached.cache_clear()
+    try:
+        assert msgdefs.package_share_directory("fake_pkg") == tmp_path / "share" / "fake_pkg"
+        sep = "\n" + "=" * 80 + "\n"
+        header = msgdefs.message_definition("std_msgs/msg/Header")
+        # Sorted per message, depth first, each type once: Middle's Leaf was already seen.
+        expected = (
+            texts["Root"]
+            + sep + "MSG: fake_pkg/Leaf\n" + texts["Leaf"]
+            + sep + "MSG: fake_pkg/Middle\n" + texts["Middle"]
+            + sep + "MSG: std_msgs/Header\n" + header
+        )
+        assert msgdefs.message_definition("fake_pkg/msg/Root") == expected
+        assert msgdefs.type_description_hash("fake_pkg/msg/Root") == ""  # no .json: no hash
+    finally:
+        for cached in (msgdefs.package_share_directory, msgdefs._msg_text, msgdefs.message_definition):
+            cached.cache_clear()

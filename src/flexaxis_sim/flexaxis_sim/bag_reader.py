@@ -37,6 +37,7 @@ _RECORD_HEAD = struct.Struct("<BQ")
 _MESSAGE_HEAD = struct.Struct("<HIQQ")
 _FILE_INDEX = re.compile(r"_(\d+)\.mcap$")
 _PARSE_ERRORS = (McapError, struct.error, UnicodeDecodeError, ValueError, KeyError, IndexError)
+_MAX_CHUNK_BYTES = 1 << 32
 _READ_OPCODES = frozenset(
     (Opcode.CHUNK, Opcode.MESSAGE, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.METADATA, Opcode.FOOTER)
 )
@@ -150,14 +151,17 @@ def _open_directory(root: Path) -> Bag:
                 raise TypeError("rosbag2_bagfile_information.relative_file_paths is not a list")
             listed = [root / Path(str(p)).name for p in metadata["relative_file_paths"]]
         except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
-            problems.append(f"metadata.yaml is unreadable ({type(err).__name__}: {err}); using the .mcap files found")
+            problems.append(
+                f"metadata.yaml is unreadable ({type(err).__name__}: {err}); using the .mcap files found"
+            )
             metadata = None
     else:
         problems.append("metadata.yaml is missing; using the .mcap files found, in index order")
     if metadata is not None:
         if metadata.get("storage_identifier") not in (None, "mcap"):
             raise BagError(
-                f"{str(root)!r}: storage_identifier is {metadata.get('storage_identifier')!r}, only 'mcap' is read"
+                f"{str(root)!r}: storage_identifier is {metadata.get('storage_identifier')!r}, "
+                "only 'mcap' is read"
             )
         missing = [p for p in listed if not p.exists()]
         for p in missing:
@@ -200,7 +204,9 @@ def _check_start(path: Path, *, single: bool) -> str | None:
                 return f"{path.name}: cut off inside the MCAP header"
             opcode, length = _RECORD_HEAD.unpack_from(start, len(MCAP_MAGIC))
             if opcode != Opcode.HEADER:
-                raise BagError(f"{str(path)!r} is not a valid MCAP file (first record is opcode {opcode:#x}, not Header)")
+                raise BagError(
+                    f"{str(path)!r} is not a valid MCAP file (first record is opcode {opcode:#x}, not Header)"
+                )
             body = handle.read(min(length, 1 << 20))
     except OSError as err:
         raise BagError(f"{str(path)!r} cannot be read: {err}") from None
@@ -245,7 +251,9 @@ class _FileScan:
         while True:
             head = handle.read(_RECORD_HEAD.size)
             if not head:
-                self.problem(f"ends at byte {offset} without summary and footer (writer stopped or file cut off)")
+                self.problem(
+                    f"ends at byte {offset} without summary and footer (writer stopped or file cut off)"
+                )
                 return
             if len(head) < _RECORD_HEAD.size:
                 self.problem(f"cut off at byte {offset + len(head)} inside a record header")
@@ -334,7 +342,8 @@ class _FileScan:
                 return
             channel = Channel.read(stream)
         except _PARSE_ERRORS as err:
-            self.problem(f"corrupt {'Schema' if opcode == Opcode.SCHEMA else 'Channel'} record skipped: {err}")
+            kind = "Schema" if opcode == Opcode.SCHEMA else "Channel"
+            self.problem(f"corrupt {kind} record skipped: {err}")
             return
         self.channels[channel.id] = channel
         schema = self.schemas.get(channel.schema_id)
@@ -365,21 +374,25 @@ class _FileScan:
 
 
 def _decompress(chunk: Chunk) -> bytes:
+    if chunk.uncompressed_size > _MAX_CHUNK_BYTES:
+        raise ValueError(f"implausible uncompressed chunk size {chunk.uncompressed_size}")
     if chunk.compression == "":
         records = chunk.data
     elif chunk.compression == "zstd":
         import zstandard
 
         try:
-            records = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
-        except zstandard.ZstdError as err:
+            records = zstandard.ZstdDecompressor().decompress(
+                chunk.data, max_output_size=chunk.uncompressed_size
+            )
+        except (zstandard.ZstdError, MemoryError) as err:
             raise ValueError(f"zstd: {err}") from None
     elif chunk.compression == "lz4":
         import lz4.frame
 
         try:
             records = lz4.frame.decompress(chunk.data)
-        except (RuntimeError, ValueError) as err:
+        except (RuntimeError, ValueError, MemoryError) as err:
             raise ValueError(f"lz4: {err}") from None
     else:
         raise ValueError(f"unsupported chunk compression {chunk.compression!r}")
@@ -531,7 +544,9 @@ def message_class(type_name: str) -> type:
         module = importlib.import_module(f"{match.group(1)}.msg")
         return getattr(module, match.group(2))
     except (ImportError, AttributeError):
-        raise BagError(f"message type {type_name!r} is not installed (no {match.group(1)}.msg.{match.group(2)})") from None
+        raise BagError(
+            f"message type {type_name!r} is not installed (no {match.group(1)}.msg.{match.group(2)})"
+        ) from None
 
 
 def deserialize(data: bytes, type_name: str) -> Any:

@@ -72,7 +72,9 @@ def _duration(key: str, value: Any) -> dict[str, int]:
         try:
             sec, nsec = int(value["sec"]), int(value["nsec"])
         except (KeyError, TypeError, ValueError):
-            raise ValueError(f"{key} must be a mapping with integer 'sec' and 'nsec', got {value!r}") from None
+            raise ValueError(
+                f"{key} must be a mapping with integer 'sec' and 'nsec', got {value!r}"
+            ) from None
         if sec < 0 or not 0 <= nsec < 2**32:
             raise ValueError(f"{key} must have sec >= 0 and nsec in [0, 2**32), got {value!r}")
         return {"sec": sec, "nsec": nsec}

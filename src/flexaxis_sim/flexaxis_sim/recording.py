@@ -288,7 +288,11 @@ class BagWriter:
                 stats = self._file.stats
             open_file = self._file
             open_file.mcap.add_message(
-                open_file.channel_ids[topic], log_time_ns, data, publish_time_ns, state.message_count & 0xFFFFFFFF
+                open_file.channel_ids[topic],
+                log_time_ns,
+                data,
+                publish_time_ns,
+                state.message_count & 0xFFFFFFFF,  # MCAP sequence: per-topic counter
             )
             state.message_count += 1
             if stats.message_count == 0:
@@ -299,7 +303,10 @@ class BagWriter:
                 stats.start_ns = log_time_ns
             stats.message_count += 1
             self._pending_bytes += size
-            if self._pending_bytes >= self._chunk_size or time.monotonic() - self._last_flush >= self._chunk_interval_s:
+            if (
+                self._pending_bytes >= self._chunk_size
+                or time.monotonic() - self._last_flush >= self._chunk_interval_s
+            ):
                 self._flush_chunk()
 
     def flush(self) -> None:
@@ -388,7 +395,9 @@ class BagWriter:
         self._finished.append(open_file.stats)
         info = self._bag_information(include_open=False)
         serialized = yaml.dump(info, Dumper=_YAML_DUMPER, sort_keys=False, default_flow_style=False)
-        open_file.mcap.add_metadata("rosbag2", {"ROS_DISTRO": self._ros_distro, "serialized_metadata": serialized})
+        open_file.mcap.add_metadata(
+            "rosbag2", {"ROS_DISTRO": self._ros_distro, "serialized_metadata": serialized}
+        )
         open_file.mcap.finish()
         open_file.stream.flush()
         if self._fsync:
