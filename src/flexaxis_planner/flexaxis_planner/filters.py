@@ -280,35 +280,59 @@ class DampedBox(Filter):
         fact = np.array([math.factorial(k) for k in i], dtype=float)
         return self.height * fact * gammainc(i + 1, sigma * w) / sigma ** (i + 1)
 
-    def _h(self, n: int, x: np.ndarray) -> np.ndarray:
-        """H_n(x) in closed form (n ≥ −1)."""
-        sigma, w, c = self.decay_rate, self.width_s, self.height
-        inside = (x >= 0) & (x < w)
-        xi = np.where(inside, x, 0.0)
+    def _inside(self, n: int, x: np.ndarray) -> np.ndarray:
+        """H_n(x) for 0 ≤ x < W: G_n(x) = c·x^n/n!·T_n(σx) (n ≥ 1), h (n = 0), h' (n = −1)."""
+        sigma, c = self.decay_rate, self.height
         if n <= 0:
-            value = c * np.exp(-sigma * xi) * (1.0 if n == 0 else -sigma)
-            return np.where(inside, value, 0.0)
-        out = np.where(inside, c * xi**n / math.factorial(n) * _exp_remainder(n, sigma * xi), 0.0)
-        after = x >= w
-        if np.any(after):
-            xa = np.where(after, x, 0.0)
-            poly = np.zeros_like(x)
-            for i in range(n):
-                poly += (-1) ** i * self._moments[i] / math.factorial(i) * xa ** (n - 1 - i) / math.factorial(n - 1 - i)
-            out = np.where(after, poly, out)
+            return c * np.exp(-sigma * x) * (1.0 if n == 0 else -sigma)
+        return c * x**n / math.factorial(n) * _exp_remainder(n, sigma * x)
+
+    def _tail_polynomial(self, n: int, x: np.ndarray) -> np.ndarray:
+        """P_n(x) = Σ_i (−1)^i M_i/i!·x^{n−1−i}/(n−1−i)!: H_n(x) for x ≥ W (0 for n ≤ 0)."""
+        out = np.zeros_like(x)
+        for i in range(max(n, 0)):
+            out += (-1) ** i * self._moments[i] / math.factorial(i) * x ** (n - 1 - i) / math.factorial(n - 1 - i)
         return out
 
+    def _h(self, n: int, x: np.ndarray) -> np.ndarray:
+        """H_n(x) in closed form (n ≥ −1)."""
+        x = np.asarray(x, dtype=float)
+        inside = (x >= 0) & (x < self.width_s)
+        out = np.where(x >= self.width_s, self._tail_polynomial(n, np.where(x >= 0, x, 0.0)), 0.0)
+        out[inside] = self._inside(n, x[inside])
+        return out
+
+    def polynomial_part(self, profile: KnotProfile) -> KnotProfile:
+        """p0 + Σ c_k P_{m_k+1}(t − t_k) as knots: the output wherever no knot is within the last W."""
+        signs = np.array([(-1) ** i / math.factorial(i) for i in range(12)]) * self._moments
+        times, orders, coefficients = [], [], []
+        for i in range(int(profile.orders.max()) + 1 if profile.orders.size else 0):
+            sel = profile.orders >= i
+            times.append(profile.times[sel])
+            orders.append(profile.orders[sel] - i)
+            coefficients.append(profile.coefficients[sel] * signs[i])
+        if not times:
+            return profile
+        return KnotProfile.from_arrays(profile.initial, np.concatenate(times), np.concatenate(orders),
+                                       np.concatenate(coefficients))
+
     def evaluate(self, profile: KnotProfile, t: np.ndarray, order: int = 0) -> np.ndarray:
+        """Polynomial part (fast knot evaluation) plus, for knots less than W in the past, H_n − P_n."""
         t_arr = np.asarray(t, dtype=float)
         flat = np.atleast_1d(t_arr).ravel()
-        out = np.full(flat.shape, profile.initial if order == 0 else 0.0)
-        for m in np.unique(profile.orders):
-            n = int(m) + 1 - order
-            if n < -1:
-                continue
-            sel = profile.orders == m
-            x = flat[:, None] - profile.times[sel][None, :]
-            out += self._h(n, x) @ profile.coefficients[sel]
+        out = np.array(self.polynomial_part(profile).derivative(flat, order), dtype=float)
+        x = flat[:, None] - profile.times[None, :]
+        rows, cols = np.nonzero((x >= 0) & (x < self.width_s))
+        if rows.size:
+            xs = x[rows, cols]
+            ns = profile.orders[cols] + 1 - order
+            corr = np.zeros(rows.size)
+            for n in np.unique(ns):
+                if n < -1:
+                    continue
+                sel = ns == n
+                corr[sel] = self._inside(int(n), xs[sel]) - self._tail_polynomial(int(n), xs[sel])
+            np.add.at(out, rows, corr * profile.coefficients[cols])
         return out.reshape(t_arr.shape) if t_arr.ndim else out[0]
 
 

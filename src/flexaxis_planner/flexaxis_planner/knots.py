@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -73,8 +74,8 @@ class KnotProfile:
         """Time of the last knot (the profile is polynomial after it)."""
         return float(self.times[-1]) if self.times.size else 0.0
 
-    def derivative(self, t: np.ndarray | float, order: int = 0, *, left: bool = False) -> np.ndarray:
-        """The ``order``-th derivative at ``t`` (right limits unless ``left``)."""
+    def direct_derivative(self, t: np.ndarray | float, order: int = 0, *, left: bool = False) -> np.ndarray:
+        """The ``order``-th derivative by the global sum Σ c_k R_{m_k−order}(t − t_k)."""
         t_arr = np.asarray(t, dtype=float)
         flat = np.atleast_1d(t_arr).ravel()
         out = np.full(flat.shape, self.initial if order == 0 else 0.0)
@@ -85,6 +86,43 @@ class KnotProfile:
             sel = self.orders == m
             x = flat[:, None] - self.times[sel][None, :]
             out += ramp(r, x, left=left) @ self.coefficients[sel]
+        return out.reshape(t_arr.shape) if t_arr.ndim else out[0]
+
+    @cached_property
+    def _table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Breakpoints τ_i and right-limit derivatives d[i, r] = p^{(r)}(τ_i⁺), r = 0..max order."""
+        tau = np.unique(self.times)
+        top = int(self.orders.max()) if self.orders.size else 0
+        d = np.stack([self.direct_derivative(tau, r) for r in range(top + 1)], axis=1) if tau.size else \
+            np.zeros((0, top + 1))
+        return tau, d
+
+    def derivative(self, t: np.ndarray | float, order: int = 0, *, left: bool = False) -> np.ndarray:
+        """The ``order``-th derivative at ``t`` (right limits unless ``left``).
+
+        Evaluated from the local Taylor expansion on each interval between knots
+        (p(t) = Σ_r d_{i,r}(t − τ_i)^r/r!), which costs O(len(t)·order) and keeps the
+        arguments small.
+        """
+        t_arr = np.asarray(t, dtype=float)
+        if t_arr.size <= 8:  # a few points: the global sum is cheaper than building the table
+            return self.direct_derivative(t_arr, order, left=left)
+        tau, d = self._table
+        flat = np.atleast_1d(t_arr).ravel()
+        top = d.shape[1] - 1
+        before = self.initial if order == 0 else 0.0
+        if tau.size == 0 or order > top:
+            out = np.full(flat.shape, before)
+            return out.reshape(t_arr.shape) if t_arr.ndim else out[0]
+        idx = np.searchsorted(tau, flat, side="left" if left else "right") - 1
+        valid = idx >= 0
+        i = np.where(valid, idx, 0)
+        x = flat - tau[i]
+        rows = d[i]
+        acc = rows[:, top].copy()
+        for r in range(top - 1, order - 1, -1):  # Horner in x with 1/(r − order + 1) factors
+            acc = rows[:, r] + x * acc / (r - order + 1)
+        out = np.where(valid, acc, before)
         return out.reshape(t_arr.shape) if t_arr.ndim else out[0]
 
     def state(self, t: float, *, left: bool = False) -> tuple[float, float, float, float]:

@@ -1,0 +1,317 @@
+"""Online setpoint streamer for the planner node: one tick per servo period, goals preempt.
+
+``SetpointStreamer(law, start, limits, mode, dt, **options)``
+
+- ``set_goal(target) -> PlanInfo`` may be called between any two ticks. At rest it plans
+  the law exactly as ``plan`` does, so the ``step()`` outputs equal ``plan(...)`` sample
+  for sample. Mid-move it PREEMPTS: the BASE profile is replanned with Ruckig from the
+  base's own state at the next tick t_p (any start state), and the old base before t_p is
+  kept, so the filter's memory carries the output across t_p with no jump in position,
+  velocity or acceleration. The filter's zeros do not depend on the base, so the new
+  move still cancels the mode.
+- ``step() -> (position, velocity, acceleration)``, arrays of shape (J,), for the next tick;
+  idle, it holds the last position at rest.
+
+Set_goal precomputes the whole remaining move on the tick grid; ``step`` only indexes.
+
+Guarantees across a preemption (checked exactly on the knots, with a fallback):
+
+- bang-bang bases are replanned second order (acceleration free, v_max and a_max kept);
+  a positive filter keeps the output within v_max and a_max;
+- box laws (jerk, damped_jerk) keep their design jerk J = a·h(0): the output jerk is
+  ∫ h(τ) da_b(t − τ), bounded by h(0)·max|a_b(t) − a_b(t − τ)| over τ ≤ T_j (second mean
+  value theorem, h positive and non-increasing), so the base acceleration must not change
+  by more than a over any window of T_j. When Ruckig's replan breaks that, the base
+  coasts for T_j and then replans with half the acceleration, which provably holds it;
+- impulse-shaper laws on a bang-bang base keep their acceleration steps no larger than
+  a (a larger step at t_p is split by one tick of coasting);
+- jerk-limited bases (shaper laws with ``max_jerk``, and the smooth laws) are replanned
+  third order with Ruckig from (p, v, a); smooth laws without ``max_jerk`` use their own
+  peak jerk as the replan's jerk limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .knots import KnotProfile
+from .laws import LAW_NAMES, Motion, _modes, build_motion, sample_grid
+from .parameters import Limits, Mode
+from .ruckig_profiles import ruckig_move
+from .validation import require_choice, require_int, require_positive, require_vector
+
+__all__ = ["SetpointStreamer", "PlanInfo", "max_window_variation"]
+
+
+@dataclass(frozen=True)
+class PlanInfo:
+    """What ``set_goal`` planned.
+
+    ``start_tick``: tick whose output is the move's t = 0 sample; ``end_tick``: tick that
+    outputs the final (target, at rest) sample; ``duration_s``: T_f from the move origin;
+    ``strategy``: 'fresh', 'replan', 'coast_replan', 'after_base' (old base finished, new
+    base appended) or 'unchanged'.
+    """
+
+    law: str
+    goal: np.ndarray
+    start_tick: int
+    end_tick: int
+    duration_s: float
+    preempted: bool
+    strategy: str
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+
+def max_window_variation(profile: KnotProfile, width_s: float) -> float:
+    """max |a(t) − a(t − τ)| over t and 0 ≤ τ ≤ W for a piecewise-constant acceleration (order-2 knots).
+
+    A window (t − W, t] holds the steps s_i..s_j exactly when s_j − s_i < W.
+    """
+    sel = profile.orders == 2
+    times, jumps = profile.times[sel], profile.coefficients[sel]
+    worst = 0.0
+    for i in range(times.size):
+        total = 0.0
+        for j in range(i, times.size):
+            if times[j] - times[i] >= width_s * (1.0 - 1e-12):
+                break
+            total += jumps[j]
+            worst = max(worst, abs(total))
+    return worst
+
+
+def _splice(old: KnotProfile, t_p: float, new: KnotProfile, max_order: int = 3) -> KnotProfile:
+    """old before t_p, then new(t − t_p): transition knots make every derivative ≤ max_order switch at t_p."""
+    kept = old.truncated(t_p)
+    knots = list(zip(kept.times.tolist(), kept.orders.tolist(), kept.coefficients.tolist()))
+    for r in range(max_order + 1):
+        knots.append((t_p, r, float(new.derivative(0.0, r)) - float(kept.derivative(t_p, r, left=True))))
+    later = new.times > 0.0
+    knots += [(t_p + t, int(m), float(c)) for t, m, c in zip(new.times[later], new.orders[later],
+                                                             new.coefficients[later])]
+    return KnotProfile.build(old.initial, knots)
+
+
+def _coast(position: float, velocity: float, duration_s: float, then: KnotProfile) -> KnotProfile:
+    """Constant velocity for ``duration_s``, then ``then`` (whose t = 0 is the end of the coast)."""
+    coast = KnotProfile.build(position, [(0.0, 1, velocity)])
+    return _splice(coast, duration_s, then)
+
+
+class SetpointStreamer:
+    """Streams a law at servo rate; ``set_goal`` preempts mid-move without jumps (see module docs).
+
+    ``start`` is the initial position(s) (scalar or 1-D array) or, as an int, the number of
+    joints starting at 0. Outputs are always arrays of shape (J,).
+    """
+
+    def __init__(self, law: str, start: Any, limits: Limits, mode: Mode | list[Mode] | None = None,
+                 dt: float = 1e-3, **options: Any) -> None:
+        self.law = require_choice("law", law, LAW_NAMES)
+        self.dt = require_positive("dt", dt)
+        if isinstance(start, (int, np.integer)) and not isinstance(start, bool):
+            count = require_int("joints_count", start, minimum=1)
+            position = np.zeros(count)
+        else:
+            position = np.array(require_vector("start", start))
+        if not isinstance(limits, Limits):
+            raise ValueError(f"limits must be a Limits, got {type(limits).__name__}")
+        self.limits = limits
+        self._per_joint = limits.per_joint(position.size)
+        self.modes = _modes(mode, law)
+        self.options = dict(options)
+        # validate the law/mode/options once, with a zero-length move
+        build_motion(self.law, position, position, self._per_joint, self.modes, self.options)
+        self._hold = position.copy()
+        self._goal = position.copy()
+        self._tick = 0
+        self._motion: Motion | None = None
+        self._origin = 0
+        self._first = 0
+        self._samples: np.ndarray | None = None  # (ticks, 3, J): p, v, a
+        self._last_index = -1
+        self._zeros = np.zeros(position.size)
+
+    # -- public state ---------------------------------------------------------------------
+    @property
+    def joints_count(self) -> int:
+        return int(self._hold.size)
+
+    @property
+    def tick(self) -> int:
+        """Number of ``step`` calls so far (the index of the next tick)."""
+        return self._tick
+
+    @property
+    def is_moving(self) -> bool:
+        return self._motion is not None
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self._goal.copy()
+
+    @property
+    def duration_s(self) -> float:
+        """T_f of the current move from its origin (0 when idle)."""
+        return self._motion.duration_s if self._motion is not None else 0.0
+
+    @property
+    def end_tick(self) -> int:
+        """Tick that outputs the final sample of the current move (the last tick when idle)."""
+        return self._origin + self._last_index if self._motion is not None else self._tick - 1
+
+    # -- ticking --------------------------------------------------------------------------
+    def step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(position, velocity, acceleration) for the next tick."""
+        if self._motion is None or self._samples is None:
+            self._tick += 1
+            return self._hold.copy(), self._zeros.copy(), self._zeros.copy()
+        k = self._tick - self._origin
+        p, v, a = self._samples[k - self._first].copy()
+        self._tick += 1
+        if k >= self._last_index:
+            self._hold = p.copy()
+            self._motion = None
+            self._samples = None
+        return p, v, a
+
+    # -- goals ----------------------------------------------------------------------------
+    def set_goal(self, target: Any) -> PlanInfo:
+        """Plan to ``target`` from the current state; mid-move this preempts."""
+        goal = np.array(require_vector("target", target, length=self.joints_count))
+        if self._motion is None:
+            return self._fresh(goal)
+        if np.array_equal(goal, self._goal):
+            return self._info(False, "unchanged")
+        return self._preempt(goal)
+
+    def _fresh(self, goal: np.ndarray) -> PlanInfo:
+        motion = build_motion(self.law, self._hold.copy(), goal, self._per_joint, self.modes, self.options)
+        self._goal = goal
+        if motion.duration_s == 0.0:
+            self._hold = goal.copy()
+            return PlanInfo(self.law, goal.copy(), self._tick, self._tick - 1, 0.0, False, "fresh",
+                            dict(motion.metadata))
+        self._origin = self._tick
+        self._install(motion, 0)
+        return self._info(False, "fresh")
+
+    def _install(self, motion: Motion, first: int) -> None:
+        t = sample_grid(motion.duration_s, self.dt)
+        last = t.size - 1
+        ticks = t[first:last]
+        samples = np.empty((last - first + 1, 3, self.joints_count))
+        for order in range(3):
+            if ticks.size:
+                samples[:-1, order] = motion.evaluate(ticks, order)
+            samples[-1, order] = motion.target if order == 0 else 0.0
+        self._motion = motion
+        self._first = first
+        self._last_index = last
+        self._samples = samples
+
+    def _info(self, preempted: bool, strategy: str) -> PlanInfo:
+        assert self._motion is not None
+        return PlanInfo(self.law, self._goal.copy(), self._origin, self._origin + self._last_index,
+                        self._motion.duration_s, preempted, strategy, dict(self._motion.metadata))
+
+    # -- preemption -----------------------------------------------------------------------
+    def _preempt(self, goal: np.ndarray) -> PlanInfo:
+        old = self._motion
+        assert old is not None
+        k_p = self._tick - self._origin
+        if k_p == 0:  # nothing of the old move was output yet: plan afresh
+            self._motion = None
+            return self._fresh(goal)
+        t_p = k_p * self.dt
+        if old.smooth is not None or old.base_kind == "jerk_limited":
+            motion, strategy = self._replan_jerk_limited(old, goal, t_p)
+        elif t_p >= old.base_duration_s:
+            motion, strategy = self._after_base(old, goal, t_p)
+        else:
+            motion, strategy = self._replan_bangbang(old, goal, t_p)
+        self._goal = goal
+        self._install(motion, k_p)
+        return self._info(True, strategy)
+
+    def _base_states(self, old: Motion, t_p: float) -> np.ndarray:
+        """(J, 3) base p, v, a(t_p−)."""
+        if old.smooth is not None:
+            return np.array([[float(m.derivative(np.array([t_p]), r)[0]) for r in range(3)] for m in old.smooth])
+        return np.array([[float(b.derivative(t_p, r, left=(r == 2))) for r in range(3)] for b in old.bases])
+
+    def _successor(self, old: Motion, goal: np.ndarray, bases: list[KnotProfile], end_s: float,
+                   base_kind: str, extra: dict[str, Any], limits: list[Limits] | None = None) -> Motion:
+        filter_duration = old.filter.duration_s if old.filter is not None else 0.0
+        meta = dict(old.metadata)
+        meta.update(extra, base_duration_s=end_s, base=base_kind)
+        return Motion(old.law, old.start, goal, end_s + filter_duration, limits or old.limits, filter=old.filter,
+                      bases=bases, base_kind=base_kind, base_duration_s=end_s,
+                      acceleration_caps=old.acceleration_caps, spacing_s=old.spacing_s, metadata=meta)
+
+    def _replan_jerk_limited(self, old: Motion, goal: np.ndarray, t_p: float) -> tuple[Motion, str]:
+        states = self._base_states(old, t_p)
+        if old.smooth is not None:
+            peak = max(old.metadata.get("peak_jerk", [0.0]))
+            limits = [lim if lim.max_jerk is not None else
+                      Limits(lim.max_velocity, lim.max_acceleration, peak if peak > 0 else
+                             lim.max_acceleration / self.dt) for lim in old.limits]
+        else:
+            limits = old.limits
+        # clip round-off beyond the limits so that Ruckig accepts the state
+        for j, lim in enumerate(limits):
+            states[j, 1] = np.clip(states[j, 1], -lim.max_velocity, lim.max_velocity)
+            states[j, 2] = np.clip(states[j, 2], -lim.max_acceleration, lim.max_acceleration)
+        rm = ruckig_move(states[:, 0], states[:, 1], states[:, 2], goal, limits, second_order=False)
+        if old.smooth is not None:  # unfiltered: only the new profile from t_p on matters
+            bases = [KnotProfile.concatenate(p.initial, [p.delayed(t_p)]) for p in rm.profiles]
+        else:
+            bases = [_splice(b, t_p, p) for b, p in zip(old.bases, rm.profiles)]
+        motion = self._successor(old, goal, bases, t_p + rm.duration_s, "jerk_limited",
+                                 {"replan_max_jerk": [float(lim.max_jerk) for lim in limits]}, limits)
+        return motion, "replan"
+
+    def _after_base(self, old: Motion, goal: np.ndarray, t_p: float) -> tuple[Motion, str]:
+        """The old base has finished: append a fresh base (after the spacing window for box laws)."""
+        t_s = max(t_p, old.base_duration_s + old.spacing_s) if old.spacing_s > 0 else t_p
+        fresh = build_motion(self.law, old.target.copy(), goal, old.limits, self.modes, self.options)
+        bases = [KnotProfile.concatenate(b.initial, [b, n.delayed(t_s)]) for b, n in zip(old.bases, fresh.bases)]
+        return self._successor(old, goal, bases, t_s + fresh.base_duration_s, old.base_kind,
+                               {"acceleration_used": fresh.metadata.get("acceleration_used")}), "after_base"
+
+    def _replan_bangbang(self, old: Motion, goal: np.ndarray, t_p: float) -> tuple[Motion, str]:
+        states = self._base_states(old, t_p)
+        caps = old.acceleration_caps
+        limits = [Limits(lim.max_velocity, cap) for lim, cap in zip(old.limits, caps)]
+        for j, lim in enumerate(limits):
+            states[j, 1] = np.clip(states[j, 1], -lim.max_velocity, lim.max_velocity)
+        rm = ruckig_move(states[:, 0], states[:, 1], self._zeros, goal, limits, second_order=True)
+        bases = [_splice(b, t_p, p, max_order=2) for b, p in zip(old.bases, rm.profiles)]
+        if self._acceptable(old, bases, t_p):
+            return self._successor(old, goal, bases, t_p + rm.duration_s, old.base_kind, {}), "replan"
+        # fallback: coast, then replan (half acceleration for box laws)
+        box_law = old.spacing_s > 0
+        coast_s = old.spacing_s if box_law else self.dt
+        scale = 0.5 if box_law else 1.0
+        start = states[:, 0] + states[:, 1] * coast_s
+        limits = [Limits(lim.max_velocity, cap * scale) for lim, cap in zip(old.limits, caps)]
+        rm = ruckig_move(start, states[:, 1], self._zeros, goal, limits, second_order=True)
+        bases = [_splice(b, t_p, _coast(st[0], st[1], coast_s, p), max_order=2)
+                 for b, st, p in zip(old.bases, states, rm.profiles)]
+        return self._successor(old, goal, bases, t_p + coast_s + rm.duration_s, old.base_kind, {}), "coast_replan"
+
+    def _acceptable(self, old: Motion, bases: list[KnotProfile], t_p: float) -> bool:
+        for base, cap in zip(bases, old.acceleration_caps):
+            limit = cap * (1.0 + 1e-9)
+            if old.spacing_s > 0:
+                if max_window_variation(base, old.spacing_s) > limit:
+                    return False
+            else:
+                at = (base.times == t_p) & (base.orders == 2)
+                if np.any(np.abs(base.coefficients[at]) > limit):
+                    return False
+        return True
