@@ -13,7 +13,8 @@ the error after the move or any free response.
    first row). Continuous poles are s = ln(z) / dt.
 3. All poles' complex amplitudes are fitted by linear least squares to the
    full-rate signal; the mode is the oscillatory pole pair (inside
-   ``frequency_range_hz``) with the largest amplitude. Its natural frequency is
+   ``frequency_range_hz``) with the largest amplitude; it must exceed the rms of
+   the fit residual (and the rounding level) to count. Its natural frequency is
    |s| / 2 pi and its damping ratio -Re(s) / |s|.
 4. Uncertainty: the same estimate on ``windows`` overlapping sub-windows (each
    three quarters of the record); the reported standard deviations are the
@@ -114,6 +115,10 @@ def _estimate(t: np.ndarray, signal: np.ndarray, order: int, max_samples: int, l
     amplitudes, rms = _fit_amplitudes(t, signal, poles)
     index = _select(poles, amplitudes, low, min(high, 0.45 / dt_reduced))
     if index is None:
+        return None
+    # A mode must stand out of the fit residual and of the rounding level of the signal.
+    size = 2 * abs(amplitudes[index])
+    if size <= rms or size <= 1e-9 * float(np.max(np.abs(signal - np.mean(signal)))):
         return None
     return poles[index], amplitudes[index], poles, rms
 
