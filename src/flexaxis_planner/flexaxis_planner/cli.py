@@ -37,8 +37,12 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, ModuleType]]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # Everything from --ros-args on belongs to rclpy (verbs that start nodes pass it on).
+    cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
     parser, verbs = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(argv[:cut])
+    args.ros_args = argv[cut + 1 :]
     if args.verb is None:
         parser.print_help()
         return 2
@@ -49,6 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"flexaxis {args.verb}: error: {exc}", file=sys.stderr)
         return 2
+    except (TimeoutError, RuntimeError, OSError) as exc:
+        print(f"flexaxis {args.verb}: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         return 130
 

@@ -20,6 +20,7 @@ logged and published on ``flexaxis/planner_status``; streaming goes on.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -34,6 +35,7 @@ from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import PLANNER_STATUS_NAME, MoveStart
 from flexaxis_msgs_py.params import Config, ParameterSet
 from flexaxis_msgs_py.runtime import run_node
+from flexaxis_msgs_py.stamps import to_ns
 from flexaxis_msgs_py.validation import ContractError
 from flexaxis_planner.planner_config import PLANNER_PARAMS, build_streamer, stroke_of
 
@@ -52,6 +54,7 @@ class PlannerNode(Node):
         self.lockstep = self.config["pacing"] == "lockstep"
         self.window = int(self.config["lockstep_window"])
         self.streamer = build_streamer(self.config)
+        self._streamer_origin = 0  # node tick of the streamer's tick 0 (a new streamer restarts at 0)
         self._pending: Config | None = None
         self.move_id = 0
         self.tick = 0
@@ -107,6 +110,7 @@ class PlannerNode(Node):
 
     # --- goals ----------------------------------------------------------------------------
     def _on_goal(self, msg: JointTrajectory) -> None:
+        goal_stamp = to_ns(msg.header.stamp)  # echoed in the answer so a client can match it
         try:
             goal = goal_from_msg(msg, expected_joints=self.joints)
             targets = np.array(self.streamer.goal, dtype=float)
@@ -122,21 +126,23 @@ class PlannerNode(Node):
                 raise ValueError("pacing is lockstep but no axis subscribes to the setpoints")
             if self._pending is not None and not self.streamer.is_moving:
                 self.config, self._pending = self._pending, None
-                self.streamer = build_streamer(self.config, start=self.streamer.position)
-            duration = float(self.streamer.set_goal(targets))
+                self._replace_streamer(self.config)
+            info = self.streamer.set_goal(targets)
         except ValueError as exc:  # ContractError included
             reason = str(exc)
             self.get_logger().warning(f"goal rejected: {reason}")
-            self._status("error", f"goal rejected: {reason}", event="goal_rejected", reason=reason)
+            self._status("error", f"goal rejected: {reason}", event="goal_rejected", reason=reason, goal_stamp_ns=goal_stamp)
             return
         self.move_id += 1
-        start_ns = self.t0_ns + self.tick * self.period_ns
+        start_ns = self.t0_ns + (self._streamer_origin + info.start_tick) * self.period_ns
+        duration = info.duration_s
         move = MoveStart(self.move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"])
-        self.status_pub.publish(reports_to_msg([move.to_report()], start_ns))
+        report = move.to_report()
+        self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))
         self.get_logger().info(f"move {self.move_id}: {self.config['law']} to {targets.tolist()} m, T_f = {duration:.4f} s")
         if self.lockstep:
             hold_ticks = round(self.config["lockstep_hold_s"] * NS_PER_S / self.period_ns)
-            self.free_run_until_tick = self.tick + round(duration * NS_PER_S / self.period_ns) + hold_ticks
+            self.free_run_until_tick = self._streamer_origin + info.end_tick + hold_ticks
             self._last_ack_wall = time.monotonic()
             while self.free_running and self.tick - 1 - self.acked_tick < self.window:
                 self._emit()
@@ -148,8 +154,13 @@ class PlannerNode(Node):
             self._status("ok", "parameters accepted; they apply from the next move", event="parameters_pending")
         else:
             self.config = candidate
-            self.streamer = build_streamer(candidate, start=self.streamer.position)
+            self._replace_streamer(candidate)
             self._status("ok", "parameters accepted", event="parameters_applied")
+
+    def _replace_streamer(self, config: Config) -> None:
+        """A streamer for ``config``, at rest where the current one holds (only while idle)."""
+        self.streamer = build_streamer(config, start=self.streamer.goal)
+        self._streamer_origin = self.tick
 
     def _status(self, level: str, message: str, **values: Any) -> None:
         values = {

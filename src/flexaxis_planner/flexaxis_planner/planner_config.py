@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 
 from flexaxis_msgs_py.params import Config, Param, per_joint
-from flexaxis_planner.laws import LAW_NAMES
+from flexaxis_planner.laws import LAW_NAMES, law_options as options_of_law
 from flexaxis_planner.parameters import Limits, Mode
-from flexaxis_planner.streaming import SetpointStreamer
+from flexaxis_planner.streamer import SetpointStreamer
 
 PACINGS = ("realtime", "lockstep")
 
@@ -68,15 +68,12 @@ def build_streamer(config: Config, start: Any = None) -> SetpointStreamer:
 
 
 def law_options(config: Config) -> dict[str, Any]:
-    """The options of the configured law (only those it takes)."""
-    law = config["law"]
-    options: dict[str, Any] = {}
-    if law in ("jerk", "damped_jerk"):
-        options["jerk_multiple"] = int(config["jerk_multiple"])
-    if law in ("ei", "2hump_ei", "3hump_ei", "si"):
-        options["tolerance"] = config["tolerance"]
-    if law == "si":
-        f = config["frequency_hz"]
-        x = config["insensitivity"]
-        options["band_hz"] = (f * (1 - x), f * (1 + x))
-    return options
+    """The options of the configured law (only those the law takes)."""
+    f, x = config["frequency_hz"], config["insensitivity"]
+    every = {
+        "jerk_multiple": int(config["jerk_multiple"]),
+        "tolerance": config["tolerance"],
+        "band_hz": (f * (1 - x), f * (1 + x)),
+    }
+    accepted = options_of_law(config["law"])
+    return {k: v for k, v in every.items() if k in accepted}

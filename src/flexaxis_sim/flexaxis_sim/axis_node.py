@@ -53,7 +53,7 @@ class AxisNode(Node):
         self.status_pub = self.create_publisher(DiagnosticArray, topics.AXIS_STATUS, qos.STATUS_QOS)
         self.create_subscription(JointTrajectory, topics.SETPOINT, self._on_setpoint, qos.SETPOINT_QOS, raw=True)
         self.create_service(Trigger, "~/reset", self._on_reset)
-        self.create_timer(1.0, lambda: self._publish_status("ok", "running"))
+        self.create_timer(1.0, lambda: self._publish_status("warn" if self.rejected else "ok", "running"))
         self._publish_status("ok", "holding still until the first setpoint")
 
     # --- configuration ----------------------------------------------------------------
@@ -83,13 +83,10 @@ class AxisNode(Node):
         try:
             sp = decode_setpoint(data, expected_joints=self.joints)
         except ContractError as exc:
-            self.rejected += 1
-            self.get_logger().warning(f"setpoint rejected: {exc}")
-            self._publish_status("error", f"setpoint rejected: {exc}")
+            self._reject(f"setpoint rejected: {exc}")
             return
         if sp.joint_names != self.joints:
-            self.rejected += 1
-            self._publish_status("error", f"setpoint joint_names {list(sp.joint_names)} must be {list(self.joints)}")
+            self._reject(f"setpoint joint_names {list(sp.joint_names)} must be {list(self.joints)}")
             return
         missing = self.check.missing_before(sp.stamp_ns)
         arrival = self.check.observe(sp.stamp_ns)
@@ -98,12 +95,12 @@ class AxisNode(Node):
             self.load_pub.publish(self._last_reply[1])
             return
         if arrival is Arrival.OUT_OF_ORDER:
-            self._publish_status("warn", f"out-of-order setpoint at {sp.stamp_ns} ns dropped")
+            self.get_logger().warning(f"out-of-order setpoint at {sp.stamp_ns} ns dropped", throttle_duration_sec=1.0)
             return
         if missing and self._last_setpoint is not None:
             for _ in range(missing):  # the drive holds the last setpoint through lost cycles
                 self._step(*self._last_setpoint)
-            self._publish_status("warn", f"{missing} setpoint(s) lost before {sp.stamp_ns} ns")
+            self.get_logger().warning(f"{missing} setpoint(s) lost before {sp.stamp_ns} ns", throttle_duration_sec=1.0)
         self._last_setpoint = (list(sp.position), list(sp.velocity), list(sp.acceleration))
         self._step(*self._last_setpoint)
         reply = (
@@ -115,6 +112,12 @@ class AxisNode(Node):
         if self.config["publish_load"]:
             self.load_pub.publish(reply[1])
 
+    def _reject(self, reason: str) -> None:
+        """Count a refused setpoint; log and report at most once a second (a bad stream is 1 kHz)."""
+        self.rejected += 1
+        self.last_rejection = reason
+        self.get_logger().warning(reason, throttle_duration_sec=1.0)
+
     def _step(self, position: list[float], velocity: list[float], acceleration: list[float]) -> None:
         for i, stepper in enumerate(self.steppers):
             sample = stepper.step(position[i], velocity[i], acceleration[i])
@@ -122,7 +125,12 @@ class AxisNode(Node):
             self.load[i] = sample.load_position
 
     def _publish_status(self, level: str, message: str) -> None:
-        values = {**self.check.as_values(), "rejected": self.rejected, "model": self.params_model()}
+        values = {
+            **self.check.as_values(),
+            "rejected": self.rejected,
+            "last_rejection": getattr(self, "last_rejection", ""),
+            "model": self.params_model(),
+        }
         report = Report("flexaxis/axis", message, level, ",".join(self.joints), values)
         self.status_pub.publish(reports_to_msg([report], self.check.last_ns or 0))
 

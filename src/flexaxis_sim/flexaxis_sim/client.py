@@ -98,11 +98,13 @@ class GraphClient:
 
     def send_goal(self, joints: Sequence[str], targets: Sequence[float], timeout_s: float = 10.0) -> MoveStart:
         """Publish a goal; returns the move the planner started, or raises GoalRejected."""
-        seen = len(self.statuses)
-        self.goal_pub.publish(goal_to_msg(Goal(tuple(joints), np.asarray(targets, dtype=float))))
+        stamp = time.time_ns()  # the planner echoes it as goal_stamp_ns
+        self.goal_pub.publish(goal_to_msg(Goal(tuple(joints), np.asarray(targets, dtype=float)), stamp))
 
         def answer() -> MoveStart | Report | None:
-            for report in self.statuses[seen:]:
+            for report in self.statuses:
+                if report.values.get("goal_stamp_ns") != str(stamp):
+                    continue
                 move = move_start_from_report(report)
                 if move is not None:
                     return move
@@ -117,15 +119,16 @@ class GraphClient:
             raise GoalRejected(str(result.values.get("reason", result.message)))
         return result
 
-    def wait_report(self, move_id: int, timeout_s: float = 60.0) -> list[Report]:
-        """The move reports (one per joint) of ``move_id``."""
+    def wait_report(self, move: MoveStart, timeout_s: float = 60.0) -> list[Report]:
+        """The move reports (one per joint) of ``move``."""
+        key = (str(move.move_id), str(move.start_ns))
 
         def found() -> list[Report]:
-            return [r for r in self.reports if r.values.get("move_id") == str(move_id)]
+            return [r for r in self.reports if (r.values.get("move_id"), r.values.get("start_stamp_ns")) == key]
 
         result = self.spin_until(found, timeout_s)
         if not result:
-            raise TimeoutError(f"no move report for move {move_id} within {timeout_s} s")
+            raise TimeoutError(f"no move report for move {move.move_id} within {timeout_s} s")
         return result
 
     def close(self) -> None:

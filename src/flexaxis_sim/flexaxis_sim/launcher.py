@@ -11,10 +11,14 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
+
+import yaml
 
 NODES = {
     "axis": "flexaxis_sim.axis_node",
@@ -34,6 +38,44 @@ def default_params_file() -> Path:
     return Path(get_package_share_directory("flexaxis_sim")) / "config" / "flexaxis.yaml"
 
 
+def split_overrides(ros_args: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
+    """Take the ``-p NAME:=VALUE`` pairs out of ROS arguments (values parsed as YAML)."""
+    overrides: dict[str, Any] = {}
+    rest: list[str] = []
+    args = list(ros_args)
+    i = 0
+    while i < len(args):
+        if args[i] in ("-p", "--param") and i + 1 < len(args) and ":=" in args[i + 1]:
+            name, value = args[i + 1].split(":=", 1)
+            overrides[name] = yaml.safe_load(value)
+            i += 2
+        else:
+            rest.append(args[i])
+            i += 1
+    return overrides, rest
+
+
+def merged_params_file(base: Path | None, common: dict[str, Any], per_node: dict[str, dict[str, Any]]) -> Path:
+    """A parameter file: ``base`` with overrides for all nodes and for single nodes.
+
+    rcl lets a --params-file win over ``-p``, so overrides are written into the file.
+    """
+    data = yaml.safe_load(base.read_text()) if base is not None else {}
+    data = data or {}
+    if common:
+        data.setdefault("/**", {}).setdefault("ros__parameters", {}).update(common)
+        for node, section in data.items():
+            if node != "/**":
+                for name in common:
+                    section.get("ros__parameters", {}).pop(name, None)
+    for node, values in per_node.items():
+        data.setdefault(node, {}).setdefault("ros__parameters", {}).update(values)
+    handle = tempfile.NamedTemporaryFile("w", prefix="flexaxis_params_", suffix=".yaml", delete=False)
+    with handle:
+        yaml.safe_dump(data, handle)
+    return Path(handle.name)
+
+
 @dataclass
 class Graph:
     """The three node processes; a context manager that always stops them."""
@@ -45,14 +87,15 @@ class Graph:
     env: dict[str, str] | None = None
     log_dir: Path | None = None
     processes: dict[str, subprocess.Popen] = field(default_factory=dict)
+    _rest: list[str] = field(default_factory=list)
 
-    def command(self, name: str) -> list[str]:
-        args = [sys.executable, "-m", NODES[name], "--ros-args"]
-        if self.params_file is not None:
-            args += ["--params-file", str(self.params_file)]
-        return args + list(self.ros_args) + list(self.node_args.get(name, ()))
+    def command(self, name: str, params_file: Path) -> list[str]:
+        return [sys.executable, "-m", NODES[name], "--ros-args", "--params-file", str(params_file), *self._rest]
 
     def start(self) -> Graph:
+        common, self._rest = split_overrides(self.ros_args)
+        per_node = {name: split_overrides(self.node_args.get(name, ()))[0] for name in self.nodes}
+        params_file = merged_params_file(self.params_file, common, per_node)
         env = dict(os.environ if self.env is None else self.env)
         env.setdefault("PYTHONUNBUFFERED", "1")
         for name in self.nodes:
@@ -61,7 +104,7 @@ class Graph:
                 self.log_dir.mkdir(parents=True, exist_ok=True)
                 out = open(self.log_dir / f"{name}.log", "w")
             self.processes[name] = subprocess.Popen(
-                self.command(name), env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
+                self.command(name, params_file), env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
                 start_new_session=True,
             )
         return self

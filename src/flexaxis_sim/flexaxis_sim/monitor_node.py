@@ -82,7 +82,7 @@ class MonitorNode(Node):
         self.bag.add_topic(self.report_topic, topics.TYPES[topics.MOVE_REPORT], qos.REPORT_QOS)
         self._recorded: dict[str, str] = {}
         self._added: set[str] = {self.report_topic}
-        self._subscriptions: list[Any] = []
+        self._recorders: list[Any] = []
         handlers = {
             topics.SETPOINT: self._on_setpoint,
             topics.JOINT_STATES: self._on_encoder,
@@ -113,7 +113,7 @@ class MonitorNode(Node):
             if handler is not None:
                 handler(data)
 
-        self._subscriptions.append(self.create_subscription(message_class(type_name), topic, on_message, profile, raw=True))
+        self._recorders.append(self.create_subscription(message_class(type_name), topic, on_message, profile, raw=True))
 
     def _record(self, topic: str, type_name: str, data: bytes) -> None:
         if topic not in self._added:
@@ -171,7 +171,7 @@ class MonitorNode(Node):
 
     def _reject(self, what: str, exc: Exception) -> None:
         self.rejected += 1
-        self.get_logger().warning(f"{what} message ignored: {exc}")
+        self.get_logger().warning(f"{what} message ignored: {exc}", throttle_duration_sec=1.0)
 
     def _publish(self, results: list[MoveResult]) -> None:
         if not results:

@@ -15,14 +15,14 @@ DESCRIPTION = "Start planner, axis and monitor (three processes, one YAML parame
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--params", type=Path, default=None, help="YAML parameter file (default: the shipped flexaxis.yaml)")
     parser.add_argument("--output-dir", type=Path, default=None, help="where the monitor writes its bag (default: runs/)")
-    parser.add_argument("ros_args", nargs=argparse.REMAINDER, help="--ros-args ... passed to all three nodes")
+    parser.epilog = "Arguments after --ros-args go to all three nodes, e.g. --ros-args -p pacing:=lockstep."
 
 
 def main(args: argparse.Namespace) -> int:
     params = args.params or default_params_file()
     if not params.is_file():
         raise ValueError(f"--params must name a YAML file, {params} does not exist")
-    ros_args = [a for a in args.ros_args if a != "--ros-args"]
+    ros_args = list(args.ros_args)
     node_args = {"monitor": ["-p", f"output_dir:={args.output_dir}"]} if args.output_dir else {}
     stop = {"now": False}
     signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))

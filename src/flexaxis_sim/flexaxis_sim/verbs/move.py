@@ -34,8 +34,8 @@ def main(args: argparse.Namespace) -> int:
         except GoalRejected as exc:
             print(f"flexaxis move: goal rejected: {exc}")
             return 1
-        print(f"move {move.move_id}: {move.law} to {list(move.targets)} m, T_f = {move.duration_s:.4f} s")
-        reports = client.wait_report(move.move_id, timeout_s=move.duration_s + args.timeout)
+        print(f"move {move.move_id}: {move.law} to {move.targets.tolist()} m, T_f = {move.duration_s:.4f} s")
+        reports = client.wait_report(move, timeout_s=move.duration_s + args.timeout)
     for report in reports:
         if args.json:
             print(json.dumps({"joint": report.hardware_id, **report.values}))
