@@ -24,6 +24,7 @@ import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Protocol
 
 import numpy as np
 from scipy.special import gammainc
@@ -48,6 +49,12 @@ def mode_pole(frequency_hz: float | np.ndarray, damping_ratio: float) -> np.ndar
     """Upper pole of a mode: −ζω + jω√(1 − ζ²)."""
     omega = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
     return omega * complex(-damping_ratio, math.sqrt(1.0 - damping_ratio**2))
+
+
+class Evaluator(Protocol):
+    """Anything that evaluates a profile's derivatives: ``derivative(t, order) -> array``."""
+
+    def derivative(self, t: np.ndarray, order: int = 0) -> np.ndarray: ...
 
 
 class Filter(ABC):
@@ -83,12 +90,16 @@ class Filter(ABC):
         """The filtered profile in the knot basis, or None when it is not piecewise polynomial."""
         return None
 
+    def prepare(self, profile: KnotProfile) -> "Evaluator":
+        """An object whose ``derivative(t, order)`` gives the filtered profile (precomputed once)."""
+        shaped = self.shape_knots(profile)
+        if shaped is None:  # pragma: no cover - filters without knots override prepare
+            raise NotImplementedError
+        return shaped
+
     def evaluate(self, profile: KnotProfile, t: np.ndarray, order: int = 0) -> np.ndarray:
         """``order``-th derivative of (h * profile)(t)."""
-        shaped = self.shape_knots(profile)
-        if shaped is None:  # pragma: no cover - subclasses without knots override evaluate
-            raise NotImplementedError
-        return shaped.derivative(t, order)
+        return self.prepare(profile).derivative(t, order)
 
     def ramp_response(self, n: int, tau: np.ndarray) -> np.ndarray:
         """H_n(τ): n-fold integral of h (n = 0 gives h itself, almost everywhere)."""
@@ -228,7 +239,12 @@ def _exp_remainder(n: int, y: np.ndarray) -> np.ndarray:
     small = y < 2.0
     ys = np.where(small, y, 0.0)
     series = np.zeros_like(y)
-    for k in range(40, -1, -1):  # Horner on Σ (−y)^k n!/(n+k)!
+    y_max = float(ys.max()) if ys.size else 0.0
+    terms, bound = 0, 1.0
+    while bound > 1e-17 and terms < 60:  # term k is at most y_max^k·n!/(n+k)!
+        terms += 1
+        bound *= y_max / (n + terms)
+    for k in range(terms, -1, -1):  # Horner on Σ (−y)^k n!/(n+k)!
         series = 1.0 - ys * series / (n + k + 1)
     yl = np.where(small, 1.0, y)
     partial = sum((-yl) ** k / math.factorial(k) for k in range(n))
@@ -316,15 +332,30 @@ class DampedBox(Filter):
         return KnotProfile.from_arrays(profile.initial, np.concatenate(times), np.concatenate(orders),
                                        np.concatenate(coefficients))
 
-    def evaluate(self, profile: KnotProfile, t: np.ndarray, order: int = 0) -> np.ndarray:
-        """Polynomial part (fast knot evaluation) plus, for knots less than W in the past, H_n − P_n."""
-        t_arr = np.asarray(t, dtype=float)
-        flat = np.atleast_1d(t_arr).ravel()
-        out = np.array(self.polynomial_part(profile).derivative(flat, order), dtype=float)
-        x = flat[:, None] - profile.times[None, :]
-        rows, cols = np.nonzero((x >= 0) & (x < self.width_s))
-        if rows.size:
-            xs = x[rows, cols]
+    def prepare(self, profile: KnotProfile) -> "DampedBoxOutput":
+        return DampedBoxOutput(self, profile, self.polynomial_part(profile))
+
+    def correction(self, profile: KnotProfile, t: np.ndarray, orders: range | list[int]) -> np.ndarray:
+        """Σ_k c_k (H_n − P_n)(t − t_k) over the knots less than W in the past (n = m_k + 1 − order).
+
+        Returns shape (len(orders), len(t)).
+        """
+        out = np.zeros((len(orders), t.size))
+        if profile.times.size == 0:
+            return out
+        # knots are sorted: the samples within [t_k, t_k + W) of knot k form one slice of sorted t
+        order_t = np.argsort(t, kind="stable")
+        ts = t[order_t]
+        lo = np.searchsorted(ts, profile.times, side="left")
+        hi = np.searchsorted(ts, profile.times + self.width_s, side="left")
+        counts = hi - lo
+        if counts.sum() == 0:
+            return out
+        cols = np.repeat(np.arange(profile.times.size), counts)
+        rows = order_t[np.concatenate([np.arange(a, b) for a, b in zip(lo, hi)])]
+        xs = t[rows] - profile.times[cols]
+        weights = profile.coefficients[cols]
+        for i, order in enumerate(orders):
             ns = profile.orders[cols] + 1 - order
             corr = np.zeros(rows.size)
             for n in np.unique(ns):
@@ -332,8 +363,28 @@ class DampedBox(Filter):
                     continue
                 sel = ns == n
                 corr[sel] = self._inside(int(n), xs[sel]) - self._tail_polynomial(int(n), xs[sel])
-            np.add.at(out, rows, corr * profile.coefficients[cols])
+            np.add.at(out[i], rows, corr * weights)
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class DampedBoxOutput:
+    """A profile through a damped box: polynomial part (knots) plus the windowed correction."""
+
+    box: DampedBox
+    profile: KnotProfile
+    polynomial: KnotProfile
+
+    def derivative(self, t: np.ndarray | float, order: int = 0) -> np.ndarray:
+        t_arr = np.asarray(t, dtype=float)
+        flat = np.atleast_1d(t_arr).ravel()
+        out = np.asarray(self.polynomial.derivative(flat, order), dtype=float) + \
+            self.box.correction(self.profile, flat, [order])[0]
         return out.reshape(t_arr.shape) if t_arr.ndim else out[0]
+
+    def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray:
+        flat = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
+        return self.polynomial.derivatives(flat, count) + self.box.correction(self.profile, flat, range(count))
 
 
 class Cascade(Filter):
@@ -395,11 +446,9 @@ class Cascade(Filter):
     def shape_knots(self, profile: KnotProfile) -> KnotProfile | None:
         return None if self.damped is not None else self._knot_stages(profile)
 
-    def evaluate(self, profile: KnotProfile, t: np.ndarray, order: int = 0) -> np.ndarray:
+    def prepare(self, profile: KnotProfile) -> Evaluator:
         staged = self._knot_stages(profile)
-        if self.damped is None:
-            return staged.derivative(t, order)
-        return self.damped.evaluate(staged, t, order)
+        return staged if self.damped is None else self.damped.prepare(staged)
 
     @cached_property
     def kernel_peak(self) -> float:

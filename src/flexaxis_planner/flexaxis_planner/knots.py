@@ -79,22 +79,30 @@ class KnotProfile:
         t_arr = np.asarray(t, dtype=float)
         flat = np.atleast_1d(t_arr).ravel()
         out = np.full(flat.shape, self.initial if order == 0 else 0.0)
-        for m in np.unique(self.orders):
-            r = int(m) - order
-            if r < 0:
-                continue
-            sel = self.orders == m
-            x = flat[:, None] - self.times[sel][None, :]
-            out += ramp(r, x, left=left) @ self.coefficients[sel]
+        if self.times.size:
+            out += self._ramps(flat[:, None] - self.times[None, :], order, left) @ self.coefficients
         return out.reshape(t_arr.shape) if t_arr.ndim else out[0]
+
+    def _ramps(self, x: np.ndarray, order: int, left: bool = False) -> np.ndarray:
+        """R_{m_k − order}(x[:, k]) for every knot k (zero where m_k < order)."""
+        power = self.orders - order
+        active = (x > 0) if left else (x >= 0)
+        active &= power >= 0
+        safe = np.where(active, x, 0.0)
+        p = np.maximum(power, 0)
+        return np.where(active, safe**p / _FACTORIAL[p], 0.0)
 
     @cached_property
     def _table(self) -> tuple[np.ndarray, np.ndarray]:
         """Breakpoints τ_i and right-limit derivatives d[i, r] = p^{(r)}(τ_i⁺), r = 0..max order."""
         tau = np.unique(self.times)
         top = int(self.orders.max()) if self.orders.size else 0
-        d = np.stack([self.direct_derivative(tau, r) for r in range(top + 1)], axis=1) if tau.size else \
-            np.zeros((0, top + 1))
+        d = np.zeros((tau.size, top + 1))
+        if tau.size:
+            x = tau[:, None] - self.times[None, :]
+            for r in range(top + 1):
+                d[:, r] = self._ramps(x, r) @ self.coefficients
+            d[:, 0] += self.initial
         return tau, d
 
     def derivative(self, t: np.ndarray | float, order: int = 0, *, left: bool = False) -> np.ndarray:
@@ -124,6 +132,28 @@ class KnotProfile:
             acc = rows[:, r] + x * acc / (r - order + 1)
         out = np.where(valid, acc, before)
         return out.reshape(t_arr.shape) if t_arr.ndim else out[0]
+
+    def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray:
+        """Derivatives 0..count−1 at ``t`` (right limits), shape (count, len(t)); one table lookup for all."""
+        flat = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
+        if flat.size <= 8:
+            return np.stack([self.direct_derivative(flat, r) for r in range(count)])
+        tau, d = self._table
+        top = d.shape[1] - 1
+        out = np.zeros((count, flat.size))
+        out[0] = self.initial
+        if tau.size == 0:
+            return out
+        idx = np.searchsorted(tau, flat, side="right") - 1
+        valid = idx >= 0
+        x = flat - tau[np.where(valid, idx, 0)]
+        rows = d[np.where(valid, idx, 0)]
+        for order in range(min(count, top + 1)):
+            acc = rows[:, top].copy()
+            for r in range(top - 1, order - 1, -1):
+                acc = rows[:, r] + x * acc / (r - order + 1)
+            out[order] = np.where(valid, acc, out[order])
+        return out
 
     def state(self, t: float, *, left: bool = False) -> tuple[float, float, float, float]:
         """(p, v, a, j) at ``t``."""

@@ -129,12 +129,15 @@ class Motion:
     acceleration_caps: list[float] = field(default_factory=list)
     spacing_s: float = 0.0
     metadata: dict[str, Any] = field(default_factory=dict)
-    _shaped: list[KnotProfile] | None = field(default=None, repr=False)
+    _evaluators: list[Any] = field(default_factory=list, repr=False)
 
     def __post_init__(self) -> None:
-        if self.bases is not None and self.filter is not None:
-            shaped = [self.filter.shape_knots(b) for b in self.bases]
-            self._shaped = None if any(s is None for s in shaped) else shaped  # type: ignore[assignment]
+        if self.smooth is not None:
+            self._evaluators = list(self.smooth)
+        elif self.filter is not None:
+            self._evaluators = [self.filter.prepare(b) for b in self.bases]  # type: ignore[union-attr]
+        else:
+            self._evaluators = list(self.bases or [])
 
     @property
     def joints_count(self) -> int:
@@ -143,17 +146,14 @@ class Motion:
     def evaluate(self, t: np.ndarray, order: int) -> np.ndarray:
         """``order``-th derivative of every joint at times ``t``: shape (len(t), J)."""
         t = np.asarray(t, dtype=float)
-        cols: list[np.ndarray] = []
-        for j in range(self.joints_count):
-            if self.smooth is not None:
-                cols.append(self.smooth[j].derivative(t, order))
-            elif self._shaped is not None:
-                cols.append(self._shaped[j].derivative(t, order))
-            elif self.filter is None:
-                cols.append(self.bases[j].derivative(t, order))  # type: ignore[index]
-            else:
-                cols.append(self.filter.evaluate(self.bases[j], t, order))  # type: ignore[index]
-        return np.stack(cols, axis=-1)
+        if self.joints_count == 1:
+            return np.asarray(self._evaluators[0].derivative(t, order))[:, None]
+        return np.stack([e.derivative(t, order) for e in self._evaluators], axis=-1)
+
+
+def _all_derivatives(motion: "Motion", t: np.ndarray, count: int) -> np.ndarray:
+    """(count, len(t), J): derivatives 0..count−1 of every joint."""
+    return np.stack([e.derivatives(t, count) for e in motion._evaluators], axis=-1)
 
 
 def sample_grid(duration_s: float, dt: float) -> np.ndarray:
@@ -284,10 +284,12 @@ def sample_motion(motion: Motion, dt: float, scalar: bool) -> Trajectory:
     """Sample ``motion`` on t_k = k·dt; the last sample is the target at rest exactly."""
     t = sample_grid(motion.duration_s, dt)
     n = t.size - 1
-    values = [np.empty((t.size, motion.joints_count)) for _ in range(4)]
+    values = list(np.empty((4, t.size, motion.joints_count)))
+    if n > 0:
+        evaluated = _all_derivatives(motion, t[:n], 4)
+        for order in range(4):
+            values[order][:n] = evaluated[order]
     for order in range(4):
-        if n > 0:
-            values[order][:n] = motion.evaluate(t[:n], order)
         values[order][n] = motion.target if order == 0 else 0.0
     if scalar:
         values = [v[:, 0] for v in values]

@@ -108,3 +108,6 @@ class SmoothMove:
         if order == 0:
             return self.start + np.where(u >= 1.0, self.distance, np.where(u < 0.0, 0.0, value))
         return np.where(inside, value, 0.0)
+
+    def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray:
+        return np.stack([self.derivative(t, r) for r in range(count)])

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from .knots import KnotProfile
-from .laws import LAW_NAMES, Motion, _modes, build_motion, sample_grid
+from .laws import LAW_NAMES, Motion, _all_derivatives, _modes, build_motion, sample_grid
 from .parameters import Limits, Mode
 from .ruckig_profiles import ruckig_move
 from .validation import require_choice, require_int, require_positive, require_vector
@@ -205,10 +205,10 @@ class SetpointStreamer:
         last = t.size - 1
         ticks = t[first:last]
         samples = np.empty((last - first + 1, 3, self.joints_count))
-        for order in range(3):
-            if ticks.size:
-                samples[:-1, order] = motion.evaluate(ticks, order)
-            samples[-1, order] = motion.target if order == 0 else 0.0
+        if ticks.size:
+            samples[:-1] = np.moveaxis(_all_derivatives(motion, ticks, 3), 0, 1)
+        samples[-1, 0] = motion.target
+        samples[-1, 1:] = 0.0
         self._motion = motion
         self._first = first
         self._last_index = last
