@@ -126,3 +126,26 @@ def test_bad_dt_and_reference_raise() -> None:
         model.simulate(np.zeros((2, 2, 2)), 1e-3)
     with pytest.raises(ValueError, match="position"):
         model.stepper(1e-3).step(float("nan"))
+
+
+def test_own_matrix_exponential_matches_scipy() -> None:
+    import scipy.linalg
+
+    from flexaxis_sim._expm import expm
+    from flexaxis_sim.plant import TwoMassAxis
+    from flexaxis_sim.two_mass import closed_loop_matrices
+
+    cases = [ReducedModel().continuous_model()[:2], ReducedModel(50.0, 0.5, 100.0, 0.3).continuous_model()[:2],
+             TwoMassAxis().continuous_model()[:2], closed_loop_matrices(TwoMassAxis().parameters, 1e5, True)]
+    rng = np.random.default_rng(0)
+    for a, b in cases:
+        n, m = b.shape
+        for dt in (1e-3, 1e-4):
+            augmented = np.zeros((n + m, n + m))
+            augmented[:n, :n], augmented[:n, n:] = a, b
+            ours, theirs = expm(augmented * dt), scipy.linalg.expm(augmented * dt)
+            scale = np.max(np.abs(theirs), axis=0, keepdims=True) * np.max(np.abs(theirs), axis=1, keepdims=True)
+            assert np.max(np.abs(ours - theirs) / np.sqrt(scale)) < 1e-11
+    for _ in range(5):
+        a = rng.standard_normal((6, 6)) * 3
+        np.testing.assert_allclose(expm(a), scipy.linalg.expm(a), rtol=1e-11, atol=1e-13 * np.abs(scipy.linalg.expm(a)).max())

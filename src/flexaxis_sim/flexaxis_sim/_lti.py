@@ -33,6 +33,8 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
+from ._expm import expm
+
 
 def zoh_discretize(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """(Ad, Bd) of the exact ZOH discretisation, from the augmented matrix exponential."""
@@ -40,7 +42,7 @@ def zoh_discretize(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray,
     augmented = np.zeros((n + m, n + m))
     augmented[:n, :n] = a
     augmented[:n, n:] = b
-    phi = scipy.linalg.expm(augmented * dt)
+    phi = expm(augmented * dt)
     return phi[:n, :n], phi[:n, n:]
 
 

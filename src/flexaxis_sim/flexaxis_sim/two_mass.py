@@ -33,8 +33,9 @@ damped eigenvalue pair of the closed-loop state matrix, and the defaults
 Optional effects (each switches to a per-step path that keeps the exact ZOH
 step of the linear loop between events):
 - torque saturation: F_c clipped to +-``torque_limit_nm`` / r, with the integrator
-  frozen while saturated (anti-windup); the mode is chosen per servo period from
-  the command at its start;
+  frozen while saturated (anti-windup); when the command crosses the limit inside
+  a servo period, the crossing instant is located and both parts of the period
+  are stepped exactly;
 - Coulomb friction ``coulomb_friction_n`` on the load guides, held over the period
   and chosen, within +-F_c, to stop the load within the period when it can
   (stiction), else opposing its motion;
@@ -341,7 +342,11 @@ class TwoMassAxis(AxisModel):
 
 
 class _StepTables:
-    """Exact ZOH steps of the three loop modes, tabulated over the stiffness range."""
+    """Exact ZOH steps [Ad | Bd] of the three loop modes, tabulated over the stiffness range.
+
+    A step maps z = [x (6 states), u (x_ref, v_ref, a_ref, F_friction, F_saturated)]
+    to the next state: x_next = G z with G = [Ad | Bd].
+    """
 
     def __init__(self, axis: TwoMassAxis, dt: float) -> None:
         p = axis.parameters
@@ -350,32 +355,35 @@ class _StepTables:
         k_mid = axis.stiffness_n_per_m
         half = 0.5 * p.stiffness_variation
         self.k_low, self.k_high = k_mid * (1.0 - half), k_mid * (1.0 + half)
-        grid = np.linspace(self.k_low, self.k_high, 65 if half > 0 else 1)
-        self.grid = grid
-        self.ad = np.empty((3, grid.size, _N_STATES, _N_STATES))
-        self.bd = np.empty((3, grid.size, _N_STATES, 5))
+        self.grid_size = 65 if half > 0 else 1
+        grid = np.linspace(self.k_low, self.k_high, self.grid_size)
+        self.steps = np.empty((3, grid.size, _N_STATES, _N_STATES + 5))
         for g, k in enumerate(grid):
-            for mode, saturated in ((_LINEAR, False), (_SAT_POS, True), (_SAT_NEG, True)):
-                a, b = closed_loop_matrices(p, k, saturated)
-                self.ad[mode, g], self.bd[mode, g] = zoh_discretize(a, b, dt)
-        self.kx, self.ku = _command_gains(p)
+            for mode in (_LINEAR, _SAT_POS, _SAT_NEG):
+                self.steps[mode, g] = self.step_matrix(mode, k, dt)
+        kx, ku = _command_gains(p)
+        self.command_gain = np.concatenate([kx, ku])
         self.force_limit = p.force_limit_n
         self.friction = p.coulomb_friction_n
-        self.stroke = (p.stroke_min_m, p.stroke_max_m)
-        self.k_mid = k_mid
+        self.stroke_low, self.stroke_length = p.stroke_min_m, p.stroke_max_m - p.stroke_min_m
 
-    def matrices(self, mode: int, load_position: float) -> tuple[np.ndarray, np.ndarray]:
-        if self.grid.size == 1:
-            return self.ad[mode, 0], self.bd[mode, 0]
-        low, high = self.stroke
-        frac = min(max((load_position - low) / (high - low), 0.0), 1.0)
-        x = frac * (self.grid.size - 1)
-        g = min(int(x), self.grid.size - 2)
+    def step_matrix(self, mode: int, stiffness: float, h: float) -> np.ndarray:
+        """[Ad | Bd] of ``mode`` over a time h at the given stiffness."""
+        a, b = closed_loop_matrices(self.parameters, stiffness, saturated=mode != _LINEAR)
+        ad, bd = zoh_discretize(a, b, h)
+        return np.hstack([ad, bd])
+
+    def stiffness_fraction(self, load_position: float) -> float:
+        return min(max((load_position - self.stroke_low) / self.stroke_length, 0.0), 1.0)
+
+    def step(self, mode: int, load_position: float) -> np.ndarray:
+        """[Ad | Bd] over one period, interpolated in stiffness at the load position."""
+        if self.grid_size == 1:
+            return self.steps[mode, 0]
+        x = self.stiffness_fraction(load_position) * (self.grid_size - 1)
+        g = min(int(x), self.grid_size - 2)
         w = x - g
-        return (
-            (1.0 - w) * self.ad[mode, g] + w * self.ad[mode, g + 1],
-            (1.0 - w) * self.bd[mode, g] + w * self.bd[mode, g + 1],
-        )
+        return self.steps[mode, g] + w * (self.steps[mode, g + 1] - self.steps[mode, g])
 
 
 class _NonlinearCore:
@@ -384,21 +392,25 @@ class _NonlinearCore:
     Within a period the loop is linear in one of three modes (unsaturated,
     saturated +, saturated -). The step is exact in its mode; when the force
     command crosses the limit inside the period, the crossing instant is found
-    by bisection and the rest of the period is stepped exactly in the new mode.
+    by regula falsi and the rest of the period is stepped exactly in the new mode.
     """
 
-    _BISECTIONS = 40
+    _MAX_ITERATIONS = 60
+    _FRICTION = _N_STATES + 3
+    _SATURATED = _N_STATES + 4
 
     def __init__(self, tables: _StepTables, x0: np.ndarray) -> None:
         self._tables = tables
+        self._z = np.zeros(_N_STATES + 5)
         self.reset(x0)
 
     def reset(self, x0: np.ndarray) -> None:
-        self._x = np.array(x0, dtype=float)
+        self._z[:] = 0.0
+        self._z[:_N_STATES] = x0
         self._mode = _LINEAR
 
-    def _command(self, x: np.ndarray, u5: np.ndarray) -> float:
-        return float(self._tables.kx @ x + self._tables.ku @ u5)
+    def _command(self, z: np.ndarray) -> float:
+        return float(self._tables.command_gain @ z)
 
     def _mode_for(self, command: float, previous: int) -> int:
         limit = self._tables.force_limit
@@ -408,56 +420,80 @@ class _NonlinearCore:
             return _SAT_NEG
         return _LINEAR
 
-    def _partial(self, mode: int, load_position: float, h: float) -> tuple[np.ndarray, np.ndarray]:
-        tables = self._tables
-        low, high = tables.stroke
-        frac = min(max((load_position - low) / (high - low), 0.0), 1.0)
-        k = tables.k_low + frac * (tables.k_high - tables.k_low)
-        a, b = closed_loop_matrices(tables.parameters, k, saturated=mode != _LINEAR)
-        return zoh_discretize(a, b, h)
+    def _set_mode_input(self, z: np.ndarray, mode: int) -> None:
+        limit = self._tables.force_limit
+        z[self._SATURATED] = limit if mode == _SAT_POS else -limit if mode == _SAT_NEG else 0.0
 
-    def _propagate(self, x: np.ndarray, u5: np.ndarray) -> np.ndarray:
+    def _partial(self, mode: int, load_position: float, h: float) -> np.ndarray:
         tables = self._tables
-        limit = tables.force_limit
-        mode = self._mode_for(self._command(x, u5), self._mode)
-        u5[4] = limit if mode == _SAT_POS else -limit if mode == _SAT_NEG else 0.0
-        ad, bd = tables.matrices(mode, float(x[2]))
-        x_next = ad @ x + bd @ u5
-        switched = self._mode_for(self._command(x_next, u5), mode)
-        if math.isinf(limit) or switched == mode:
+        k = tables.k_low + tables.stiffness_fraction(load_position) * (tables.k_high - tables.k_low)
+        return tables.step_matrix(mode, k, h)
+
+    def _advance(self, z: np.ndarray) -> np.ndarray:
+        """The state one period later; z holds the state and the held inputs."""
+        tables = self._tables
+        mode = self._mode_for(self._command(z), self._mode)
+        self._set_mode_input(z, mode)
+        step = tables.step(mode, float(z[2]))
+        x_next = step @ z
+        if tables.friction > 0.0:
+            # Friction held over the period: stop the load within it if +-F_c can, else oppose the motion.
+            gain = step[3, self._FRICTION]
+            force = min(max(-x_next[3] / gain, -tables.friction), tables.friction)
+            z[self._FRICTION] = force
+            x_next = x_next + step[:, self._FRICTION] * force
+        if math.isinf(tables.force_limit):
+            return x_next
+        z_next = z.copy()
+        z_next[:_N_STATES] = x_next
+        command_end = self._command(z_next)
+        switched = self._mode_for(command_end, mode)
+        if switched == mode:
             self._mode = mode
             return x_next
         # The command crossed the limit inside the period: find when, then finish in the new mode.
+        limit = tables.force_limit
         boundary = limit if (mode == _SAT_POS or switched == _SAT_POS) else -limit
-        sign = math.copysign(1.0, self._command(x, u5) - boundary)
-        lo, hi = 0.0, tables.dt
-        for _ in range(self._BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            a_mid, b_mid = self._partial(mode, float(x[2]), mid)
-            if math.copysign(1.0, self._command(a_mid @ x + b_mid @ u5, u5) - boundary) == sign:
-                lo = mid
+        crossing = self._crossing_time(z, mode, boundary, command_end - boundary)
+        z_cross = z.copy()
+        z_cross[:_N_STATES] = self._partial(mode, float(z[2]), crossing) @ z
+        self._set_mode_input(z_cross, switched)
+        self._mode = switched
+        return self._partial(switched, float(z_cross[2]), tables.dt - crossing) @ z_cross
+
+    def _crossing_time(self, z: np.ndarray, mode: int, boundary: float, f_end: float) -> float:
+        """Instant in (0, dt] where the command reaches ``boundary`` (Illinois regula falsi)."""
+        lo, hi = 0.0, self._tables.dt
+        f_lo, f_hi = self._command(z) - boundary, f_end
+        tolerance = 1e-9 * self._tables.dt
+        trial = z.copy()
+        side = 0
+        for _ in range(self._MAX_ITERATIONS):
+            if f_hi == f_lo or hi - lo <= tolerance:
+                break
+            h = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+            if not lo < h < hi:
+                h = 0.5 * (lo + hi)
+            trial[:_N_STATES] = self._partial(mode, float(z[2]), h) @ z
+            f_h = self._command(trial) - boundary
+            if f_h == 0.0 or abs(f_h) <= 1e-9 * abs(boundary):
+                return h
+            if math.copysign(1.0, f_h) == math.copysign(1.0, f_lo):
+                lo, f_lo = h, f_h
+                if side == -1:
+                    f_hi *= 0.5
+                side = -1
             else:
-                hi = mid
-        a_cross, b_cross = self._partial(mode, float(x[2]), hi)
-        x_cross = a_cross @ x + b_cross @ u5
-        new_mode = switched if switched != _LINEAR else _LINEAR
-        u5[4] = limit if new_mode == _SAT_POS else -limit if new_mode == _SAT_NEG else 0.0
-        a_rest, b_rest = self._partial(new_mode, float(x_cross[2]), tables.dt - hi)
-        self._mode = new_mode
-        return a_rest @ x_cross + b_rest @ u5
+                hi, f_hi = h, f_h
+                if side == 1:
+                    f_lo *= 0.5
+                side = 1
+        return hi
 
     def step(self, u: Any) -> tuple[float, float]:
-        tables = self._tables
-        x = self._x
-        motor, load = float(x[0]), float(x[2])
-        u5 = np.zeros(5)
-        u5[:3] = u
-        if tables.friction > 0.0:
-            # Friction held over the period: stop the load within it if +-F_c can, else oppose the motion.
-            mode = self._mode_for(self._command(x, u5), self._mode)
-            u5[4] = tables.force_limit if mode == _SAT_POS else -tables.force_limit if mode == _SAT_NEG else 0.0
-            ad, bd = tables.matrices(mode, load)
-            free_velocity = float(ad[3] @ x + bd[3] @ u5)
-            u5[3] = min(max(-free_velocity / bd[3, 3], -tables.friction), tables.friction)
-        self._x = self._propagate(x, u5)
+        z = self._z
+        motor, load = float(z[0]), float(z[2])
+        z[_N_STATES:_N_STATES + 3] = u
+        z[self._FRICTION] = 0.0
+        z[:_N_STATES] = self._advance(z)
         return motor, load
