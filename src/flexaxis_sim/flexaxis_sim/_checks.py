@@ -59,14 +59,6 @@ def require_damping(name: str, value: Any) -> float:
     return number
 
 
-def require_in_range(name: str, value: Any, low: float, high: float) -> float:
-    """A finite number in the closed interval [low, high]."""
-    number = require_finite(name, value)
-    if not low <= number <= high:
-        raise ValueError(f"{name} must be in [{low:g}, {high:g}], got {value!r}")
-    return number
-
-
 def require_choice(name: str, value: Any, choices: Iterable[str]) -> str:
     """One of the names in ``choices``."""
     allowed = tuple(choices)

@@ -55,6 +55,7 @@ import scipy.optimize
 
 from ._axis_base import AxisModel, AxisStepper
 from ._checks import (
+    require_damping,
     require_finite,
     require_nonnegative,
     require_positive,
@@ -233,8 +234,7 @@ def tune_transmission(
     when the loop alone damps the mode more than requested (c would be < 0).
     """
     frequency_hz = require_positive("frequency_hz", frequency_hz)
-    if not 0.0 <= require_finite("damping_ratio", damping_ratio) < 1.0:
-        raise ValueError(f"damping_ratio must be in [0, 1), got {damping_ratio!r}")
+    damping_ratio = require_damping("damping_ratio", damping_ratio)
     base = parameters or TwoMassParameters()
     w = 2.0 * math.pi * frequency_hz
     k0 = base.load_mass_kg * w**2
