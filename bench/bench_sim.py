@@ -5,7 +5,9 @@ Run: .venv/bin/python bench/bench_sim.py   (or via ``make bench``; ``run()`` ret
 - throughput: 4 s of a 900 mm move at 10 kHz (40 000 samples) through ReducedModel,
   against python-control's forced_response on the same ZOH model and input, same run;
 - sweep: 8 laws x 200 true-frequency ratios (0.5 to 1.5) of closed-loop simulation;
-- streaming: cost per sample of the stepper, and the per-step (nonlinear) path.
+- streaming: cost per sample of the stepper, and the per-step (nonlinear) path;
+- identification: the mode found on the default two-mass axis's encoder after a
+  bang-bang move, against its closed-loop mode, at stiffness scales 0.7, 1.0, 1.3.
 
 Reference moves come from test/sim/moves.py (plain numpy, independent of the planner).
 """
@@ -24,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test" / "sim"))
 
 from moves import Move, box_smooth, impulse_shape, min_jerk, trapezoid  # noqa: E402
 
+from flexaxis_sim.identification import identify_mode  # noqa: E402
 from flexaxis_sim.metrics import fit_residual_vibration, final_time_index  # noqa: E402
 from flexaxis_sim.plant import ReducedModel, TwoMassAxis, simulate_many  # noqa: E402
 
@@ -150,10 +153,33 @@ def streaming() -> dict[str, float]:
     return out
 
 
+def identification() -> dict[str, float]:
+    dt = 1e-3
+    move = trapezoid(0.9, 2.0, 4.0, dt, duration=5.0)
+    after = move.t >= move.final_time
+    out: dict[str, float] = {}
+    for scale in (0.7, 1.0, 1.3):
+        axis = TwoMassAxis(stiffness_scale=scale)
+        error = move.position - axis.simulate(move, dt)
+        start = time.perf_counter()
+        mode = identify_mode(move.t[after], error[after])
+        elapsed = time.perf_counter() - start
+        f_true, zeta_true = axis.closed_loop_mode()
+        out[f"scale_{scale}_true_frequency_hz"] = f_true
+        out[f"scale_{scale}_identified_frequency_hz"] = mode.frequency_hz
+        out[f"scale_{scale}_frequency_std_hz"] = mode.frequency_std_hz
+        out[f"scale_{scale}_true_damping_ratio"] = zeta_true
+        out[f"scale_{scale}_identified_damping_ratio"] = mode.damping_ratio
+        out[f"scale_{scale}_damping_std"] = mode.damping_std
+        out[f"scale_{scale}_identify_s"] = elapsed
+    return out
+
+
 def run() -> dict[str, float]:
     """All benchmark numbers, flat: {name: value}."""
     results: dict[str, float] = {}
-    for section, fn in (("throughput", throughput), ("sweep", sweep), ("streaming", streaming)):
+    for section, fn in (("throughput", throughput), ("sweep", sweep), ("streaming", streaming),
+                        ("identification", identification)):
         for key, value in fn().items():
             results[f"{section}.{key}"] = value
     return results

@@ -80,20 +80,23 @@ class AxisModel(ABC):
     def input_rows(self, ref: ReferenceSamples, start: np.ndarray, dt: float) -> np.ndarray:
         """Inputs (n_inputs, M, N): the held position, then velocity and acceleration.
 
-        Missing velocity/acceleration come from backward differences (see ``_reference``).
+        Missing velocity/acceleration come from backward differences (see
+        ``_reference``); an input the loop does not use (k_fv = 0, k_fa = 0) is left 0.
         """
-        rows = [ref.position]
+        system = self.discrete_system(dt)
+        rows = np.zeros((self.n_inputs,) + ref.position.shape)
+        rows[0] = ref.position
+        velocity = ref.velocity
         if self.n_inputs >= 2:
-            velocity = ref.velocity
             if velocity is None:
                 velocity = backward_difference(ref.position, start, dt)
-            rows.append(velocity)
-            if self.n_inputs >= 3:
-                acceleration = ref.acceleration
-                if acceleration is None:
-                    acceleration = backward_difference(velocity, 0.0, dt)
-                rows.append(acceleration)
-        return np.stack(rows)
+            rows[1] = velocity
+        if self.n_inputs >= 3 and system.uses_input(2):
+            acceleration = ref.acceleration
+            if acceleration is None:
+                acceleration = backward_difference(velocity, 0.0, dt)
+            rows[2] = acceleration
+        return rows
 
     def _start_positions(self, ref: ReferenceSamples, initial_position: Any) -> np.ndarray:
         if initial_position is None:

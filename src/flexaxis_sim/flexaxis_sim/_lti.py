@@ -43,7 +43,9 @@ def zoh_discretize(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray,
     augmented[:n, :n] = a
     augmented[:n, n:] = b
     phi = expm(augmented * dt)
-    return phi[:n, :n], phi[:n, n:]
+    bd = phi[:n, n:].copy()
+    bd[:, ~np.any(b != 0.0, axis=0)] = 0.0  # an input that does not enter stays exactly out
+    return phi[:n, :n], bd
 
 
 def _terms(row: np.ndarray, skip_before: int = 0) -> tuple[tuple[int, float], ...]:
@@ -115,6 +117,10 @@ class ZohSystem:
         c = np.asarray(c, dtype=float)
         t, z = scipy.linalg.schur(ad, output="real")
         return cls(ad, bd, c, z, _blocks(t, z.T @ bd), tuple(_terms(row) for row in c @ z))
+
+    def uses_input(self, index: int) -> bool:
+        """Whether input ``index`` enters the model at all."""
+        return bool(np.any(self.bd[:, index] != 0.0))
 
     @property
     def n_states(self) -> int:

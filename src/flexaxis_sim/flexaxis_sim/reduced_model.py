@@ -9,6 +9,9 @@ flexible mode. The model takes the position reference only: the feedforward is
 the s in its numerator, applied to the held staircase, so ``.velocity`` and
 ``.acceleration`` of a reference are ignored here.
 
+The model has one position; its stepper reports it as both the motor and the
+load position of an :class:`AxisSample`.
+
 Realisation (states w, r, r'): y1 = w + k_fv x_ref is the first factor's output,
 w' = -k_v w + k_v (1 - k_fv) x_ref; r'' = -2 zeta omega r' - omega^2 r + omega^2 y1;
 x = r + (2 zeta / omega) r'. At rest at p: w = (1 - k_fv) p, r = p, r' = 0.
