@@ -77,7 +77,10 @@ class ReferenceServer:
     def serialize(self, case: list) -> bytes:
         self.process.stdin.write(json.dumps(case) + "\n")
         self.process.stdin.flush()
-        return bytes.fromhex(self.process.stdout.readline())
+        line = self.process.stdout.readline()
+        if not line:
+            raise RuntimeError(f"the rclpy reference process exited with {self.process.wait(timeout=10)}")
+        return bytes.fromhex(line)
 
     def close(self) -> None:
         self.process.stdin.close()
@@ -503,3 +506,25 @@ def test_importing_the_codec_does_not_import_rclpy():
     code = "import sys, flexaxis_msgs_py.cdr; print(sorted(m for m in sys.modules if m.startswith('rclpy')))"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "[]"
+
+
+def test_alternating_name_lists_and_frames_decode_each_message_on_its_own():
+    """The decoder remembers the last header.frame_id + name block; other blocks must not be mistaken for it."""
+    a = encode_setpoint(1, ["ab", "c"], [1.0, 2.0], [0.0, 0.0], [0.0, 0.0])
+    b = encode_setpoint(2, ["ab", "d"], [3.0, 4.0], [0.0, 0.0], [0.0, 0.0])
+    framed = serialize_message(trajectory(["ab", "c"], [([5.0, 6.0], [], [], [], 0)], frame_id="w"))
+    single = encode_setpoint(3, ["ab"], [7.0], [0.0], [0.0])
+    stream = [
+        (a, ("ab", "c"), [1.0, 2.0]),
+        (a, ("ab", "c"), [1.0, 2.0]),
+        (b, ("ab", "d"), [3.0, 4.0]),
+        (framed, ("ab", "c"), [5.0, 6.0]),
+        (single, ("ab",), [7.0]),
+        (a, ("ab", "c"), [1.0, 2.0]),
+    ]
+    for data, names, position in stream:
+        sample = decode_setpoint(data)
+        assert sample.joint_names == names
+        np.testing.assert_array_equal(sample.position, position)
+    with pytest.raises(ContractError, match="CDR data ends inside points"):
+        decode_setpoint(a[:41])  # the remembered name block is complete, the point count is not
