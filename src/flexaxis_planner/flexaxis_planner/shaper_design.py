@@ -33,7 +33,7 @@ def ei_family_undamped(humps: int, tolerance: float) -> tuple[np.ndarray, np.nda
 
     - EI: A = [(1+V)/4, (1−V)/2, (1+V)/4], t = [0, ½, 1]·T;
     - 2-hump: X = (V²(√(1−V²)+1))^{1/3}, A₁ = (3X² + 2X + 3V²)/(16X), A = [A₁, ½−A₁, ½−A₁, A₁], t = [0, ½, 1, 3/2]·T;
-    - 3-hump: A₁ = (1 + 3V + 2√(2(V²+1)V))/16, A₂ = (1−V)/4, A₃ = 1 − 2(A₁+A₂), t = [0, …, 2]·T.
+    - 3-hump: A₁ = (1 + 3V + 2√(2(V+1)V))/16, A₂ = (1−V)/4, A₃ = 1 − 2(A₁+A₂), t = [0, …, 2]·T.
     """
     v = tolerance
     if humps == 1:
@@ -43,7 +43,7 @@ def ei_family_undamped(humps: int, tolerance: float) -> tuple[np.ndarray, np.nda
         a1 = (3 * x * x + 2 * x + 3 * v * v) / (16 * x)
         a = np.array([a1, 0.5 - a1, 0.5 - a1, a1])
     elif humps == 3:
-        a1 = (1 + 3 * v + 2 * math.sqrt(2 * (v * v + 1) * v)) / 16
+        a1 = (1 + 3 * v + 2 * math.sqrt(2 * (v + 1) * v)) / 16
         a2 = (1 - v) / 4
         a = np.array([a1, a2, 1 - 2 * (a1 + a2), a2, a1])
     else:

@@ -1,0 +1,1 @@
+"""Planner tests: pure numpy/scipy/ruckig, no ROS graph."""

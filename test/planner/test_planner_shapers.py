@@ -1,0 +1,138 @@
+"""Shapers: structure, zero residual at the design point, EI tolerance, SI band, residual vs simulation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flexaxis_planner.filters import ImpulseShaper, identity_filter
+from flexaxis_planner.shaper_design import ei_family, ei_family_undamped
+from flexaxis_planner.shapers import SHAPER_NAMES, make_shaper, residual_vibration
+from planner_reference import residual_amplitude, simulate, eq1_transfer
+
+ZETAS = [0.0, 0.0132, 0.1, 0.3]
+
+
+@pytest.mark.parametrize("name", SHAPER_NAMES)
+@pytest.mark.parametrize("zeta", ZETAS)
+def test_structure(name, zeta):
+    s = make_shaper(name, 9.8, zeta)
+    assert isinstance(s.amplitudes, np.ndarray) and isinstance(s.times, np.ndarray)
+    assert s.times[0] == 0.0
+    assert np.all(np.diff(s.times) > 0)
+    assert s.amplitudes.sum() == pytest.approx(1.0, abs=1e-12)
+    assert s.duration_s == s.times[-1]
+    assert s.needs_headroom == (name == "um_zv")
+    assert s.needs_headroom == bool(np.any(s.amplitudes < 0))
+
+
+def test_unshaped_is_one():
+    assert residual_vibration(None, 9.8) == 1.0
+    assert residual_vibration(identity_filter(), 12.0, 0.2) == pytest.approx(1.0, abs=1e-15)
+
+
+@settings(max_examples=60, deadline=None)
+@given(name=st.sampled_from(["zv", "zvd", "zvdd", "mzv", "um_zv"]),
+       freq=st.floats(0.5, 200.0), zeta=st.floats(0.0, 0.9))
+def test_exact_zero_at_design_for_any_damping(name, freq, zeta):
+    s = make_shaper(name, freq, zeta)
+    assert residual_vibration(s, freq, zeta) < 1e-12
+
+
+@pytest.mark.parametrize("tolerance", [0.02, 0.05, 0.1])
+def test_ei_gives_the_tolerance_at_design_undamped(tolerance):
+    s = make_shaper("ei", 9.8, 0.0, tolerance=tolerance)
+    assert residual_vibration(s, 9.8, 0.0) == pytest.approx(tolerance, abs=1e-14)
+
+
+@pytest.mark.parametrize("zeta", [0.0132, 0.1, 0.3])
+def test_damped_ei_design_conditions(zeta):
+    """Damped EI (solved numerically): V = tolerance at design, a local maximum there, zeros on both sides."""
+    s = make_shaper("ei", 9.8, zeta, tolerance=0.05)
+    assert residual_vibration(s, 9.8, zeta) == pytest.approx(0.05, abs=1e-10)
+    f = np.linspace(9.8 * 0.99, 9.8 * 1.01, 2001)
+    assert np.max(s.residual(f, zeta)) <= 0.05 + 1e-10
+    wide = np.linspace(9.8 * 0.5, 9.8 * 1.5, 20001)
+    v = wide_v = s.residual(wide, zeta)
+    lows = np.nonzero((v[1:-1] < v[:-2]) & (v[1:-1] < v[2:]))[0]
+    assert np.sum(wide_v[lows + 1] < 1e-3) >= 2
+
+
+@pytest.mark.parametrize("humps", [1, 2, 3])
+@pytest.mark.parametrize("tolerance", [0.03, 0.05, 0.1])
+def test_ei_solver_reproduces_published_closed_forms(humps, tolerance):
+    """At a vanishing damping the numerical design equations land on Singhose's ζ = 0 closed forms."""
+    a0, t0 = ei_family_undamped(humps, tolerance)
+    a, t = ei_family(humps, tolerance, 1e-9)
+    np.testing.assert_allclose(a, a0, atol=1e-6)
+    np.testing.assert_allclose(np.array(t) / (2 * math.pi), t0, atol=1e-6)
+
+
+@pytest.mark.parametrize("name, humps", [("2hump_ei", 2), ("3hump_ei", 3)])
+def test_multi_hump_ei_humps_equal_tolerance(name, humps):
+    s = make_shaper(name, 10.0, 0.0, tolerance=0.05)
+    f = np.linspace(5.0, 15.0, 200001)
+    v = s.residual(f, 0.0)
+    inner = (v[1:-1] > v[:-2]) & (v[1:-1] > v[2:]) & (f[1:-1] > 6.0) & (f[1:-1] < 14.0)
+    peaks = v[1:-1][inner]
+    assert peaks.size == humps
+    np.testing.assert_allclose(peaks, 0.05, atol=1e-6)
+
+
+def test_um_zv_is_negative_unity_magnitude():
+    s = make_shaper("um_zv", 9.8, 0.0)
+    np.testing.assert_allclose(s.amplitudes, [1.0, -1.0, 1.0])
+    np.testing.assert_allclose(s.times, [0.0, 1 / (6 * 9.8), 1 / (3 * 9.8)], rtol=1e-12)
+    assert s.needs_headroom
+    assert make_shaper("um_zv", 9.8, 0.0).duration_s < make_shaper("zv", 9.8, 0.0).duration_s
+
+
+@pytest.mark.parametrize("zeta, band", [(0.0, (8.0, 12.0)), (0.0132, (8.82, 10.78)), (0.1, (7.0, 11.0))])
+def test_si_holds_tolerance_over_band(zeta, band):
+    s = make_shaper("si", 9.8, zeta, tolerance=0.05, band_hz=band)
+    f = np.linspace(band[0], band[1], 40001)
+    assert np.max(s.residual(f, zeta)) <= 0.05
+    assert np.all(s.amplitudes > 0)
+
+
+@pytest.mark.parametrize("fraction", [0.05, 0.1, 0.15])
+def test_si_is_no_longer_than_a_classic_shaper_meeting_the_band(fraction):
+    """SI is the shortest: any fixed shaper that meets the band bounds its duration (within its time grid)."""
+    f0 = 9.8
+    band = (f0 * (1 - fraction), f0 * (1 + fraction))
+    si = make_shaper("si", f0, 0.0, tolerance=0.05, band_hz=band)
+    grid = np.linspace(*band, 4001)
+    resolution = 1.0 / (48 * band[1])
+    for name in ("zvd", "zvdd", "ei", "2hump_ei"):
+        other = make_shaper(name, f0, 0.0, **({"tolerance": 0.05} if "ei" in name else {}))
+        if np.max(other.residual(grid, 0.0)) <= 0.05:
+            assert si.duration_s <= other.duration_s + resolution
+
+
+def _shaped_ramp(shaper: ImpulseShaper, t: np.ndarray, length: float) -> np.ndarray:
+    """Σ A_i·(R(t − t_i) − R(t − t_i − length)), R the unit ramp: a shaped constant-velocity move."""
+    out = np.zeros_like(t)
+    for a, ti in zip(shaper.amplitudes, shaper.times):
+        out += a * (np.clip(t - ti, 0, None) - np.clip(t - ti - length, 0, None))
+    return out
+
+
+@pytest.mark.parametrize("name", ["zv", "zvd", "mzv", "ei", "2hump_ei", "si", "um_zv"])
+@pytest.mark.parametrize("ratio, zeta", [(1.0, 0.05), (1.12, 0.0132), (0.85, 0.1)])
+def test_residual_vibration_matches_simulation(name, ratio, zeta):
+    """V = |F(−ζω + jω_d)| equals the ratio of simulated residual amplitudes, shaped / unshaped."""
+    design, true = 9.8, 9.8 * ratio
+    shaper = make_shaper(name, design, zeta)
+    dt = 2e-5
+    t = np.arange(int(1.2 / dt)) * dt
+    num, den = eq1_transfer(true, zeta)
+    amps = []
+    for s in (identity_filter(), shaper):
+        u = _shaped_ramp(s, t, 0.3)
+        err = u - simulate(num, den, t, u)
+        amps.append(residual_amplitude(t, err, 0.3 + s.duration_s, true, zeta, reference_time=0.0))
+    assert amps[1] / amps[0] == pytest.approx(residual_vibration(shaper, true, zeta), abs=2e-4, rel=2e-3)
