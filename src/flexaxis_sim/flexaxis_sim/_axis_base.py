@@ -112,22 +112,34 @@ class AxisModel(ABC):
         Sample k is the position at t_k = k dt, before setpoint k acts. The axis
         starts at rest at ``initial_position`` (default: the first reference sample).
         """
+        return self._simulate(reference, dt, initial_position, _OUTPUTS)
+
+    def _simulate(self, reference: Any, dt: float, initial_position: Any, outputs: tuple[str, ...]) -> AxisResponse:
+        """The requested outputs (others are None), shaped like the reference."""
         dt = self.check_dt(dt)
         ref = read_reference(reference)
         start = self._start_positions(ref, initial_position)
-        motor, load = self._simulate_rows(ref, start, dt)
-        return AxisResponse(ref.unbatch(self.quantize_motor(motor)), ref.unbatch(load))
+        motor, load = self._simulate_rows(ref, start, dt, outputs)
+        return AxisResponse(
+            None if motor is None else ref.unbatch(self.quantize_motor(motor)),
+            None if load is None else ref.unbatch(load),
+        )
 
-    def _simulate_rows(self, ref: ReferenceSamples, start: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Unquantised (motor, load), each (M, N); the linear batch path."""
+    def _simulate_rows(
+        self, ref: ReferenceSamples, start: np.ndarray, dt: float, outputs: tuple[str, ...] = _OUTPUTS
+    ) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Unquantised (motor, load), each (M, N) or None when not requested; the linear batch path."""
         system = self.discrete_system(dt)
-        y = system.simulate(self.input_rows(ref, start, dt), self.rest_state(start))
-        return y[0], y[-1]
+        n_out = len(system.output_terms)
+        rows = tuple(0 if name == "motor" else n_out - 1 for name in outputs)
+        y = system.simulate(self.input_rows(ref, start, dt), self.rest_state(start), outputs=rows)
+        found = dict(zip(outputs, y))
+        return found.get("motor"), found.get("load")
 
     def simulate(self, reference: Any, dt: float, *, initial_position: Any = None, output: str = "motor") -> np.ndarray:
         """Positions (same shape as the reference's position) of ``output`` ('motor' or 'load')."""
         require_choice("output", output, _OUTPUTS)
-        response = self.simulate_outputs(reference, dt, initial_position=initial_position)
+        response = self._simulate(reference, dt, initial_position, (output,))
         return response.motor_position if output == "motor" else response.load_position
 
     def stepper(self, dt: float = DEFAULT_SERVO_PERIOD_S, *, initial_position: float = 0.0) -> AxisStepper:

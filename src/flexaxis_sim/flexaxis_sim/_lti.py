@@ -142,25 +142,36 @@ class ZohSystem:
                 s[..., j] = s[..., j] + float(z[i, j]) * x0[..., i]
         return s
 
-    def simulate(self, u: np.ndarray, x0: np.ndarray) -> np.ndarray:
-        """Outputs y[p, m, k] for inputs u[i, m, k] held over each period, from states x0[m, :]."""
+    def simulate(self, u: np.ndarray, x0: np.ndarray, outputs: tuple[int, ...] | None = None) -> np.ndarray:
+        """Outputs y[p, m, k] for inputs u[i, m, k] held over each period, from states x0[m, :].
+
+        ``outputs`` selects which rows of C to compute (default: all), in that order.
+        """
         u = np.asarray(u, dtype=float)
         shape = u.shape[1:]
         s0 = self.schur_state(x0)
         s: list[np.ndarray | None] = [None] * self.n_states
+        # Rows that stay exactly zero (no drive, zero start, e.g. a loop state that
+        # k_fv = 1 leaves unexcited) are skipped: their terms would add exact zeros.
+        zero: set[int] = set()
 
-        def drive(row_inputs: tuple, row_coupling: tuple) -> np.ndarray:
+        def drive(row_inputs: tuple, row_coupling: tuple) -> np.ndarray | None:
             # Same sum, in the same order, as the stepper's 0.0 + g u + ... (0.0 + x == x).
             d = None
-            for factor, values in [(g, u[i]) for i, g in row_inputs] + [(tv, s[l]) for l, tv in row_coupling]:
+            terms = [(g, u[i]) for i, g in row_inputs] + [(tv, s[l]) for l, tv in row_coupling if l not in zero]
+            for factor, values in terms:
                 if d is None:
                     d = factor * values
                 else:
                     d += factor * values
-            return np.zeros(shape) if d is None else d
+            return d
 
         for block in reversed(self.blocks):
             drives = [drive(block.input_terms[r], block.coupling_terms[r]) for r in range(len(block.rows))]
+            if all(d is None for d in drives) and not np.any(s0[:, list(block.rows)]):
+                zero.update(block.rows)
+                continue
+            drives = [np.zeros(shape) if d is None else d for d in drives]
             if len(block.rows) == 1:
                 (j,) = block.rows
                 s[j] = scipy.signal.lfilter([0.0, 1.0], [1.0, block.a1_re], drives[0], axis=-1,
@@ -168,8 +179,10 @@ class ZohSystem:
                 continue
             (q0r, q0i), (q1r, q1i) = block.q
             forcing = np.empty(shape, dtype=complex)
-            forcing.real = q0r * drives[0] + q1r * drives[1]
-            forcing.imag = q0i * drives[0] + q1i * drives[1]
+            np.multiply(drives[0], q0r, out=forcing.real)
+            forcing.real += q1r * drives[1]
+            np.multiply(drives[0], q0i, out=forcing.imag)
+            forcing.imag += q1i * drives[1]
             j0, j1 = block.rows
             e0 = np.empty((shape[0], 1), dtype=complex)
             e0.real[:, 0] = q0r * s0[:, j0] + q1r * s0[:, j1]
@@ -178,11 +191,15 @@ class ZohSystem:
                                      np.array([1.0, complex(block.a1_re, block.a1_im)]),
                                      forcing, axis=-1, zi=e0)[0]
             for r, (wr, wi) in zip(block.rows, block.w):
-                s[r] = wr * e.real - wi * e.imag
-        y = np.zeros((len(self.output_terms),) + shape)
-        for p, terms in enumerate(self.output_terms):
-            for j, h in terms:
-                y[p] += h * s[j]
+                row = e.real * wr
+                row -= wi * e.imag
+                s[r] = row
+        selected = range(len(self.output_terms)) if outputs is None else outputs
+        y = np.zeros((len(selected),) + shape)
+        for row, p in enumerate(selected):
+            for j, h in self.output_terms[p]:
+                if j not in zero:
+                    y[row] += h * s[j]
         return y
 
     def stepper(self, x0: np.ndarray) -> SchurStepper:

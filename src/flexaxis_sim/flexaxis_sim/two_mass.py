@@ -320,9 +320,11 @@ class TwoMassAxis(AxisModel):
             self._tables[dt] = tables
         return tables
 
-    def _simulate_rows(self, ref: ReferenceSamples, start: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    def _simulate_rows(
+        self, ref: ReferenceSamples, start: np.ndarray, dt: float, outputs: tuple[str, ...] = ("motor", "load")
+    ) -> tuple[np.ndarray | None, np.ndarray | None]:
         if self.parameters.is_linear:
-            return super()._simulate_rows(ref, start, dt)
+            return super()._simulate_rows(ref, start, dt, outputs)
         u = self.input_rows(ref, start, dt)
         motor = np.empty(ref.position.shape)
         load = np.empty(ref.position.shape)
@@ -361,6 +363,7 @@ class _StepTables:
         for g, k in enumerate(grid):
             for mode in (_LINEAR, _SAT_POS, _SAT_NEG):
                 self.steps[mode, g] = self.step_matrix(mode, k, dt)
+        self.step_deltas = np.diff(self.steps, axis=1)  # for linear interpolation in stiffness
         kx, ku = _command_gains(p)
         self.command_gain = np.concatenate([kx, ku])
         self.force_limit = p.force_limit_n
@@ -383,7 +386,7 @@ class _StepTables:
         x = self.stiffness_fraction(load_position) * (self.grid_size - 1)
         g = min(int(x), self.grid_size - 2)
         w = x - g
-        return self.steps[mode, g] + w * (self.steps[mode, g + 1] - self.steps[mode, g])
+        return self.steps[mode, g] + w * self.step_deltas[mode, g]
 
 
 class _NonlinearCore:
@@ -444,9 +447,8 @@ class _NonlinearCore:
             x_next = x_next + step[:, self._FRICTION] * force
         if math.isinf(tables.force_limit):
             return x_next
-        z_next = z.copy()
-        z_next[:_N_STATES] = x_next
-        command_end = self._command(z_next)
+        gain = tables.command_gain
+        command_end = float(gain[:_N_STATES] @ x_next + gain[_N_STATES:] @ z[_N_STATES:])
         switched = self._mode_for(command_end, mode)
         if switched == mode:
             self._mode = mode
