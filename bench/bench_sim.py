@@ -9,7 +9,7 @@ Run: .venv/bin/python bench/bench_sim.py   (or via ``make bench``; ``run()`` ret
 - identification: the mode found on the default two-mass axis's encoder after a
   bang-bang move, against its closed-loop mode, at stiffness scales 0.7, 1.0, 1.3.
 
-Reference moves come from test/sim/moves.py (plain numpy, independent of the planner).
+Reference moves come from test/sim/sim_moves.py (plain numpy, independent of the planner).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test" / "sim"))
 
-from moves import Move, box_smooth, impulse_shape, min_jerk, trapezoid  # noqa: E402
+from sim_moves import Move, box_smooth, impulse_shape, min_jerk, trapezoid  # noqa: E402
 
 from flexaxis_sim.identification import identify_mode  # noqa: E402
 from flexaxis_sim.metrics import fit_residual_vibration, final_time_index  # noqa: E402

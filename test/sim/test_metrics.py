@@ -9,7 +9,7 @@ import pytest
 
 from flexaxis_sim.metrics import move_metrics
 from flexaxis_sim.plant import ReducedModel
-from moves import trapezoid
+from sim_moves import trapezoid
 
 F, ZETA, KV = 9.8, 0.0132, 14.0
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from flexaxis_sim.plant import ReducedModel
-from moves import min_jerk, trapezoid
+from sim_moves import min_jerk, trapezoid
 
 
 def eq1_transfer_function(frequency_hz: float, zeta: float, kv: float, kfv: float) -> control.TransferFunction:

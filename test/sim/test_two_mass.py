@@ -18,7 +18,7 @@ from flexaxis_sim.plant import (
     closed_loop_mode,
     tune_transmission,
 )
-from moves import trapezoid
+from sim_moves import trapezoid
 
 DT = 1e-3
 
