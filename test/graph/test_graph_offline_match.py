@@ -9,7 +9,8 @@ import pytest
 
 from flexaxis_planner.laws import plan
 from flexaxis_planner.parameters import Limits, Mode
-from flexaxis_sim.metrics import move_metrics
+from flexaxis_msgs_py.moves import MoveStart
+from flexaxis_sim.move_tracker import measure_move
 from flexaxis_sim.plant import TwoMassAxis
 
 pytestmark = pytest.mark.graph
@@ -29,7 +30,8 @@ def offline_report(law: str, distance: float, options: dict) -> dict:
     t = np.arange(n) * DT
     reference = type("Ref", (), {"position": position, "velocity": velocity, "acceleration": acceleration})
     motor = TwoMassAxis().simulate(reference, DT)
-    metrics = move_metrics(t, position, motor, distance, band=2e-4, t_final=traj.duration_s, kv=14.0, kfv=1.0)
+    move = MoveStart(1, law, 0, traj.duration_s, ("x",), np.array([distance]), frequency_hz=9.8, damping_ratio=0.0132)
+    metrics = measure_move(t, position, motor, move, 0, 2e-4, {"kv": 14.0, "kfv": 1.0})
     return {"duration_s": traj.duration_s, **metrics}
 
 
@@ -38,7 +40,7 @@ def test_lockstep_move_matches_offline_library(start_graph, law):
     _, client = start_graph(
         {
             "planner": {"pacing": "lockstep", "law": law},
-            "monitor": {"settle_s": SETTLE_S},
+            "monitor": {"settle_s": SETTLE_S, "reliable": True},
         }
     )
     move = client.send_goal(["x"], [0.9])

@@ -10,7 +10,6 @@ The monitor answers with one ``flexaxis/move`` status per joint on
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +55,9 @@ class MoveStart:
     joint_names: tuple[str, ...]
     targets: np.ndarray
     case: str = ""
+    frequency_hz: float = float("nan")
+    damping_ratio: float = float("nan")
+    """The mode the planner tuned the law to (NaN if the law has none)."""
 
     def to_report(self, message: str = "") -> Report:
         values: dict[str, str | float | int] = {
@@ -67,6 +69,8 @@ class MoveStart:
             "duration_s": float(self.duration_s),
             "joints": ",".join(self.joint_names),
             "targets_m": ",".join(repr(float(x)) for x in self.targets),
+            "frequency_hz": float(self.frequency_hz),
+            "damping_ratio": float(self.damping_ratio),
         }
         return Report(PLANNER_STATUS_NAME, message or f"move {self.move_id} started", "ok", "", values)
 
@@ -89,13 +93,9 @@ def move_start_from_report(report: Report) -> MoveStart | None:
             joint_names=names,
             targets=targets,
             case=str(report.values.get("case", "")),
+            frequency_hz=float(report.values.get("frequency_hz", "nan")),
+            damping_ratio=float(report.values.get("damping_ratio", "nan")),
         )
     except KeyError as exc:
         raise ContractError(f"move_started status lacks value {exc.args[0]!r}") from None
 
-
-def joint_index(names: Sequence[str], joint: str) -> int:
-    try:
-        return list(names).index(joint)
-    except ValueError:
-        raise ContractError(f"joint {joint!r} is not among {list(names)}") from None

@@ -64,7 +64,7 @@ class Param:
 
     def check(self, value: Any) -> str | None:
         """Reason the value is refused, or None."""
-        values = list(value) if isinstance(value, (list, tuple)) else [value]
+        values = [value] if isinstance(value, (str, bytes, int, float, bool)) else list(value)  # arrays come as array.array
         if self.per_joint and not values:
             return f"{self.name} must hold at least one value"
         for v in values:

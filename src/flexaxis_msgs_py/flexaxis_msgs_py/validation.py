@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -16,6 +17,8 @@ def finite_vector(field: str, values: Sequence[float] | np.ndarray, length: int 
     array = np.asarray(values, dtype=float).reshape(-1)
     if length is not None and array.size != length:
         raise ContractError(f"{field} has {array.size} values, expected {length} (one per joint name)")
+    if array.size <= 32 and all(map(math.isfinite, array.tolist())):  # the servo-rate case, cheaply
+        return array
     bad = np.flatnonzero(~np.isfinite(array))
     if bad.size:
         raise ContractError(f"{field}[{bad[0]}] must be finite, got {array[bad[0]]}")

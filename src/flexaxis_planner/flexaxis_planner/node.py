@@ -70,7 +70,7 @@ class PlannerNode(Node):
         if self.lockstep:
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, qos.ENCODER_QOS, raw=True)
         self.create_timer(self.period_ns / NS_PER_S, self._on_timer)
-        self.create_timer(0.5, lambda: self._status("ok", "moving" if self.streamer.is_moving else "idle", event="heartbeat"))
+        self.create_timer(0.25, lambda: self._status("ok", "moving" if self.streamer.is_moving else "idle", event="heartbeat"))
         self._status("ok", f"streaming {self.config['law']} at {self.config['servo_rate_hz']:g} Hz ({self.config['pacing']})", event="started")
 
     # --- servo ticks --------------------------------------------------------------------
@@ -134,9 +134,14 @@ class PlannerNode(Node):
             self._status("error", f"goal rejected: {reason}", event="goal_rejected", reason=reason, goal_stamp_ns=goal_stamp)
             return
         self.move_id += 1
-        start_ns = self.t0_ns + (self._streamer_origin + info.start_tick) * self.period_ns
-        duration = info.duration_s
-        move = MoveStart(self.move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"])
+        # A preempting plan keeps the old move's origin; this move starts at the next tick.
+        first = max(info.start_tick, self.streamer.tick)
+        start_ns = self.t0_ns + (self._streamer_origin + first) * self.period_ns
+        duration = info.duration_s - (first - info.start_tick) * self.period_ns / NS_PER_S
+        move = MoveStart(
+            self.move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
+            frequency_hz=self.config["frequency_hz"], damping_ratio=self.config["damping_ratio"],
+        )
         report = move.to_report()
         self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))
         self.get_logger().info(f"move {self.move_id}: {self.config['law']} to {targets.tolist()} m, T_f = {duration:.4f} s")
@@ -168,6 +173,7 @@ class PlannerNode(Node):
             "moving": bool(getattr(self, "streamer", None) and self.streamer.is_moving),
             "tick": getattr(self, "tick", 0),
             "move_id": getattr(self, "move_id", 0),
+            "setpoint_subscribers": self.setpoint_pub.get_subscription_count() if hasattr(self, "setpoint_pub") else 0,
             **values,
         }
         self.status_pub.publish(reports_to_msg([Report(PLANNER_STATUS_NAME, message, level, "", values)]))

@@ -14,7 +14,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
@@ -37,7 +37,7 @@ class GraphClient:
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = Node(name, namespace=namespace, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.statuses: list[Report] = []
         self.reports: list[Report] = []
@@ -63,12 +63,22 @@ class GraphClient:
         return condition() or None
 
     def wait_for_nodes(self, names: Sequence[str] = ("planner", "axis", "monitor"), timeout_s: float = 20.0) -> None:
+        """Wait until the nodes are on the graph and, with a planner, until its setpoints reach them.
+
+        The planner's heartbeat says how many subscribers its setpoint publisher has matched.
+        """
+        consumers = len([n for n in names if n != "planner"])
+
         def ready() -> bool:
-            present = set(self.node.get_node_names())
-            return set(names) <= present and self.goal_pub.get_subscription_count() > 0 if "planner" in names else set(names) <= present
+            if not set(names) <= set(self.node.get_node_names()):
+                return False
+            if "planner" not in names:
+                return True
+            beats = [r for r in self.statuses if r.values.get("event") == "heartbeat"]
+            return bool(beats) and int(beats[-1].values["setpoint_subscribers"]) >= consumers and self.goal_pub.get_subscription_count() > 0
 
         if not self.spin_until(ready, timeout_s):
-            raise TimeoutError(f"nodes {list(names)} not on the graph after {timeout_s} s; seen {self.node.get_node_names()}")
+            raise TimeoutError(f"nodes {list(names)} not ready after {timeout_s} s; seen {self.node.get_node_names()}")
 
     def set_parameters(self, node_name: str, values: Mapping[str, Any], timeout_s: float = 5.0) -> list[tuple[bool, str]]:
         """Set parameters of a node; returns (successful, reason) per parameter."""

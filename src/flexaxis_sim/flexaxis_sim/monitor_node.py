@@ -41,6 +41,7 @@ MONITOR_PARAMS = (
     Param("servo_rate_hz", 1000.0, "Servo rate of the setpoint stream, Hz.", low=0.0, low_open=True, high=1e5, read_only=True),
     Param("settle_s", 1.5, "Measurement window after the reference stops, s.", low=0.0, low_open=True, high=600.0),
     Param("band_m", 2e-4, "Cycle-time band around the target, m (paper: 0.2 mm).", low=0.0, low_open=True, high=1.0),
+    Param("reliable", False, "Subscribe to setpoints and encoder reliably (lockstep runs that must lose nothing) instead of best-effort.", read_only=True),
     Param("kv", 14.0, "Position-loop gain the lag fit assumes, 1/s.", low=0.0, low_open=True, high=1e4),
     Param("kfv", 1.0, "Velocity feedforward fraction the lag fit assumes.", low=0.0, high=2.0),
 )
@@ -91,7 +92,8 @@ class MonitorNode(Node):
         for topic, type_name in topics.TYPES.items():
             if topic == topics.MOVE_REPORT:
                 continue
-            profile = qos.MONITOR_QOS if topic in SERVO_TOPICS else self._contract_qos(topic)
+            servo_qos = qos.SETPOINT_QOS if config["reliable"] else qos.MONITOR_QOS
+            profile = servo_qos if topic in SERVO_TOPICS else self._contract_qos(topic)
             self._subscribe(self.resolve_topic_name(topic), type_name, profile, handlers.get(topic))
         self.create_timer(1.0, self._discover)
 

@@ -131,13 +131,35 @@ class MoveTracker:
         t = (stamps - move.start_ns) * NS
         reference = np.array([open_move.setpoints[s][j] for s in stamps])
         position = np.array([open_move.encoder[s][j] for s in stamps])
-        metrics = move_metrics(
-            t, reference, position, float(move.targets[j]), band=self.band_m,
-            t_final=move.duration_s, **self.metric_options,
+        return measure_move(t, reference, position, move, j, self.band_m, self.metric_options)
+
+
+def measure_move(
+    t: np.ndarray,
+    reference: np.ndarray,
+    position: np.ndarray,
+    move: MoveStart,
+    joint: int,
+    band_m: float,
+    options: Mapping[str, Any],
+) -> dict[str, Any]:
+    """Metrics of one joint's move (times from its first setpoint).
+
+    The mode is identified from the error after T_f; when the residual is too small
+    to identify a mode (a law that cancels it), the fit uses the mode the planner
+    tuned the law to.
+    """
+    target = float(move.targets[joint])
+    metrics = move_metrics(t, reference, position, target, band=band_m, t_final=move.duration_s, **options)
+    if metrics.get("mode_source") == "none" and math.isfinite(move.frequency_hz):
+        fallback = move_metrics(
+            t, reference, position, target, band=band_m, t_final=move.duration_s,
+            frequency_hz=move.frequency_hz, damping_ratio=move.damping_ratio, **options,
         )
-        out = {key: float(metrics.get(key, math.nan)) for key in _METRIC_KEYS}
-        out["settled"] = bool(math.isfinite(out["cycle_time_s"]))
-        return out
+        metrics["residual_vibration_m"] = fallback["residual_vibration_m"]
+    out = {key: float(metrics.get(key, math.nan)) for key in _METRIC_KEYS}
+    out["settled"] = bool(math.isfinite(out["cycle_time_s"]))
+    return out
 
 
 _METRIC_KEYS = (
