@@ -26,8 +26,9 @@ Guarantees across a preemption (checked exactly on the knots, with a fallback):
 - impulse-shaper laws on a bang-bang base keep their acceleration steps no larger than
   a (a larger step at t_p is split by one tick of coasting);
 - jerk-limited bases (shaper laws with ``max_jerk``, and the smooth laws) are replanned
-  third order with Ruckig from (p, v, a); smooth laws without ``max_jerk`` use their own
-  peak jerk as the replan's jerk limit.
+  third order with Ruckig from (p, v, a); for the smooth laws the replan's jerk limit is
+  the law's own largest per-tick jerk (never above ``max_jerk``), so the acceleration
+  steps no more per tick than the law did.
 """
 
 from __future__ import annotations
@@ -256,10 +257,11 @@ class SetpointStreamer:
     def _replan_jerk_limited(self, old: Motion, goal: np.ndarray, t_p: float) -> tuple[Motion, str]:
         states = self._base_states(old, t_p)
         if old.smooth is not None:
-            peak = max(old.metadata.get("peak_jerk", [0.0]))
-            limits = [lim if lim.max_jerk is not None else
-                      Limits(lim.max_velocity, lim.max_acceleration, peak if peak > 0 else
-                             lim.max_acceleration / self.dt) for lim in old.limits]
+            # the law's own largest per-tick jerk: the replan then steps the acceleration no more than the law
+            assert self._samples is not None
+            own = float(np.max(np.abs(np.diff(self._samples[:, 2, :], axis=0)))) / self.dt
+            jerk = own if own > 0 else max(lim.max_acceleration for lim in old.limits) / self.dt
+            limits = [Limits(lim.max_velocity, lim.max_acceleration, jerk) for lim in old.limits]
         else:
             limits = old.limits
         # clip round-off beyond the limits so that Ruckig accepts the state

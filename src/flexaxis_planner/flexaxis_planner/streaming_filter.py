@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from .filters import Filter
+from .filters import Filter, ImpulseShaper
 from .validation import require_positive, require_vector
 
 __all__ = ["filter_taps", "StreamingFilter"]
@@ -29,11 +29,18 @@ def filter_taps(filt: Filter, dt: float) -> np.ndarray:
     """FIR taps of ``filt`` at sample period ``dt`` (sum 1, length ⌈duration/dt⌉ + 1)."""
     step = require_positive("dt", dt)
     count = int(math.ceil(filt.duration_s / step - 1e-9)) + 1
+    if isinstance(filt, ImpulseShaper):  # the hat integral is linear interpolation: exact, no round-off
+        taps = np.zeros(count + 1)
+        pos = filt.times / step
+        lower = np.floor(pos + 1e-9).astype(int)
+        frac = np.clip(pos - lower, 0.0, 1.0)
+        np.add.at(taps, lower, filt.amplitudes * (1.0 - frac))
+        np.add.at(taps, lower + 1, filt.amplitudes * frac)
+        taps[np.abs(taps) < 1e-15] = 0.0
+        return np.trim_zeros(taps, "b")
     grid = np.arange(-1, count + 1) * step
     h2 = filt.ramp_response(2, grid)
-    taps = (h2[2:] - 2.0 * h2[1:-1] + h2[:-2]) / step
-    taps[np.abs(taps) < 1e-15] = 0.0
-    return taps
+    return (h2[2:] - 2.0 * h2[1:-1] + h2[:-2]) / step
 
 
 class StreamingFilter:
