@@ -198,7 +198,8 @@ def specified_insensitivity(
     tolerance: float,
     zeta: float,
     resolution: int = 48,
-    directions: int = 16,
+    directions: int = 12,
+    max_impulses: int = 400,
 ) -> tuple[tuple[float, ...], tuple[float, ...], float]:
     """Shortest positive shaper with V(λ) ≤ tolerance for every λ in ``band`` (normalised to ω = 1).
 
@@ -206,15 +207,16 @@ def specified_insensitivity(
     duration MΔ the amplitudes come from a linear program that bounds |F| by a
     ``directions``-gon (conservative by cos(π/directions)); the shortest feasible M is
     found by bisection (feasibility grows with M). The band is enforced on a frequency
-    grid refined by exchange until a dense check passes. Returns (amplitudes, times,
-    worst V over the band).
+    grid refined by exchange until a dense check passes. The search stops at 8 periods of
+    the band's low end or ``max_impulses`` grid points. Returns (amplitudes, times, worst
+    V over the band).
     """
     lo, hi = band
     step = 2.0 * math.pi / (resolution * hi)
     bound = tolerance * math.cos(math.pi / directions)
     grid = np.linspace(lo, hi, 48)
     dense = np.linspace(lo, hi, 4001)
-    max_m = int(math.ceil(16.0 * math.pi / lo / step))
+    max_m = min(int(math.ceil(16.0 * math.pi / lo / step)), max_impulses - 1)
 
     def feasible(m: int, lam: np.ndarray):
         value, a = _lp_shaper(np.arange(m + 1) * step, lam, zeta, directions)
@@ -227,11 +229,11 @@ def specified_insensitivity(
             ok, _ = feasible(m_hi, grid)
             if ok:
                 break
+            if m_hi >= max_m:
+                raise ValueError(f"si: no shaper of up to {max_m * step / (2 * math.pi):.2f} design periods keeps "
+                                 f"V <= {tolerance} over the band; widen the tolerance or narrow the band")
             m_lo = m_hi
-            m_hi *= 2
-            if m_hi > max_m:
-                raise ValueError(f"si: no shaper up to 8 periods keeps V <= {tolerance} over the band; "
-                                 "widen the tolerance or narrow the band")
+            m_hi = min(2 * m_hi, max_m)
         lo_m, hi_m = m_lo, m_hi  # infeasible at lo_m (or 0), feasible at hi_m
         while hi_m - lo_m > 1:
             mid = (lo_m + hi_m) // 2

@@ -89,13 +89,13 @@ def sine_law_residual_ratio(duration_s: float, frequency_hz: float) -> float:
 
 
 def square_sine_residual_ratio(duration_s: float, frequency_hz: float) -> float:
-    """Square-sine law (acceleration ∝ ±sin²(2πt/T), two lobes): 16 sin²(πτ/2) / (π²τ²|τ² − 4|), limit ½ at τ = 2.
+    """Square-sine law (acceleration ∝ ±sin²(2πt/T), two lobes): 16 sin²(πτ/2) / (π²τ²|τ² − 4|), 0 at τ = 2.
 
     Not printed in the paper (its eq. (2) sentence names both laws); derived the same way.
     """
     tau = _tau(duration_s, frequency_hz)
     if abs(tau - 2.0) < 1e-9:
-        return 0.5
+        return abs(tau - 2.0) / 4.0  # the double zero of sin² meets the simple zero of τ² − 4
     return 16.0 * math.sin(math.pi * tau / 2.0) ** 2 / (math.pi**2 * tau * tau * abs(tau * tau - 4.0))
 
 
