@@ -48,7 +48,7 @@ class SetpointLog:
 
 
 def test_realtime_stream_loses_nothing_and_does_not_drift(start_graph):
-    graph, client = start_graph({"planner": {"pacing": "realtime"}}, nodes=("axis", "planner"))
+    graph, client = start_graph({"/**": {"pacing": "realtime"}}, nodes=("axis", "planner"))
     log = SetpointLog(client)
     client.spin_until(lambda: len(log) > 100, 10.0)
     start = len(log)
@@ -64,7 +64,7 @@ def test_realtime_stream_loses_nothing_and_does_not_drift(start_graph):
 
 
 def test_preemption_keeps_the_stream_continuous(start_graph):
-    _, client = start_graph({"planner": {"pacing": "realtime", "law": "jerk"}}, nodes=("axis", "planner"))
+    _, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "jerk"}}, nodes=("axis", "planner"))
     log = SetpointLog(client)
     first = client.send_goal(["x"], [0.9])
     client.spin_until(lambda: False, 0.45)
@@ -83,7 +83,7 @@ def test_preemption_keeps_the_stream_continuous(start_graph):
 
 
 def test_bad_goals_and_parameters_are_rejected_and_streaming_goes_on(start_graph):
-    _, client = start_graph({"planner": {"pacing": "realtime"}}, nodes=("axis", "planner"))
+    _, client = start_graph({"/**": {"pacing": "realtime"}}, nodes=("axis", "planner"))
     log = SetpointLog(client)
     bad = [
         (["x"], [float("nan")], "must be finite"),
@@ -139,7 +139,7 @@ def _bag_counts(path):
 def test_sigterm_leaves_a_complete_bag(start_graph, bag_path):
     from rosbags.rosbag2 import Reader
 
-    graph, client = start_graph({"planner": {"pacing": "lockstep", "law": "zv"}, "monitor": {"settle_s": 0.5}})
+    graph, client = start_graph({"/**": {"pacing": "lockstep"}, "planner": {"law": "zv"}, "monitor": {"settle_s": 0.5}})
     move = client.send_goal(["x"], [0.5])
     client.wait_report(move, timeout_s=30)
     monitor = graph.processes["monitor"]
@@ -159,7 +159,7 @@ def test_sigterm_leaves_a_complete_bag(start_graph, bag_path):
 
 
 def test_kill_9_leaves_a_bag_readable_to_the_last_chunk(start_graph, bag_path):
-    graph, client = start_graph({"planner": {"pacing": "realtime"}})
+    graph, client = start_graph({"/**": {"pacing": "realtime"}})
     client.spin_until(lambda: False, 3.0)
     graph.processes["monitor"].send_signal(signal.SIGKILL)
     graph.processes["monitor"].wait(timeout=5)

@@ -29,9 +29,9 @@ def offline_report(law: str, distance: float, options: dict) -> dict:
     acceleration = np.concatenate([np.ravel(traj.acceleration), np.zeros(hold)])
     t = np.arange(n) * DT
     reference = type("Ref", (), {"position": position, "velocity": velocity, "acceleration": acceleration})
-    motor = TwoMassAxis().simulate(reference, DT)
+    load = TwoMassAxis().simulate(reference, DT, output="load")  # the monitor measures the load
     move = MoveStart(1, law, 0, traj.duration_s, ("x",), np.array([distance]), frequency_hz=9.8, damping_ratio=0.0132)
-    metrics = measure_move(t, position, motor, move, 0, 2e-4, {"kv": 14.0, "kfv": 1.0})
+    metrics = measure_move(t, position, load, move, 0, 2e-4, {"kv": 14.0, "kfv": 1.0})
     return {"duration_s": traj.duration_s, **metrics}
 
 
@@ -39,8 +39,9 @@ def offline_report(law: str, distance: float, options: dict) -> dict:
 def test_lockstep_move_matches_offline_library(start_graph, law):
     _, client = start_graph(
         {
-            "planner": {"pacing": "lockstep", "law": law},
-            "monitor": {"settle_s": SETTLE_S, "reliable": True},
+            "/**": {"pacing": "lockstep"},
+            "planner": {"law": law},
+            "monitor": {"settle_s": SETTLE_S},
         }
     )
     move = client.send_goal(["x"], [0.9])

@@ -8,6 +8,11 @@
 - Monitoring subscriptions use sensor-data QoS (BEST_EFFORT): they may drop samples
   under load and must count what they lost from the stamps. Their history is deeper
   than rclpy's ``qos_profile_sensor_data`` (5) because samples arrive at 1 kHz.
+- In ``lockstep`` pacing (simulation faster than real time) the servo topics are
+  RELIABLE and KEEP_ALL for writers and readers alike: a slow reader holds the loop
+  back instead of losing samples, so a lockstep run is complete and deterministic
+  for every node, the monitor included. In ``realtime`` pacing a slow reader must
+  never stall the servo loop, so writers keep only the last second (KEEP_LAST).
 """
 
 from __future__ import annotations
@@ -42,6 +47,13 @@ REPORT_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 STATUS_QOS = REPORT_QOS
+LOCKSTEP_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Servo topics in lockstep pacing: nothing is dropped anywhere."""
+
 MONITOR_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=SERVO_HISTORY_DEPTH,
@@ -49,3 +61,22 @@ MONITOR_QOS = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 """Sensor-data (best-effort) QoS for monitoring subscribers."""
+
+
+PACINGS = ("realtime", "lockstep")
+
+
+def servo_qos(pacing: str) -> QoSProfile:
+    """QoS of setpoint and encoder publishers and of the drive-side subscribers."""
+    return _by_pacing(pacing, SETPOINT_QOS)
+
+
+def monitoring_qos(pacing: str) -> QoSProfile:
+    """QoS of monitoring subscribers to the servo topics."""
+    return _by_pacing(pacing, MONITOR_QOS)
+
+
+def _by_pacing(pacing: str, realtime: QoSProfile) -> QoSProfile:
+    if pacing not in PACINGS:
+        raise ValueError(f"pacing must be one of {list(PACINGS)}, got {pacing!r}")
+    return LOCKSTEP_QOS if pacing == "lockstep" else realtime

@@ -64,11 +64,12 @@ class PlannerNode(Node):
         self.t0_ns = self.get_clock().now().nanoseconds
         self._wall0_ns = time.monotonic_ns()
 
-        self.setpoint_pub = self.create_publisher(JointTrajectory, topics.SETPOINT, qos.SETPOINT_QOS)
+        servo_qos = qos.servo_qos(self.config["pacing"])
+        self.setpoint_pub = self.create_publisher(JointTrajectory, topics.SETPOINT, servo_qos)
         self.status_pub = self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.STATUS_QOS)
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
         if self.lockstep:
-            self.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, qos.ENCODER_QOS, raw=True)
+            self.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, servo_qos, raw=True)
         self.create_timer(self.period_ns / NS_PER_S, self._on_timer)
         self.create_timer(0.25, lambda: self._status("ok", "moving" if self.streamer.is_moving else "idle", event="heartbeat"))
         self._status("ok", f"streaming {self.config['law']} at {self.config['servo_rate_hz']:g} Hz ({self.config['pacing']})", event="started")

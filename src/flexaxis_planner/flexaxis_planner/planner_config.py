@@ -8,11 +8,11 @@ from typing import Any
 import numpy as np
 
 from flexaxis_msgs_py.params import Config, Param, per_joint
+from flexaxis_msgs_py.qos import PACINGS
 from flexaxis_planner.laws import LAW_NAMES, law_options as options_of_law
 from flexaxis_planner.parameters import Limits, Mode
 from flexaxis_planner.streamer import SetpointStreamer
 
-PACINGS = ("realtime", "lockstep")
 
 PLANNER_PARAMS = (
     Param("law", "jerk", "Motion law of the next move.", choices=LAW_NAMES),

@@ -6,6 +6,7 @@
   ros__parameters:
     joints: [x]
     servo_rate_hz: 1000.0
+    pacing: realtime  # or lockstep: faster than real time, deterministic, nothing lost
     kv: 14.0
     kfv: 1.0
 
@@ -23,7 +24,6 @@ planner:
     min_position: [0.0]
     max_position: [1.0]
     initial_position: [0.0]
-    pacing: realtime
 
 axis:
   ros__parameters:

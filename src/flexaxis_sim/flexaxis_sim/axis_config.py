@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from flexaxis_msgs_py.params import Param
+from flexaxis_msgs_py.qos import PACINGS
 
 from flexaxis_sim.axis_parameters import AxisParameters
 
@@ -16,6 +17,7 @@ AXIS_PARAMS = (
     Param("joints", ["x"], "Joint names this axis answers for.", read_only=True),
     Param("servo_rate_hz", 1000.0, "Servo rate of the setpoint stream, Hz.", low=0.0, low_open=True, high=1e5, read_only=True),
     Param("initial_position", [0.0], "Position at start, m.", per_joint=True),
+    Param("pacing", "realtime", "Pacing of the planner (QoS of the servo topics: lockstep loses nothing).", choices=PACINGS, read_only=True),
     Param("model", "two_mass", "Plant: the two-mass axis in its cascaded loop, or the reduced model of eq. (1).", choices=MODELS),
     Param("frequency_hz", NOMINAL.frequency_hz, "Closed-loop mode of the reduced model, Hz.", low=0.0, low_open=True, high=1e4),
     Param("damping_ratio", NOMINAL.damping_ratio, "Damping ratio of the reduced model's mode.", low=0.0, high=1.0, high_open=True),

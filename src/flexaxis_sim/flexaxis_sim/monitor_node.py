@@ -41,7 +41,8 @@ MONITOR_PARAMS = (
     Param("servo_rate_hz", 1000.0, "Servo rate of the setpoint stream, Hz.", low=0.0, low_open=True, high=1e5, read_only=True),
     Param("settle_s", 1.5, "Measurement window after the reference stops, s.", low=0.0, low_open=True, high=600.0),
     Param("band_m", 2e-4, "Cycle-time band around the target, m (paper: 0.2 mm).", low=0.0, low_open=True, high=1.0),
-    Param("reliable", False, "Subscribe to setpoints and encoder reliably (lockstep runs that must lose nothing) instead of best-effort.", read_only=True),
+    Param("pacing", "realtime", "Pacing of the planner: realtime monitors best-effort, lockstep reliably (loses nothing).", choices=qos.PACINGS, read_only=True),
+    Param("measure", "load", "Signal measured against the reference: the load position (flexaxis/load_states, the tool) or the motor encoder (flexaxis/joint_states).", choices=("load", "encoder"), read_only=True),
     Param("kv", 14.0, "Position-loop gain the lag fit assumes, 1/s.", low=0.0, low_open=True, high=1e4),
     Param("kfv", 1.0, "Velocity feedforward fraction the lag fit assumes.", low=0.0, high=2.0),
 )
@@ -84,15 +85,16 @@ class MonitorNode(Node):
         self._recorded: dict[str, str] = {}
         self._added: set[str] = {self.report_topic}
         self._recorders: list[Any] = []
+        measured = topics.LOAD_STATES if config["measure"] == "load" else topics.JOINT_STATES
         handlers = {
             topics.SETPOINT: self._on_setpoint,
-            topics.JOINT_STATES: self._on_encoder,
+            measured: self._on_measured,
             topics.PLANNER_STATUS: self._on_planner_status,
         }
         for topic, type_name in topics.TYPES.items():
             if topic == topics.MOVE_REPORT:
                 continue
-            servo_qos = qos.SETPOINT_QOS if config["reliable"] else qos.MONITOR_QOS
+            servo_qos = qos.monitoring_qos(config["pacing"])
             profile = servo_qos if topic in SERVO_TOPICS else self._contract_qos(topic)
             self._subscribe(self.resolve_topic_name(topic), type_name, profile, handlers.get(topic))
         self.create_timer(1.0, self._discover)
@@ -151,13 +153,13 @@ class MonitorNode(Node):
             self._reject("setpoint", exc)
             return
         self.setpoint_check.observe(sample.stamp_ns)
-        self.tracker.add_setpoint(sample)
+        self._publish(self.tracker.add_setpoint(sample))
 
-    def _on_encoder(self, data: bytes) -> None:
+    def _on_measured(self, data: bytes) -> None:
         try:
             sample = decode_joint_state(data)
         except ContractError as exc:
-            self._reject("joint_states", exc)
+            self._reject("measured position", exc)
             return
         self.encoder_check.observe(sample.stamp_ns)
         self._publish(self.tracker.add_encoder(sample))
@@ -190,7 +192,7 @@ class MonitorNode(Node):
         if self.bag.closed:
             return
         self._publish(self.tracker.finish())
-        for name, check in (("setpoint", self.setpoint_check), ("joint_states", self.encoder_check)):
+        for name, check in (("setpoint", self.setpoint_check), ("measured", self.encoder_check)):
             for key, value in check.as_values().items():
                 self.bag.set_custom_data(f"{name}_{key}", str(value))
         self.bag.close()

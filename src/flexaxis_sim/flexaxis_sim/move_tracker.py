@@ -21,6 +21,8 @@ from flexaxis_msgs_py.moves import MOVE_REPORT_NAME, MoveStart
 from flexaxis_sim.metrics import move_metrics
 
 NS = 1e-9
+LATE_GRACE_NS = 250_000_000
+"""How far past a window's end one stream may run before the window closes without the other."""
 
 
 @dataclass(frozen=True)
@@ -72,6 +74,8 @@ class MoveTracker:
         self.band_m = band_m
         self.metric_options = dict(metric_options or {})
         self._open: _OpenMove | None = None
+        self._last_setpoint_ns = -1
+        self._last_measured_ns = -1
 
     @property
     def open_move(self) -> MoveStart | None:
@@ -84,19 +88,32 @@ class MoveTracker:
         self._open = _OpenMove(move, end_ns)
         return results
 
-    def add_setpoint(self, sample: Setpoint) -> None:
+    def add_setpoint(self, sample: Setpoint) -> list[MoveResult]:
+        """Add one setpoint; returns the results of a move whose window it closes."""
+        self._last_setpoint_ns = max(self._last_setpoint_ns, sample.stamp_ns)
         if self._open is not None and self._open.move.start_ns <= sample.stamp_ns <= self._open.end_ns:
             self._open.setpoints[sample.stamp_ns] = np.asarray(sample.position, dtype=float)
+        return self._close_if_done()
 
     def add_encoder(self, sample: EncoderSample) -> list[MoveResult]:
-        """Add one encoder sample; returns the results of a move whose window it closes."""
+        """Add one measured position; returns the results of a move whose window it closes."""
+        self._last_measured_ns = max(self._last_measured_ns, sample.stamp_ns)
+        if self._open is not None and self._open.move.start_ns <= sample.stamp_ns <= self._open.end_ns:
+            self._open.encoder[sample.stamp_ns] = np.asarray(sample.position, dtype=float)
+        return self._close_if_done()
+
+    def _close_if_done(self) -> list[MoveResult]:
+        """Close the open window once both streams have passed its end.
+
+        The two streams arrive on separate subscriptions, in no fixed order; a stream
+        that has lost its last samples is waited for by ``LATE_GRACE_NS`` at most.
+        """
         if self._open is None:
             return []
-        if self._open.move.start_ns <= sample.stamp_ns <= self._open.end_ns:
-            self._open.encoder[sample.stamp_ns] = np.asarray(sample.position, dtype=float)
-        if sample.stamp_ns >= self._open.end_ns:
-            return self._close(preempted=False)
-        return []
+        end = self._open.end_ns
+        both_past = min(self._last_setpoint_ns, self._last_measured_ns) >= end
+        one_far_past = max(self._last_setpoint_ns, self._last_measured_ns) >= end + LATE_GRACE_NS
+        return self._close(preempted=False) if both_past or one_far_past else []
 
     def finish(self) -> list[MoveResult]:
         """Close the open move with what has arrived (end of a recording)."""
