@@ -30,6 +30,10 @@ setup(
         "flexaxis.verbs": [
             "launch = flexaxis_sim.verbs.launch",
             "move = flexaxis_sim.verbs.move",
+            "analyze = flexaxis_sim.verbs.analyze",
+            "replay = flexaxis_sim.verbs.replay",
+            "study = flexaxis_sim.verbs.study",
+            "demo = flexaxis_sim.verbs.demo",
         ],
     },
 )

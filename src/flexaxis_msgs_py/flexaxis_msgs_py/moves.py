@@ -10,7 +10,8 @@ The monitor answers with one ``flexaxis/move`` status per joint on
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -58,6 +59,8 @@ class MoveStart:
     frequency_hz: float = float("nan")
     damping_ratio: float = float("nan")
     """The mode the planner tuned the law to (NaN if the law has none)."""
+    extra: Mapping[str, str | float | int] = field(default_factory=dict)
+    """More planner facts, e.g. the limits (``max_velocity`` ... per joint, comma separated)."""
 
     def to_report(self, message: str = "") -> Report:
         values: dict[str, str | float | int] = {
@@ -71,6 +74,7 @@ class MoveStart:
             "targets_m": ",".join(repr(float(x)) for x in self.targets),
             "frequency_hz": float(self.frequency_hz),
             "damping_ratio": float(self.damping_ratio),
+            **{f"extra.{k}": v for k, v in self.extra.items()},
         }
         return Report(PLANNER_STATUS_NAME, message or f"move {self.move_id} started", "ok", "", values)
 
@@ -95,6 +99,7 @@ def move_start_from_report(report: Report) -> MoveStart | None:
             case=str(report.values.get("case", "")),
             frequency_hz=float(report.values.get("frequency_hz", "nan")),
             damping_ratio=float(report.values.get("damping_ratio", "nan")),
+            extra={k[6:]: v for k, v in report.values.items() if k.startswith("extra.")},
         )
     except KeyError as exc:
         raise ContractError(f"move_started status lacks value {exc.args[0]!r}") from None

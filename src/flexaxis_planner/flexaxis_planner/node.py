@@ -33,7 +33,7 @@ from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import decode_joint_state, encode_setpoint
 from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import PLANNER_STATUS_NAME, MoveStart
-from flexaxis_msgs_py.params import Config, ParameterSet
+from flexaxis_msgs_py.params import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime import run_node
 from flexaxis_msgs_py.stamps import to_ns
 from flexaxis_msgs_py.validation import ContractError
@@ -142,6 +142,10 @@ class PlannerNode(Node):
         move = MoveStart(
             self.move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
             frequency_hz=self.config["frequency_hz"], damping_ratio=self.config["damping_ratio"],
+            extra={
+                name: ",".join(repr(float(v)) for v in per_joint(self.config[name], self.joints, name))
+                for name in ("max_velocity", "max_acceleration", "max_jerk")
+            },
         )
         report = move.to_report()
         self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))

@@ -78,6 +78,8 @@ class MonitorNode(Node):
             max_duration_s=config["max_duration_s"] or None,
             background_flush=True,
         )
+        for name in ("kv", "kfv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz"):
+            self.bag.set_custom_data(f"monitor.{name}", str(config[name]))
         self.get_logger().info(f"recording to {self.bag.path}")
         self.report_topic = self.resolve_topic_name(topics.MOVE_REPORT)
         self.report_pub = self.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.REPORT_QOS)
