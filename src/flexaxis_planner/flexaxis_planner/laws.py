@@ -229,8 +229,7 @@ def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[L
         moves = [SmoothMove(shape, float(s), float(d), duration) for s, d in zip(start, distances)]
         promises = ("velocity", "acceleration") + (("jerk",) if jerk_limited else ())
         meta.update(base="smooth", base_duration_s=duration, filter_duration_s=0.0, needs_headroom=False,
-                    promises=promises, peak_jerk=[shape.peak_jerk * abs(d) / duration**3 if duration else 0.0
-                                                  for d in distances])
+                    promises=promises)
         return Motion(law, start, target, duration, limits, smooth=moves, base_kind="smooth",
                       base_duration_s=duration, metadata=meta)
 
