@@ -290,11 +290,20 @@ class DampedBox(Filter):
 
     @cached_property
     def _moments(self) -> np.ndarray:
-        """M_i = ∫_0^W τ^i h(τ) dτ = c σ^{−(i+1)} i! P(i+1, σW), i = 0..11."""
+        """M_i = ∫_0^W τ^i h(τ) dτ, i = 0..11: c·W^{i+1}·Σ_k (−σW)^k/(k!(i+1+k)) for σW < 1,
+        else c·σ^{−(i+1)}·i!·P(i+1, σW) (regularised lower incomplete gamma)."""
         sigma, w = self.decay_rate, self.width_s
+        y = sigma * w
         i = np.arange(12)
+        if y < 1.0:
+            series = np.zeros(12)
+            term = 1.0
+            for k in range(40):
+                series += term / (i + 1 + k)
+                term *= -y / (k + 1)
+            return self.height * w ** (i + 1) * series
         fact = np.array([math.factorial(k) for k in i], dtype=float)
-        return self.height * fact * gammainc(i + 1, sigma * w) / sigma ** (i + 1)
+        return self.height * fact * gammainc(i + 1, y) / sigma ** (i + 1)
 
     def _inside(self, n: int, x: np.ndarray) -> np.ndarray:
         """H_n(x) for 0 ≤ x < W: G_n(x) = c·x^n/n!·T_n(σx) (n ≥ 1), h (n = 0), h' (n = −1)."""
@@ -482,8 +491,8 @@ def box_for_mode(mode: Mode, multiple: int = 1, width_s: float | None = None) ->
 
 
 def damped_box_for_mode(mode: Mode, multiple: int = 1, width_s: float | None = None) -> Filter:
-    """The damped-jerk box: W = k/f_d and σ = ζω (a plain box when ζ = 0)."""
+    """The damped-jerk box: W = k/f_d and σ = ζω (a plain box when σW < 1e-12, e.g. ζ = 0)."""
     width = width_s if width_s is not None else multiple / mode.damped_frequency_hz
-    if mode.decay_rate == 0.0:
+    if mode.decay_rate * width < 1e-12:  # the kernel is flat to within 1e-12: a plain box
         return Box(width, name="jerk_box")
     return DampedBox(width, mode.decay_rate, name="damped_box")
