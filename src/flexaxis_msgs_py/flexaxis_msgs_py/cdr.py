@@ -417,3 +417,11 @@ def decode_joint_state(
     position = finite_vector("position", position, len(checked))
     velocity = finite_vector("velocity", velocity, len(checked)) if len(velocity) else None
     return EncoderSample(stamp_ns, checked, position, velocity)
+
+
+def header_stamp_ns(data: bytes | bytearray | memoryview) -> int:
+    """``header.stamp`` of a JointTrajectory or JointState in CDR, read without decoding the rest.
+
+    For the servo loop's acknowledgements, where only the stamp matters.
+    """
+    return _Reader(data[:12]).stamp_ns("header.stamp")

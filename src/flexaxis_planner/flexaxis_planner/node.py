@@ -30,7 +30,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
-from flexaxis_msgs_py.cdr import decode_joint_state, encode_setpoint
+from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
 from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import PLANNER_STATUS_NAME, MoveStart
 from flexaxis_msgs_py.params import Config, ParameterSet, per_joint
@@ -101,7 +101,7 @@ class PlannerNode(Node):
 
     def _on_encoder(self, data: bytes) -> None:
         try:
-            stamp = decode_joint_state(data).stamp_ns
+            stamp = header_stamp_ns(data)
         except ContractError:
             return
         self.acked_tick = max(self.acked_tick, (stamp - self.t0_ns) // self.period_ns)

@@ -30,7 +30,7 @@ PLANNER_PARAMS = (
     Param("initial_position", [0.0], "Position held at start, m.", low=-1e3, high=1e3, per_joint=True, read_only=True),
     Param("servo_rate_hz", 1000.0, "Servo rate, Hz.", low=0.0, low_open=True, high=1e5, read_only=True),
     Param("pacing", "realtime", "realtime: wall-clock ticks; lockstep: the next setpoint goes out when the encoder answers.", choices=PACINGS, read_only=True),
-    Param("lockstep_window", 8, "Lockstep: setpoints sent ahead of the encoder's answers.", low=1, high=1000, read_only=True),
+    Param("lockstep_window", 32, "Lockstep: setpoints sent ahead of the encoder's answers.", low=1, high=1000, read_only=True),
     Param("lockstep_hold_s", 2.0, "Lockstep: free-running time after the reference stops, s.", low=0.0, high=600.0),
     Param("case", "", "Label of the moves that follow (e.g. a test case), copied into the move events."),
 )

@@ -10,6 +10,7 @@ matched by stamp; what the stamps show missing is counted, never interpolated.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -21,6 +22,8 @@ from flexaxis_msgs_py.moves import MOVE_REPORT_NAME, MoveStart
 from flexaxis_sim.metrics import move_metrics
 
 NS = 1e-9
+BACKLOG_NS = 2_000_000_000
+"""How long samples are kept for a window that opens after they arrived."""
 LATE_GRACE_NS = 250_000_000
 """How far past a window's end one stream may run before the window closes without the other."""
 
@@ -76,6 +79,10 @@ class MoveTracker:
         self._open: _OpenMove | None = None
         self._last_setpoint_ns = -1
         self._last_measured_ns = -1
+        # Samples may arrive before the move_started event that opens their window
+        # (separate topics, no fixed order): keep the last BACKLOG_NS of both streams.
+        self._recent_setpoints: deque[tuple[int, np.ndarray]] = deque()
+        self._recent_measured: deque[tuple[int, np.ndarray]] = deque()
 
     @property
     def open_move(self) -> MoveStart | None:
@@ -86,21 +93,33 @@ class MoveTracker:
         results = self._close(preempted=True) if self._open is not None else []
         end_ns = move.start_ns + round((move.duration_s + self.settle_s) / (self.period_ns * NS)) * self.period_ns
         self._open = _OpenMove(move, end_ns)
-        return results
+        for recent, store in ((self._recent_setpoints, self._open.setpoints), (self._recent_measured, self._open.encoder)):
+            store.update((stamp, p) for stamp, p in recent if move.start_ns <= stamp <= end_ns)
+        return results + self._close_if_done()
 
     def add_setpoint(self, sample: Setpoint) -> list[MoveResult]:
         """Add one setpoint; returns the results of a move whose window it closes."""
         self._last_setpoint_ns = max(self._last_setpoint_ns, sample.stamp_ns)
+        position = np.asarray(sample.position, dtype=float)
+        self._remember(self._recent_setpoints, sample.stamp_ns, position)
         if self._open is not None and self._open.move.start_ns <= sample.stamp_ns <= self._open.end_ns:
-            self._open.setpoints[sample.stamp_ns] = np.asarray(sample.position, dtype=float)
+            self._open.setpoints[sample.stamp_ns] = position
         return self._close_if_done()
 
     def add_encoder(self, sample: EncoderSample) -> list[MoveResult]:
         """Add one measured position; returns the results of a move whose window it closes."""
         self._last_measured_ns = max(self._last_measured_ns, sample.stamp_ns)
+        position = np.asarray(sample.position, dtype=float)
+        self._remember(self._recent_measured, sample.stamp_ns, position)
         if self._open is not None and self._open.move.start_ns <= sample.stamp_ns <= self._open.end_ns:
-            self._open.encoder[sample.stamp_ns] = np.asarray(sample.position, dtype=float)
+            self._open.encoder[sample.stamp_ns] = position
         return self._close_if_done()
+
+    @staticmethod
+    def _remember(recent: deque[tuple[int, np.ndarray]], stamp_ns: int, position: np.ndarray) -> None:
+        recent.append((stamp_ns, position))
+        while recent and recent[0][0] < stamp_ns - BACKLOG_NS:
+            recent.popleft()
 
     def _close_if_done(self) -> list[MoveResult]:
         """Close the open window once both streams have passed its end.

@@ -1,0 +1,93 @@
+"""MoveTracker: cutting streams into moves, in any arrival order, with losses counted."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+import pytest
+
+from flexaxis_msgs_py.convert import EncoderSample, Setpoint
+from flexaxis_msgs_py.moves import MoveStart
+from flexaxis_sim.move_tracker import MoveTracker, measure_move
+from flexaxis_sim.plant import ReducedModel
+
+PERIOD_NS = 1_000_000
+T0 = 5_000_000_000
+
+
+def synthetic_move(duration_s=0.6, settle_s=0.8, distance=0.2):
+    """A smooth reference (min-jerk) through the reduced model: samples and the move event."""
+    n = round((duration_s + settle_s) / 1e-3) + 1
+    t = np.arange(n) * 1e-3
+    s = np.clip(t / duration_s, 0, 1)
+    reference = distance * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    measured = ReducedModel(9.8, 0.0132, 14.0, 1.0).simulate(reference, 1e-3)
+    move = MoveStart(1, "minjerk", T0, duration_s, ("x",), np.array([distance]), frequency_hz=9.8, damping_ratio=0.0132)
+    return t, reference, measured, move
+
+
+def feed(tracker, t, reference, measured, drop=()):
+    results = []
+    for kind, k in [("sp", k) for k in range(t.size)] + [("ms", k) for k in range(t.size)]:
+        stamp = T0 + k * PERIOD_NS
+        if kind == "sp" and k not in drop:
+            results += tracker.add_setpoint(Setpoint(stamp, ("x",), np.array([reference[k]]), np.zeros(1), np.zeros(1)))
+        elif kind == "ms":
+            results += tracker.add_encoder(EncoderSample(stamp, ("x",), np.array([measured[k]])))
+    return results
+
+
+@pytest.mark.parametrize("order", ["in_order", "shuffled"])
+def test_window_metrics_equal_the_direct_measurement(order):
+    t, reference, measured, move = synthetic_move()
+    tracker = MoveTracker(PERIOD_NS, settle_s=0.8)
+    # The event arrives after the first 50 samples: they come from the backlog.
+    for k in range(50):
+        tracker.add_setpoint(Setpoint(T0 + k * PERIOD_NS, ("x",), np.array([reference[k]]), np.zeros(1), np.zeros(1)))
+        tracker.add_encoder(EncoderSample(T0 + k * PERIOD_NS, ("x",), np.array([measured[k]])))
+    results = tracker.start(move)
+    rest = range(50, t.size)
+    events = [("sp", k) for k in rest] + [("ms", k) for k in rest]
+    if order == "shuffled":  # the two subscriptions interleave in no fixed order, up to 0.1 s apart
+        jitter = random.Random(2)
+        events.sort(key=lambda e: e[1] + jitter.uniform(0, 100))
+    for kind, k in events:
+        stamp = T0 + k * PERIOD_NS
+        if kind == "sp":
+            results += tracker.add_setpoint(Setpoint(stamp, ("x",), np.array([reference[k]]), np.zeros(1), np.zeros(1)))
+        else:
+            results += tracker.add_encoder(EncoderSample(stamp, ("x",), np.array([measured[k]])))
+    (result,) = results
+    direct = measure_move(t, reference, measured, move, 0, 2e-4, {})
+    assert result.values["lost_setpoints"] == 0 and result.values["lost_encoder"] == 0
+    for key, value in direct.items():
+        got = result.values[key]
+        assert math.isclose(got, value, rel_tol=1e-9, abs_tol=1e-12) or (math.isnan(value) and math.isnan(got)), key
+    assert result.values["residual_vibration_m"] > 0
+
+
+def test_lost_samples_are_counted_and_preemption_is_flagged():
+    t, reference, measured, move = synthetic_move()
+    tracker = MoveTracker(PERIOD_NS, settle_s=0.8)
+    tracker.start(move)
+    feed(tracker, t[:300], reference[:300], measured[:300], drop={10, 11, 200})
+    second = MoveStart(2, "zv", T0 + 300 * PERIOD_NS, 0.5, ("x",), np.array([0.0]))
+    (preempted,) = tracker.start(second)
+    assert preempted.values["preempted"] is True
+    expected = round((move.duration_s + 0.8) / 1e-3) + 1
+    assert preempted.values["lost_setpoints"] == expected - 297
+    assert preempted.values["lost_encoder"] == expected - 300
+    assert tracker.open_move == second
+    (last,) = tracker.finish()
+    assert last.move.move_id == 2 and last.values["settled"] is False
+
+
+def test_bad_tracker_settings_name_the_parameter():
+    with pytest.raises(ValueError, match="period_ns"):
+        MoveTracker(0)
+    with pytest.raises(ValueError, match="settle_s"):
+        MoveTracker(PERIOD_NS, settle_s=math.nan)
+    with pytest.raises(ValueError, match="band_m"):
+        MoveTracker(PERIOD_NS, band_m=-1.0)
