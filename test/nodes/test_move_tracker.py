@@ -50,9 +50,11 @@ def test_window_metrics_equal_the_direct_measurement(order):
     results = tracker.start(move)
     rest = range(50, t.size)
     events = [("sp", k) for k in rest] + [("ms", k) for k in rest]
-    if order == "shuffled":  # the two subscriptions interleave in no fixed order, up to 0.1 s apart
+    if order == "shuffled":
+        # Each subscription delivers in order, but the two interleave in no fixed order (up to 0.1 s apart).
         jitter = random.Random(2)
-        events.sort(key=lambda e: e[1] + jitter.uniform(0, 100))
+        keys = {kind: sorted(k + jitter.uniform(0, 100) for k in rest) for kind in ("sp", "ms")}
+        events.sort(key=lambda e: keys[e[0]][e[1] - rest.start])
     for kind, k in events:
         stamp = T0 + k * PERIOD_NS
         if kind == "sp":
