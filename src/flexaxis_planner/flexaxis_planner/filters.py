@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Protocol
 
 import numpy as np
@@ -236,20 +236,46 @@ def _exp_remainder(n: int, y: np.ndarray) -> np.ndarray:
     cancellation), else the closed form n!(−y)^{−n}[e^{−y} − Σ_{k<n}(−y)^k/k!].
     """
     y = np.asarray(y, dtype=float)
+    out = np.empty_like(y)
     small = y < 2.0
-    ys = np.where(small, y, 0.0)
-    series = np.zeros_like(y)
-    y_max = float(ys.max()) if ys.size else 0.0
-    terms, bound = 0, 1.0
-    while bound > 1e-17 and terms < 60:  # term k is at most y_max^k·n!/(n+k)!
-        terms += 1
-        bound *= y_max / (n + terms)
-    for k in range(terms, -1, -1):  # Horner on Σ (−y)^k n!/(n+k)!
-        series = 1.0 - ys * series / (n + k + 1)
-    yl = np.where(small, 1.0, y)
-    partial = sum((-yl) ** k / math.factorial(k) for k in range(n))
-    closed = math.factorial(n) * (np.exp(-yl) - partial) / (-yl) ** n
-    return np.where(small, series, closed)
+    if np.any(small):
+        ys = y[small]
+        y_max = float(ys.max())
+        terms, bound = 0, 1.0
+        while bound > 1e-17 and terms < 60:  # term k is at most y_max^k·n!/(n+k)!
+            terms += 1
+            bound *= y_max / (n + terms)
+        series = np.zeros_like(ys)
+        for k in range(terms, -1, -1):  # Horner on Σ (−y)^k n!/(n+k)!
+            series = 1.0 - ys * series / (n + k + 1)
+        out[small] = series
+    if not np.all(small):
+        yl = y[~small]
+        partial = sum((-yl) ** k / math.factorial(k) for k in range(n))
+        out[~small] = math.factorial(n) * (np.exp(-yl) - partial) / (-yl) ** n
+    return out
+
+
+@lru_cache(maxsize=256)
+def _damped_moments(sigma: float, width: float, height: float) -> np.ndarray:
+    """M_i = ∫_0^W τ^i c e^{−στ} dτ, i = 0..11: c·W^{i+1}·Σ_k (−σW)^k/(k!(i+1+k)) for σW < 1,
+    else c·σ^{−(i+1)}·i!·P(i+1, σW) (regularised lower incomplete gamma)."""
+    y = sigma * width
+    i = np.arange(12)
+    if y < 1.0:
+        series = np.zeros(12)
+        term = 1.0
+        k = 0
+        while abs(term) > 1e-18 and k < 60:
+            series += term / (i + 1 + k)
+            k += 1
+            term *= -y / k
+        moments = height * width ** (i + 1) * series
+    else:
+        fact = np.array([math.factorial(k) for k in i], dtype=float)
+        moments = height * fact * gammainc(i + 1, y) / sigma ** (i + 1)
+    moments.setflags(write=False)
+    return moments
 
 
 @dataclass(frozen=True, eq=False)
@@ -290,20 +316,8 @@ class DampedBox(Filter):
 
     @cached_property
     def _moments(self) -> np.ndarray:
-        """M_i = ∫_0^W τ^i h(τ) dτ, i = 0..11: c·W^{i+1}·Σ_k (−σW)^k/(k!(i+1+k)) for σW < 1,
-        else c·σ^{−(i+1)}·i!·P(i+1, σW) (regularised lower incomplete gamma)."""
-        sigma, w = self.decay_rate, self.width_s
-        y = sigma * w
-        i = np.arange(12)
-        if y < 1.0:
-            series = np.zeros(12)
-            term = 1.0
-            for k in range(40):
-                series += term / (i + 1 + k)
-                term *= -y / (k + 1)
-            return self.height * w ** (i + 1) * series
-        fact = np.array([math.factorial(k) for k in i], dtype=float)
-        return self.height * fact * gammainc(i + 1, y) / sigma ** (i + 1)
+        """M_i = ∫_0^W τ^i h(τ) dτ, i = 0..11 (``_damped_moments``)."""
+        return _damped_moments(self.decay_rate, self.width_s, self.height)
 
     def _inside(self, n: int, x: np.ndarray) -> np.ndarray:
         """H_n(x) for 0 ≤ x < W: G_n(x) = c·x^n/n!·T_n(σx) (n ≥ 1), h (n = 0), h' (n = −1)."""
@@ -344,6 +358,22 @@ class DampedBox(Filter):
     def prepare(self, profile: KnotProfile) -> "DampedBoxOutput":
         return DampedBoxOutput(self, profile, self.polynomial_part(profile))
 
+    def _inside_all(self, n_max: int, x: np.ndarray) -> dict[int, np.ndarray]:
+        """H_n(x) on 0 ≤ x < W for n = −1..n_max: h', h, G_1 directly, G_{n_max} by ``_exp_remainder``
+        and the rest by G_{n−1} = c·x^{n−1}/(n−1)! − σ·G_n (integration by parts)."""
+        sigma, c = self.decay_rate, self.height
+        e = np.exp(-sigma * x)
+        out = {0: c * e, -1: -sigma * c * e}
+        if n_max >= 1:
+            out[1] = -c * np.expm1(-sigma * x) / sigma
+        if n_max >= 2:
+            g = c * x**n_max / math.factorial(n_max) * _exp_remainder(n_max, sigma * x)
+            out[n_max] = g
+            for n in range(n_max, 2, -1):
+                g = c * x ** (n - 1) / math.factorial(n - 1) - sigma * g
+                out[n - 1] = g
+        return out
+
     def correction(self, profile: KnotProfile, t: np.ndarray, orders: range | list[int]) -> np.ndarray:
         """Σ_k c_k (H_n − P_n)(t − t_k) over the knots less than W in the past (n = m_k + 1 − order).
 
@@ -352,27 +382,31 @@ class DampedBox(Filter):
         out = np.zeros((len(orders), t.size))
         if profile.times.size == 0:
             return out
-        # knots are sorted: the samples within [t_k, t_k + W) of knot k form one slice of sorted t
-        order_t = np.argsort(t, kind="stable")
-        ts = t[order_t]
+        # the samples within [t_k, t_k + W) of knot k form one slice of the sorted times
+        sorted_t = bool(np.all(t[1:] >= t[:-1]))
+        order_t = None if sorted_t else np.argsort(t, kind="stable")
+        ts = t if sorted_t else t[order_t]
         lo = np.searchsorted(ts, profile.times, side="left")
         hi = np.searchsorted(ts, profile.times + self.width_s, side="left")
         counts = hi - lo
         if counts.sum() == 0:
             return out
         cols = np.repeat(np.arange(profile.times.size), counts)
-        rows = order_t[np.concatenate([np.arange(a, b) for a, b in zip(lo, hi)])]
+        idx = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts) + np.repeat(lo, counts)
+        rows = idx if sorted_t else order_t[idx]
         xs = t[rows] - profile.times[cols]
         weights = profile.coefficients[cols]
-        for i, order in enumerate(orders):
-            ns = profile.orders[cols] + 1 - order
-            corr = np.zeros(rows.size)
-            for n in np.unique(ns):
+        knot_orders = profile.orders[cols]
+        for m in np.unique(knot_orders):
+            sel = knot_orders == m
+            x_m, w_m = xs[sel], weights[sel]
+            inside = self._inside_all(int(m) + 1 - min(orders), x_m)
+            for i, order in enumerate(orders):
+                n = int(m) + 1 - order
                 if n < -1:
                     continue
-                sel = ns == n
-                corr[sel] = self._inside(int(n), xs[sel]) - self._tail_polynomial(int(n), xs[sel])
-            np.add.at(out[i], rows, corr * weights)
+                corr = inside[n] - self._tail_polynomial(n, x_m) if n >= 1 else inside[n]
+                out[i] += np.bincount(rows[sel], weights=corr * w_m, minlength=t.size)
         return out
 
 

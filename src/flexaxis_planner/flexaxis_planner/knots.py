@@ -133,6 +133,17 @@ class KnotProfile:
         out = np.where(valid, acc, before)
         return out.reshape(t_arr.shape) if t_arr.ndim else out[0]
 
+    @cached_property
+    def _horner(self) -> np.ndarray:
+        """Per derivative q, the Taylor coefficients d_{i,q+j}/j! of each interval (q, i, j), zero-padded."""
+        tau, d = self._table
+        top = d.shape[1] - 1
+        out = np.zeros((top + 1, tau.size, top + 1))
+        for q in range(top + 1):
+            for j in range(top + 1 - q):
+                out[q, :, j] = d[:, q + j] / _FACTORIAL[j]
+        return out
+
     def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray:
         """Derivatives 0..count−1 at ``t`` (right limits), shape (count, len(t)); one table lookup for all."""
         flat = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
@@ -146,13 +157,17 @@ class KnotProfile:
             return out
         idx = np.searchsorted(tau, flat, side="right") - 1
         valid = idx >= 0
-        x = flat - tau[np.where(valid, idx, 0)]
-        rows = d[np.where(valid, idx, 0)]
-        for order in range(min(count, top + 1)):
-            acc = rows[:, top].copy()
-            for r in range(top - 1, order - 1, -1):
-                acc = rows[:, r] + x * acc / (r - order + 1)
-            out[order] = np.where(valid, acc, out[order])
+        all_valid = bool(valid.all())
+        i = idx if all_valid else np.where(valid, idx, 0)
+        x = flat - tau[i]
+        coef = self._horner[:, i, :]  # (top+1, N, top+1)
+        for q in range(min(count, top + 1)):
+            c = coef[q]
+            acc = c[:, top - q].copy()
+            for j in range(top - q - 1, -1, -1):
+                acc *= x
+                acc += c[:, j]
+            out[q] = acc if all_valid else np.where(valid, acc, out[q])
         return out
 
     def state(self, t: float, *, left: bool = False) -> tuple[float, float, float, float]:

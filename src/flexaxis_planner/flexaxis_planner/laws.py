@@ -67,6 +67,7 @@ LAW_NAMES: tuple[str, ...] = (
     "sine", "square_sine", "minjerk", "damped_jerk",
 )
 MAX_SAMPLES = 10_000_000
+NEGLIGIBLE_DISTANCE = 1e-200
 _JERK_OPTIONS = ("jerk_multiple", "jerk_time_s")
 
 
@@ -218,6 +219,8 @@ def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[L
     """The continuous-time law for validated inputs (see ``plan``)."""
     require_known_options(f"law '{law}'", options, law_options(law))
     distances = target - start
+    # moves below 1e-200 m (sub-normal arithmetic) are null moves: the last sample snaps to the target
+    distances = np.where(np.abs(distances) < NEGLIGIBLE_DISTANCE, 0.0, distances)
     filt = law_filter(law, modes, options)
     jerk_limited = all(lim.max_jerk is not None for lim in limits)
     meta: dict[str, Any] = {"modes": [(m.frequency_hz, m.damping_ratio) for m in modes], "options": dict(options)}

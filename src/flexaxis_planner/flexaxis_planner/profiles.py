@@ -85,7 +85,7 @@ def size_bangbang(distance: float, max_velocity: float, max_acceleration: float,
     v = min(v_max, v_w)
     t1 = max(v / a, w)
     t2 = max(d / v - t1, w)
-    acc = min(d / (t1 * (t1 + t2)), a)  # exact distance with the rounded phases
+    acc = min(d / t1 / (t1 + t2), a)  # exact distance with the rounded phases
     return BangBang(acc, t1, t2, sign)
 
 
@@ -109,5 +109,5 @@ def stretch_bangbang(
     t1 = 2.0 * (d / a) / (total + math.sqrt(max(total * total - 4.0 * d / a, 0.0)))
     t1 = max(t1, w)
     t2 = max(total - 2.0 * t1, w)
-    acc = min(d / (t1 * (t1 + t2)), a)  # exact distance (lowered when T1 = W)
+    acc = min(d / t1 / (t1 + t2), a)  # exact distance (lowered when T1 = W)
     return BangBang(acc, t1, t2, sign)

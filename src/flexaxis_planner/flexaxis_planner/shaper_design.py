@@ -152,25 +152,35 @@ def um_zv_times(zeta: float) -> tuple[float, float, float]:
     """Impulse times of the unity-magnitude ZV shaper A = [1, −1, 1], normalised to ω = 1.
 
     ζ = 0: t = [0, T/6, T/3] exactly. ζ > 0: the two times solving F(p) = 0 exactly
-    (the published forms are curve fits), found with scipy from the undamped solution.
+    (the published forms are curve fits), found with scipy by continuation in ζ from the
+    undamped solution.
     """
-    wd = math.sqrt(1.0 - zeta * zeta)
-    period = 2.0 * math.pi / wd
     if zeta == 0.0:
+        period = 2.0 * math.pi
         return 0.0, period / 6.0, period / 3.0
-    p = complex(-zeta, wd)
 
-    def eqs(x):
-        f = 1.0 - np.exp(-p * x[0]) + np.exp(-p * x[1])
-        return [f.real, f.imag]
+    def solve(z: float, guess: np.ndarray) -> np.ndarray | None:
+        p = complex(-z, math.sqrt(1.0 - z * z))
 
-    with np.errstate(all="ignore"):
-        sol = root(eqs, [period / 6.0, period / 3.0], method="hybr", tol=1e-14)
-        t2, t3 = sol.x
-        ok = bool(np.isfinite(t2) and np.isfinite(t3)) and 0 < t2 < t3 and max(abs(v) for v in eqs(sol.x)) < 1e-10
-    if not ok:
-        raise ValueError(f"um_zv: no design found for damping_ratio={zeta}")
-    return 0.0, float(t2), float(t3)
+        def eqs(x):
+            f = 1.0 - np.exp(-p * x[0]) + np.exp(-p * x[1])
+            return [f.real, f.imag]
+
+        with np.errstate(all="ignore"):
+            sol = root(eqs, guess, method="hybr", tol=1e-14)
+            t2, t3 = sol.x
+            ok = bool(np.isfinite(t2) and np.isfinite(t3)) and 0 < t2 <= t3 and max(abs(v) for v in eqs(sol.x)) < 1e-10
+        return sol.x if ok else None
+
+    for steps in (1, 8, 64):
+        x = np.array([2.0 * math.pi / 6.0, 2.0 * math.pi / 3.0])
+        for z in np.linspace(0.0, zeta, steps + 1)[1:]:
+            x = solve(float(z), x)
+            if x is None:
+                break
+        if x is not None:
+            return 0.0, float(x[0]), float(x[1])
+    raise ValueError(f"um_zv: no design found for damping_ratio={zeta}")
 
 
 def _lp_shaper(times: np.ndarray, lam: np.ndarray, zeta: float, directions: int) -> tuple[float, np.ndarray]:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -136,8 +137,23 @@ def make_shaper(name: str, frequency_hz: float, damping_ratio: float = 0.0, **op
     ``ImpulseShaper`` with ``.amplitudes`` and ``.times`` (numpy arrays).
     """
     require_choice("shaper", name, SHAPER_NAMES)
-    design, allowed = _TABLE[name]
-    require_known_options(f"shaper '{name}'", options, allowed)
+    require_known_options(f"shaper '{name}'", options, _TABLE[name][1])
+    try:
+        key = tuple(sorted((k, tuple(v) if isinstance(v, (list, np.ndarray)) else v) for k, v in options.items()))
+        hash(key)
+    except TypeError:
+        return _design(name, frequency_hz, damping_ratio, **options)
+    return _cached_design(name, frequency_hz, damping_ratio, key)
+
+
+@lru_cache(maxsize=512)
+def _cached_design(name: str, frequency_hz: float, damping_ratio: float, key: tuple) -> ImpulseShaper:
+    """Shapers are immutable (read-only arrays): designs are shared between calls."""
+    return _design(name, frequency_hz, damping_ratio, **dict(key))
+
+
+def _design(name: str, frequency_hz: float, damping_ratio: float, **options: Any) -> ImpulseShaper:
+    design, _ = _TABLE[name]
     mode = Mode(frequency_hz, damping_ratio)
     amplitudes, times = design(mode, **options)
     info = {"frequency_hz": mode.frequency_hz, "damping_ratio": mode.damping_ratio, **options}
