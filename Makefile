@@ -11,6 +11,12 @@ PKG_FILES := $(foreach p,$(PKGS),$(p)/setup.py $(p)/setup.cfg $(p)/package.xml)
 
 .PHONY: demo test test-core test-graph bench clean
 
+# DDS on this host only, in a domain of its own unless the caller chose one;
+# single-threaded BLAS (small matrices, 2 cores).
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export ROS_DOMAIN_ID ?= $(shell echo $$(( $$$$ % 90 + 10 )))
+export OPENBLAS_NUM_THREADS ?= 1
+
 $(STAMP): requirements.lock $(PKG_FILES)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet -r requirements.lock

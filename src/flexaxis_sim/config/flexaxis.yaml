@@ -29,7 +29,7 @@ axis:
   ros__parameters:
     model: two_mass
     initial_position: [0.0]
-    stiffness_scale: 1.0
+    stiffness_scale: [1.0]
     stiffness_variation: 0.0
     coulomb_friction_n: 0.0
     publish_load: true

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
-from flexaxis_msgs_py.params import Param
+from flexaxis_msgs_py.params import Param, per_joint
 from flexaxis_msgs_py.qos import PACINGS
 
 from flexaxis_sim.axis_parameters import AxisParameters
@@ -23,26 +24,26 @@ AXIS_PARAMS = (
     Param("damping_ratio", NOMINAL.damping_ratio, "Damping ratio of the reduced model's mode.", low=0.0, high=1.0, high_open=True),
     Param("kv", NOMINAL.kv, "Position-loop gain, 1/s.", low=0.0, low_open=True, high=1e4),
     Param("kfv", NOMINAL.kfv, "Velocity feedforward fraction (1 = full).", low=0.0, high=2.0),
-    Param("stiffness_scale", 1.0, "True transmission stiffness over nominal (moves the mode by its square root).", low=0.0, low_open=True, high=100.0),
+    Param("stiffness_scale", [1.0], "True transmission stiffness over nominal (moves the mode by its square root).", low=0.0, low_open=True, high=100.0, per_joint=True),
     Param("stiffness_variation", 0.0, "Relative change of stiffness over the stroke (0.3 = 30 %).", low=0.0, high=0.9),
     Param("coulomb_friction_n", 0.0, "Coulomb (dry) friction force on the load, N.", low=0.0, high=1e5),
     Param("publish_load", True, "Also publish the load position on flexaxis/load_states."),
 )
 
 
-def build_axis_model(config: dict[str, Any], joints: int) -> list[Any]:
+def build_axis_model(config: dict[str, Any], joints: Sequence[str]) -> list[Any]:
     """One plant per joint from the node's configuration; ValueError names a bad parameter."""
     from flexaxis_sim.plant import ReducedModel, TwoMassAxis
 
-    if config["model"] == "reduced":
-        frequency = config["frequency_hz"] * config["stiffness_scale"] ** 0.5
-        make = lambda: ReducedModel(frequency, config["damping_ratio"], config["kv"], config["kfv"])  # noqa: E731
-    else:
-        make = lambda: TwoMassAxis(  # noqa: E731
+    def make(scale: float) -> Any:
+        if config["model"] == "reduced":
+            return ReducedModel(config["frequency_hz"] * scale**0.5, config["damping_ratio"], config["kv"], config["kfv"])
+        return TwoMassAxis(
             kv=config["kv"],
             kfv=config["kfv"],
-            stiffness_scale=config["stiffness_scale"],
+            stiffness_scale=scale,
             stiffness_variation=config["stiffness_variation"],
             coulomb_friction_n=config["coulomb_friction_n"],
         )
-    return [make() for _ in range(joints)]
+
+    return [make(scale) for scale in per_joint(config["stiffness_scale"], joints, "stiffness_scale")]

@@ -59,11 +59,11 @@ class AxisNode(Node):
 
     # --- configuration ----------------------------------------------------------------
     def _check(self, config: Config) -> None:
-        build_axis_model(config, len(config["joints"]))
+        build_axis_model(config, config["joints"])
 
     def _build(self, config: Config, positions: list[float]) -> None:
         self.config = config
-        models = build_axis_model(config, len(self.joints))
+        models = build_axis_model(config, self.joints)
         self.steppers = [m.stepper(self.dt, initial_position=p) for m, p in zip(models, positions)]
         self.motor = list(positions)
         self.load = list(positions)

@@ -22,9 +22,9 @@ from flexaxis_msgs_py.moves import MOVE_REPORT_NAME, MoveStart
 from flexaxis_sim.metrics import move_metrics
 
 NS = 1e-9
-BACKLOG_NS = 2_000_000_000
+BACKLOG_NS = 30_000_000_000
 """How long samples are kept for a window that opens after they arrived."""
-LATE_GRACE_NS = 250_000_000
+LATE_GRACE_NS = 2_000_000_000
 """How far past a window's end one stream may run before the window closes without the other."""
 
 
