@@ -76,7 +76,7 @@ def run_graph_moves(config: DemoConfig, bag_dir: Path, log: Callable[[str], None
             by_joint = {r.hardware_id: r for r in client.wait_report(move, timeout_s=60.0 + move.duration_s + config.settle_s)}
             position = target
             for case in cases:
-                reports.append({**by_joint[case].values, "case": case, "joint": case})
+                reports.append({**by_joint[case].values, "joint": case})
             residuals = ", ".join(f"{c} {float(by_joint[c].values['residual_vibration_m']) * 1e3:.4f}" for c in cases)
             log(f"[{i}/{len(config.laws)}] {law:>11}: T_f {move.duration_s:.3f} s, residual (mm) {residuals}")
     return reports
@@ -116,7 +116,8 @@ def _num(value: Any, digits: int, width: int, scale: float = 1.0) -> str:
 
 def run_demo(config: DemoConfig, log: Callable[[str], None] = lambda s: print(s, file=sys.stderr)) -> Path:
     """Run the demo into ``config.out_dir/<timestamp>/``; returns the run directory."""
-    from flexaxis_sim.analysis import analyze_bag, write_outputs
+    from flexaxis_sim.analysis import analyze_bag
+    from flexaxis_sim.report_writer import write_outputs
 
     run_dir = config.out_dir / time.strftime("%Y%m%d-%H%M%S")
     run_dir.mkdir(parents=True, exist_ok=False)

@@ -149,7 +149,8 @@ class MoveTracker:
             values: dict[str, Any] = {
                 "move_id": move.move_id,
                 "law": move.law,
-                "case": move.case,
+                # Unlabelled moves of several joints are told apart by joint (e.g. side-by-side cases).
+                "case": move.case or (joint if len(move.joint_names) > 1 else ""),
                 "target_m": float(move.targets[j]),
                 "start_stamp_ns": move.start_ns,
                 "duration_s": move.duration_s,
