@@ -40,13 +40,17 @@ LIMITS = Limits(2.0, 4.0)
 MODE = Mode(9.8, 0.0132)
 
 
-def _median_s(fn: Callable[[], object], repeats: int) -> float:
+def _timings_s(fn: Callable[[], object], repeats: int) -> list[float]:
     samples = []
     for _ in range(repeats):
         start = time.perf_counter()
         fn()
         samples.append(time.perf_counter() - start)
-    return statistics.median(samples)
+    return samples
+
+
+def _median_s(fn: Callable[[], object], repeats: int) -> float:
+    return statistics.median(_timings_s(fn, repeats))
 
 
 def _ruckig_calculate(jerk: float) -> tuple[Callable[[], object], Callable[[], object]]:
@@ -89,7 +93,9 @@ def run(repeats: int = 50) -> dict[str, float]:
         out[f"design_cold_ms[{name}]"] = _median_s(fn, 1) * 1e3
     for law in LAW_NAMES:
         plan(law, 0.0, DISTANCE, LIMITS, MODE, DT)
-        out[f"plan_ms[{law}]"] = _median_s(lambda law=law: plan(law, 0.0, DISTANCE, LIMITS, MODE, DT), repeats) * 1e3
+        samples = _timings_s(lambda law=law: plan(law, 0.0, DISTANCE, LIMITS, MODE, DT), repeats)
+        out[f"plan_ms[{law}]"] = statistics.median(samples) * 1e3
+        out[f"plan_min_ms[{law}]"] = min(samples) * 1e3
 
     jerk = 4.0 * MODE.frequency_hz  # a_max / T_j with T_j = 1/f
     calculate, calculate_and_sample = _ruckig_calculate(jerk)
@@ -145,9 +151,9 @@ def main() -> None:
     args = parser.parse_args()
     res = run(args.repeats)
     print(f"planner benchmark: {DISTANCE * 1e3:.0f} mm move, dt = {DT * 1e3:g} ms, median of {args.repeats}")
-    print(f"{'law':<14}{'plan+sample [ms]':>18}")
+    print(f"{'law':<14}{'median [ms]':>13}{'min [ms]':>10}")
     for law in LAW_NAMES:
-        print(f"{law:<14}{res[f'plan_ms[{law}]']:>18.3f}")
+        print(f"{law:<14}{res[f'plan_ms[{law}]']:>13.3f}{res[f'plan_min_ms[{law}]']:>10.3f}")
     print(f"cold design: ei {res['design_cold_ms[ei]']:.1f} ms, si {res['design_cold_ms[si]']:.1f} ms (cached afterwards)")
     print(f"ruckig calculate():            {res['ruckig_calculate_ms'] * 1e3:8.1f} µs  "
           f"jerk law / ruckig = {res['jerk_over_ruckig_calculate']:.1f}")

@@ -326,12 +326,25 @@ class DampedBox(Filter):
             return c * np.exp(-sigma * x) * (1.0 if n == 0 else -sigma)
         return c * x**n / math.factorial(n) * _exp_remainder(n, sigma * x)
 
-    def _tail_polynomial(self, n: int, x: np.ndarray) -> np.ndarray:
-        """P_n(x) = Σ_i (−1)^i M_i/i!·x^{n−1−i}/(n−1−i)!: H_n(x) for x ≥ W (0 for n ≤ 0)."""
-        out = np.zeros_like(x)
-        for i in range(max(n, 0)):
-            out += (-1) ** i * self._moments[i] / math.factorial(i) * x ** (n - 1 - i) / math.factorial(n - 1 - i)
+    @cached_property
+    def _tail_coefficients(self) -> list[np.ndarray]:
+        """For each n, the coefficients b_j of P_n(x) = Σ_j b_j x^j (b_j = (−1)^i M_i/(i! j!), i = n−1−j)."""
+        out = [np.zeros(0)]
+        for n in range(1, 12):
+            out.append(np.array([(-1) ** (n - 1 - j) * self._moments[n - 1 - j]
+                                 / (math.factorial(n - 1 - j) * math.factorial(j)) for j in range(n)]))
         return out
+
+    def _tail_polynomial(self, n: int, x: np.ndarray) -> np.ndarray:
+        """P_n(x) = Σ_i (−1)^i M_i/i!·x^{n−1−i}/(n−1−i)!: H_n(x) for x ≥ W (0 for n ≤ 0), by Horner."""
+        if n <= 0:
+            return np.zeros_like(x)
+        b = self._tail_coefficients[n]
+        acc = np.full_like(x, b[-1])
+        for j in range(n - 2, -1, -1):
+            acc *= x
+            acc += b[j]
+        return acc
 
     def _h(self, n: int, x: np.ndarray) -> np.ndarray:
         """H_n(x) in closed form (n ≥ −1)."""

@@ -94,16 +94,34 @@ class KnotProfile:
 
     @cached_property
     def _table(self) -> tuple[np.ndarray, np.ndarray]:
-        """Breakpoints τ_i and right-limit derivatives d[i, r] = p^{(r)}(τ_i⁺), r = 0..max order."""
-        tau = np.unique(self.times)
+        """Breakpoints τ_i and right-limit derivatives d[i, r] = p^{(r)}(τ_i⁺), r = 0..max order.
+
+        Built by walking the knots in time order: the Taylor vector is carried from one
+        breakpoint to the next (exact polynomial shift) and each knot adds its jump.
+        """
         top = int(self.orders.max()) if self.orders.size else 0
-        d = np.zeros((tau.size, top + 1))
-        if tau.size:
-            x = tau[:, None] - self.times[None, :]
-            for r in range(top + 1):
-                d[:, r] = self._ramps(x, r) @ self.coefficients
-            d[:, 0] += self.initial
-        return tau, d
+        if self.times.size == 0:
+            return np.zeros(0), np.zeros((0, top + 1))
+        order = np.argsort(self.times, kind="stable")
+        times = self.times[order].tolist()
+        orders = self.orders[order].tolist()
+        coefficients = self.coefficients[order].tolist()
+        fact = [float(math.factorial(k)) for k in range(top + 1)]
+        state = [self.initial] + [0.0] * top
+        taus: list[float] = []
+        rows: list[list[float]] = []
+        i, n = 0, len(times)
+        while i < n:
+            t = times[i]
+            if taus:
+                h = t - taus[-1]
+                state = [sum(state[j] * h ** (j - r) / fact[j - r] for j in range(r, top + 1)) for r in range(top + 1)]
+            while i < n and times[i] == t:
+                state[orders[i]] += coefficients[i]
+                i += 1
+            taus.append(t)
+            rows.append(list(state))
+        return np.array(taus), np.array(rows)
 
     def derivative(self, t: np.ndarray | float, order: int = 0, *, left: bool = False) -> np.ndarray:
         """The ``order``-th derivative at ``t`` (right limits unless ``left``).
@@ -135,13 +153,13 @@ class KnotProfile:
 
     @cached_property
     def _horner(self) -> np.ndarray:
-        """Per derivative q, the Taylor coefficients d_{i,q+j}/j! of each interval (q, i, j), zero-padded."""
+        """h[q, j, i] = d_{i,q+j}/j!: Taylor coefficients of derivative q on interval i (zero-padded)."""
         tau, d = self._table
         top = d.shape[1] - 1
-        out = np.zeros((top + 1, tau.size, top + 1))
+        out = np.zeros((top + 1, top + 1, tau.size))
         for q in range(top + 1):
             for j in range(top + 1 - q):
-                out[q, :, j] = d[:, q + j] / _FACTORIAL[j]
+                out[q, j] = d[:, q + j] / _FACTORIAL[j]
         return out
 
     def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray:
@@ -157,16 +175,15 @@ class KnotProfile:
             return out
         idx = np.searchsorted(tau, flat, side="right") - 1
         valid = idx >= 0
-        all_valid = bool(valid.all())
+        all_valid = bool(valid[0]) if flat.size and bool(np.all(flat[1:] >= flat[:-1])) else bool(valid.all())
         i = idx if all_valid else np.where(valid, idx, 0)
         x = flat - tau[i]
-        coef = self._horner[:, i, :]  # (top+1, N, top+1)
+        h = self._horner
         for q in range(min(count, top + 1)):
-            c = coef[q]
-            acc = c[:, top - q].copy()
+            acc = h[q, top - q].take(i)
             for j in range(top - q - 1, -1, -1):
                 acc *= x
-                acc += c[:, j]
+                acc += h[q, j].take(i)
             out[q] = acc if all_valid else np.where(valid, acc, out[q])
         return out
 

@@ -76,8 +76,19 @@ class Limits:
                 return None
             return float(v[i]) if np.ndim(v) == 1 else float(v)
 
-        return [Limits(pick(self.max_velocity, i), pick(self.max_acceleration, i), pick(self.max_jerk, i))
+        if n is None and count == 1:
+            return [self]
+        return [Limits._validated(pick(self.max_velocity, i), pick(self.max_acceleration, i), pick(self.max_jerk, i))
                 for i in range(count)]
+
+    @classmethod
+    def _validated(cls, max_velocity: float, max_acceleration: float, max_jerk: float | None) -> "Limits":
+        """Build from values taken out of an already validated Limits (no second check)."""
+        obj = object.__new__(cls)
+        object.__setattr__(obj, "max_velocity", max_velocity)
+        object.__setattr__(obj, "max_acceleration", max_acceleration)
+        object.__setattr__(obj, "max_jerk", max_jerk)
+        return obj
 
     @property
     def has_jerk_limit(self) -> bool:
