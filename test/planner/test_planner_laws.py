@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
-from flexaxis_planner.laws import JERK_LAWS, LAW_NAMES, SHAPER_LAWS, plan
+from flexaxis_planner.laws import LAW_NAMES, SHAPER_LAWS, plan
 from flexaxis_planner.parameters import Limits, Mode
 from flexaxis_planner.shapers import make_shaper, residual_vibration
 from planner_reference import law_residual

@@ -74,6 +74,23 @@ class KnotProfile:
         """Time of the last knot (the profile is polynomial after it)."""
         return float(self.times[-1]) if self.times.size else 0.0
 
+    @cached_property
+    def _lists(self) -> tuple[list[float], list[int], list[float]]:
+        return self.times.tolist(), self.orders.tolist(), self.coefficients.tolist()
+
+    def values_at(self, t: float, count: int = 4, *, left: bool = False) -> list[float]:
+        """Derivatives 0..count−1 at one instant, in plain Python (cheap for a single point)."""
+        out = [self.initial] + [0.0] * (count - 1)
+        fact = _FACTORIAL
+        for tk, m, c in zip(*self._lists):
+            x = t - tk
+            if x < 0 or (left and x == 0):
+                continue
+            for r in range(min(m, count - 1) + 1):
+                e = m - r
+                out[r] += c * (x**e / fact[e] if e else 1.0)
+        return [float(v) for v in out]
+
     def direct_derivative(self, t: np.ndarray | float, order: int = 0, *, left: bool = False) -> np.ndarray:
         """The ``order``-th derivative by the global sum Σ c_k R_{m_k−order}(t − t_k)."""
         t_arr = np.asarray(t, dtype=float)
@@ -130,6 +147,8 @@ class KnotProfile:
         (p(t) = Σ_r d_{i,r}(t − τ_i)^r/r!), which costs O(len(t)·order) and keeps the
         arguments small.
         """
+        if isinstance(t, (float, int)) and not isinstance(t, bool):  # one instant: plain Python
+            return self.values_at(float(t), order + 1, left=left)[order]
         t_arr = np.asarray(t, dtype=float)
         if t_arr.size <= 8:  # a few points: the global sum is cheaper than building the table
             return self.direct_derivative(t_arr, order, left=left)
@@ -189,7 +208,7 @@ class KnotProfile:
 
     def state(self, t: float, *, left: bool = False) -> tuple[float, float, float, float]:
         """(p, v, a, j) at ``t``."""
-        return tuple(float(self.derivative(t, r, left=left)) for r in range(4))  # type: ignore[return-value]
+        return tuple(self.values_at(float(t), 4, left=left))  # type: ignore[return-value]
 
     def scaled(self, factor: float, offset: float = 0.0) -> "KnotProfile":
         """factor·p(t) + offset."""
@@ -221,10 +240,7 @@ class KnotProfile:
 
         The jumps are the (round-off sized) residual p − target, v, a, j at ``t_end``.
         """
-        extra = []
-        for r in range(max_order, -1, -1):
-            value = float(self.derivative(t_end, r))
-            residual = value - (target if r == 0 else 0.0)
-            extra.append((t_end, r, -residual))
+        values = self.values_at(float(t_end), max_order + 1)
+        extra = [(t_end, r, -(values[r] - (target if r == 0 else 0.0))) for r in range(max_order, -1, -1)]
         knots = list(zip(self.times.tolist(), self.orders.tolist(), self.coefficients.tolist())) + extra
         return KnotProfile.build(self.initial, knots)

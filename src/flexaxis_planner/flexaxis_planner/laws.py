@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from .filters import Box, Cascade, Filter, ImpulseShaper, damped_box_for_mode, box_for_mode
+from .filters import Cascade, Filter, ImpulseShaper, box_for_mode, damped_box_for_mode
 from .knots import KnotProfile
 from .parameters import Limits, Mode
 from .profiles import size_bangbang, stretch_bangbang

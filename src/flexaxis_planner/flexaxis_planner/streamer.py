@@ -88,9 +88,10 @@ def max_window_variation(profile: KnotProfile, width_s: float) -> float:
 def _splice(old: KnotProfile, t_p: float, new: KnotProfile, max_order: int = 3) -> KnotProfile:
     """old before t_p, then new(t − t_p): transition knots make every derivative ≤ max_order switch at t_p."""
     kept = old.truncated(t_p)
-    knots = list(zip(kept.times.tolist(), kept.orders.tolist(), kept.coefficients.tolist()))
-    for r in range(max_order + 1):
-        knots.append((t_p, r, float(new.derivative(0.0, r)) - float(kept.derivative(t_p, r, left=True))))
+    knots = list(zip(*kept._lists))
+    after = new.values_at(0.0, max_order + 1)
+    before = kept.values_at(t_p, max_order + 1, left=True)
+    knots += [(t_p, r, after[r] - before[r]) for r in range(max_order + 1)]
     later = new.times > 0.0
     knots += [(t_p + t, int(m), float(c)) for t, m, c in zip(new.times[later], new.orders[later],
                                                              new.coefficients[later])]
@@ -243,7 +244,7 @@ class SetpointStreamer:
         """(J, 3) base p, v, a(t_p−)."""
         if old.smooth is not None:
             return np.array([[float(m.derivative(np.array([t_p]), r)[0]) for r in range(3)] for m in old.smooth])
-        return np.array([[float(b.derivative(t_p, r, left=(r == 2))) for r in range(3)] for b in old.bases])
+        return np.array([b.values_at(t_p, 2) + [b.values_at(t_p, 3, left=True)[2]] for b in old.bases])
 
     def _successor(self, old: Motion, goal: np.ndarray, bases: list[KnotProfile], end_s: float,
                    base_kind: str, extra: dict[str, Any], limits: list[Limits] | None = None) -> Motion:
