@@ -149,22 +149,19 @@ class MonitorNode(Node):
 
     # --- measuring ----------------------------------------------------------------------
     def _on_setpoint(self, data: bytes) -> None:
-        try:
-            sample = decode_setpoint(data)
-        except ContractError as exc:
-            self._reject("setpoint", exc)
-            return
-        self.setpoint_check.observe(sample.stamp_ns)
-        self._publish(self.tracker.add_setpoint(sample))
+        self._on_servo(data, decode_setpoint, self.setpoint_check, self.tracker.add_setpoint, "setpoint")
 
     def _on_measured(self, data: bytes) -> None:
+        self._on_servo(data, decode_joint_state, self.encoder_check, self.tracker.add_encoder, "measured position")
+
+    def _on_servo(self, data: bytes, decode: Any, check: StreamCheck, add: Any, what: str) -> None:
         try:
-            sample = decode_joint_state(data)
+            sample = decode(data)
         except ContractError as exc:
-            self._reject("measured position", exc)
+            self._reject(what, exc)
             return
-        self.encoder_check.observe(sample.stamp_ns)
-        self._publish(self.tracker.add_encoder(sample))
+        check.observe(sample.stamp_ns)
+        self._publish(add(sample))
 
     def _on_planner_status(self, data: bytes) -> None:
         try:

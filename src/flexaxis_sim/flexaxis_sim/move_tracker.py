@@ -48,6 +48,18 @@ class MoveResult:
 
 
 @dataclass
+class _Stream:
+    """One incoming stream: its latest stamp, and its last BACKLOG_NS of samples.
+
+    Samples may arrive before the move_started event that opens their window
+    (separate topics, no fixed order), so the window is filled from the backlog.
+    """
+
+    last_ns: int = -1
+    recent: deque[tuple[int, np.ndarray]] = field(default_factory=deque)
+
+
+@dataclass
 class _OpenMove:
     move: MoveStart
     end_ns: int
@@ -77,12 +89,8 @@ class MoveTracker:
         self.band_m = band_m
         self.metric_options = dict(metric_options or {})
         self._open: _OpenMove | None = None
-        self._last_setpoint_ns = -1
-        self._last_measured_ns = -1
-        # Samples may arrive before the move_started event that opens their window
-        # (separate topics, no fixed order): keep the last BACKLOG_NS of both streams.
-        self._recent_setpoints: deque[tuple[int, np.ndarray]] = deque()
-        self._recent_measured: deque[tuple[int, np.ndarray]] = deque()
+        self._setpoints = _Stream()
+        self._measured = _Stream()
 
     @property
     def open_move(self) -> MoveStart | None:
@@ -93,33 +101,27 @@ class MoveTracker:
         results = self._close(preempted=True) if self._open is not None else []
         end_ns = move.start_ns + round((move.duration_s + self.settle_s) / (self.period_ns * NS)) * self.period_ns
         self._open = _OpenMove(move, end_ns)
-        for recent, store in ((self._recent_setpoints, self._open.setpoints), (self._recent_measured, self._open.encoder)):
-            store.update((stamp, p) for stamp, p in recent if move.start_ns <= stamp <= end_ns)
+        for stream, store in ((self._setpoints, self._open.setpoints), (self._measured, self._open.encoder)):
+            store.update((stamp, p) for stamp, p in stream.recent if move.start_ns <= stamp <= end_ns)
         return results + self._close_if_done()
 
     def add_setpoint(self, sample: Setpoint) -> list[MoveResult]:
         """Add one setpoint; returns the results of a move whose window it closes."""
-        self._last_setpoint_ns = max(self._last_setpoint_ns, sample.stamp_ns)
-        position = np.asarray(sample.position, dtype=float)
-        self._remember(self._recent_setpoints, sample.stamp_ns, position)
-        if self._open is not None and self._open.move.start_ns <= sample.stamp_ns <= self._open.end_ns:
-            self._open.setpoints[sample.stamp_ns] = position
-        return self._close_if_done()
+        return self._add(self._setpoints, "setpoints", sample.stamp_ns, sample.position)
 
     def add_encoder(self, sample: EncoderSample) -> list[MoveResult]:
         """Add one measured position; returns the results of a move whose window it closes."""
-        self._last_measured_ns = max(self._last_measured_ns, sample.stamp_ns)
-        position = np.asarray(sample.position, dtype=float)
-        self._remember(self._recent_measured, sample.stamp_ns, position)
-        if self._open is not None and self._open.move.start_ns <= sample.stamp_ns <= self._open.end_ns:
-            self._open.encoder[sample.stamp_ns] = position
-        return self._close_if_done()
+        return self._add(self._measured, "encoder", sample.stamp_ns, sample.position)
 
-    @staticmethod
-    def _remember(recent: deque[tuple[int, np.ndarray]], stamp_ns: int, position: np.ndarray) -> None:
-        recent.append((stamp_ns, position))
-        while recent and recent[0][0] < stamp_ns - BACKLOG_NS:
-            recent.popleft()
+    def _add(self, stream: _Stream, store: str, stamp_ns: int, values: np.ndarray) -> list[MoveResult]:
+        position = np.asarray(values, dtype=float)
+        stream.last_ns = max(stream.last_ns, stamp_ns)
+        stream.recent.append((stamp_ns, position))
+        while stream.recent[0][0] < stamp_ns - BACKLOG_NS:
+            stream.recent.popleft()
+        if self._open is not None and self._open.move.start_ns <= stamp_ns <= self._open.end_ns:
+            getattr(self._open, store)[stamp_ns] = position
+        return self._close_if_done()
 
     def _close_if_done(self) -> list[MoveResult]:
         """Close the open window once both streams have passed its end.
@@ -130,8 +132,8 @@ class MoveTracker:
         if self._open is None:
             return []
         end = self._open.end_ns
-        both_past = min(self._last_setpoint_ns, self._last_measured_ns) >= end
-        one_far_past = max(self._last_setpoint_ns, self._last_measured_ns) >= end + LATE_GRACE_NS
+        both_past = min(self._setpoints.last_ns, self._measured.last_ns) >= end
+        one_far_past = max(self._setpoints.last_ns, self._measured.last_ns) >= end + LATE_GRACE_NS
         return self._close(preempted=False) if both_past or one_far_past else []
 
     def finish(self) -> list[MoveResult]:
