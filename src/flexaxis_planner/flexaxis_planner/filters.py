@@ -8,7 +8,8 @@ Every vibration-cancelling law is a base profile convolved with one of these fil
 - ``ramp_response(n, τ)``: H_n(τ), the n-fold integral of h (H_0 = h, H_1 the step
   response, H_2 the ramp response); the output for a base in the truncated-power basis
   is p0 + Σ c_k H_{m_k+1}(t − t_k) (see ``knots``);
-- ``evaluate(profile, t, order)``: that output or one of its derivatives, exactly.
+- ``evaluate(profile, t, order)``: that output or one of its derivatives, exactly
+  (``prepare(profile)`` precomputes it once for many evaluations).
 
 Derivatives are taken almost everywhere: the Dirac parts of h', h'' (and of h for an
 impulse train) are dropped, i.e. the jerk of a shaped bang-bang profile is reported as
@@ -24,12 +25,13 @@ import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
-from typing import Protocol
+from collections.abc import Mapping
+from typing import Any, Protocol
 
 import numpy as np
 from scipy.special import gammainc
 
-from .knots import KnotProfile, ramp
+from .knots import KnotProfile
 from .parameters import Mode
 from .validation import require_damping, require_frequency, require_positive
 
@@ -52,9 +54,11 @@ def mode_pole(frequency_hz: float | np.ndarray, damping_ratio: float) -> np.ndar
 
 
 class Evaluator(Protocol):
-    """Anything that evaluates a profile's derivatives: ``derivative(t, order) -> array``."""
+    """Anything that evaluates a profile: ``derivative(t, order)`` and ``derivatives(t, count)`` (count, len(t))."""
 
     def derivative(self, t: np.ndarray, order: int = 0) -> np.ndarray: ...
+
+    def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray: ...
 
 
 class Filter(ABC):
@@ -118,7 +122,7 @@ class ImpulseShaper(Filter):
     amplitudes: np.ndarray
     times: np.ndarray
     name: str = "shaper"
-    design: dict = field(default_factory=dict)
+    design: Mapping[str, Any] = field(default_factory=dict)  # read-only design record (shared by cached designs)
 
     def __post_init__(self) -> None:
         a = np.array(self.amplitudes, dtype=float).ravel()

@@ -19,17 +19,19 @@ ScalarOrArray = Union[float, np.ndarray]
 
 
 def _limit(name: str, value, *, optional: bool = False) -> ScalarOrArray | None:
+    """A positive finite scalar, or a 1-D array of them; ``optional`` limits accept None or +inf (no limit)."""
     if value is None:
         if optional:
             return None
         raise ValueError(f"{name} is required and must be finite and > 0")
+    if optional:
+        try:
+            if np.all(np.isposinf(np.asarray(value, dtype=float))):
+                return None
+        except (TypeError, ValueError):
+            pass  # not numeric: the checks below name the problem
     if np.ndim(value) == 0:
-        if optional and isinstance(value, (int, float)) and not isinstance(value, bool) and math.isinf(value) and value > 0:
-            return None
         return require_positive(name, value)
-    arr = np.array(value, dtype=float)
-    if optional and np.all(np.isposinf(arr)):
-        return None
     arr = require_vector(name, value)
     if np.any(arr <= 0):
         raise ValueError(f"{name} must be finite and > 0 for every joint, got {arr.tolist()}")

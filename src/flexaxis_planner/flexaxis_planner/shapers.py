@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from functools import lru_cache
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -138,6 +139,8 @@ def make_shaper(name: str, frequency_hz: float, damping_ratio: float = 0.0, **op
     """
     require_choice("shaper", name, SHAPER_NAMES)
     require_known_options(f"shaper '{name}'", options, _TABLE[name][1])
+    mode = Mode(frequency_hz, damping_ratio)  # validated before the cache sees the key
+    frequency_hz, damping_ratio = mode.frequency_hz, mode.damping_ratio
     try:
         key = tuple(sorted((k, tuple(v) if isinstance(v, (list, np.ndarray)) else v) for k, v in options.items()))
         hash(key)
@@ -162,7 +165,7 @@ def _design(name: str, frequency_hz: float, damping_ratio: float, **options: Any
     if name == "si":
         info["band_hz"] = si_band(mode.frequency_hz, options.get("band_hz"), options.get("band_fraction"))
         info.pop("band_fraction", None)
-    return ImpulseShaper(amplitudes, times, name=name, design=info)
+    return ImpulseShaper(amplitudes, times, name=name, design=MappingProxyType(info))
 
 
 def residual_vibration(shaper: Filter | None, frequency_hz: float, damping_ratio: float = 0.0) -> float:
