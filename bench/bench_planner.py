@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import time
 from collections.abc import Callable
@@ -27,7 +28,7 @@ import numpy as np
 import ruckig
 from scipy.signal import lfilter
 
-from flexaxis_planner.laws import LAW_NAMES, plan
+from flexaxis_planner.laws import LAW_NAMES, build_motion, plan, validate_move
 from flexaxis_planner.parameters import Limits, Mode
 from flexaxis_planner.shapers import make_shaper
 from flexaxis_planner.shaper_design import ei_family, specified_insensitivity
@@ -97,11 +98,15 @@ def run(repeats: int = 50) -> dict[str, float]:
         out[f"plan_ms[{law}]"] = statistics.median(samples) * 1e3
         out[f"plan_min_ms[{law}]"] = min(samples) * 1e3
 
+    start, target, per_joint, _ = validate_move(0.0, DISTANCE, LIMITS)
+    out["jerk_plan_only_ms"] = _median_s(lambda: build_motion("jerk", start, target, per_joint, [MODE], {}),
+                                         repeats) * 1e3
     jerk = 4.0 * MODE.frequency_hz  # a_max / T_j with T_j = 1/f
     calculate, calculate_and_sample = _ruckig_calculate(jerk)
     out["ruckig_calculate_ms"] = _median_s(calculate, repeats * 4) * 1e3
     out["ruckig_calculate_and_sample_ms"] = _median_s(calculate_and_sample, repeats) * 1e3
     out["jerk_over_ruckig_calculate"] = out["plan_ms[jerk]"] / out["ruckig_calculate_ms"]
+    out["jerk_plan_only_over_ruckig_calculate"] = out["jerk_plan_only_ms"] / out["ruckig_calculate_ms"]
     out["jerk_over_ruckig_calculate_and_sample"] = out["plan_ms[jerk]"] / out["ruckig_calculate_and_sample_ms"]
 
     rng = np.random.default_rng(0)
@@ -150,13 +155,16 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=50)
     args = parser.parse_args()
     res = run(args.repeats)
-    print(f"planner benchmark: {DISTANCE * 1e3:.0f} mm move, dt = {DT * 1e3:g} ms, median of {args.repeats}")
+    print(f"planner benchmark: {DISTANCE * 1e3:.0f} mm move, dt = {DT * 1e3:g} ms, median of {args.repeats} "
+          f"(load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores)")
     print(f"{'law':<14}{'median [ms]':>13}{'min [ms]':>10}")
     for law in LAW_NAMES:
         print(f"{law:<14}{res[f'plan_ms[{law}]']:>13.3f}{res[f'plan_min_ms[{law}]']:>10.3f}")
     print(f"cold design: ei {res['design_cold_ms[ei]']:.1f} ms, si {res['design_cold_ms[si]']:.1f} ms (cached afterwards)")
     print(f"ruckig calculate():            {res['ruckig_calculate_ms'] * 1e3:8.1f} µs  "
-          f"jerk law / ruckig = {res['jerk_over_ruckig_calculate']:.1f}")
+          f"jerk law (plan+sample) / ruckig = {res['jerk_over_ruckig_calculate']:.0f}, "
+          f"jerk law (plan only, {res['jerk_plan_only_ms'] * 1e3:.0f} µs) / ruckig = "
+          f"{res['jerk_plan_only_over_ruckig_calculate']:.0f}")
     print(f"ruckig calculate()+at_time:    {res['ruckig_calculate_and_sample_ms']:8.3f} ms  "
           f"jerk law / ruckig = {res['jerk_over_ruckig_calculate_and_sample']:.2f}")
     for j in (1, 3):

@@ -536,11 +536,13 @@ def residual_ratio(filt: Filter | None, frequency_hz: float, damping_ratio: floa
     return float(filt.residual(f, z))
 
 
+@lru_cache(maxsize=256)
 def box_for_mode(mode: Mode, multiple: int = 1, width_s: float | None = None) -> Box:
-    """The jerk-law box: W = k/f (natural frequency) unless ``width_s`` is given."""
+    """The jerk-law box: W = k/f (natural frequency) unless ``width_s`` is given (filters are immutable: cached)."""
     return Box(width_s if width_s is not None else multiple / mode.frequency_hz, name="jerk_box")
 
 
+@lru_cache(maxsize=256)
 def damped_box_for_mode(mode: Mode, multiple: int = 1, width_s: float | None = None) -> Filter:
     """The damped-jerk box: W = k/f_d and σ = ζω (a plain box when σW < 1e-12, e.g. ζ = 0)."""
     width = width_s if width_s is not None else multiple / mode.damped_frequency_hz
