@@ -12,7 +12,8 @@ Laws (``LAW_NAMES``):
 - ``jerk``: the bang-bang base with T1, T2 ≥ T_j convolved with the box of width
   T_j = k/f (option ``jerk_multiple`` k, default 1, or ``jerk_time_s``): the 7-segment
   jerk-limited law with jerk J = a/T_j (eq. (6) corrected: J = A_m/T_j = A_m·ω/2π);
-  with ``max_jerk`` the acceleration is lowered to a ≤ j_max·T_j;
+  with ``max_jerk`` the acceleration is lowered to a ≤ j_max·T_j; the box's zeros sit on
+  the imaginary axis, so a damped mode keeps a small residual (V ≈ ζ for k = 1);
 - ``damped_jerk``: the same with the damped box (T_j = k/f_d, zeros on the damped poles);
 - smooth laws ``sine``, ``square_sine``, ``minjerk``: the shortest duration that respects
   v_max, a_max (and j_max if given).
