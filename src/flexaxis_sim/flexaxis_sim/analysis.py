@@ -52,7 +52,9 @@ __all__ = [
     "MoveSamples",
     "TopicSet",
     "analyze_bag",
+    "bag_custom_data",
     "compare_values",
+    "declared_topics",
     "find_topics",
     "parse_report_values",
 ]
@@ -130,6 +132,15 @@ class MoveAnalysis:
     """The monitor's recorded report of this move, parsed (None if it is not in the bag)."""
     mismatches: tuple[str, ...] = ()
     samples: MoveSamples | None = None
+
+    @property
+    def law(self) -> str:
+        return str(self.values.get("law", self.move.law))
+
+    @property
+    def case(self) -> str:
+        """The move's case as reported (the tracker labels unlabelled multi-joint moves by joint)."""
+        return str(self.values.get("case", self.move.case))
 
     @property
     def matches_monitor(self) -> bool | None:
@@ -234,7 +245,7 @@ def _sibling_metadata(file: Path) -> dict[str, Any] | None:
     return info if isinstance(info, dict) and file.name in listed else None
 
 
-def _custom_data(bag: Bag) -> dict[str, str]:
+def bag_custom_data(bag: Bag) -> dict[str, str]:
     """custom_data of metadata.yaml (the bag's, or the one beside a single .mcap of a bag directory),
     else of the last rosbag2 metadata record (written when a file is finished)."""
     metadata = bag.metadata if bag.metadata is not None or bag.path.is_dir() else _sibling_metadata(bag.path)
@@ -398,9 +409,9 @@ def analyze_bag(
         raise ValueError(f"measure must be 'load' or 'encoder', got {measure!r}")
 
     bag = open_bag(path)
-    declared = _declared_topics(bag)  # without metadata.yaml, one pass that also reads the metadata records
+    declared = declared_topics(bag)  # without metadata.yaml, one pass that also reads the metadata records
     notes: list[str] = []
-    custom = _custom_data(bag)
+    custom = bag_custom_data(bag)
     overrides = {"settle_s": settle_s, "band_m": band_m, "kv": kv, "kfv": kfv, "measure": measure}
     settings = _settings(custom, overrides, notes)
     try:
@@ -420,19 +431,23 @@ def analyze_bag(
     return _run(bag, topics, settings, custom, notes, keep_samples)
 
 
-def _declared_topics(bag: Bag) -> list[str]:
-    """Topic names from metadata.yaml, else from a scan of the Channel records."""
-    names: list[str] = []
+def declared_topics(bag: Bag) -> dict[str, str]:
+    """Topic name -> type name, from metadata.yaml, else from one pass over the Channel records.
+
+    Without metadata.yaml, that pass also collects the files' metadata records
+    (where :func:`bag_custom_data` finds the custom data of a single .mcap).
+    """
+    names: dict[str, str] = {}
     if bag.metadata is not None:
         for entry in bag.metadata.get("topics_with_message_count") or []:
             try:
-                names.append(str(entry["topic_metadata"]["name"]))
+                names[str(entry["topic_metadata"]["name"])] = str(entry["topic_metadata"]["type"])
             except (KeyError, TypeError):
                 continue
     if not names or bag.metadata is None:
         for _ in bag.messages(()):
             pass
-        names = list(bag.topics)
+        names = {name: info.type_name for name, info in bag.topics.items()}
     return names
 
 
@@ -654,7 +669,7 @@ def run_config(analysis: Analysis) -> dict[str, Any]:
         "measure": settings["measure"],
         "pacing": settings["pacing"],
         "servo_rate_hz": settings["servo_rate_hz"],
-        "laws": list(dict.fromkeys(m.move.law for m in moves)),
-        "cases": list(dict.fromkeys(m.move.case for m in moves)),
+        "laws": list(dict.fromkeys(m.law for m in moves)),
+        "cases": list(dict.fromkeys(m.case for m in moves)),
         "joints": list(dict.fromkeys(m.joint for m in moves)),
     }

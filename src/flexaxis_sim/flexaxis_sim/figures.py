@@ -33,7 +33,7 @@ def pick_moves(moves: Sequence[MoveAnalysis], limit: int) -> list[MoveAnalysis]:
     chosen: list[int] = []
     seen: set[tuple[str, str]] = set()
     for i, move in enumerate(candidates):
-        key = (move.move.law, move.move.case)
+        key = (move.law, move.case)
         if key not in seen and len(chosen) < limit:
             seen.add(key)
             chosen.append(i)
@@ -86,22 +86,22 @@ def move_figure(move: MoveAnalysis, band_m: float, path: Path) -> Path:
         bottom.axvline(cycle, color="C3", lw=0.8, label=f"cycle time {cycle:.3f} s")
     bottom.legend(loc="upper right", fontsize="small")
     residual = float(move.values["residual_vibration_m"])
-    case = f", {move.move.case}" if move.move.case else ""
+    case = f", {move.case}" if move.case else ""
     figure.suptitle(
-        f"move {move.values['move_id']} {move.move.law}{case} ({move.joint}): "
+        f"move {move.values['move_id']} {move.law}{case} ({move.joint}): "
         f"residual {residual * 1e3:.3g} mm, cycle " + (f"{cycle:.3f} s" if math.isfinite(cycle) else "not settled")
     )
     return _save(figure, path)
 
 
 def _grouped(analysis: Analysis, key: str) -> tuple[list[str], list[str], dict[tuple[str, str], list[float]]]:
-    laws = list(dict.fromkeys(m.move.law for m in analysis.moves))
-    cases = list(dict.fromkeys(m.move.case for m in analysis.moves))
+    laws = list(dict.fromkeys(m.law for m in analysis.moves))
+    cases = list(dict.fromkeys(m.case for m in analysis.moves))
     values: dict[tuple[str, str], list[float]] = {}
     for m in analysis.moves:
         value = float(m.values[key])
         if math.isfinite(value):
-            values.setdefault((m.move.law, m.move.case), []).append(value)
+            values.setdefault((m.law, m.case), []).append(value)
     return laws, cases, values
 
 
@@ -134,7 +134,7 @@ def law_figure(analysis: Analysis, path: Path) -> Path:
     """Residual vibration (mm) and cycle time (s) per law, grouped by case (module docstring)."""
     if not analysis.moves:
         raise ValueError("the analysis has no moves to plot")
-    figure = Figure(figsize=(max(6.0, 1.0 + 0.9 * len({m.move.law for m in analysis.moves})), 7))
+    figure = Figure(figsize=(max(6.0, 1.0 + 0.9 * len({m.law for m in analysis.moves})), 7))
     figure.subplots_adjust(left=0.14, right=0.97, top=0.93, bottom=0.12, hspace=0.45)
     top, bottom = figure.subplots(2, 1)
     _bars(top, analysis, "residual_vibration_m", 1e3, "residual vibration (mm)")

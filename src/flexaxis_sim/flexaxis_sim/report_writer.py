@@ -109,7 +109,7 @@ def by_law(analysis: Analysis) -> list[dict[str, Any]]:
     """Residual vibration and cycle time per (law, case), in order of first appearance."""
     groups: dict[tuple[str, str], list[MoveAnalysis]] = {}
     for move in analysis.moves:
-        groups.setdefault((move.move.law, move.move.case), []).append(move)
+        groups.setdefault((move.law, move.case), []).append(move)
     rows = []
     for (law, case), moves in groups.items():
         rows.append(
@@ -190,8 +190,8 @@ def _match(move: MoveAnalysis) -> str:
 TABLE_COLUMNS = (
     ("move", lambda m: str(m.values["move_id"])),
     ("joint", lambda m: m.joint),
-    ("law", lambda m: m.move.law),
-    ("case", lambda m: m.move.case or "-"),
+    ("law", lambda m: m.law),
+    ("case", lambda m: m.case or "-"),
     ("dist_m", lambda m: _num(m.distance_m)),
     ("T_f_s", lambda m: _num(m.values["duration_s"])),
     ("cycle_s", lambda m: _num(m.values["cycle_time_s"])),
