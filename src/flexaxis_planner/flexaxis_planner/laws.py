@@ -56,6 +56,10 @@ __all__ = [
     "plan",
     "build_motion",
     "law_options",
+    "law_filter",
+    "as_modes",
+    "validate_move",
+    "sample_motion",
     "sample_grid",
     "MAX_SAMPLES",
 ]
@@ -166,7 +170,8 @@ def sample_grid(duration_s: float, dt: float) -> np.ndarray:
     return np.arange(n + 1) * dt
 
 
-def _modes(mode: Mode | Sequence[Mode] | None, law: str) -> list[Mode]:
+def as_modes(mode: Mode | Sequence[Mode] | None) -> list[Mode]:
+    """``mode`` as a list of Mode (empty for None); several modes cascade one filter each."""
     if mode is None:
         return []
     modes = [mode] if isinstance(mode, Mode) else list(mode)
@@ -328,5 +333,5 @@ def plan(law: str, start: Any, target: Any, limits: Limits, mode: Mode | Sequenc
     require_choice("law", law, LAW_NAMES)
     step = require_positive("dt", dt)
     s, g, per_joint, scalar = validate_move(start, target, limits)
-    motion = build_motion(law, s, g, per_joint, _modes(mode, law), options)
+    motion = build_motion(law, s, g, per_joint, as_modes(mode), options)
     return sample_motion(motion, step, scalar)

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from .knots import KnotProfile
-from .laws import LAW_NAMES, Motion, _all_derivatives, _modes, build_motion, sample_grid
+from .laws import LAW_NAMES, Motion, _all_derivatives, as_modes, build_motion, sample_grid
 from .parameters import Limits, Mode
 from .ruckig_profiles import ruckig_move
 from .validation import require_choice, require_int, require_positive, require_vector
@@ -124,7 +124,7 @@ class SetpointStreamer:
             raise ValueError(f"limits must be a Limits, got {type(limits).__name__}")
         self.limits = limits
         self._per_joint = limits.per_joint(position.size)
-        self.modes = _modes(mode, law)
+        self.modes = as_modes(mode)
         self.options = dict(options)
         # validate the law/mode/options once, with a zero-length move
         build_motion(self.law, position, position, self._per_joint, self.modes, self.options)
