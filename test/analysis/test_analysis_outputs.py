@@ -1,0 +1,133 @@
+"""summary.json, report.md, the table and the figures of an analysis."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from analysis_bags import MONITOR_DATA, Move, write_recording
+
+from flexaxis_sim.analysis import analyze_bag
+from flexaxis_sim.figures import pick_moves
+from flexaxis_sim.report_writer import NULL_RULE, format_table, json_safe, summary, write_outputs
+
+MOVES = [
+    Move("zvd", 0.9, case="nominal"),
+    Move("zvd", 0.0, case="stiffness +30%"),
+    Move("jerk", 0.9, case="nominal", next_after_s=0.4),  # preempted: NaN residual, never settles
+    Move("jerk", 0.0, case="stiffness +30%", tamper={"residual_vibration_m": 1.0}),
+]
+CONFIG_KEYS = ("frequency_hz", "damping_ratio", "kv", "kfv", "distance_m", "max_velocity", "max_acceleration", "plant")
+MOVE_KEYS = ("law", "case", "duration_s", "residual_vibration_m", "max_error_after_m", "cycle_time_s", "lost_setpoints",
+             "identified_frequency_hz", "identified_damping_ratio", "move_id", "joint", "target_m", "distance_m",
+             "settled", "preempted", "lost_encoder", "monitor", "matches_monitor")
+
+
+def _strict_json(text: str):
+    def refuse(constant: str):
+        raise AssertionError(f"{constant} is not JSON")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.fixture(scope="module")
+def outputs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("outputs")
+    analysis = analyze_bag(write_recording(root / "bag", MOVES).path)
+    written = write_outputs(analysis, root / "out", config_overrides={"plant": "two_mass (3 cases)", "distance_m": 0.9,
+                                                                     "extra_key": [1, 2]}, max_move_figures=3)
+    return analysis, written
+
+
+def test_summary_json_is_valid_json_with_the_schema(outputs):
+    analysis, written = outputs
+    data = _strict_json(Path(written["summary"]).read_text())
+    assert all(key in data["config"] for key in CONFIG_KEYS)
+    assert data["config"]["plant"] == "two_mass (3 cases)" and data["config"]["extra_key"] == [1, 2]
+    assert data["config"]["kv"] == 14.0 and data["config"]["max_velocity"] == 2.0
+    assert len(data["moves"]) == len(MOVES)
+    for entry, move in zip(data["moves"], analysis.moves):
+        assert all(key in entry for key in MOVE_KEYS), set(MOVE_KEYS) - set(entry)
+        assert entry["law"] == move.law and entry["case"] == move.case
+        assert entry["monitor"]["move_id"] == entry["move_id"]
+    assert [m["matches_monitor"] for m in data["moves"]] == [True, True, True, False]
+    assert data["moves"][3]["mismatches"] == ["residual_vibration_m"]
+    assert data["monitor"]["compared"] == 4 and data["monitor"]["matching"] == 3
+    assert data["null_rule"] == NULL_RULE and data["bag"]["complete"] is True
+
+
+def test_non_finite_numbers_are_null_and_settled_tells_why(outputs):
+    _, written = outputs
+    preempted = _strict_json(Path(written["summary"]).read_text())["moves"][2]
+    assert preempted["preempted"] is True and preempted["settled"] is False
+    assert preempted["cycle_time_s"] is None and preempted["residual_vibration_m"] is None
+    assert preempted["monitor"]["cycle_time_s"] is None
+
+
+def test_by_law_groups_law_and_case(outputs):
+    analysis, _ = outputs
+    rows = summary(analysis)["by_law"]
+    assert [(r["law"], r["case"], r["moves"]) for r in rows] == [
+        ("zvd", "nominal", 1), ("zvd", "stiffness +30%", 1), ("jerk", "nominal", 1), ("jerk", "stiffness +30%", 1)]
+    jerk_nominal = rows[2]
+    assert jerk_nominal["settled"] == 0 and jerk_nominal["cycle_time_s"]["count"] == 0
+    zvd = rows[0]
+    value = analysis.moves[0].values["residual_vibration_m"]
+    assert zvd["residual_vibration_m"] == {"mean": value, "min": value, "max": value, "count": 1}
+
+
+def test_report_and_table_name_the_moves_and_the_disagreement(outputs):
+    analysis, written = outputs
+    report = Path(written["report"]).read_text()
+    assert "3 of 4 reported joint moves agree" in report
+    assert "residual_vibration_m: recomputed" in report and "reported 1.0" in report
+    for path in [written["by_law"], *written["moves"]]:
+        assert f"]({Path(path).relative_to(Path(written['report']).parent).as_posix()})" in report
+    table = format_table(analysis)
+    lines = table.splitlines()
+    assert len(lines) == 2 + len(MOVES)
+    assert lines[-1].split()[:3] == ["4", "x", "jerk"] and "NO (1)" in lines[-1]
+    assert Path(written["table"]).read_text().strip() == table
+
+
+def test_figures_are_pngs_and_bounded(outputs):
+    analysis, written = outputs
+    assert len(written["moves"]) == 3
+    for path in [written["by_law"], *written["moves"]]:
+        assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    chosen = pick_moves(analysis.moves, 3)
+    # the first move of each (law, case) comes first; move 3 (preempted) has samples, so it counts too
+    assert [(m.law, m.case) for m in chosen] == [("zvd", "nominal"), ("zvd", "stiffness +30%"), ("jerk", "nominal")]
+    assert pick_moves(analysis.moves, 0) == []
+    assert len(pick_moves(analysis.moves, 100)) == len(MOVES)
+
+
+def test_outputs_without_figures_and_bad_limits(outputs, tmp_path):
+    analysis, _ = outputs
+    written = write_outputs(analysis, tmp_path / "plain", figures=False)
+    assert not (tmp_path / "plain" / "figures").exists() and "by_law" not in written
+    assert "## Figures" not in Path(written["report"]).read_text()
+    with pytest.raises(ValueError, match="max_move_figures must be"):
+        write_outputs(analysis, tmp_path / "x", max_move_figures=-1)
+
+
+def test_a_bag_without_moves_gives_empty_outputs(tmp_path):
+    rec = write_recording(tmp_path / "idle", [], monitor_data=MONITOR_DATA)
+    analysis = analyze_bag(rec.path)
+    assert analysis.moves == [] and analysis.complete
+    written = write_outputs(analysis, tmp_path / "out")
+    data = _strict_json(Path(written["summary"]).read_text())
+    assert data["moves"] == [] and data["config"]["distance_m"] is None and data["config"]["frequency_hz"] is None
+    assert written["by_law"] is None and written["moves"] == []
+    assert format_table(analysis) == "no moves found"
+
+
+def test_json_safe_turns_every_number_into_json():
+    value = {"a": np.float64("nan"), "b": [np.int64(3), math.inf, -math.inf], "c": (np.bool_(True), Path("/x")),
+             "d": np.array([1.0, np.nan]), 4: "four"}
+    safe = json_safe(value)
+    assert safe == {"a": None, "b": [3, None, None], "c": [True, "/x"], "d": [1.0, None], "4": "four"}
+    json.dumps(safe, allow_nan=False)
