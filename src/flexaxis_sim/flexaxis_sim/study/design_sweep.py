@@ -10,19 +10,21 @@ The plant is fixed; the design is swept. For every law and a the sweep records
 - ``filter_ratio`` = R/R_base, R_base the residual of the law's own unfiltered base read at
   the law's T_f (the shaping literature's normalisation; theory |F(p)|/F(0)).
 
-The same sweep runs on eq. (1) with k_fv = 0 (for the printed ZV/ZVD formulas, which assume
-it) and, on a coarser grid, on the two-mass axis (load side) as a second set of points.
+The same sweep runs on eq. (1) with k_fv = 0 and ζ = 0, shapers designed for ζ = 0 (what the
+printed ZV/ZVD formulas of section 2.4 assume), and, on a coarser grid, on the two-mass axis
+(load side) as a second set of points.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from flexaxis_planner import theory
-from flexaxis_planner.filters import mode_pole
+from flexaxis_planner.filters import Box, Filter, ImpulseShaper, mode_pole
 
 from ..two_mass import TwoMassAxis
 from .closed_forms import law_residual_amplitude, servo_factor
@@ -32,7 +34,7 @@ from .references import LawSpec
 from .scenario import Scenario, StudyGrid
 
 __all__ = ["COMPARED_LAWS", "design_spec", "sweep_design_ratio", "bangbang_limit", "simulate_design_sweep",
-           "design_theory", "ratios", "base_null"]
+           "design_theory", "ratios", "base_null", "shaper_robustness", "FIG7_SHAPERS"]
 
 COMPARED_LAWS = ("jerk", "zv", "zvd")
 BASE_NULL_PSI = 1e-2
@@ -96,7 +98,20 @@ def _paper_ratio(law: str, a: float, scenario: Scenario) -> float:
     raise ValueError(f"no closed form of the paper for law {law!r}")
 
 
-def _theory_duration(law: str, a: float, scenario: Scenario) -> float:
+def _theory_filter(law: str, a: float, scenario: Scenario, nominal: Filter | None) -> Filter:
+    """The law's filter designed for a·f: the jerk box T_j = 1/(a·f), or the nominal shaper with times/a.
+
+    Every shaper design here is scale-free (impulse times ∝ 1/ω₁, amplitudes set by ζ and the
+    tolerance), so the design for a·f is the nominal one time-scaled; this avoids one SI
+    optimisation per theory point.
+    """
+    if law == "jerk":
+        return Box(1.0 / (a * scenario.frequency_hz), name="jerk_box")
+    assert isinstance(nominal, ImpulseShaper)
+    return ImpulseShaper(nominal.amplitudes, nominal.times / a, name=law)
+
+
+def _theory_duration(law: str, a: float, scenario: Scenario, filt: Filter) -> float:
     """T_f from ``flexaxis_planner.theory`` (corrected closed forms); other shapers: base + shaper duration."""
     d, acc, f, z = scenario.distance_m, scenario.max_acceleration, scenario.frequency_hz, scenario.damping_ratio
     if law == "jerk":
@@ -107,12 +122,11 @@ def _theory_duration(law: str, a: float, scenario: Scenario) -> float:
         return theory.zv_cycle_time(d, acc, a * f, z)
     if law == "zvd":
         return theory.zvd_cycle_time(d, acc, a * f, z)
-    spec = design_spec(law, a, scenario)
-    return theory.bangbang_cycle_time(d, acc, scenario.max_velocity) + spec.filter(scenario).duration_s
+    return theory.bangbang_cycle_time(d, acc, scenario.max_velocity) + filt.duration_s
 
 
 def simulate_design_sweep(scenario: Scenario, model, a_values: np.ndarray, laws: tuple[str, ...], output: str,
-               stage: Stage) -> dict[str, Any]:
+                          stage: Stage) -> dict[str, Any]:
     """Plan, simulate and measure every law at every a on one model (plus the bang-bang)."""
     stage.expect(len(laws) * a_values.size * 3 + 1)
     bang = LawSpec("bangbang")
@@ -144,14 +158,15 @@ def design_theory(scenario: Scenario, a_values: np.ndarray, law: str) -> dict[st
     f, z, kv, kfv = scenario.frequency_hz, scenario.damping_ratio, scenario.kv, scenario.kfv
     bang = LawSpec("bangbang").base_profile(scenario)
     r_bb = float(law_residual_amplitude(bang, None, f, z, kv, kfv))
+    nominal = None if law == "jerk" else design_spec(law, 1.0, scenario).filter(scenario)
     exact, ratio, paper, duration = [], [], [], []
     for a in a_values:
         spec = design_spec(law, float(a), scenario)
-        filt = spec.filter(scenario)
+        filt = _theory_filter(law, float(a), scenario, nominal)
         exact.append(100.0 * float(law_residual_amplitude(spec.base_profile(scenario), filt, f, z, kv, kfv)) / r_bb)
         ratio.append(100.0 * float(filt.residual(f, z)))
         paper.append(100.0 * _paper_ratio(law, float(a), scenario) if law in COMPARED_LAWS else math.nan)
-        duration.append(_theory_duration(law, float(a), scenario))
+        duration.append(_theory_duration(law, float(a), scenario, filt))
     return {"a": a_values.tolist(), "percent_of_bangbang": exact, "filter_ratio_percent": ratio,
             "paper_closed_form_percent": paper, "duration_s": duration}
 
@@ -163,7 +178,8 @@ def sweep_design_ratio(scenario: Scenario, grid: StudyGrid, progress: Progress) 
     a_theory = grid.theory_grid(*grid.A_RANGE)
     with progress.stage("figs. 9-12: jerk, ZV, ZVD against a") as stage:
         nominal = simulate_design_sweep(scenario, scenario.plant(), a, COMPARED_LAWS, "motor", stage)
-        no_feedforward = simulate_design_sweep(scenario.with_kfv(0.0), scenario.plant(kfv=0.0), a, ("zv", "zvd"), "motor", stage)
+        bare = replace(scenario, damping_ratio=0.0, kfv=0.0)
+        no_feedforward = simulate_design_sweep(bare, bare.plant(), a, ("zv", "zvd"), "motor", stage)
         two_mass = simulate_design_sweep(scenario, TwoMassAxis(), a_two_mass, COMPARED_LAWS, "load", stage)
         theory_curves = {law: design_theory(scenario, a_theory, law) for law in COMPARED_LAWS}
         limit = bangbang_limit(scenario)
@@ -171,11 +187,26 @@ def sweep_design_ratio(scenario: Scenario, grid: StudyGrid, progress: Progress) 
         "a": a.tolist(),
         "a_two_mass": a_two_mass.tolist(),
         "simulation": nominal,
-        "simulation_kfv0": no_feedforward,
+        "simulation_undamped_kfv0": no_feedforward,
         "two_mass_load": two_mass,
         "theory": theory_curves,
+        "theory_at_simulated_a": {law: design_theory(scenario, a, law) for law in COMPARED_LAWS},
         "bangbang_limit": limit,
     }
+
+
+FIG7_SHAPERS = ("zv", "zvd", "ei", "si")
+
+
+def shaper_robustness(scenario: Scenario, grid: StudyGrid, progress: Progress) -> dict[str, Any]:
+    """Fig. 7 (a): ZV, ZVD, EI and SI designed for a·f on the paper's axis, filter ratio against a = ω₁/ω."""
+    a = grid.shaper_a_values()
+    with progress.stage("fig. 7(a): shapers against ω₁/ω") as stage:
+        simulated = simulate_design_sweep(scenario, scenario.plant(), a, FIG7_SHAPERS, "motor", stage)
+    a_theory = grid.theory_grid(*grid.SHAPER_A_RANGE)
+    return {"a": a.tolist(), "simulation": simulated,
+            "theory": {law: design_theory(scenario, a_theory, law) for law in FIG7_SHAPERS},
+            "theory_at_simulated_a": {law: design_theory(scenario, a, law) for law in FIG7_SHAPERS}}
 
 
 def bangbang_limit(scenario: Scenario, jerk_time_s: float | None = None) -> dict[str, float]:

@@ -57,6 +57,8 @@ class Panel:
     shaded_x: list[tuple[float, float, str]] = field(default_factory=list)
     secondary_x: tuple[str, float] | None = None  # (label, scale): x' = scale·x
     ylim: tuple[float, float] | None = None
+    xlim: tuple[float, float] | None = None
+    legend_loc: str = "best"  # a matplotlib location, or "outside" (right of the axes)
 
 
 @dataclass

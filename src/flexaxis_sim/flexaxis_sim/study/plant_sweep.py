@@ -10,7 +10,6 @@ worst cases are therefore given as filter ratios and in metres.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -65,6 +64,7 @@ def period_uncertainty(scenario: Scenario, grid: StudyGrid, progress: Progress) 
     tj = filt.duration_s
     ta, tv, acc = theory.jerk_law_phases(scenario.distance_m, scenario.max_velocity, scenario.max_acceleration, tj)
     x = np.pi * f_theory * tj
+    f_points = scenario.frequency_hz / (1.0 + errors)
     return {
         "jerk_time_s": tj,
         "period_error": errors.tolist(),
@@ -72,11 +72,17 @@ def period_uncertainty(scenario: Scenario, grid: StudyGrid, progress: Progress) 
         "theory": {
             "period_error": e_theory.tolist(),
             "filter_ratio_percent": (100.0 * filt.residual(f_theory, scenario.damping_ratio)).tolist(),
-            "sinc_percent": (100.0 * np.abs(np.sin(x) / x)).tolist(),
+            "sinc_percent": (100.0 * np.abs(np.sin(x) / x)).tolist(),  # |sinc(ωT_j/2)|
             "residual_m": law_residual_amplitude(base, filt, f_theory, scenario.damping_ratio, scenario.kv,
                                                  scenario.kfv).tolist(),
             "eq5_residual_m": [theory.jerk_law_residual_amplitude(acc, tj, ta, tv, float(f), scenario.kv, scenario.kfv)
                                for f in f_theory],
+        },
+        "theory_at_simulated_points": {
+            "filter_ratio_percent": (100.0 * filt.residual(f_points, scenario.damping_ratio)).tolist(),
+            "sinc_percent": (100.0 * np.abs(np.sinc(f_points * tj))).tolist(),
+            "residual_m": law_residual_amplitude(base, filt, f_points, scenario.damping_ratio, scenario.kv,
+                                                 scenario.kfv).tolist(),
         },
     }
 

@@ -110,7 +110,7 @@ class StudyGrid:
     @classmethod
     def quick(cls) -> "StudyGrid":
         """A coarse grid for tests: every figure and claim, a fraction of the points."""
-        return cls(a_points=12, shaper_a_points=9, period_points=15, band_points=13, tau_points=12,
+        return cls(a_points=12, shaper_a_points=9, period_points=15, band_points=31, tau_points=12,
                    two_mass_a_points=5, theory_points=201)
 
     # Ranges of the sweeps -------------------------------------------------------------
@@ -138,7 +138,7 @@ class StudyGrid:
         return _grid(-top, top, self.band_points, edges)
 
     def tau_values(self) -> np.ndarray:
-        return _grid(*self.TAU_RANGE, self.tau_points, (1.0, 2.0, 4.0))
+        return _grid(*self.TAU_RANGE, self.tau_points, (1.0, 2.0, 3.0, 4.0))
 
     def theory_grid(self, low: float, high: float) -> np.ndarray:
         return np.linspace(low, high, self.theory_points)
