@@ -1,0 +1,76 @@
+"""`flexaxis analyze` and `flexaxis replay` against the real monitor over real DDS."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from flexaxis_msgs_py.moves import REPORT_KEYS
+from flexaxis_sim.analysis import analyze_bag, compare_values, parse_report_values
+
+pytestmark = pytest.mark.graph
+
+SETTLE_S = 1.0
+LOCKSTEP = {"/**": {"pacing": "lockstep"}}
+
+
+def flexaxis(*args: object, timeout: float = 180.0) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "flexaxis_planner.cli", *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout, env=dict(os.environ))
+
+
+def live_values(reports) -> dict[tuple[int, str], dict]:
+    """The monitor's reports as received live, by (move_id, joint)."""
+    return {(int(r.values["move_id"]), r.hardware_id): parse_report_values(r.values) for r in reports}
+
+
+def test_analyze_gives_the_monitor_metrics(start_graph, bag_path, tmp_path):
+    graph, client = start_graph({**LOCKSTEP, "planner": {"law": "zvd", "case": "nominal"}, "monitor": {"settle_s": SETTLE_S}})
+    first = client.send_goal(["x"], [0.9])
+    client.wait_report(first, timeout_s=60)
+    ((ok, reason),) = client.set_parameters("planner", {"law": "jerk"})
+    assert ok, reason
+    second = client.send_goal(["x"], [0.1])
+    client.wait_report(second, timeout_s=60)
+    live = live_values(client.reports)
+    assert graph.stop()["monitor"] == 0  # SIGINT: the monitor finishes its bag
+
+    analysis = analyze_bag(bag_path)
+    assert analysis.complete, analysis.problems
+    assert [(m.values["move_id"], m.law) for m in analysis.moves] == [(1, "zvd"), (2, "jerk")]
+    for move in analysis.moves:
+        assert move.matches_monitor is True, move.mismatches
+        assert compare_values(move.values, live[(move.values["move_id"], move.joint)]) == ()
+        assert move.values["lost_setpoints"] == 0 and move.values["lost_encoder"] == 0
+    assert [m.distance_m for m in analysis.moves] == pytest.approx([0.9, 0.8], abs=1e-12)
+
+    result = flexaxis("analyze", bag_path, "--out", tmp_path / "out", "--max-move-figures", "1")
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    config = summary["config"]
+    assert (config["frequency_hz"], config["damping_ratio"], config["kv"], config["kfv"]) == (9.8, 0.0132, 14.0, 1.0)
+    assert (config["distance_m"], config["max_velocity"], config["max_acceleration"]) == (0.9, 2.0, 4.0)
+    assert config["plant"] == "two_mass"
+    assert [m["matches_monitor"] for m in summary["moves"]] == [True, True]
+    assert [m["case"] for m in summary["moves"]] == ["nominal", "nominal"]
+    assert len(list((tmp_path / "out" / "figures").glob("move_*.png"))) == 1
+
+
+def test_replay_into_a_fresh_monitor_reproduces_its_report(start_graph, bag_path, tmp_path):
+    graph, client = start_graph({**LOCKSTEP, "planner": {"law": "jerk"}, "monitor": {"settle_s": SETTLE_S}})
+    move = client.send_goal(["x"], [0.5])
+    (original,) = client.wait_report(move, timeout_s=60)
+    assert graph.stop()["monitor"] == 0
+
+    _, fresh = start_graph({**LOCKSTEP, "monitor": {"settle_s": SETTLE_S, "bag_name": "replayed"}}, nodes=("monitor",))
+    result = flexaxis("replay", bag_path, "--rate", "0", "--wait-s", "20")
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
+    assert "published" in result.stdout
+    (replayed,) = fresh.wait_report(move, timeout_s=60)
+    expected, got = parse_report_values(original.values), parse_report_values(replayed.values)
+    assert compare_values(got, expected, REPORT_KEYS) == (), (got, expected)
+    assert got["lost_setpoints"] == 0 and got["lost_encoder"] == 0 and got["preempted"] is False
