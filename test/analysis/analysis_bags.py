@@ -14,7 +14,7 @@ message that closed the move. The tracker's results are returned as the referenc
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -113,9 +113,12 @@ def write_recording(
     idle_samples: int = 40,
     plant: str | None = "two_mass",
     writer_options: dict[str, Any] | None = None,
-    joint: str = "x",
+    joints: tuple[str, ...] = ("x",),
 ) -> Recording:
-    """Record ``moves`` one after the other as the monitor would (module docstring)."""
+    """Record ``moves`` one after the other as the monitor would (module docstring).
+
+    Every joint moves to the same target; joint j oscillates with (j + 1) times the amplitude.
+    """
     tracker = MoveTracker(PERIOD_NS, settle_s=SETTLE_S, band_m=BAND_M, metric_options={"kv": KV, "kfv": KFV})
     events: list[tuple[str, bytes, int]] = []
     results: list[MoveResult] = []
@@ -143,34 +146,40 @@ def write_recording(
         results.extend(new)
         record(REPORT, serialize_message(reports_to_msg(reports, 0)))
 
-    def sample(k_stamp: int, ref: float, pos: float, measured: bool) -> None:
-        record(SETPOINT, encode_setpoint(k_stamp, (joint,), [ref], [0.0], [0.0]))
-        publish(tracker.add_setpoint(Setpoint(k_stamp, (joint,), np.array([ref]), np.zeros(1), np.zeros(1))))
+    n = len(joints)
+
+    def sample(k_stamp: int, ref: np.ndarray, pos: np.ndarray, measured: bool) -> None:
+        record(SETPOINT, encode_setpoint(k_stamp, joints, ref, np.zeros(n), np.zeros(n)))
+        publish(tracker.add_setpoint(Setpoint(k_stamp, joints, ref, np.zeros(n), np.zeros(n))))
         if measured:
-            record(LOAD, encode_joint_state(k_stamp, (joint,), [pos]))
-            publish(tracker.add_encoder(EncoderSample(k_stamp, (joint,), np.array([pos]))))
+            record(LOAD, encode_joint_state(k_stamp, joints, pos))
+            publish(tracker.add_encoder(EncoderSample(k_stamp, joints, pos)))
 
     if plant is not None:
         axis = Report("flexaxis/axis", "running", "ok", "", {"received": 0, "model": plant})
         record(AXIS, serialize_message(reports_to_msg([axis], 0)))
+    position = np.full(n, start)
     for k in range(idle_samples):
         sample(stamp, position, position, True)
         stamp += PERIOD_NS
     for move_id, move in enumerate(moves, start=1):
         extra = {"max_velocity": "2.0", "max_acceleration": "4.0", "max_jerk": "100.0"}
-        event = MoveStart(move_id, move.law, stamp, move.duration_s, (joint,), np.array([move.target]), move.case,
+        event = MoveStart(move_id, move.law, stamp, move.duration_s, joints, np.full(n, move.target), move.case,
                           frequency_hz=9.8, damping_ratio=0.0132, extra=extra)
         starts.append(event)
-        tampered[(move_id, joint)] = move.tamper
+        for joint in joints:
+            tampered[(move_id, joint)] = move.tamper
         record(STATUS, serialize_message(reports_to_msg([event.to_report()], stamp)))
         publish(tracker.start(event))
         window = round((move.duration_s + SETTLE_S) / DT) + 1
         count = window + idle_samples if move.next_after_s is None else round(move.next_after_s / DT)
-        reference, measured = signals(move, position, count)
+        per_joint = [signals(replace(move, amplitude_m=move.amplitude_m * (j + 1)), position[j], count) for j in range(n)]
+        reference = np.array([r for r, _ in per_joint]).T
+        measured = np.array([m for _, m in per_joint]).T
         for k in range(count):
-            sample(stamp, float(reference[k]), float(measured[k]), k not in move.drop_measured)
+            sample(stamp, reference[k], measured[k], k not in move.drop_measured)
             stamp += PERIOD_NS
-        position = float(reference[-1])
+        position = reference[-1].copy()
     publish(tracker.finish())
 
     with BagWriter(path, custom_data=monitor_data or None, **(writer_options or {})) as bag:

@@ -216,6 +216,19 @@ def test_a_move_without_report_and_a_report_without_move(tmp_path):
     assert [(r["move_id"], r["joint"]) for r in no_event.unmatched_reports] == [(2, "x")]
 
 
+def test_moves_of_several_joints_are_measured_per_joint(tmp_path):
+    rec = write_recording(tmp_path / "xyz", MOVES[:2], joints=("x", "y", "z"))
+    result = analyze_bag(rec.path)
+    assert [(m.values["move_id"], m.joint) for m in result.moves] == [(i, j) for i in (1, 2) for j in "xyz"]
+    assert all(m.matches_monitor for m in result.moves)
+    for move in result.moves[:3]:
+        scale = "xyz".index(move.joint) + 1
+        assert move.values["residual_vibration_m"] == pytest.approx(MOVES[0].amplitude_m * scale, rel=1e-6)
+        assert move.case == move.joint  # unlabelled moves of several joints take the joint as their case
+        assert move.distance_m == pytest.approx(0.9, abs=1e-15)
+    assert result.moves[4].samples.position.size == result.moves[4].samples.t.size
+
+
 def test_find_topics_picks_the_monitor_namespace():
     names = ["/a/flexaxis/setpoint", "/b/flexaxis/setpoint", "/b/flexaxis/move_report", "/b/flexaxis/load_states",
              "/b/flexaxis/joint_states", "/b/flexaxis/planner_status", "/a/flexaxis/planner_status"]

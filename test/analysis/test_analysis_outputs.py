@@ -11,7 +11,7 @@ import pytest
 from analysis_bags import MONITOR_DATA, Move, write_recording
 
 from flexaxis_sim.analysis import analyze_bag
-from flexaxis_sim.figures import pick_moves
+from flexaxis_sim.figures import file_label, pick_moves
 from flexaxis_sim.report_writer import NULL_RULE, format_table, json_safe, summary, write_outputs
 
 MOVES = [
@@ -123,6 +123,11 @@ def test_a_bag_without_moves_gives_empty_outputs(tmp_path):
     assert data["moves"] == [] and data["config"]["distance_m"] is None and data["config"]["frequency_hz"] is None
     assert written["by_law"] is None and written["moves"] == []
     assert format_table(analysis) == "no moves found"
+
+
+def test_figure_names_are_safe_file_names():
+    assert file_label("stiffness-30%") == "stiffness-30pct" and file_label("stiffness+30%") == "stiffnessplus30pct"
+    assert file_label("a b/c") == "a_b_c" and file_label("") == "_"
 
 
 def test_json_safe_turns_every_number_into_json():

@@ -66,7 +66,7 @@ def test_replay_into_a_fresh_monitor_reproduces_its_report(start_graph, bag_path
     (original,) = client.wait_report(move, timeout_s=60)
     assert graph.stop()["monitor"] == 0
 
-    _, fresh = start_graph({**LOCKSTEP, "monitor": {"settle_s": SETTLE_S, "bag_name": "replayed"}}, nodes=("monitor",))
+    second, fresh = start_graph({**LOCKSTEP, "monitor": {"settle_s": SETTLE_S, "bag_name": "replayed"}}, nodes=("monitor",))
     result = flexaxis("replay", bag_path, "--rate", "0", "--wait-s", "20")
     assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
     assert "published" in result.stdout
@@ -74,3 +74,6 @@ def test_replay_into_a_fresh_monitor_reproduces_its_report(start_graph, bag_path
     expected, got = parse_report_values(original.values), parse_report_values(replayed.values)
     assert compare_values(got, expected, REPORT_KEYS) == (), (got, expected)
     assert got["lost_setpoints"] == 0 and got["lost_encoder"] == 0 and got["preempted"] is False
+    assert second.stop()["monitor"] == 0
+    again = analyze_bag(bag_path.parent / "replayed")  # the fresh monitor's own recording of the replay
+    assert again.complete and [m.matches_monitor for m in again.moves] == [True]

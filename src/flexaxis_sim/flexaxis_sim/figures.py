@@ -12,6 +12,7 @@ fixed layout (matplotlib's automatic layouts double the drawing time):
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -22,7 +23,7 @@ from matplotlib.figure import Figure
 
 from flexaxis_sim.analysis import Analysis, MoveAnalysis
 
-__all__ = ["law_figure", "move_figure", "pick_moves", "write_figures"]
+__all__ = ["file_label", "law_figure", "move_figure", "pick_moves", "write_figures"]
 
 DPI = 100
 
@@ -144,12 +145,17 @@ def law_figure(analysis: Analysis, path: Path) -> Path:
     return _save(figure, path)
 
 
+def file_label(text: str) -> str:
+    """``text`` as a file-name part: '%' -> 'pct', '+' -> 'plus', other unsafe runs -> '_'."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text.replace("%", "pct").replace("+", "plus")) or "_"
+
+
 def write_figures(analysis: Analysis, directory: Path, *, max_move_figures: int = 16) -> dict[str, Any]:
     """by_law.png and at most ``max_move_figures`` move figures; {'by_law': path or None, 'moves': [...]}."""
     out: dict[str, Any] = {"by_law": None, "moves": []}
     if analysis.moves:
         out["by_law"] = law_figure(analysis, directory / "by_law.png")
     for move in pick_moves(analysis.moves, max_move_figures):
-        name = f"move_{move.values['move_id']}_{move.joint}.png"
+        name = f"move_{move.values['move_id']}_{file_label(move.joint)}.png"
         out["moves"].append(move_figure(move, analysis.settings["band_m"], directory / name))
     return out

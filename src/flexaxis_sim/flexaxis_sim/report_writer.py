@@ -16,6 +16,7 @@ import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+from urllib.parse import quote
 
 import numpy as np
 
@@ -274,7 +275,7 @@ def report_markdown(analysis: Analysis, data: Mapping[str, Any], figures: Mappin
         for path in [figures.get("by_law"), *figures.get("moves", [])]:
             if path is not None:
                 rel = Path(path).relative_to(out_dir)
-                lines.append(f"![{rel.stem}]({rel.as_posix()})")
+                lines.append(f"![{rel.stem}]({quote(rel.as_posix())})")
     lines += ["", f"summary.json: {NULL_RULE}.", ""]
     return "\n".join(lines)
 
