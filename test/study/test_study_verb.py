@@ -66,3 +66,18 @@ def test_progress_lines_on_stderr(study_run):
     for line in done:
         count = re.search(r" (\d+)/(\d+) done in ", line)
         assert count and count.group(1) == count.group(2) and int(count.group(2)) > 0, line
+
+
+def test_default_output_directory_is_timestamped_under_runs():
+    import argparse
+    import time
+
+    from flexaxis_sim.verbs import study
+
+    stamp = time.mktime((2026, 3, 4, 5, 6, 7, 0, 0, -1))
+    assert str(study.default_out_dir(stamp)) == "runs/study-20260304-050607"
+    parser = argparse.ArgumentParser()
+    study.add_arguments(parser)
+    args = parser.parse_args([])
+    assert args.out is None and args.quick is False
+    assert study.DESCRIPTION

@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from .printed import printed_zv_ratio, printed_zvd_ratio
+
 __all__ = ["Claim", "VERDICTS", "CLAIM_EVALUATORS", "evaluate_claims", "COMPARABLE_FRACTION",
            "SAME_RESIDUAL_POINTS", "PAPER_ZV_SAVING"]
 
@@ -237,8 +239,9 @@ def claim_zvd_comparable(numbers: dict[str, Any]) -> Claim:
         "zvd_cycle_comparable_to_jerk", "§2.4", "ZVD's cycle time is comparable to the jerk law's.",
         "\"... which is much longer than precedingly, and comparable to the Bang-bang of Jerk cycle time.\"",
         f"Cycle time (0.2 mm band, eq. (1), k_fv = 1): ZVD {zvd['cycle_time_s']:.3f} s, jerk law"
-        f" {jerk['cycle_time_s']:.3f} s: ZVD {_pct(gap)} of the jerk law's (k_fv = 0:"
-        f" {_pct(zvd['cycle_time_kfv0_s'] / jerk['cycle_time_kfv0_s'] - 1)}); ZVD {_pct(gap_zv)} longer than ZV.",
+        f" {jerk['cycle_time_s']:.3f} s: ZVD {100 * gap:+.1f} % of the jerk law's cycle time (k_fv = 0:"
+        f" {100 * (zvd['cycle_time_kfv0_s'] / jerk['cycle_time_kfv0_s'] - 1):+.1f} %); ZVD {_pct(gap_zv)} of ZV's cycle"
+        " time longer than ZV.",
         verdict,
         f"ZVD adds one damped period ({_ms(zvd['duration_s'] - bb['duration_s'])}) to the bang-bang; the jerk law adds"
         f" T_j = T plus a base longer by {_ms(jerk['duration_s'] - bb['duration_s'] - (zvd['duration_s'] - bb['duration_s']))}"
@@ -379,7 +382,7 @@ def claim_zv_not_robust(numbers: dict[str, Any]) -> Claim:
     return Claim(
         "zv_not_robust", "§2.4 Fig. 7, §3.3 Fig. 11", "The ZV shaper is not robust to a natural-frequency error.",
         "\"the ZV shaper, which is quite performing, is not really robust\"; \"the ZV shaper is not robust at all\".",
-        f"Band where the filter ratio stays ≤ {tol:.0f} % (insensitivity): " + ", ".join(band(law) for law in ["zv"] + others)
+        f"Band of true frequencies, as offsets from f₀, where the filter ratio stays ≤ {tol:.0f} % (insensitivity): " + ", ".join(band(law) for law in ["zv"] + others)
         + f". Worst filter ratio over ±{100 * _widths(numbers)[k10]:.0f} %: "
         + ", ".join(f"{law} {rob[law]['worst_filter_ratio_percent_sim'][k10]:.1f} %" for law in ["zv"] + others) + ".",
         verdict,
@@ -545,8 +548,6 @@ def claim_printed_cycle_times(numbers: dict[str, Any]) -> Claim:
 
 
 def claim_printed_residuals(numbers: dict[str, Any]) -> Claim:
-    from .printed import printed_zv_ratio, printed_zvd_ratio
-
     ds = _design(numbers)
     sc = numbers["scenario"]
     a = np.asarray(ds["a"], dtype=float)

@@ -88,8 +88,8 @@ def _paper_ratio(law: str, a: float, scenario: Scenario) -> float:
     if law == "jerk":
         tj = 1.0 / (a * f)
         ta, tv, acc = theory.jerk_law_phases(scenario.distance_m, scenario.max_velocity, scenario.max_acceleration, tj)
-        bb = theory.bangbang_cycle_time(scenario.distance_m, scenario.max_acceleration, scenario.max_velocity)
-        unshaped = scenario.distance_m * theory.bangbang_residual_ratio(bb, f)
+        bb = LawSpec("bangbang").base_profile(scenario)  # triangular on the paper's move: D·sinc²(πτ/2)
+        unshaped = theory.trapezoid_residual_amplitude(bb.acceleration, bb.plateau_s, bb.coast_s, f)
         return theory.jerk_law_residual_amplitude(acc, tj, ta, tv, f) / unshaped
     if law == "zv":
         return theory.zv_closed_loop_residual(1.0, f, a * f)
@@ -107,7 +107,8 @@ def _theory_filter(law: str, a: float, scenario: Scenario, nominal: Filter | Non
     """
     if law == "jerk":
         return Box(1.0 / (a * scenario.frequency_hz), name="jerk_box")
-    assert isinstance(nominal, ImpulseShaper)
+    if not isinstance(nominal, ImpulseShaper):
+        raise ValueError(f"law {law!r} needs its nominal impulse shaper, got {type(nominal).__name__}")
     return ImpulseShaper(nominal.amplitudes, nominal.times / a, name=law)
 
 

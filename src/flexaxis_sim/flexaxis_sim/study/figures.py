@@ -45,28 +45,33 @@ def _draw_series(ax, series: Series, k: int, categorical: bool, offset: float) -
                 markerfacecolor="none" if hollow else color, label=series.label)
 
 
-def _mark_off_scale(ax, panel: Panel) -> None:
+def _offsets(panel: Panel) -> dict[int, float]:
+    """x offsets that keep the simulation markers of a categorical panel side by side."""
+    sims = [k for k, s in enumerate(panel.series) if s.kind == "simulation"]
+    if panel.categories is None:
+        return {k: 0.0 for k in sims}
+    return {k: 0.18 * (i - (len(sims) - 1) / 2.0) for i, k in enumerate(sims)}
+
+
+def _mark_off_scale(ax, panel: Panel, offsets: dict[int, float]) -> None:
     """Simulated points above the y range: a triangle at the top edge with the value written beside it."""
     top = panel.ylim[1]
     for k, series in enumerate(panel.series):
         if series.kind != "simulation":
             continue
-        x, y = _values(series.x), _values(series.y)
+        x, y = _values(series.x) + offsets[k], _values(series.y)
         for xi, yi in zip(x, y):
             if np.isfinite(yi) and yi > top:
                 ax.plot([xi], [top], marker="^", color=_color(series, k), ls="none", clip_on=False)
-                ax.annotate(f"{yi:.2f}", (xi, top), xytext=(4, -10), textcoords="offset points", fontsize=7,
-                            color=_color(series, k))
+                ax.annotate(f"{yi:.2f}", (xi, top), xytext=(3, -12 - 8 * (k % 3)), textcoords="offset points",
+                            fontsize=7, color=_color(series, k))
 
 
 def _draw_panel(ax, panel: Panel) -> None:
     categorical = panel.categories is not None
-    sims = [s for s in panel.series if s.kind == "simulation"]
+    offsets = _offsets(panel)
     for k, series in enumerate(panel.series):
-        offset = 0.0
-        if categorical and series.kind == "simulation":
-            offset = 0.18 * (sims.index(series) - (len(sims) - 1) / 2.0)
-        _draw_series(ax, series, k, categorical, offset)
+        _draw_series(ax, series, k, categorical, offsets.get(k, 0.0))
     if panel.yscale == "log":
         ax.set_yscale("log", nonpositive="mask")
     for x0, x1, label in panel.shaded_x:
@@ -90,7 +95,7 @@ def _draw_panel(ax, panel: Panel) -> None:
         ax.set_xlim(*panel.xlim)
     if panel.ylim is not None:
         ax.set_ylim(*panel.ylim)
-        _mark_off_scale(ax, panel)
+        _mark_off_scale(ax, panel, offsets)
     ax.set_title(panel.title, fontsize=10)
     ax.set_xlabel(panel.xlabel, fontsize=9)
     ax.set_ylabel(panel.ylabel, fontsize=9)

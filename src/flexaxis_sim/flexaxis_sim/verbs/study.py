@@ -16,11 +16,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
+def default_out_dir(now: float | None = None) -> Path:
+    """runs/study-<YYYYmmdd-HHMMSS>/ under the current directory."""
+    return Path("runs") / time.strftime("study-%Y%m%d-%H%M%S", time.localtime(now))
+
+
 def main(args: argparse.Namespace) -> int:
     from flexaxis_sim.study.progress import Progress
     from flexaxis_sim.study.runner import run_study
 
-    out = Path(args.out) if args.out else Path("runs") / time.strftime("study-%Y%m%d-%H%M%S")
+    out = Path(args.out) if args.out else default_out_dir()
     result = run_study(out, quick=args.quick, progress=Progress(enabled=not args.quiet))
     counts = {v: sum(c.verdict == v for c in result.claims) for v in ("holds", "partly", "does not hold")}
     print(f"study written to {result.out_dir} in {result.elapsed_s:.1f} s: {len(result.files)} files, "
