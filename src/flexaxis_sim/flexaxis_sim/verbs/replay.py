@@ -37,7 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--report-timeout-s", type=float, default=10.0,
                         help="at each move the recorded monitor reported, wait at most this long for the live "
                              "monitor's report of it (0: never wait; default 10)")
-    parser.epilog = "Arguments after --ros-args go to rclpy, e.g. --ros-args -r /flexaxis/setpoint:=/other/setpoint."
+    parser.epilog = (
+        "A monitor in realtime pacing subscribes best-effort and may drop samples of a fast replay (it counts "
+        "them); one in lockstep pacing loses none. Do not replay into a graph whose planner or axis is running. "
+        "Arguments after --ros-args go to rclpy, e.g. --ros-args -r /flexaxis/setpoint:=/other/setpoint."
+    )
 
 
 def _error(text: str) -> int:
