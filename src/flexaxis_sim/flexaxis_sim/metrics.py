@@ -82,9 +82,10 @@ def fit_residual_vibration(
 
 def _lag_rates(kv: float | None, kfv: float | None, identified: IdentifiedMode | None, span: float,
                max_rate: float) -> list[float]:
-    rates = []
-    if kv is not None and (kfv is None or kfv != 1.0):
-        rates.append(kv)
+    # The lag pole at k_v is fitted even with full feedforward (k_fv = 1), where eq. (1)
+    # cancels it: a cascaded loop such as the two-mass axis keeps a real pole near k_v,
+    # and a term that is absent only costs one fitted coefficient near zero.
+    rates = [kv] if kv is not None else []
     if identified is not None:
         for pole in identified.poles:
             rate = -pole.real
