@@ -78,8 +78,7 @@ class MonitorNode(Node):
             max_duration_s=config["max_duration_s"] or None,
             background_flush=True,
         )
-        for name in ("kv", "kfv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz"):
-            self.bag.set_custom_data(f"monitor.{name}", str(config[name]))
+        self._record_settings(config)
         self.get_logger().info(f"recording to {self.bag.path}")
         self.report_topic = self.resolve_topic_name(topics.MOVE_REPORT)
         self.report_pub = self.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.REPORT_QOS)
@@ -109,6 +108,12 @@ class MonitorNode(Node):
         self.tracker.settle_s = config["settle_s"]
         self.tracker.band_m = config["band_m"]
         self.tracker.metric_options = {"kv": config["kv"], "kfv": config["kfv"]}
+        if hasattr(self, "bag"):  # a change at run time: the bag says what measured the later moves
+            self._record_settings(config)
+
+    def _record_settings(self, config: dict[str, Any]) -> None:
+        for name in ("kv", "kfv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz"):
+            self.bag.set_custom_data(f"monitor.{name}", str(config[name]))
 
     # --- recording ----------------------------------------------------------------------
     def _subscribe(self, topic: str, type_name: str, profile: QoSProfile, handler: Any = None) -> None:
