@@ -84,9 +84,28 @@ def lockstep(out: Path, laws=("zvd", "jerk", "zv", "ei")) -> dict:
     return {"setpoints_per_s": rate, "x_real_time": rate / 1000.0, "mcap_messages_per_s": messages / wall, "moves": len(laws)}
 
 
+def lockstep_loop(seconds: float = 4.0) -> dict:
+    """Planner and axis alone in lockstep (no monitor): ticks per second of the bare servo loop."""
+    graph = Graph(params_file=default_params_file(), nodes=("axis", "planner"), ros_args=["-p", "pacing:=lockstep", "-p", "lockstep_hold_s:=60.0"])
+    with graph, GraphClient("bench_graph") as client:
+        client.wait_for_nodes(("axis", "planner"), timeout_s=60)
+        client.send_goal(["x"], [0.9])
+        client.spin_until(lambda: False, 0.5)
+
+        def tick() -> tuple[float, int]:
+            beats = [r for r in client.statuses if r.values.get("event") == "heartbeat"]
+            return time.monotonic(), int(beats[-1].values["tick"])
+
+        t0, k0 = tick()
+        client.spin_until(lambda: False, seconds)
+        t1, k1 = tick()
+    rate = (k1 - k0) / (t1 - t0)
+    return {"setpoints_per_s": rate, "x_real_time": rate / 1000.0}
+
+
 def run(seconds: float = 60.0) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
-        return {"realtime": realtime(seconds, Path(tmp)), "lockstep": lockstep(Path(tmp))}
+        return {"realtime": realtime(seconds, Path(tmp)), "lockstep": lockstep(Path(tmp)), "lockstep_loop": lockstep_loop()}
 
 
 if __name__ == "__main__":
@@ -98,4 +117,6 @@ if __name__ == "__main__":
     print(f"  setpoint period received: p50 {rt['period_ms_p50']:.3f} ms, p99 {rt['period_ms_p99']:.3f} ms, max {rt['period_ms_max']:.3f} ms")
     print(f"  setpoint -> encoder latency: p50 {rt['latency_ms_p50']:.3f} ms, p99 {rt['latency_ms_p99']:.3f} ms")
     print(f"  CPU share: " + ", ".join(f"{k} {v * 100:.1f} %" for k, v in rt["cpu_share"].items()))
-    print(f"lockstep: {ls['setpoints_per_s']:.0f} setpoints/s = {ls['x_real_time']:.2f}x real time; monitor MCAP {ls['mcap_messages_per_s']:.0f} msg/s")
+    print(f"lockstep, three nodes (the monitor lossless, keep-all): {ls['setpoints_per_s']:.0f} setpoints/s = {ls['x_real_time']:.2f}x real time; monitor MCAP {ls['mcap_messages_per_s']:.0f} msg/s")
+    loop = result["lockstep_loop"]
+    print(f"lockstep, planner and axis alone: {loop['setpoints_per_s']:.0f} setpoints/s = {loop['x_real_time']:.2f}x real time")
