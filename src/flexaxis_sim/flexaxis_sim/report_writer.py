@@ -20,6 +20,8 @@ from urllib.parse import quote
 
 import numpy as np
 
+from flexaxis_msgs_py.moves import REPORT_KEYS
+from flexaxis_sim.json_rules import json_safe
 from flexaxis_sim.analysis import MATCH_ABS_TOL, MATCH_REL_TOL, Analysis, MoveAnalysis
 
 __all__ = [
@@ -39,47 +41,8 @@ NULL_RULE = (
     "null stands for a number that is NaN (not measured: no samples, no mode identified) "
     "or infinite (cycle_time_s of a move that never stays in the band; settled is then false)"
 )
-MOVE_KEYS = (
-    "move_id",
-    "joint",
-    "law",
-    "case",
-    "target_m",
-    "distance_m",
-    "start_stamp_ns",
-    "duration_s",
-    "t_final_s",
-    "residual_vibration_m",
-    "max_error_after_m",
-    "cycle_time_s",
-    "settled",
-    "overshoot_m",
-    "peak_following_error_m",
-    "identified_frequency_hz",
-    "identified_damping_ratio",
-    "lost_setpoints",
-    "lost_encoder",
-    "preempted",
-)
-
-
-def json_safe(value: Any) -> Any:
-    """``value`` with numpy scalars, tuples and Paths made plain, and NaN/inf as None (module rule)."""
-    if isinstance(value, Mapping):
-        return {str(k): json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return [json_safe(v) for v in value.tolist()]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, Path):
-        return str(value)
-    return value
+MOVE_KEYS = ("joint", "distance_m", *REPORT_KEYS)
+"""Keys of every ``moves`` entry: the move report's values, with the joint and distance."""
 
 
 def move_entry(move: MoveAnalysis) -> dict[str, Any]:

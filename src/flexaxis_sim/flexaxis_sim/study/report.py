@@ -11,7 +11,8 @@ import re
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+
+from flexaxis_sim.json_rules import json_safe
 
 from .claims import Claim
 from .figure_data import FigureData
@@ -33,23 +34,7 @@ NORMALISATIONS = {
 CLAIMS_COLUMNS = ("#", "claim", "paper says", "our figure (with normalisation)", "verdict", "why")
 
 
-def json_ready(value: Any) -> Any:
-    """Plain JSON types: numpy scalars/arrays to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): json_ready(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_ready(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return json_ready(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, Path):
-        return str(value)
-    return value
+json_ready = json_safe  # the project's one JSON rule
 
 
 def write_json(path: Path, payload: dict[str, Any]) -> Path:
