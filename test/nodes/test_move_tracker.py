@@ -93,3 +93,12 @@ def test_bad_tracker_settings_name_the_parameter():
         MoveTracker(PERIOD_NS, settle_s=math.nan)
     with pytest.raises(ValueError, match="band_m"):
         MoveTracker(PERIOD_NS, band_m=-1.0)
+
+
+def test_a_cancelled_mode_falls_back_to_the_planners_mode():
+    """Nothing but noise after T_f: no mode is reported, and the residual is read at the tuned mode."""
+    t, reference, _, move = synthetic_move()
+    noise = np.random.default_rng(3).normal(0.0, 1e-9, t.size)
+    values = measure_move(t, reference, reference + noise, move, 0, 2e-4, {"kv": 14.0, "kfv": 1.0})
+    assert math.isnan(values["identified_frequency_hz"]) and math.isnan(values["identified_damping_ratio"])
+    assert 0.0 <= values["residual_vibration_m"] < 1e-8

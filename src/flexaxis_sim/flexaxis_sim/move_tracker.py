@@ -24,6 +24,8 @@ from flexaxis_sim.metrics import move_metrics
 NS = 1e-9
 BACKLOG_NS = 30_000_000_000
 """How long samples are kept for a window that opens after they arrived."""
+MAX_MODE_DAMPING = 0.3
+"""An identified damping ratio at or above this is not a flexible axis's structural mode."""
 LATE_GRACE_NS = 2_000_000_000
 """How far past a window's end one stream may run before the window closes without the other."""
 
@@ -184,18 +186,22 @@ def measure_move(
 ) -> dict[str, Any]:
     """Metrics of one joint's move (times from its first setpoint).
 
-    The mode is identified from the error after T_f; when the residual is too small
-    to identify a mode (a law that cancels it), the fit uses the mode the planner
-    tuned the law to.
+    The mode is identified from the error after T_f. When the residual is too small
+    to identify the mode (a law that cancels it), identification finds nothing or a
+    heavily damped pole of the lag or the noise, not the lightly damped structural
+    mode (damping ratio at or above ``MAX_MODE_DAMPING``); the fit then uses the
+    mode the planner tuned the law to, and no identified mode is reported.
     """
     target = float(move.targets[joint])
     metrics = move_metrics(t, reference, position, target, band=band_m, t_final=move.duration_s, **options)
-    if metrics.get("mode_source") == "none" and math.isfinite(move.frequency_hz):
+    identified = metrics.get("mode_source") == "identified" and metrics["identified_damping_ratio"] < MAX_MODE_DAMPING
+    if not identified and math.isfinite(move.frequency_hz):
         fallback = move_metrics(
             t, reference, position, target, band=band_m, t_final=move.duration_s,
             frequency_hz=move.frequency_hz, damping_ratio=move.damping_ratio, **options,
         )
         metrics["residual_vibration_m"] = fallback["residual_vibration_m"]
+        metrics["identified_frequency_hz"] = metrics["identified_damping_ratio"] = math.nan
     out = {key: float(metrics.get(key, math.nan)) for key in _METRIC_KEYS}
     out["settled"] = bool(math.isfinite(out["cycle_time_s"]))
     return out
