@@ -168,3 +168,21 @@ def test_kill_9_leaves_a_bag_readable_to_the_last_chunk(start_graph, bag_path):
     assert counts.get("/flexaxis/setpoint", 0) > 500
     stamps = [decode_setpoint(m.data).stamp_ns for m in open_bag(bag_path).messages(["/flexaxis/setpoint"])]
     assert stamps == sorted(stamps)
+
+
+def test_monitor_splits_files_at_the_duration_limit(start_graph, bag_path):
+    from rosbags.rosbag2 import Reader
+
+    graph, client = start_graph({"/**": {"pacing": "realtime"}, "monitor": {"max_duration_s": 1.0}})
+    client.spin_until(lambda: False, 3.5)
+    monitor = graph.processes["monitor"]
+    monitor.send_signal(signal.SIGINT)
+    assert monitor.wait(timeout=15) == 0
+    files = sorted(bag_path.glob("*.mcap"))
+    assert len(files) >= 3
+    bag, counts = _bag_counts(bag_path)
+    assert bag.complete
+    with Reader(bag_path) as reader:
+        assert sum(c.msgcount for c in reader.connections if c.topic == "/flexaxis/setpoint") == counts["/flexaxis/setpoint"]
+    stamps = [decode_setpoint(m.data).stamp_ns for m in open_bag(bag_path).messages(["/flexaxis/setpoint"])]
+    assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)
