@@ -51,3 +51,16 @@ def test_lockstep_move_matches_offline_library(start_graph, law):
     assert int(report.number("lost_setpoints")) == 0 and int(report.number("lost_encoder")) == 0
     for key in ("residual_vibration_m", "max_error_after_m", "cycle_time_s"):
         assert math.isclose(report.number(key), float(expected[key]), rel_tol=1e-9, abs_tol=1e-12), key
+
+
+def test_realtime_move_matches_offline_library_closely(start_graph):
+    """Realtime pacing: the same samples, unless the best-effort monitor dropped a few."""
+    _, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}, "monitor": {"settle_s": SETTLE_S}})
+    move = client.send_goal(["x"], [0.9])
+    (report,) = client.wait_report(move, timeout_s=60)
+    expected = offline_report("zvd", 0.9, {})
+    window = round((expected["duration_s"] + SETTLE_S) / DT) + 1
+    assert int(report.number("lost_setpoints")) + int(report.number("lost_encoder")) <= 0.01 * window
+    assert math.isclose(report.number("cycle_time_s"), expected["cycle_time_s"], abs_tol=2 * DT)
+    assert math.isclose(report.number("residual_vibration_m"), expected["residual_vibration_m"], rel_tol=0.05, abs_tol=2e-7)
+    assert math.isclose(report.number("max_error_after_m"), expected["max_error_after_m"], rel_tol=0.05, abs_tol=1e-6)
