@@ -12,6 +12,8 @@ import json
 import sys
 from pathlib import Path
 
+from flexaxis_sim.verbs._common import report_damage
+
 DESCRIPTION = (
     "Recompute every move's metrics from a monitor recording (rosbag2 directory or .mcap), "
     "check them against the monitor's reports, write summary.json, report.md and figures."
@@ -76,8 +78,5 @@ def main(args: argparse.Namespace) -> int:
     for note in analysis.notes:
         print(f"note: {note}", file=sys.stderr)
     if analysis.problems:
-        for problem in analysis.problems:
-            print(f"problem: {problem}", file=sys.stderr)
-        print(f"flexaxis analyze: {args.bag} is damaged; the outputs hold what could be read", file=sys.stderr)
-        return 1
+        return report_damage("analyze", args.bag, analysis.problems, "the outputs hold what could be read")
     return 0

@@ -12,6 +12,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from flexaxis_sim.verbs._common import report_damage
+
 DESCRIPTION = (
     "Republish a recording's setpoints, measured positions and planner events with their original "
     "timing (or faster), so that a running monitor measures the moves again, as `ros2 bag play` would."
@@ -124,10 +126,7 @@ def _play(args: argparse.Namespace, bag: Any, chosen: list[Any], rate: float, pa
             print("flexaxis replay: stopped before the end", file=sys.stderr)
             return 1
         if bag.problems:
-            for problem in bag.problems:
-                print(f"problem: {problem}", file=sys.stderr)
-            print(f"flexaxis replay: {args.bag} is damaged; what could be read was published", file=sys.stderr)
-            return 1
+            return report_damage("replay", args.bag, bag.problems, "what could be read was published")
         return 0
     finally:
         if player is not None:
