@@ -129,6 +129,7 @@ def run_demo(config: DemoConfig, log: Callable[[str], None] = lambda s: print(s,
     written = write_outputs(
         analysis,
         run_dir,
+        max_move_figures=len(analysis.moves),  # reference, position and error of every move
         config_overrides={
             "plant": "two_mass",
             "distance_m": config.distance_m,

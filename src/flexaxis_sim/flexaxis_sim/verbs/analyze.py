@@ -26,8 +26,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output directory (default: BAG/analysis, or <name>_analysis next to a .mcap file)")
     parser.add_argument("--json", action="store_true", help="print summary.json instead of the table")
     parser.add_argument("--no-figures", action="store_true", help="write no PNG figures")
-    parser.add_argument("--max-move-figures", type=int, default=16, metavar="N",
-                        help="at most N per-move figures (the first move of each law and case first; default 16)")
+    parser.add_argument("--max-move-figures", type=int, default=100, metavar="N",
+                        help="at most N per-move figures (the first move of each law and case first; default 100)")
     parser.add_argument("--settle-s", type=float, default=None, help="measurement window after T_f, s (default: the bag's)")
     parser.add_argument("--band-m", type=float, default=None, help="cycle-time band, m (default: the bag's)")
     parser.add_argument("--measure", choices=("load", "encoder"), default=None,
