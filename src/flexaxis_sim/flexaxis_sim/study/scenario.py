@@ -20,6 +20,8 @@ from .._checks import require_damping, require_nonnegative, require_positive
 from ..axis_parameters import AxisParameters
 from ..reduced_model import ReducedModel
 
+_AXIS = AxisParameters()  # the paper's axis, defined once
+
 __all__ = ["Scenario", "StudyGrid", "paper_scenario"]
 
 
@@ -32,13 +34,13 @@ class Scenario:
     """
 
     distance_m: float = 0.9
-    max_velocity: float = 2.0
-    max_acceleration: float = 4.0
-    frequency_hz: float = 9.8
-    damping_ratio: float = 0.0132
-    kv: float = 14.0
-    kfv: float = 1.0
-    dt: float = 1.0e-3
+    max_velocity: float = _AXIS.max_velocity
+    max_acceleration: float = _AXIS.max_acceleration
+    frequency_hz: float = _AXIS.frequency_hz
+    damping_ratio: float = _AXIS.damping_ratio
+    kv: float = _AXIS.kv
+    kfv: float = _AXIS.kfv
+    dt: float = _AXIS.servo_period_s
     band_m: float = 2.0e-4
     tail_s: float = 6.0
 
