@@ -21,9 +21,9 @@ import numpy as np
 
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import header_stamp_ns
-from flexaxis_sim.bag_reader import open_bag
-from flexaxis_sim.client import GraphClient
-from flexaxis_sim.launcher import Graph, default_params_file
+from flexaxis_sim.bag.reader import open_bag
+from flexaxis_sim.graph.client import GraphClient
+from flexaxis_sim.graph.launcher import Graph, default_params_file
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 

@@ -21,9 +21,9 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
-from flexaxis_sim import msgdefs
-from flexaxis_sim.qos_yaml import offered_qos_profiles_yaml
-from flexaxis_sim.recording import BagWriter
+from flexaxis_sim.bag import msgdefs
+from flexaxis_sim.bag.qos_yaml import offered_qos_profiles_yaml
+from flexaxis_sim.bag.writer import BagWriter
 
 TOPICS = (
     ("/flexaxis/setpoint", "trajectory_msgs/msg/JointTrajectory"),
@@ -92,7 +92,7 @@ def write_plain_mcap(path: Path, messages, compression: str) -> float:
 
 
 def read_ours(path: Path) -> float:
-    from flexaxis_sim.bag_reader import open_bag
+    from flexaxis_sim.bag.reader import open_bag
 
     start = time.perf_counter()
     count = sum(1 for _ in open_bag(path))

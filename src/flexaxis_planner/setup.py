@@ -20,8 +20,8 @@ setup(
     entry_points={
         "console_scripts": [
             # `ros2 run flexaxis_planner planner` finds lib/flexaxis_planner/planner.
-            "planner = flexaxis_planner.node:main",
-            "flexaxis-planner = flexaxis_planner.node:main",
+            "planner = flexaxis_planner.ros.node:main",
+            "flexaxis-planner = flexaxis_planner.ros.node:main",
             "flexaxis = flexaxis_planner.cli:main",
         ],
         # Verbs of the `flexaxis` command; other packages add their own.

@@ -22,10 +22,10 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "axis = flexaxis_sim.axis_node:main",
-            "monitor = flexaxis_sim.monitor_node:main",
-            "flexaxis-axis = flexaxis_sim.axis_node:main",
-            "flexaxis-monitor = flexaxis_sim.monitor_node:main",
+            "axis = flexaxis_sim.nodes.axis_node:main",
+            "monitor = flexaxis_sim.nodes.monitor_node:main",
+            "flexaxis-axis = flexaxis_sim.nodes.axis_node:main",
+            "flexaxis-monitor = flexaxis_sim.nodes.monitor_node:main",
         ],
         "flexaxis.verbs": [
             "launch = flexaxis_sim.verbs.launch",

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from analysis_bags import Move, write_recording
 
-from flexaxis_sim.recording import BagWriter
+from flexaxis_sim.bag.writer import BagWriter
 
 MOVES = [Move("zvd", 0.9), Move("jerk", 0.1), Move("ei", 0.8)]
 

@@ -26,7 +26,7 @@ from analysis_bags import (
 )
 
 from flexaxis_msgs_py.moves import REPORT_KEYS
-from flexaxis_sim.analysis import (
+from flexaxis_sim.analysis.recompute import (
     MONITOR_DEFAULTS,
     AnalysisError,
     analyze_bag,
@@ -35,8 +35,8 @@ from flexaxis_sim.analysis import (
     most_common,
     parse_report_values,
 )
-from flexaxis_sim.move_tracker import measure_move
-from flexaxis_sim.recording import BagWriter
+from flexaxis_sim.measure.move_tracker import measure_move
+from flexaxis_sim.bag.writer import BagWriter
 
 MOVES = [
     Move("zvd", 0.9),
@@ -172,7 +172,7 @@ def test_missing_settings_fall_back_to_the_monitor_defaults(tmp_path):
 
 
 def test_monitor_defaults_are_the_monitor_node_parameter_defaults():
-    from flexaxis_sim.monitor_node import MONITOR_PARAMS
+    from flexaxis_sim.nodes.monitor_node import MONITOR_PARAMS
 
     defaults = {p.name: p.default for p in MONITOR_PARAMS}
     assert {k: defaults[k] for k in MONITOR_DEFAULTS} == MONITOR_DEFAULTS
@@ -193,7 +193,7 @@ def _copy_without(source, destination, skip):
     """Copy a bag, leaving out the messages for which ``skip(message, seen)`` is true (seen: count per topic)."""
     from collections import Counter
 
-    from flexaxis_sim.bag_reader import open_bag
+    from flexaxis_sim.bag.reader import open_bag
 
     seen: Counter[str] = Counter()
     with BagWriter(destination, custom_data=MONITOR_DATA) as writer:

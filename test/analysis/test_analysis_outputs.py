@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from analysis_bags import MONITOR_DATA, Move, write_recording
 
-from flexaxis_sim.analysis import analyze_bag
-from flexaxis_sim.figures import file_label, pick_moves
-from flexaxis_sim.report_writer import NULL_RULE, format_table, json_safe, summary, write_outputs
+from flexaxis_sim.analysis.recompute import analyze_bag
+from flexaxis_sim.analysis.figures import file_label, pick_moves
+from flexaxis_sim.analysis.report import NULL_RULE, format_table, json_safe, summary, write_outputs
 
 MOVES = [
     Move("zvd", 0.9, case="nominal"),

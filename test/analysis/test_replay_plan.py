@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flexaxis_msgs_py.convert import Report
-from flexaxis_sim.replay_plan import ReplayClock, check_rate, replay_offsets_s, replay_topics, report_keys, topic_kind
+from flexaxis_sim.replay.plan import ReplayClock, check_rate, replay_offsets_s, replay_topics, report_keys, topic_kind
 
 RECORDED = {
     "/flexaxis/setpoint": "trajectory_msgs/msg/JointTrajectory",

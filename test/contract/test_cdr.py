@@ -40,7 +40,7 @@ from flexaxis_msgs_py.convert import (
     setpoint_to_msg,
 )
 from flexaxis_msgs_py.stamps import MAX_NS
-from flexaxis_msgs_py.validation import ContractError
+from flexaxis_msgs_py.checks import ContractError
 
 REFERENCE_SERVER = r"""
 import json, sys

@@ -29,7 +29,7 @@ from flexaxis_msgs_py.convert import (
     setpoint_to_msg,
 )
 from flexaxis_msgs_py.stamps import MAX_NS, from_ns, to_ns
-from flexaxis_msgs_py.validation import ContractError
+from flexaxis_msgs_py.checks import ContractError
 
 finite = st.floats(min_value=-1e3, max_value=1e3, allow_nan=False)
 stamps = st.integers(min_value=0, max_value=MAX_NS)

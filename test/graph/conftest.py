@@ -9,8 +9,8 @@ from typing import Any
 import pytest
 import yaml
 
-from flexaxis_sim.client import GraphClient
-from flexaxis_sim.launcher import Graph, default_params_file
+from flexaxis_sim.graph.client import GraphClient
+from flexaxis_sim.graph.launcher import Graph, default_params_file
 
 pytestmark = pytest.mark.graph
 

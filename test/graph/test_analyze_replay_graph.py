@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from flexaxis_msgs_py.moves import REPORT_KEYS
-from flexaxis_sim.analysis import analyze_bag, compare_values, parse_report_values
+from flexaxis_sim.analysis.recompute import analyze_bag, compare_values, parse_report_values
 
 pytestmark = pytest.mark.graph
 

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from flexaxis_sim.bag_reader import open_bag
-from flexaxis_sim.client import GraphClient
+from flexaxis_sim.bag.reader import open_bag
+from flexaxis_sim.graph.client import GraphClient
 
 pytestmark = pytest.mark.graph
 BIN = Path(sys.executable).parent

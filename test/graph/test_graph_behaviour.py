@@ -13,8 +13,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import decode_setpoint
-from flexaxis_sim.bag_reader import open_bag
-from flexaxis_sim.client import GoalRejected
+from flexaxis_sim.bag.reader import open_bag
+from flexaxis_sim.graph.client import GoalRejected
 
 pytestmark = pytest.mark.graph
 PERIOD_NS = 1_000_000
@@ -121,7 +121,7 @@ def test_bad_parameter_at_start_exits_with_the_reason(tmp_path):
     import sys
 
     result = subprocess.run(
-        [sys.executable, "-m", "flexaxis_planner.node", "--ros-args", "-p", "frequency_hz:=-3.0"],
+        [sys.executable, "-m", "flexaxis_planner.ros.node", "--ros-args", "-p", "frequency_hz:=-3.0"],
         capture_output=True, text=True, timeout=30,
     )
     assert result.returncode == 2

@@ -10,7 +10,7 @@ import pytest
 
 from flexaxis_msgs_py.convert import EncoderSample, Setpoint
 from flexaxis_msgs_py.moves import MoveStart
-from flexaxis_sim.move_tracker import MoveTracker, measure_move
+from flexaxis_sim.measure.move_tracker import MoveTracker, measure_move
 from flexaxis_sim.plant import ReducedModel
 
 PERIOD_NS = 1_000_000

@@ -7,9 +7,9 @@ import math
 import pytest
 import yaml
 
-from flexaxis_msgs_py.params import Param, per_joint
-from flexaxis_sim.launcher import merged_params_file, split_overrides
-from flexaxis_sim.stream_check import Arrival, StreamCheck
+from flexaxis_msgs_py.runtime.parameters import Param, per_joint
+from flexaxis_sim.graph.launcher import merged_params_file, split_overrides
+from flexaxis_sim.measure.stream_check import Arrival, StreamCheck
 
 
 def test_stream_check_counts_gaps_duplicates_and_out_of_order():

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from flexaxis_planner.cli import main
-from flexaxis_planner.shapers import make_shaper
+from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_planner.tuning import insensitivity_band
 
 

@@ -10,9 +10,9 @@ from scipy.integrate import quad
 from scipy.signal import fftconvolve
 
 from flexaxis_planner.filters import Box, Cascade, DampedBox, ImpulseShaper, damped_box_for_mode
-from flexaxis_planner.knots import KnotProfile
-from flexaxis_planner.parameters import Mode
-from flexaxis_planner.shapers import make_shaper, residual_vibration
+from flexaxis_planner.bases.knots import KnotProfile
+from flexaxis_planner.machine import Mode
+from flexaxis_planner.filters.shapers import make_shaper, residual_vibration
 
 
 def _kernel(filt, tau):

@@ -7,8 +7,8 @@ import pytest
 from scipy.integrate import cumulative_trapezoid
 
 from flexaxis_planner.laws import LAW_NAMES, SHAPER_LAWS, plan
-from flexaxis_planner.parameters import Limits, Mode
-from flexaxis_planner.shapers import make_shaper, residual_vibration
+from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.filters.shapers import make_shaper, residual_vibration
 from planner_reference import law_residual
 
 LIM = Limits(2.0, 4.0)
@@ -48,7 +48,7 @@ def test_derivatives_integrate_back(law):
 
 @pytest.mark.parametrize("law", [n for n in SHAPER_LAWS])
 def test_shaped_residual_over_bangbang_is_the_filter_ratio(law):
-    """Simulated on the mode: residual(shaped law) / residual(bang-bang base) = V of the shaper (DESIGN.md)."""
+    """Simulated on the mode: residual(shaped law) / residual(bang-bang base) = V of the shaper (ARCHITECTURE.md, "Measuring residual vibration")."""
     dt = 1e-4
     f_true, z = 9.8 * 1.07, 0.0132
     shaped = plan(law, 0.0, 0.9, LIM, MODE, dt)

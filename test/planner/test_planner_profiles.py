@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flexaxis_planner.laws import plan
-from flexaxis_planner.parameters import Limits, Mode
-from flexaxis_planner.profiles import size_bangbang, stretch_bangbang
-from flexaxis_planner.ruckig_profiles import ruckig_move, trajectory_state
+from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.bases.bangbang import size_bangbang, stretch_bangbang
+from flexaxis_planner.bases.jerk_limited import ruckig_move, trajectory_state
 from planner_reference import law_residual
 
 

@@ -7,7 +7,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flexaxis_planner.laws import JERK_LAWS, LAW_NAMES, plan
-from flexaxis_planner.parameters import Limits, Mode
+from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.streamer import SetpointStreamer
 
 REL = 1e-9

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flexaxis_planner.filters import ImpulseShaper, identity_filter
-from flexaxis_planner.shaper_design import ei_family, ei_family_undamped
-from flexaxis_planner.shapers import SHAPER_NAMES, make_shaper, residual_vibration
+from flexaxis_planner.filters.shaper_design import ei_family, ei_family_undamped
+from flexaxis_planner.filters.shapers import SHAPER_NAMES, make_shaper, residual_vibration
 from planner_reference import residual_amplitude, simulate, eq1_transfer
 
 ZETAS = [0.0, 0.0132, 0.1, 0.3]

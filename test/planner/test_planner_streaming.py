@@ -7,10 +7,10 @@ import pytest
 
 from flexaxis_planner.filters import Box, DampedBox
 from flexaxis_planner.laws import JERK_LAWS, LAW_NAMES, plan
-from flexaxis_planner.parameters import Limits, Mode
-from flexaxis_planner.shapers import make_shaper
+from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_planner.streamer import SetpointStreamer
-from flexaxis_planner.streaming_filter import StreamingFilter, filter_taps
+from flexaxis_planner.filters.stream import StreamingFilter, filter_taps
 from planner_reference import law_residual
 
 LIM = Limits(2.0, 4.0)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from flexaxis_planner.filters import Box
-from flexaxis_planner.shapers import SHAPER_NAMES, make_shaper
+from flexaxis_planner.filters.shapers import SHAPER_NAMES, make_shaper
 from flexaxis_planner.tuning import insensitivity_band, robustness, robustness_table, select_law, worst_residual
 
 F0 = 9.8

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from flexaxis_planner import validation as v
+from flexaxis_msgs_py import checks as v
 from flexaxis_planner.laws import LAW_NAMES, plan
-from flexaxis_planner.parameters import Limits, Mode
-from flexaxis_planner.shapers import make_shaper, residual_vibration
+from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.filters.shapers import make_shaper, residual_vibration
 from flexaxis_planner.streamer import SetpointStreamer
 
 LIM = Limits(2.0, 4.0)

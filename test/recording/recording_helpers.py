@@ -13,7 +13,7 @@ from typing import Any
 
 from rclpy.serialization import serialize_message
 
-from flexaxis_sim.recording import BagWriter
+from flexaxis_sim.bag.writer import BagWriter
 
 SETPOINT_TOPIC = "/flexaxis/setpoint"
 ENCODER_TOPIC = "/flexaxis/encoder"

@@ -15,7 +15,7 @@ import yaml
 from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader as Rosbag2Reader
 
-from flexaxis_sim.bag_reader import deserialize, open_bag, recover_bag
+from flexaxis_sim.bag.reader import deserialize, open_bag, recover_bag
 
 CHUNK_INTERVAL_S = 0.2
 
@@ -24,7 +24,7 @@ CHILD = textwrap.dedent(
     import sys, time
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
-    from flexaxis_sim.recording import BagWriter
+    from flexaxis_sim.bag.writer import BagWriter
 
     bag = BagWriter(sys.argv[1], chunk_interval_s={interval}, max_bytes=int(sys.argv[2]) or None)
     bag.add_topic("/flexaxis/encoder", "sensor_msgs/msg/JointState")

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from flexaxis_sim import msgdefs
+from flexaxis_sim.bag import msgdefs
 
 TYPES = [
     "trajectory_msgs/msg/JointTrajectory",

@@ -15,7 +15,7 @@ from rclpy.qos import (
 )
 from rosbags.rosbag2.metadata import parse_qos
 
-from flexaxis_sim.qos_yaml import QOS_KEYS, offered_qos_profiles_yaml, qos_profile_dicts
+from flexaxis_sim.bag.qos_yaml import QOS_KEYS, offered_qos_profiles_yaml, qos_profile_dicts
 
 
 def _assert_same(profile: QoSProfile, parsed) -> None:

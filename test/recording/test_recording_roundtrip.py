@@ -23,10 +23,10 @@ from recording_helpers import (
     record,
 )
 
-from flexaxis_sim import msgdefs
-from flexaxis_sim.bag_reader import deserialize, open_bag
-from flexaxis_sim.qos_yaml import QOS_KEYS
-from flexaxis_sim.recording import BagWriter
+from flexaxis_sim.bag import msgdefs
+from flexaxis_sim.bag.reader import deserialize, open_bag
+from flexaxis_sim.bag.qos_yaml import QOS_KEYS
+from flexaxis_sim.bag.writer import BagWriter
 
 QOS = QoSProfile(depth=20, reliability=ReliabilityPolicy.BEST_EFFORT)
 TYPES = {SETPOINT_TOPIC: SETPOINT_TYPE, ENCODER_TOPIC: ENCODER_TYPE, REPORT_TOPIC: REPORT_TYPE}
@@ -274,8 +274,8 @@ def test_recording_and_reading_modules_do_not_import_rclpy():
     import sys
 
     code = (
-        "import sys; import flexaxis_sim.recording, flexaxis_sim.bag_reader, flexaxis_sim.msgdefs; "
-        "flexaxis_sim.msgdefs.message_definition('sensor_msgs/msg/JointState'); "
+        "import sys; import flexaxis_sim.bag.writer, flexaxis_sim.bag.reader, flexaxis_sim.bag.msgdefs; "
+        "flexaxis_sim.bag.msgdefs.message_definition('sensor_msgs/msg/JointState'); "
         "assert 'rclpy' not in sys.modules, 'rclpy imported'"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

@@ -10,8 +10,8 @@ from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader as Rosbag2Reader
 from recording_helpers import DT_NS, as_tuples, message_stream, record
 
-from flexaxis_sim.bag_reader import bag_summary, open_bag
-from flexaxis_sim.recording import MESSAGE_RECORD_OVERHEAD
+from flexaxis_sim.bag.reader import bag_summary, open_bag
+from flexaxis_sim.bag.writer import MESSAGE_RECORD_OVERHEAD
 
 
 def _check_bag(path, written):
@@ -100,7 +100,7 @@ def test_split_by_size_and_duration_together(tmp_path):
 def test_a_message_larger_than_max_bytes_gets_a_file_of_its_own(tmp_path):
     from recording_helpers import ENCODER_TOPIC, ENCODER_TYPE
 
-    from flexaxis_sim.recording import BagWriter
+    from flexaxis_sim.bag.writer import BagWriter
 
     with BagWriter(tmp_path / "bag", max_bytes=1024, compression="none") as bag:
         bag.add_topic(ENCODER_TOPIC, ENCODER_TYPE)

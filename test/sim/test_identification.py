@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from flexaxis_sim.identification import esprit_poles, identify_mode
+from flexaxis_sim.measure.identification import esprit_poles, identify_mode
 
 
 def damped(t: np.ndarray, amplitude: float, f: float, zeta: float, phase: float) -> np.ndarray:

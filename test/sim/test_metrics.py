@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from flexaxis_sim.metrics import move_metrics
+from flexaxis_sim.measure.metrics import move_metrics
 from flexaxis_sim.plant import ReducedModel
 from sim_moves import trapezoid
 

@@ -131,9 +131,9 @@ def test_bad_dt_and_reference_raise() -> None:
 def test_own_matrix_exponential_matches_scipy() -> None:
     import scipy.linalg
 
-    from flexaxis_sim._expm import expm
+    from flexaxis_sim.plant.expm import expm
     from flexaxis_sim.plant import TwoMassAxis
-    from flexaxis_sim.two_mass import closed_loop_matrices
+    from flexaxis_sim.plant.two_mass import closed_loop_matrices
 
     cases = [ReducedModel().continuous_model()[:2], ReducedModel(50.0, 0.5, 100.0, 0.3).continuous_model()[:2],
              TwoMassAxis().continuous_model()[:2], closed_loop_matrices(TwoMassAxis().parameters, 1e5, True)]

@@ -8,8 +8,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from flexaxis_sim._lti import ZohSystem
-from flexaxis_sim.identification import identify_mode
+from flexaxis_sim.plant.lti import ZohSystem
+from flexaxis_sim.measure.identification import identify_mode
 from flexaxis_sim.plant import (
     AxisParameters,
     ReducedModel,

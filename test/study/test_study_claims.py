@@ -16,8 +16,8 @@ import pytest
 
 from flexaxis_planner.filters import Box
 from flexaxis_planner.laws import plan
-from flexaxis_planner.parameters import Limits, Mode
-from flexaxis_planner.shapers import make_shaper, residual_vibration
+from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.filters.shapers import make_shaper, residual_vibration
 from flexaxis_sim.study.claims import PAPER_ZV_SAVING, SAVING_TOLERANCE, evaluate_claims
 from flexaxis_sim.study.report import parse_claims_table
 from study_reference import simulate_move

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from flexaxis_planner.filters import Box
-from flexaxis_planner.shapers import make_shaper, residual_vibration
+from flexaxis_planner.filters.shapers import make_shaper, residual_vibration
 
 F, ZETA = 9.8, 0.0132
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from flexaxis_planner.laws import plan
-from flexaxis_planner.parameters import Limits, Mode
+from flexaxis_planner.machine import Limits, Mode
 from flexaxis_sim.study.claims import Claim
 from flexaxis_sim.study.closed_forms import law_residual_amplitude
 from flexaxis_sim.study.design_sweep import design_spec
@@ -56,11 +56,11 @@ def test_smooth_reference_lasts_the_requested_duration():
 
 @pytest.mark.parametrize("field, value, words", [
     ("damping_ratio", 1.2, "damping_ratio must be in [0, 1)"),
-    ("frequency_hz", 0.0, "frequency_hz must be > 0"),
-    ("kv", -1.0, "kv must be > 0"),
-    ("kfv", -0.5, "kfv must be >= 0"),
-    ("distance_m", math.nan, "distance_m must be a finite number"),
-    ("max_acceleration", math.inf, "max_acceleration must be a finite number"),
+    ("frequency_hz", 0.0, "frequency_hz must be finite and > 0"),
+    ("kv", -1.0, "kv must be finite and > 0"),
+    ("kfv", -0.5, "kfv must be finite and >= 0"),
+    ("distance_m", math.nan, "distance_m must be finite"),
+    ("max_acceleration", math.inf, "max_acceleration must be finite and > 0"),
     ("dt", 0.01, "dt must be at most"),
 ])
 def test_scenario_refuses_bad_values(field, value, words):

@@ -15,7 +15,7 @@ sequence even when it is empty, and it leaves alignment gaps and the excess at t
 hold whatever the allocator left there). The encoder writes the same length with zeros in those bytes;
 every byte Fast DDS writes is reproduced exactly. The decoder ignores trailing bytes.
 
-Decoded fields go through :mod:`flexaxis_msgs_py.validation` exactly as :mod:`flexaxis_msgs_py.convert`
+Decoded fields go through :mod:`flexaxis_msgs_py.checks` exactly as :mod:`flexaxis_msgs_py.convert`
 does, so a decoded sample equals ``convert.*_from_msg`` of the deserialized message, and bad content
 raises the same :class:`ContractError` text. Truncated or malformed bytes raise :class:`ContractError`
 naming the field the data ended in.
@@ -31,7 +31,7 @@ import numpy as np
 
 from flexaxis_msgs_py.convert import EncoderSample, Setpoint
 from flexaxis_msgs_py.stamps import MAX_NS, NS_PER_S, from_ns
-from flexaxis_msgs_py.validation import ContractError, finite_vector, joint_names
+from flexaxis_msgs_py.checks import ContractError, finite_vector, joint_names
 
 __all__ = [
     "JointStateEncoder",

@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from flexaxis_msgs_py.stamps import from_ns, to_ns
-from flexaxis_msgs_py.validation import ContractError, finite_vector, joint_names
+from flexaxis_msgs_py.checks import ContractError, finite_vector, joint_names
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flexaxis_msgs_py.convert import Report
-from flexaxis_msgs_py.validation import ContractError, finite_vector, joint_names
+from flexaxis_msgs_py.checks import ContractError, finite_vector, joint_names
 
 PLANNER_STATUS_NAME = "flexaxis/planner"
 MOVE_REPORT_NAME = "flexaxis/move"

@@ -24,6 +24,8 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
+from flexaxis_msgs_py.pacing import require_pacing
+
 SERVO_HISTORY_DEPTH = 1000
 """One second of samples at 1 kHz."""
 
@@ -63,9 +65,6 @@ MONITOR_QOS = QoSProfile(
 """Sensor-data (best-effort) QoS for monitoring subscribers."""
 
 
-PACINGS = ("realtime", "lockstep")
-
-
 def servo_qos(pacing: str) -> QoSProfile:
     """QoS of setpoint and encoder publishers and of the drive-side subscribers."""
     return _by_pacing(pacing, SETPOINT_QOS)
@@ -77,6 +76,4 @@ def monitoring_qos(pacing: str) -> QoSProfile:
 
 
 def _by_pacing(pacing: str, realtime: QoSProfile) -> QoSProfile:
-    if pacing not in PACINGS:
-        raise ValueError(f"pacing must be one of {list(PACINGS)}, got {pacing!r}")
-    return LOCKSTEP_QOS if pacing == "lockstep" else realtime
+    return LOCKSTEP_QOS if require_pacing(pacing) == "lockstep" else realtime

@@ -6,9 +6,9 @@ evaluates the claims (``claims.evaluate_claims``) and writes the figures, ``stud
 ``claims.md`` and ``study.md``.
 """
 
-from .claims import CLAIM_EVALUATORS, Claim, evaluate_claims
-from .runner import STUDY_FILES, StudyResult, compute_numbers, run_study
-from .scenario import Scenario, StudyGrid, paper_scenario
+from flexaxis_sim.study.claims import CLAIM_EVALUATORS, Claim, evaluate_claims
+from flexaxis_sim.study.runner import STUDY_FILES, StudyResult, compute_numbers, run_study
+from flexaxis_sim.study.scenario import Scenario, StudyGrid, paper_scenario
 
 __all__ = ["CLAIM_EVALUATORS", "Claim", "evaluate_claims", "STUDY_FILES", "StudyResult", "compute_numbers",
            "run_study", "Scenario", "StudyGrid", "paper_scenario"]

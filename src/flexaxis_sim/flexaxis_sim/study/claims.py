@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from .printed import printed_zv_ratio, printed_zvd_ratio
+from flexaxis_sim.study.printed import printed_zv_ratio, printed_zvd_ratio
 
 __all__ = ["Claim", "VERDICTS", "CLAIM_EVALUATORS", "evaluate_claims", "COMPARABLE_FRACTION",
            "SAME_RESIDUAL_POINTS", "PAPER_ZV_SAVING"]

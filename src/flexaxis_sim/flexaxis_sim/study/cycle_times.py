@@ -16,12 +16,12 @@ import numpy as np
 from flexaxis_planner import theory
 from flexaxis_planner.laws import LAW_NAMES
 
-from ..two_mass import TwoMassAxis
-from .measurement import measure
-from .printed import printed_zv_cycle_time, printed_zvd_cycle_time
-from .progress import Progress
-from .references import LawSpec
-from .scenario import Scenario
+from flexaxis_sim.plant.two_mass import TwoMassAxis
+from flexaxis_sim.study.measurement import measure
+from flexaxis_sim.study.printed import printed_zv_cycle_time, printed_zvd_cycle_time
+from flexaxis_sim.study.progress import Progress
+from flexaxis_sim.study.references import LawSpec
+from flexaxis_sim.study.scenario import Scenario
 
 __all__ = ["PAPER_JERK", "cycle_time_specs", "closed_form_duration", "sweep_cycle_times"]
 

@@ -26,12 +26,12 @@ import numpy as np
 from flexaxis_planner import theory
 from flexaxis_planner.filters import Box, Filter, ImpulseShaper, mode_pole
 
-from ..two_mass import TwoMassAxis
-from .closed_forms import law_residual_amplitude, servo_factor
-from .measurement import MoveMeasure, measure, model_mode
-from .progress import Progress, Stage
-from .references import LawSpec
-from .scenario import Scenario, StudyGrid
+from flexaxis_sim.plant.two_mass import TwoMassAxis
+from flexaxis_sim.study.closed_forms import law_residual_amplitude, servo_factor
+from flexaxis_sim.study.measurement import MoveMeasure, measure, model_mode
+from flexaxis_sim.study.progress import Progress, Stage
+from flexaxis_sim.study.references import LawSpec
+from flexaxis_sim.study.scenario import Scenario, StudyGrid
 
 __all__ = ["COMPARED_LAWS", "design_spec", "sweep_design_ratio", "bangbang_limit", "simulate_design_sweep",
            "design_theory", "ratios", "base_null", "shaper_robustness", "FIG7_SHAPERS"]

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from .figure_data import FigureData, Panel, Series
+from flexaxis_sim.study.figure_data import FigureData, Panel, Series
 
 __all__ = ["build_figures", "PERCENT_OF_BANGBANG", "FILTER_RATIO"]
 

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .figure_data import FigureData, Panel, Series  # noqa: E402
+from flexaxis_sim.study.figure_data import FigureData, Panel, Series  # noqa: E402
 
 __all__ = ["render", "render_all"]
 

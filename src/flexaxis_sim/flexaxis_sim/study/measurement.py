@@ -1,4 +1,4 @@
-"""Simulate references on axis models and measure each move (DESIGN.md, "Measuring residual vibration").
+"""Simulate references on axis models and measure each move (ARCHITECTURE.md, "Measuring residual vibration").
 
 The residual vibration of a move is the amplitude, at the instant the fit starts (T_f
 unless told otherwise), of the mode's oscillation in x_ref − x: ``metrics.fit_residual_vibration``
@@ -15,13 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._axis_base import AxisModel
-from ..metrics import fit_residual_vibration, move_metrics
-from ..plant import simulate_many
-from ..reduced_model import ReducedModel
-from ..two_mass import TwoMassAxis
-from .references import Reference, batch
-from .scenario import Scenario
+from flexaxis_sim.plant.model import AxisModel
+from flexaxis_sim.measure.metrics import fit_residual_vibration, move_metrics
+from flexaxis_sim.plant import simulate_many
+from flexaxis_sim.plant.reduced import ReducedModel
+from flexaxis_sim.plant.two_mass import TwoMassAxis
+from flexaxis_sim.study.references import Reference, batch
+from flexaxis_sim.study.scenario import Scenario
 
 __all__ = ["MoveMeasure", "measure", "model_mode", "model_gains", "lag_rates", "samples_for"]
 

@@ -1,7 +1,7 @@
 """Fig. 4 and the band robustness: laws tuned to the nominal mode, the true mode swept.
 
 Robustness is the worst case over a band of true frequencies f₀(1 ± X), not one point
-(DESIGN.md). For each law the sweep keeps the residual (m), the filter ratio (law / its own
+(ARCHITECTURE.md, "Measuring residual vibration"). For each law the sweep keeps the residual (m), the filter ratio (law / its own
 base at the law's T_f; theory |F(p)|/F(0)) and the % of the bang-bang move on the same
 plant. The bang-bang has nulls of its own inside the band (sinc²(πτ/2) = 0 at f·T_bb = 2k,
 8.43 Hz and 10.54 Hz for the paper's move), where the paper's normalisation is undefined;
@@ -15,15 +15,15 @@ from typing import Any
 import numpy as np
 
 from flexaxis_planner import theory
-from flexaxis_planner.shapers import DEFAULT_TOLERANCE
+from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE
 from flexaxis_planner.tuning import insensitivity_band, worst_residual
 
-from .closed_forms import law_residual_amplitude
-from .design_sweep import ratios
-from .measurement import measure
-from .progress import Progress
-from .references import LawSpec
-from .scenario import Scenario, StudyGrid
+from flexaxis_sim.study.closed_forms import law_residual_amplitude
+from flexaxis_sim.study.design_sweep import ratios
+from flexaxis_sim.study.measurement import measure
+from flexaxis_sim.study.progress import Progress
+from flexaxis_sim.study.references import LawSpec
+from flexaxis_sim.study.scenario import Scenario, StudyGrid
 
 __all__ = ["ROBUSTNESS_LAWS", "sweep_plants", "period_uncertainty", "band_robustness"]
 

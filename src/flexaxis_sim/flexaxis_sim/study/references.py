@@ -1,6 +1,6 @@
 """The moves the study simulates: laws planned by ``flexaxis_planner`` and their unfiltered bases.
 
-Every vibration-cancelling law is a bang-bang base convolved with a filter (DESIGN.md).
+Every vibration-cancelling law is a bang-bang base convolved with a filter (ARCHITECTURE.md, "The one idea").
 A ``LawSpec`` names one law tuned to one design frequency; it gives the sampled law, the
 sampled base the law filters (the time-optimal bang-bang for the shapers, the base with
 T1, T2 ≥ T_j for the jerk laws), and the continuous base and filter the closed forms need.
@@ -16,11 +16,11 @@ import numpy as np
 
 from flexaxis_planner.filters import Filter
 from flexaxis_planner.laws import JERK_LAWS, SMOOTH_LAW_NAMES, law_filter, plan, sample_grid
-from flexaxis_planner.parameters import Limits
-from flexaxis_planner.profiles import BangBang, size_bangbang
-from flexaxis_planner.smooth_laws import SMOOTH_LAWS
+from flexaxis_planner.machine import Limits
+from flexaxis_planner.bases.bangbang import BangBang, size_bangbang
+from flexaxis_planner.bases.smooth import SMOOTH_LAWS
 
-from .scenario import Scenario
+from flexaxis_sim.study.scenario import Scenario
 
 __all__ = ["Reference", "LawSpec", "smooth_reference", "ReferenceBatch", "batch"]
 

@@ -12,10 +12,10 @@ from pathlib import Path
 from typing import Any
 
 
-from flexaxis_sim.json_rules import json_safe
+from flexaxis_sim.analysis.json_rules import json_safe
 
-from .claims import Claim
-from .figure_data import FigureData
+from flexaxis_sim.study.claims import Claim
+from flexaxis_sim.study.figure_data import FigureData
 
 __all__ = ["json_ready", "write_json", "claims_markdown", "parse_claims_table", "study_markdown",
            "NORMALISATIONS", "CLAIMS_COLUMNS"]

@@ -7,16 +7,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .claims import Claim, evaluate_claims
-from .cycle_times import sweep_cycle_times
-from .design_sweep import shaper_robustness, sweep_design_ratio
-from .figure_builders import build_figures
-from .figure_data import FigureData
-from .plant_sweep import band_robustness, period_uncertainty
-from .progress import Progress
-from .report import claims_markdown, json_ready, study_markdown, write_json
-from .scenario import Scenario, StudyGrid, paper_scenario
-from .smooth_sweep import sweep_smooth_laws
+from flexaxis_sim.study.claims import Claim, evaluate_claims
+from flexaxis_sim.study.cycle_times import sweep_cycle_times
+from flexaxis_sim.study.design_sweep import shaper_robustness, sweep_design_ratio
+from flexaxis_sim.study.figure_builders import build_figures
+from flexaxis_sim.study.figure_data import FigureData
+from flexaxis_sim.study.plant_sweep import band_robustness, period_uncertainty
+from flexaxis_sim.study.progress import Progress
+from flexaxis_sim.study.report import claims_markdown, json_ready, study_markdown, write_json
+from flexaxis_sim.study.scenario import Scenario, StudyGrid, paper_scenario
+from flexaxis_sim.study.smooth_sweep import sweep_smooth_laws
 
 __all__ = ["StudyResult", "compute_numbers", "run_study", "STUDY_FILES"]
 
@@ -59,7 +59,7 @@ def compute_numbers(scenario: Scenario, grid: StudyGrid, progress: Progress) -> 
 def run_study(out_dir: str | Path, quick: bool = False, progress: Progress | None = None,
               scenario: Scenario | None = None) -> StudyResult:
     """Run the study into ``out_dir`` (created): PNG figures, study.json, claims.md, study.md."""
-    from .figures import render_all  # matplotlib only when figures are drawn
+    from flexaxis_sim.study.figures import render_all  # matplotlib only when figures are drawn
 
     start = time.perf_counter()
     out = Path(out_dir)

@@ -14,11 +14,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from flexaxis_planner.parameters import Limits, Mode
+from flexaxis_planner.machine import Limits, Mode
 
-from .._checks import require_damping, require_nonnegative, require_positive
-from ..axis_parameters import AxisParameters
-from ..reduced_model import ReducedModel
+from flexaxis_msgs_py.checks import require_damping, require_nonnegative, require_positive
+from flexaxis_sim.plant.nominal import AxisParameters
+from flexaxis_sim.plant.reduced import ReducedModel
 
 _AXIS = AxisParameters()  # the paper's axis, defined once
 

@@ -12,11 +12,11 @@ from typing import Any
 
 from flexaxis_planner import theory
 
-from .measurement import measure
-from .printed import printed_sine_law_ratio
-from .progress import Progress
-from .references import smooth_reference
-from .scenario import Scenario, StudyGrid
+from flexaxis_sim.study.measurement import measure
+from flexaxis_sim.study.printed import printed_sine_law_ratio
+from flexaxis_sim.study.progress import Progress
+from flexaxis_sim.study.references import smooth_reference
+from flexaxis_sim.study.scenario import Scenario, StudyGrid
 
 __all__ = ["SMOOTH_CLOSED_FORMS", "sweep_smooth_laws"]
 

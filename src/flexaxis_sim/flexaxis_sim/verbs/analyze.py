@@ -47,7 +47,7 @@ def _error(text: str) -> int:
 def main(args: argparse.Namespace) -> int:
     from mcap.exceptions import McapError
 
-    from flexaxis_sim.analysis import analyze_bag
+    from flexaxis_sim.analysis.recompute import analyze_bag
 
     try:
         analysis = analyze_bag(args.bag, settle_s=args.settle_s, band_m=args.band_m, measure=args.measure)
@@ -56,7 +56,7 @@ def main(args: argparse.Namespace) -> int:
     except Exception as exc:  # never a traceback for a bad input: name what failed
         return _error(f"cannot analyse {args.bag}: {type(exc).__name__}: {exc}")
 
-    from flexaxis_sim.report_writer import format_table, summary, write_outputs
+    from flexaxis_sim.analysis.report import format_table, summary, write_outputs
 
     out = args.out if args.out is not None else default_out_dir(args.bag)
     try:

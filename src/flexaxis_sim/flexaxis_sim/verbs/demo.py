@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     from flexaxis_planner.laws import LAW_NAMES
 
-    from flexaxis_sim.demo import CASES, DemoConfig, format_case_table, run_demo
+    from flexaxis_sim.graph.demo import CASES, DemoConfig, format_case_table, run_demo
 
     config = DemoConfig(
         laws=tuple(args.laws.split(",")) if args.laws else LAW_NAMES,

@@ -7,7 +7,7 @@ import signal
 import time
 from pathlib import Path
 
-from flexaxis_sim.launcher import Graph, default_params_file
+from flexaxis_sim.graph.launcher import Graph, default_params_file
 
 DESCRIPTION = "Start planner, axis and monitor (three processes, one YAML parameter file); Ctrl-C stops all."
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from flexaxis_sim.client import GoalRejected, GraphClient
+from flexaxis_sim.graph.client import GoalRejected, GraphClient
 
 DESCRIPTION = "Send a goal to the planner and print the move report the monitor publishes for it."
 

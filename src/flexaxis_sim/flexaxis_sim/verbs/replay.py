@@ -56,9 +56,9 @@ def main(args: argparse.Namespace) -> int:
 
     from mcap.exceptions import McapError
 
-    from flexaxis_sim.analysis import bag_custom_data, declared_topics, find_topics
-    from flexaxis_sim.bag_reader import open_bag
-    from flexaxis_sim.replay_plan import check_rate, replay_topics
+    from flexaxis_sim.analysis.recompute import bag_custom_data, declared_topics, find_topics
+    from flexaxis_sim.bag.reader import open_bag
+    from flexaxis_sim.replay.plan import check_rate, replay_topics
 
     try:
         rate = 0.0 if args.fast else check_rate(args.rate)
@@ -87,7 +87,7 @@ def _play(args: argparse.Namespace, bag: Any, chosen: list[Any], rate: float, pa
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
-    from flexaxis_sim.bag_player import BagPlayer
+    from flexaxis_sim.replay.player import BagPlayer
 
     stop = {"now": False}
     previous = signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))

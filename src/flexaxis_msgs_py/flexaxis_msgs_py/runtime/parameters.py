@@ -1,0 +1,160 @@
+"""Declarative ROS parameters: descriptors, ranges, and one validating on-set callback.
+
+A node lists its parameters as :class:`Param` specs. :func:`ParameterSet.declare`
+declares each with a ``ParameterDescriptor`` (description, range, read-only), and
+installs one ``add_on_set_parameters_callback`` that checks a change parameter by
+parameter, then checks the whole candidate configuration with the node's own
+``check`` (which builds the core objects, so the core's ``ValueError`` text becomes
+the reason). A rejected change returns that reason and leaves the old values.
+
+The tables (:class:`Param`, :func:`per_joint`) import without rclpy; rclpy is imported
+where a descriptor is built or a node is bound.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # rclpy only where a node is at hand: the tables import without it
+    from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+Config = dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter: name, default, description, and its allowed values."""
+
+    name: str
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple[str, ...] | None = None
+    read_only: bool = False
+    per_joint: bool = False
+
+    def descriptor(self) -> ParameterDescriptor:
+        from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+        text = self.description
+        if self.choices:
+            text += f" One of: {', '.join(self.choices)}."
+        if self.per_joint:
+            text += " One value per joint, or one value for all joints."
+        if self.low is not None or self.high is not None:
+            text += f" Allowed: {self._range_text()}."
+        desc = ParameterDescriptor(name=self.name, description=text, read_only=self.read_only)
+        scalar = self.default if not isinstance(self.default, (list, tuple)) else None
+        closed = not (self.low_open or self.high_open)
+        if self.low is not None and self.high is not None and closed:
+            if isinstance(scalar, bool):
+                pass
+            elif isinstance(scalar, int):
+                desc.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=0)]
+            elif isinstance(scalar, float):
+                desc.floating_point_range = [FloatingPointRange(from_value=float(self.low), to_value=float(self.high), step=0.0)]
+        return desc
+
+    def check(self, value: Any) -> str | None:
+        """Reason the value is refused, or None."""
+        values = [value] if isinstance(value, (str, bytes, int, float, bool)) else list(value)  # arrays come as array.array
+        if self.per_joint and not values:
+            return f"{self.name} must hold at least one value"
+        for v in values:
+            if isinstance(v, str):
+                if self.choices is not None and v not in self.choices:
+                    return f"{self.name} must be one of {list(self.choices)}, got {v!r}"
+                continue
+            if isinstance(v, bool):
+                continue
+            if isinstance(v, (int, float)):
+                if not math.isfinite(v):
+                    return f"{self.name} must be finite, got {v}"
+                if self.low is not None and (v < self.low or (self.low_open and v == self.low)):
+                    return f"{self.name} must be in {self._range_text()}, got {v}"
+                if self.high is not None and (v > self.high or (self.high_open and v == self.high)):
+                    return f"{self.name} must be in {self._range_text()}, got {v}"
+        return None
+
+    def _range_text(self) -> str:
+        left = "(" if self.low_open or self.low is None else "["
+        low = "-inf" if self.low is None else f"{self.low:g}"
+        high = "inf" if self.high is None else f"{self.high:g}"
+        right = ")" if self.high_open or self.high is None else "]"
+        return f"{left}{low}, {high}{right}"
+
+
+def per_joint(values: Sequence[float], joints: Sequence[str], name: str) -> list[float]:
+    """Broadcast a per-joint parameter (one value, or one per joint) to the joint list."""
+    values = list(values)
+    if len(values) == 1:
+        return values * len(joints)
+    if len(values) != len(joints):
+        raise ValueError(f"{name} must hold 1 or {len(joints)} values (one per joint in {list(joints)}), got {len(values)}")
+    return values
+
+
+class ParameterSet:
+    """The declared parameters of one node and their validation."""
+
+    def __init__(self, specs: Sequence[Param], check: Callable[[Config], None] | None = None):
+        self.specs = {spec.name: spec for spec in specs}
+        self._check = check
+        self.rejections: list[str] = []
+        self.on_rejected: Callable[[str], None] | None = None
+        self.on_accepted: Callable[[Config], None] | None = None
+
+    def declare(self, node: Node) -> Config:
+        """Declare every parameter on ``node``; returns the starting configuration.
+
+        Overrides from the command line or a YAML file that fail validation stop
+        the node at start with the reason (a ValueError).
+        """
+        for spec in self.specs.values():
+            node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        config = {name: node.get_parameter(name).value for name in self.specs}
+        reason = self.reason(config, config)
+        if reason:
+            raise ValueError(reason)
+        node.add_on_set_parameters_callback(lambda params: self._on_set(node, params))
+        return config
+
+    def reason(self, changes: Mapping[str, Any], candidate: Config) -> str | None:
+        for name, value in changes.items():
+            spec = self.specs.get(name)
+            if spec is None:
+                return f"unknown parameter {name!r}"
+            reason = spec.check(value)
+            if reason:
+                return reason
+        if self._check is not None:
+            try:
+                self._check(candidate)
+            except ValueError as exc:
+                return str(exc)
+        return None
+
+    def _on_set(self, node: Node, params: list[Parameter]) -> SetParametersResult:
+        from rcl_interfaces.msg import SetParametersResult
+
+        current = {name: node.get_parameter(name).value for name in self.specs}
+        changes = {p.name: p.value for p in params}
+        candidate = {**current, **changes}
+        reason = self.reason(changes, candidate)
+        if reason:
+            self.rejections.append(reason)
+            node.get_logger().warning(f"parameter change rejected: {reason}")
+            if self.on_rejected is not None:
+                self.on_rejected(reason)
+            return SetParametersResult(successful=False, reason=reason)
+        if self.on_accepted is not None:
+            self.on_accepted(candidate)
+        return SetParametersResult(successful=True)

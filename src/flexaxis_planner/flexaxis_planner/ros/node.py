@@ -1,0 +1,193 @@
+"""The planner node: goals in, one setpoint per servo tick out.
+
+Setpoint k carries stamp t0 + k·dt and the law's value at exactly that time, taken
+from the tick index (:class:`~flexaxis_planner.streamer.SetpointStreamer`), never
+from the wall clock. Pacing:
+
+- ``realtime``: a wall-clock timer; late timer calls catch up on the ticks that are
+  due, so stamps never drift from t0 + k·dt.
+- ``lockstep``: during a move (and ``lockstep_hold_s`` after it) the next setpoint
+  goes out when the encoder answers, with at most ``lockstep_window`` unanswered;
+  when idle, holding ticks go out at the servo rate. The stream is the same as in
+  realtime pacing, only faster, and deterministic.
+
+A goal during a move preempts it: the streamer replans the base profile from its
+current state with Ruckig and keeps shaping, so position, velocity and acceleration
+stay continuous. Bad goals and parameter changes are refused with a reason that is
+logged and published on ``flexaxis/planner_status``; streaming goes on.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from flexaxis_msgs_py import qos, topics
+from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
+from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_to_msg
+from flexaxis_msgs_py.moves import PLANNER_STATUS_NAME, MoveStart
+from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
+from flexaxis_msgs_py.runtime.spin import run_node
+from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
+from flexaxis_msgs_py.checks import ContractError
+from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer, stroke_of
+
+
+
+class PlannerNode(Node):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("planner", **kwargs)
+        self.params = ParameterSet(PLANNER_PARAMS, check=lambda c: build_streamer(c))
+        self.params.on_accepted = self._on_params_accepted
+        self.params.on_rejected = lambda reason: self._status("error", f"parameter change rejected: {reason}", event="parameter_rejected", reason=reason)
+        self.config = self.params.declare(self)
+        self.joints = tuple(self.config["joints"])
+        self.period_ns = round(NS_PER_S / self.config["servo_rate_hz"])
+        self.lockstep = self.config["pacing"] == "lockstep"
+        self.window = int(self.config["lockstep_window"])
+        self.streamer = build_streamer(self.config)
+        self._streamer_origin = 0  # node tick of the streamer's tick 0 (a new streamer restarts at 0)
+        self._pending: Config | None = None
+        self.move_id = 0
+        self.tick = 0
+        self.acked_tick = -1
+        self.free_run_until_tick = -1
+        self._last_ack_wall = time.monotonic()
+        self.t0_ns = self.get_clock().now().nanoseconds
+        self._wall0_ns = time.monotonic_ns()
+
+        servo_qos = qos.servo_qos(self.config["pacing"])
+        self.setpoint_pub = self.create_publisher(JointTrajectory, topics.SETPOINT, servo_qos)
+        self.status_pub = self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.STATUS_QOS)
+        self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
+        if self.lockstep:
+            self.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, servo_qos, raw=True)
+        self.create_timer(self.period_ns / NS_PER_S, self._on_timer)
+        self.create_timer(0.25, lambda: self._status("ok", "moving" if self.streamer.is_moving else "idle", event="heartbeat"))
+        self._status("ok", f"streaming {self.config['law']} at {self.config['servo_rate_hz']:g} Hz ({self.config['pacing']})", event="started")
+
+    # --- servo ticks --------------------------------------------------------------------
+    def _emit(self) -> None:
+        position, velocity, acceleration = self.streamer.step()
+        stamp = self.t0_ns + self.tick * self.period_ns
+        self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
+        self.tick += 1
+
+    @property
+    def free_running(self) -> bool:
+        return self.lockstep and self.tick <= self.free_run_until_tick
+
+    def _on_timer(self) -> None:
+        if not self.lockstep:
+            due = (time.monotonic_ns() - self._wall0_ns) // self.period_ns + 1
+            for _ in range(min(due - self.tick, 100)):  # catch up on late timer calls
+                self._emit()
+            return
+        if self.free_running:
+            if time.monotonic() - self._last_ack_wall > 0.2:  # an answer went missing: nudge the loop
+                self._last_ack_wall = time.monotonic()
+                self._emit()
+            return
+        if self.tick - 1 - self.acked_tick < self.window:
+            self._emit()
+
+    def _on_encoder(self, data: bytes) -> None:
+        try:
+            stamp = header_stamp_ns(data)
+        except ContractError:
+            return
+        self.acked_tick = max(self.acked_tick, (stamp - self.t0_ns) // self.period_ns)
+        self._last_ack_wall = time.monotonic()
+        while self.free_running and self.tick - 1 - self.acked_tick < self.window:
+            self._emit()
+
+    # --- goals ----------------------------------------------------------------------------
+    def _on_goal(self, msg: JointTrajectory) -> None:
+        goal_stamp = to_ns(msg.header.stamp)  # echoed in the answer so a client can match it
+        try:
+            goal = goal_from_msg(msg, expected_joints=self.joints)
+            targets = np.array(self.streamer.goal, dtype=float)
+            for name, value in zip(goal.joint_names, goal.positions):
+                targets[self.joints.index(name)] = value
+            low, high = stroke_of(self.config, self.joints)
+            for j, name in enumerate(self.joints):
+                if not low[j] <= targets[j] <= high[j]:
+                    raise ValueError(
+                        f"target of joint {name!r} is {targets[j]:g} m, outside the stroke [{low[j]:g}, {high[j]:g}] m"
+                    )
+            if self.lockstep and self.setpoint_pub.get_subscription_count() == 0:
+                raise ValueError("pacing is lockstep but no axis subscribes to the setpoints")
+            if self._pending is not None and not self.streamer.is_moving:
+                self.config, self._pending = self._pending, None
+                self._replace_streamer(self.config)
+            info = self.streamer.set_goal(targets)
+        except ValueError as exc:  # ContractError included
+            reason = str(exc)
+            self.get_logger().warning(f"goal rejected: {reason}")
+            self._status("error", f"goal rejected: {reason}", event="goal_rejected", reason=reason, goal_stamp_ns=goal_stamp)
+            return
+        self.move_id += 1
+        # A preempting plan keeps the old move's origin; this move starts at the next tick.
+        first = max(info.start_tick, self.streamer.tick)
+        start_ns = self.t0_ns + (self._streamer_origin + first) * self.period_ns
+        duration = info.duration_s - (first - info.start_tick) * self.period_ns / NS_PER_S
+        move = MoveStart(
+            self.move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
+            frequency_hz=self.config["frequency_hz"], damping_ratio=self.config["damping_ratio"],
+            extra={
+                name: ",".join(repr(float(v)) for v in per_joint(self.config[name], self.joints, name))
+                for name in ("max_velocity", "max_acceleration", "max_jerk")
+            },
+        )
+        report = move.to_report()
+        self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))
+        self.get_logger().info(f"move {self.move_id}: {self.config['law']} to {targets.tolist()} m, T_f = {duration:.4f} s")
+        if self.lockstep:
+            hold_ticks = round(self.config["lockstep_hold_s"] * NS_PER_S / self.period_ns)
+            self.free_run_until_tick = self._streamer_origin + info.end_tick + hold_ticks
+            self._last_ack_wall = time.monotonic()
+            while self.free_running and self.tick - 1 - self.acked_tick < self.window:
+                self._emit()
+
+    # --- parameters and status ---------------------------------------------------------------
+    def _on_params_accepted(self, candidate: Config) -> None:
+        if self.streamer.is_moving:
+            self._pending = candidate
+            self._status("ok", "parameters accepted; they apply from the next move", event="parameters_pending")
+        else:
+            self.config = candidate
+            self._replace_streamer(candidate)
+            self._status("ok", "parameters accepted", event="parameters_applied")
+
+    def _replace_streamer(self, config: Config) -> None:
+        """A streamer for ``config``, at rest where the current one holds (only while idle)."""
+        self.streamer = build_streamer(config, start=self.streamer.goal)
+        self._streamer_origin = self.tick
+
+    def _status(self, level: str, message: str, **values: Any) -> None:
+        values = {
+            "law": self.config["law"],
+            "moving": bool(getattr(self, "streamer", None) and self.streamer.is_moving),
+            "tick": getattr(self, "tick", 0),
+            "move_id": getattr(self, "move_id", 0),
+            "setpoint_subscribers": self.setpoint_pub.get_subscription_count() if hasattr(self, "setpoint_pub") else 0,
+            **values,
+        }
+        self.status_pub.publish(reports_to_msg([Report(PLANNER_STATUS_NAME, message, level, "", values)]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(PlannerNode, prog="planner", description="flexaxis planner: shaped or jerk-limited setpoints at servo rate", argv=argv)
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

@@ -1,0 +1,79 @@
+"""Parameters of the planner node, and the streamer they build."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from flexaxis_msgs_py.runtime.parameters import Config, Param, per_joint
+from flexaxis_msgs_py.pacing import PACINGS
+from flexaxis_planner.laws import LAW_NAMES, law_options as options_of_law
+from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.streamer import SetpointStreamer
+
+
+PLANNER_PARAMS = (
+    Param("law", "jerk", "Motion law of the next move.", choices=LAW_NAMES),
+    Param("frequency_hz", 9.8, "Mode frequency the law is tuned to, Hz.", low=0.0, low_open=True, high=1e4),
+    Param("damping_ratio", 0.0132, "Mode damping ratio the law is tuned to.", low=0.0, high=1.0, high_open=True),
+    Param("jerk_multiple", 1, "Jerk time T_j = k / frequency_hz for the jerk laws.", low=1, high=100),
+    Param("tolerance", 0.05, "Vibration tolerance of the EI and SI shapers.", low=0.0, high=1.0, low_open=True, high_open=True),
+    Param("insensitivity", 0.3, "SI band half-width, as a fraction of frequency_hz.", low=0.0, high=0.9, low_open=True),
+    Param("joints", ["x"], "Joint names, in the order of every setpoint.", read_only=True),
+    Param("max_velocity", [2.0], "Velocity limit, m/s.", low=0.0, low_open=True, high=1e3, per_joint=True),
+    Param("max_acceleration", [4.0], "Acceleration limit, m/s^2.", low=0.0, low_open=True, high=1e5, per_joint=True),
+    Param("max_jerk", [100.0], "Jerk limit, m/s^3 (for replanning and the jerk-limited base).", low=0.0, low_open=True, high=1e8, per_joint=True),
+    Param("min_position", [0.0], "Lower end of the stroke, m.", low=-1e3, high=1e3, per_joint=True),
+    Param("max_position", [1.0], "Upper end of the stroke, m.", low=-1e3, high=1e3, per_joint=True),
+    Param("initial_position", [0.0], "Position held at start, m.", low=-1e3, high=1e3, per_joint=True, read_only=True),
+    Param("servo_rate_hz", 1000.0, "Servo rate, Hz.", low=0.0, low_open=True, high=1e5, read_only=True),
+    Param("pacing", "realtime", "realtime: wall-clock ticks; lockstep: the next setpoint goes out when the encoder answers.", choices=PACINGS, read_only=True),
+    Param("lockstep_window", 32, "Lockstep: setpoints sent ahead of the encoder's answers.", low=1, high=1000, read_only=True),
+    Param("lockstep_hold_s", 2.0, "Lockstep: free-running time after the reference stops, s.", low=0.0, high=600.0),
+    Param("case", "", "Label of the moves that follow (e.g. a test case), copied into the move events."),
+)
+
+
+def stroke_of(config: Config, joints: Sequence[str]) -> tuple[list[float], list[float]]:
+    low = per_joint(config["min_position"], joints, "min_position")
+    high = per_joint(config["max_position"], joints, "max_position")
+    for name, lo, hi in zip(joints, low, high):
+        if not lo < hi:
+            raise ValueError(f"min_position must be < max_position for joint {name!r}, got [{lo:g}, {hi:g}]")
+    return low, high
+
+
+def build_streamer(config: Config, start: Any = None) -> SetpointStreamer:
+    """The streamer of a configuration; ValueError names the parameter at fault."""
+    joints = list(config["joints"])
+    stroke_of(config, joints)
+    if start is None:
+        start = per_joint(config["initial_position"], joints, "initial_position")
+    limits = Limits(
+        max_velocity=np.array(per_joint(config["max_velocity"], joints, "max_velocity")),
+        max_acceleration=np.array(per_joint(config["max_acceleration"], joints, "max_acceleration")),
+        max_jerk=np.array(per_joint(config["max_jerk"], joints, "max_jerk")),
+    )
+    mode = Mode(config["frequency_hz"], config["damping_ratio"])
+    return SetpointStreamer(
+        config["law"],
+        np.asarray(start, dtype=float),
+        limits,
+        mode,
+        1.0 / config["servo_rate_hz"],
+        **law_options(config),
+    )
+
+
+def law_options(config: Config) -> dict[str, Any]:
+    """The options of the configured law (only those the law takes)."""
+    f, x = config["frequency_hz"], config["insensitivity"]
+    every = {
+        "jerk_multiple": int(config["jerk_multiple"]),
+        "tolerance": config["tolerance"],
+        "band_hz": (f * (1 - x), f * (1 + x)),
+    }
+    accepted = options_of_law(config["law"])
+    return {k: v for k, v in every.items() if k in accepted}

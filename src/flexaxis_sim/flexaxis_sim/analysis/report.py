@@ -1,0 +1,278 @@
+"""The outputs of ``flexaxis analyze``: a table, ``summary.json``, ``report.md`` and figures.
+
+:func:`write_outputs` writes them all for an :class:`~flexaxis_sim.analysis.recompute.Analysis`;
+:func:`summary` builds the summary.json mapping, :func:`format_table` the printed table.
+
+JSON rule: a number that is NaN (not measured, e.g. no mode identified) or infinite
+(``cycle_time_s`` of a move that never entered the band) is written as ``null``;
+``settled`` tells the two cycle-time cases apart. The file is always valid JSON
+(``allow_nan=False``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+from urllib.parse import quote
+
+import numpy as np
+
+from flexaxis_msgs_py.moves import REPORT_KEYS
+from flexaxis_sim.analysis.json_rules import json_safe
+from flexaxis_sim.analysis.recompute import MATCH_ABS_TOL, MATCH_REL_TOL, Analysis, MoveAnalysis
+
+__all__ = [
+    "NULL_RULE",
+    "SCHEMA",
+    "by_law",
+    "format_table",
+    "json_safe",
+    "move_entry",
+    "report_markdown",
+    "summary",
+    "write_outputs",
+]
+
+SCHEMA = "flexaxis.analysis/1"
+NULL_RULE = (
+    "null stands for a number that is NaN (not measured: no samples, no mode identified) "
+    "or infinite (cycle_time_s of a move that never stays in the band; settled is then false)"
+)
+MOVE_KEYS = ("joint", "distance_m", *REPORT_KEYS)
+"""Keys of every ``moves`` entry: the move report's values, with the joint and distance."""
+
+
+def move_entry(move: MoveAnalysis) -> dict[str, Any]:
+    """One ``moves`` entry: the recomputed metrics, the planner's mode and limits, the monitor's report."""
+    values = {**move.values, "joint": move.joint, "distance_m": move.distance_m}
+    entry: dict[str, Any] = {key: values.get(key) for key in MOVE_KEYS}
+    entry.update(
+        frequency_hz=float(move.move.frequency_hz),
+        damping_ratio=float(move.move.damping_ratio),
+        max_velocity=move.limit("max_velocity"),
+        max_acceleration=move.limit("max_acceleration"),
+        max_jerk=move.limit("max_jerk"),
+        monitor=None if move.monitor is None else {k: move.monitor[k] for k in move.monitor},
+        matches_monitor=move.matches_monitor,
+        mismatches=list(move.mismatches),
+    )
+    return entry
+
+
+def _stats(values: Sequence[float]) -> dict[str, Any]:
+    finite = [v for v in values if math.isfinite(v)]
+    if not finite:
+        return {"mean": None, "min": None, "max": None, "count": 0}
+    return {"mean": float(np.mean(finite)), "min": min(finite), "max": max(finite), "count": len(finite)}
+
+
+def by_law(analysis: Analysis) -> list[dict[str, Any]]:
+    """Residual vibration and cycle time per (law, case), in order of first appearance."""
+    groups: dict[tuple[str, str], list[MoveAnalysis]] = {}
+    for move in analysis.moves:
+        groups.setdefault((move.law, move.case), []).append(move)
+    rows = []
+    for (law, case), moves in groups.items():
+        rows.append(
+            {
+                "law": law,
+                "case": case,
+                "moves": len(moves),
+                "settled": sum(bool(m.values.get("settled")) for m in moves),
+                "residual_vibration_m": _stats([m.values["residual_vibration_m"] for m in moves]),
+                "max_error_after_m": _stats([m.values["max_error_after_m"] for m in moves]),
+                "cycle_time_s": _stats([m.values["cycle_time_s"] for m in moves]),
+                "duration_s": _stats([m.values["duration_s"] for m in moves]),
+            }
+        )
+    return rows
+
+
+def summary(analysis: Analysis, config_overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The summary.json mapping (already JSON-safe): schema, bag, config, streams, monitor, moves, by_law."""
+    config = {**analysis.config, **dict(config_overrides or {})}
+    compared = analysis.compared
+    data = {
+        "schema": SCHEMA,
+        "null_rule": NULL_RULE,
+        "bag": {
+            "path": analysis.path,
+            "files": [p.name for p in analysis.files],
+            "complete": analysis.complete,
+            "problems": analysis.problems,
+            "notes": analysis.notes,
+            "topics": analysis.topics.wanted,
+            "message_counts": analysis.message_counts,
+        },
+        "config": config,
+        "streams": analysis.streams,
+        "monitor": {
+            "reports": len(compared) + len(analysis.unmatched_reports),
+            "compared": len(compared),
+            "matching": sum(1 for m in compared if m.matches_monitor),
+            "rel_tol": MATCH_REL_TOL,
+            "abs_tol": MATCH_ABS_TOL,
+            "mismatched": [
+                {"move_id": m.values["move_id"], "joint": m.joint, "keys": list(m.mismatches)} for m in analysis.mismatched
+            ],
+            "unmatched_reports": analysis.unmatched_reports,
+        },
+        "moves": [move_entry(m) for m in analysis.moves],
+        "by_law": by_law(analysis),
+    }
+    return json_safe(data)
+
+
+# -- text ---------------------------------------------------------------------------------------
+
+
+def _num(value: Any, scale: float = 1.0, digits: int = 4) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return f"{x * scale:.{digits}g}"
+
+
+def _match(move: MoveAnalysis) -> str:
+    if move.matches_monitor is None:
+        return "-"
+    return "yes" if move.matches_monitor else f"NO ({len(move.mismatches)})"
+
+
+TABLE_COLUMNS = (
+    ("move", lambda m: str(m.values["move_id"])),
+    ("joint", lambda m: m.joint),
+    ("law", lambda m: m.law),
+    ("case", lambda m: m.case or "-"),
+    ("dist_m", lambda m: _num(m.distance_m)),
+    ("T_f_s", lambda m: _num(m.values["duration_s"])),
+    ("cycle_s", lambda m: _num(m.values["cycle_time_s"])),
+    ("resid_mm", lambda m: _num(m.values["residual_vibration_m"], 1e3, 3)),
+    ("maxerr_mm", lambda m: _num(m.values["max_error_after_m"], 1e3, 3)),
+    ("overshoot_mm", lambda m: _num(m.values["overshoot_m"], 1e3, 3)),
+    ("f_id_Hz", lambda m: _num(m.values["identified_frequency_hz"], 1.0, 4)),
+    ("zeta_id", lambda m: _num(m.values["identified_damping_ratio"], 1.0, 3)),
+    ("lost_sp", lambda m: str(m.values["lost_setpoints"])),
+    ("lost_meas", lambda m: str(m.values["lost_encoder"])),
+    ("settled", lambda m: _num(m.values["settled"])),
+    ("monitor", _match),
+)
+"""Columns of the move table: name (unit in the suffix) and how to format a move."""
+
+
+def _rows(analysis: Analysis) -> tuple[list[str], list[list[str]]]:
+    header = [name for name, _ in TABLE_COLUMNS]
+    return header, [[cell(m) for _, cell in TABLE_COLUMNS] for m in analysis.moves]
+
+
+def format_table(analysis: Analysis) -> str:
+    """A fixed-width table of every move's metrics (what ``flexaxis analyze`` prints)."""
+    header, rows = _rows(analysis)
+    if not rows:
+        return "no moves found"
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    lines = ["  ".join(c.rjust(w) if i >= 4 else c.ljust(w) for i, (c, w) in enumerate(zip(row, widths))) for row in [header, *rows]]
+    return "\n".join([lines[0], "-" * len(lines[0]), *lines[1:]])
+
+
+def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c).replace("|", "\\|") for c in row) + " |" for row in rows]
+    return lines
+
+
+def report_markdown(analysis: Analysis, data: Mapping[str, Any], figures: Mapping[str, Any], out_dir: Path) -> str:
+    """report.md: the bag, its problems, the configuration, the moves, per law, the monitor check, figures."""
+    lines = [f"# flexaxis analysis of `{analysis.path}`", ""]
+    bag = data["bag"]
+    lines += [
+        f"- files: {', '.join(bag['files'])}",
+        f"- read completely: {'yes' if analysis.complete else 'no'}",
+        f"- moves: {len(analysis.moves)} (joint moves), measured signal: {analysis.settings['measure']}",
+    ]
+    if analysis.problems:
+        lines += ["", "## Problems", "", *[f"- {p}" for p in analysis.problems]]
+    if analysis.notes:
+        lines += ["", "## Notes", "", *[f"- {n}" for n in analysis.notes]]
+    lines += ["", "## Configuration", ""]
+    lines += _markdown_table(["key", "value"], [[k, json.dumps(v)] for k, v in data["config"].items()])
+    lines += ["", "## Moves", "", "Distances in m, times in s, errors in mm; T_f is the reference duration.", ""]
+    lines += _markdown_table(*_rows(analysis)) if analysis.moves else ["No moves found."]
+    lines += ["", "## By law", ""]
+    law_rows = []
+    for row in data["by_law"]:
+        res, cyc = row["residual_vibration_m"], row["cycle_time_s"]
+        law_rows.append([
+            row["law"], row["case"] or "-", str(row["moves"]), str(row["settled"]),
+            _num(res["mean"], 1e3, 3), _num(res["max"], 1e3, 3), _num(cyc["mean"]), _num(cyc["max"]),
+        ])
+    lines += _markdown_table(
+        ["law", "case", "moves", "settled", "residual mean mm", "residual max mm", "cycle mean s", "cycle max s"], law_rows
+    ) if law_rows else ["No moves found."]
+    monitor = data["monitor"]
+    lines += ["", "## Check against the monitor", ""]
+    lines.append(
+        f"Recomputed from the raw topics with the monitor's MoveTracker; {monitor['matching']} of "
+        f"{monitor['compared']} reported joint moves agree on every report value "
+        f"(relative tolerance {MATCH_REL_TOL:g}, absolute floor {MATCH_ABS_TOL:g})."
+    )
+    for m in analysis.mismatched:
+        lines.append(f"- move {m.values['move_id']} ({m.joint}) differs in:")
+        lines += [f"  - {k}: recomputed {m.values.get(k)!r}, reported {m.monitor.get(k)!r}" for k in m.mismatches]
+    if monitor["unmatched_reports"]:
+        lines.append(f"- {len(monitor['unmatched_reports'])} monitor reports have no recomputed move")
+    if figures:
+        lines += ["", "## Figures", ""]
+        for path in [figures.get("by_law"), *figures.get("moves", [])]:
+            if path is not None:
+                rel = Path(path).relative_to(out_dir)
+                lines.append(f"![{rel.stem}]({quote(rel.as_posix())})")
+    lines += ["", f"summary.json: {NULL_RULE}.", ""]
+    return "\n".join(lines)
+
+
+def write_outputs(
+    analysis: Analysis,
+    out_dir: str | Path,
+    *,
+    config_overrides: Mapping[str, Any] | None = None,
+    figures: bool = True,
+    max_move_figures: int = 16,
+) -> dict[str, Any]:
+    """Write summary.json, report.md, table.txt and (if ``figures``) PNGs under ``out_dir``.
+
+    ``config_overrides`` replace or add keys of summary.json's ``config`` (e.g. plant,
+    distance_m). ``max_move_figures`` bounds the per-move figures (see
+    :func:`flexaxis_sim.analysis.figures.pick_moves`). Returns the written paths:
+    {'summary', 'report', 'table', 'by_law', 'moves': [...]}.
+    """
+    if not isinstance(max_move_figures, int) or max_move_figures < 0:
+        raise ValueError(f"max_move_figures must be an integer >= 0, got {max_move_figures!r}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    data = summary(analysis, config_overrides)
+    written: dict[str, Any] = {}
+    if figures:
+        from flexaxis_sim.analysis import figures as figs
+
+        written.update(figs.write_figures(analysis, out / "figures", max_move_figures=max_move_figures))
+    summary_path = out / "summary.json"
+    summary_path.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    table_path = out / "table.txt"
+    table_path.write_text(format_table(analysis) + "\n", encoding="utf-8")
+    report_path = out / "report.md"
+    report_path.write_text(report_markdown(analysis, data, written, out), encoding="utf-8")
+    written.update(summary=summary_path, report=report_path, table=table_path)
+    return written

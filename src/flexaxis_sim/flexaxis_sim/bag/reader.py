@@ -1,0 +1,560 @@
+"""Tolerant reading of rosbag2 MCAP recordings (a bag directory or a single ``.mcap`` file).
+
+``open_bag(path)`` gives a :class:`Bag`; iterating it yields
+``BagMessage(topic, type_name, data, log_time_ns)`` in file order (the order of
+writing), file after file in the order metadata.yaml lists them. The records are scanned
+sequentially, so a file that lacks its summary and footer (the writer was killed, or bytes
+were cut off) yields every message up to its last complete chunk; what went wrong is then
+listed in ``Bag.problems`` instead of raised. A file that is not a ros2 MCAP at all gives
+a :class:`BagError` with the reason. ``bag_summary(path)`` scans a bag and reports topics,
+types, counts, time range and problems. ``recover_bag(source, destination)``
+rewrites what is readable of an unfinished bag as a finished one. ``deserialize(data,
+type_name)`` turns CDR bytes into an rclpy message (rclpy is imported there and only there).
+"""
+
+from __future__ import annotations
+
+import importlib
+import io
+import os
+import re
+import struct
+import zlib
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, BinaryIO, NamedTuple
+
+import yaml
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, Header, Metadata, Schema
+from mcap.well_known import Profile
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+_RECORD_HEAD = struct.Struct("<BQ")
+_MESSAGE_HEAD = struct.Struct("<HIQQ")
+_FILE_INDEX = re.compile(r"_(\d+)\.mcap$")
+_PARSE_ERRORS = (McapError, struct.error, UnicodeDecodeError, ValueError, KeyError, IndexError)
+_MAX_CHUNK_BYTES = 1 << 32
+_READ_OPCODES = frozenset(
+    (Opcode.CHUNK, Opcode.MESSAGE, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.METADATA, Opcode.FOOTER)
+)
+
+
+class BagError(ValueError):
+    """The path is not a readable rosbag2 MCAP recording; the message says why."""
+
+
+class BagMessage(NamedTuple):
+    """One recorded message: raw CDR ``data`` as it was written."""
+
+    topic: str
+    type_name: str
+    data: bytes
+    log_time_ns: int
+
+
+class _Record(NamedTuple):
+    topic: str
+    type_name: str
+    data: bytes
+    log_time_ns: int
+    publish_time_ns: int
+
+
+@dataclass
+class TopicInfo:
+    """A topic as the recording declares it (from its MCAP Channel and Schema records)."""
+
+    topic: str
+    type_name: str
+    message_encoding: str
+    schema_encoding: str
+    schema_text: str
+    offered_qos_profiles: str
+    type_description_hash: str = ""
+
+
+@dataclass
+class Bag:
+    """A recording opened by :func:`open_bag`; iterate it for :class:`BagMessage` items.
+
+    ``problems`` lists what the last full pass found wrong (truncation, bad chunks,
+    unlisted or missing files); ``topics`` and ``metadata_records`` fill in while reading.
+    """
+
+    path: Path
+    files: list[Path]
+    metadata: dict[str, Any] | None = None
+    problems: list[str] = field(default_factory=list)
+    topics: dict[str, TopicInfo] = field(default_factory=dict)
+    metadata_records: list[tuple[str, dict[str, str]]] = field(default_factory=list)
+    _open_problems: list[str] = field(default_factory=list, repr=False, init=False)
+    _cut_at_start: set[Path] = field(default_factory=set, repr=False, init=False)
+
+    def __iter__(self) -> Iterator[BagMessage]:
+        return self.messages()
+
+    def messages(self, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
+        """Messages of all files in order, optionally only those of ``topics``."""
+        for record in self._records(None if topics is None else set(topics)):
+            yield BagMessage(*record[:4])
+
+    def _records(self, wanted: set[str] | None) -> Iterator[_Record]:
+        self.problems = list(self._open_problems)
+        self.metadata_records = []
+        for path in self.files:
+            if path not in self._cut_at_start:
+                yield from _FileScan(self, path).records(wanted)
+
+    @property
+    def complete(self) -> bool:
+        """True if the last pass found no problem."""
+        return not self.problems
+
+
+def open_bag(path: str | Path) -> Bag:
+    """Open a rosbag2 directory (metadata.yaml + .mcap files) or one ``.mcap`` file.
+
+    Raises BagError if the path does not exist, holds no MCAP file, or a file is not a
+    ros2 MCAP (bad magic, no Header record, another profile).
+    """
+    root = Path(path)
+    if not root.exists():
+        raise BagError(f"{str(root)!r} does not exist")
+    if root.is_dir():
+        bag = _open_directory(root)
+    else:
+        bag = Bag(path=root, files=[root])
+    for file in bag.files:
+        problem = _check_start(file, single=not root.is_dir())
+        if problem:
+            bag._open_problems.append(problem)
+            bag._cut_at_start.add(file)
+    bag.problems = list(bag._open_problems)
+    return bag
+
+
+def _open_directory(root: Path) -> Bag:
+    problems: list[str] = []
+    on_disk = sorted(root.glob("*.mcap"), key=_file_order)
+    metadata: dict[str, Any] | None = None
+    listed: list[Path] = []
+    meta_path = root / "metadata.yaml"
+    if meta_path.exists():
+        try:
+            loaded = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
+            metadata = loaded["rosbag2_bagfile_information"]
+            if not isinstance(metadata, dict) or not isinstance(metadata["relative_file_paths"], list):
+                raise TypeError("rosbag2_bagfile_information.relative_file_paths is not a list")
+            listed = [root / Path(str(p)).name for p in metadata["relative_file_paths"]]
+        except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
+            problems.append(
+                f"metadata.yaml is unreadable ({type(err).__name__}: {err}); using the .mcap files found"
+            )
+            metadata = None
+    else:
+        problems.append("metadata.yaml is missing; using the .mcap files found, in index order")
+    if metadata is not None:
+        if metadata.get("storage_identifier") not in (None, "mcap"):
+            raise BagError(
+                f"{str(root)!r}: storage_identifier is {metadata.get('storage_identifier')!r}, "
+                "only 'mcap' is read"
+            )
+        missing = [p for p in listed if not p.exists()]
+        for p in missing:
+            problems.append(f"{p.name} is listed in metadata.yaml but missing")
+        extra = [p for p in on_disk if p not in listed]
+        for p in extra:
+            problems.append(f"{p.name} is not listed in metadata.yaml; read after the listed files")
+        files = [p for p in listed if p.exists()] + extra
+    else:
+        files = on_disk
+    if not files:
+        raise BagError(f"{str(root)!r} holds no .mcap file")
+    bag = Bag(path=root, files=files, metadata=metadata)
+    bag._open_problems.extend(problems)
+    return bag
+
+
+def _file_order(path: Path) -> tuple[int, str]:
+    match = _FILE_INDEX.search(path.name)
+    return (int(match.group(1)) if match else -1, path.name)
+
+
+def _check_start(path: Path, *, single: bool) -> str | None:
+    """BagError unless the file starts like a ros2 MCAP; a problem text if it is cut off early.
+
+    An empty file is an error when it is the whole bag, a problem inside a bag directory
+    (the writer was killed right after starting a new file).
+    """
+    head_size = len(MCAP_MAGIC) + _RECORD_HEAD.size
+    try:
+        with open(path, "rb") as handle:
+            start = handle.read(head_size)
+            if len(start) < len(MCAP_MAGIC):
+                if not MCAP_MAGIC.startswith(start) or (single and not start):
+                    raise BagError(f"{str(path)!r} is not an MCAP file ({len(start)} bytes, no MCAP magic)")
+                return f"{path.name}: only {len(start)} bytes, cut off before the MCAP header"
+            if start[: len(MCAP_MAGIC)] != MCAP_MAGIC:
+                raise BagError(f"{str(path)!r} is not an MCAP file (bad magic {start[:8]!r})")
+            if len(start) < head_size:
+                return f"{path.name}: cut off inside the MCAP header"
+            opcode, length = _RECORD_HEAD.unpack_from(start, len(MCAP_MAGIC))
+            if opcode != Opcode.HEADER:
+                raise BagError(
+                    f"{str(path)!r} is not a valid MCAP file (first record is opcode {opcode:#x}, not Header)"
+                )
+            body = handle.read(min(length, 1 << 20))
+    except OSError as err:
+        raise BagError(f"{str(path)!r} cannot be read: {err}") from None
+    if len(body) < length:
+        return f"{path.name}: cut off inside the MCAP header"
+    try:
+        header = Header.read(ReadDataStream(io.BytesIO(body)))
+    except _PARSE_ERRORS as err:
+        raise BagError(f"{str(path)!r} has a corrupt MCAP Header record: {err}") from None
+    if header.profile != Profile.ROS2:
+        raise BagError(f"{str(path)!r} has MCAP profile {header.profile!r}, not a rosbag2 ('ros2') recording")
+    return None
+
+
+class _FileScan:
+    """One sequential pass over one file: records, chunks, messages; problems to the bag."""
+
+    def __init__(self, bag: Bag, path: Path) -> None:
+        self.bag = bag
+        self.path = path
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
+        self.unknown_channels: set[int] = set()
+
+    def problem(self, text: str) -> None:
+        self.bag.problems.append(f"{self.path.name}: {text}")
+
+    def records(self, wanted: set[str] | None) -> Iterator[_Record]:
+        try:
+            handle = open(self.path, "rb")
+        except OSError as err:
+            self.problem(f"cannot be read ({err})")
+            return
+        with handle:
+            handle.seek(len(MCAP_MAGIC))  # open_bag checked the magic and the header
+            yield from self._records(handle, wanted)
+
+    def _records(self, handle: BinaryIO, wanted: set[str] | None) -> Iterator[_Record]:
+        """Walk the top-level records; stop with a problem at the first incomplete one."""
+        size = os.fstat(handle.fileno()).st_size
+        offset = len(MCAP_MAGIC)
+        while True:
+            head = handle.read(_RECORD_HEAD.size)
+            if not head:
+                self.problem(
+                    f"ends at byte {offset} without summary and footer (writer stopped or file cut off)"
+                )
+                return
+            if len(head) < _RECORD_HEAD.size:
+                self.problem(f"cut off at byte {offset + len(head)} inside a record header")
+                return
+            opcode, length = _RECORD_HEAD.unpack(head)
+            remaining = size - offset - _RECORD_HEAD.size
+            if length > remaining:
+                self.problem(
+                    f"cut off at byte {size}: the record at offset {offset} (opcode {opcode:#x}) needs "
+                    f"{length} bytes, {max(remaining, 0)} remain; the records before it were read"
+                )
+                return
+            record_offset, offset = offset, offset + _RECORD_HEAD.size + length
+            if opcode not in _READ_OPCODES:
+                handle.seek(length, os.SEEK_CUR)  # indexes, statistics, attachments, unknown
+                continue
+            body = memoryview(handle.read(length))
+            if opcode == Opcode.CHUNK:
+                yield from self._chunk(body, record_offset, wanted)
+            elif opcode == Opcode.MESSAGE:
+                message = self._message(body, record_offset, wanted)
+                if message is not None:
+                    yield message
+            elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+                self._declaration(opcode, body)
+            elif opcode == Opcode.METADATA:
+                self._metadata(body)
+            else:  # FOOTER
+                if handle.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                    self.problem("the footer is not followed by the closing MCAP magic")
+                return
+
+    def _chunk(self, body: memoryview, offset: int, wanted: set[str] | None) -> Iterator[_Record]:
+        try:
+            chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
+            records = _decompress(chunk)
+        except _PARSE_ERRORS as err:
+            self.problem(f"chunk at offset {offset} skipped: {err}")
+            return
+        if chunk.uncompressed_crc and zlib.crc32(records) != chunk.uncompressed_crc:
+            self.problem(f"chunk at offset {offset} skipped: CRC mismatch")
+            return
+        view = memoryview(records)
+        position, end = 0, len(view)
+        while position < end:
+            if position + _RECORD_HEAD.size > end:
+                self.problem(f"chunk at offset {offset}: truncated record at its end")
+                return
+            opcode, length = _RECORD_HEAD.unpack_from(view, position)
+            start = position + _RECORD_HEAD.size
+            if length > end - start:
+                self.problem(f"chunk at offset {offset}: record overruns the chunk")
+                return
+            inner = view[start : start + length]
+            position = start + length
+            if opcode == Opcode.MESSAGE:
+                message = self._message(inner, offset, wanted)
+                if message is not None:
+                    yield message
+            elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+                self._declaration(opcode, inner)
+
+    def _message(self, body: memoryview, offset: int, wanted: set[str] | None) -> _Record | None:
+        if len(body) < _MESSAGE_HEAD.size:
+            self.problem(f"message record near offset {offset} is too short ({len(body)} bytes)")
+            return None
+        channel_id, _sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(body, 0)
+        channel = self.channels.get(channel_id)
+        if channel is None:
+            if channel_id not in self.unknown_channels:
+                self.unknown_channels.add(channel_id)
+                self.problem(f"messages on undeclared channel {channel_id} skipped")
+            return None
+        if wanted is not None and channel.topic not in wanted:
+            return None
+        schema = self.schemas.get(channel.schema_id)
+        type_name = schema.name if schema is not None else ""
+        return _Record(channel.topic, type_name, bytes(body[_MESSAGE_HEAD.size :]), log_time, publish_time)
+
+    def _declaration(self, opcode: int, body: memoryview) -> None:
+        try:
+            stream = ReadDataStream(io.BytesIO(body))
+            if opcode == Opcode.SCHEMA:
+                schema = Schema.read(stream)
+                self.schemas[schema.id] = schema
+                return
+            channel = Channel.read(stream)
+        except _PARSE_ERRORS as err:
+            kind = "Schema" if opcode == Opcode.SCHEMA else "Channel"
+            self.problem(f"corrupt {kind} record skipped: {err}")
+            return
+        self.channels[channel.id] = channel
+        schema = self.schemas.get(channel.schema_id)
+        if schema is None:
+            self.problem(f"channel {channel.topic!r} refers to unknown schema {channel.schema_id}")
+        known = self.bag.topics.get(channel.topic)
+        type_name = schema.name if schema is not None else ""
+        if known is not None and known.type_name != type_name:
+            self.problem(f"topic {channel.topic!r} has type {type_name!r} here, {known.type_name!r} before")
+        if known is None or (not known.type_name and type_name):
+            self.bag.topics[channel.topic] = TopicInfo(
+                topic=channel.topic,
+                type_name=type_name,
+                message_encoding=channel.message_encoding,
+                schema_encoding=schema.encoding if schema is not None else "",
+                schema_text=schema.data.decode("utf-8", "replace") if schema is not None else "",
+                offered_qos_profiles=channel.metadata.get("offered_qos_profiles", ""),
+                type_description_hash=channel.metadata.get("topic_type_hash", ""),
+            )
+
+    def _metadata(self, body: memoryview) -> None:
+        try:
+            record = Metadata.read(ReadDataStream(io.BytesIO(body)))
+        except _PARSE_ERRORS as err:
+            self.problem(f"corrupt Metadata record skipped: {err}")
+            return
+        self.bag.metadata_records.append((record.name, dict(record.metadata)))
+
+
+def _decompress(chunk: Chunk) -> bytes:
+    if chunk.uncompressed_size > _MAX_CHUNK_BYTES:
+        raise ValueError(f"implausible uncompressed chunk size {chunk.uncompressed_size}")
+    if chunk.compression == "":
+        records = chunk.data
+    elif chunk.compression == "zstd":
+        import zstandard
+
+        try:
+            records = zstandard.ZstdDecompressor().decompress(
+                chunk.data, max_output_size=chunk.uncompressed_size
+            )
+        except (zstandard.ZstdError, MemoryError) as err:
+            raise ValueError(f"zstd: {err}") from None
+    elif chunk.compression == "lz4":
+        import lz4.frame
+
+        try:
+            records = lz4.frame.decompress(chunk.data)
+        except (RuntimeError, ValueError, MemoryError) as err:
+            raise ValueError(f"lz4: {err}") from None
+    else:
+        raise ValueError(f"unsupported chunk compression {chunk.compression!r}")
+    if len(records) != chunk.uncompressed_size:
+        raise ValueError(f"chunk holds {len(records)} bytes, its header says {chunk.uncompressed_size}")
+    return records
+
+
+# -- summary ------------------------------------------------------------------------------
+
+
+@dataclass
+class TopicSummary:
+    type_name: str
+    message_count: int = 0
+    first_ns: int | None = None
+    last_ns: int | None = None
+
+
+@dataclass
+class BagSummary:
+    """What :func:`bag_summary` found by reading every message of a recording."""
+
+    path: Path
+    files: list[Path]
+    topics: dict[str, TopicSummary]
+    message_count: int
+    start_ns: int | None
+    end_ns: int | None
+    problems: list[str]
+
+    @property
+    def duration_s(self) -> float:
+        if self.start_ns is None or self.end_ns is None:
+            return 0.0
+        return (self.end_ns - self.start_ns) * 1e-9
+
+    @property
+    def complete(self) -> bool:
+        return not self.problems
+
+    def format(self) -> str:
+        """A readable multi-line report (what ``ros2 bag info`` shows, plus problems)."""
+        lines = [
+            f"bag:      {self.path}",
+            f"files:    {', '.join(p.name for p in self.files)}",
+            f"messages: {self.message_count}",
+            f"duration: {self.duration_s:.3f} s",
+        ]
+        width = max((len(t) for t in self.topics), default=0)
+        for topic, info in self.topics.items():
+            lines.append(f"  {topic:<{width}}  {info.type_name}  {info.message_count}")
+        lines.extend(f"problem:  {p}" for p in self.problems)
+        return "\n".join(lines)
+
+
+def bag_summary(path: str | Path) -> BagSummary:
+    """Scan a recording: topics, types, counts per topic, time range and problems found.
+
+    Counts come from reading the messages, not from the summary section or metadata.yaml;
+    a count that disagrees with metadata.yaml is reported as a problem.
+    """
+    bag = open_bag(path)
+    topics: dict[str, TopicSummary] = {}
+    start: int | None = None
+    end: int | None = None
+    total = 0
+    for message in bag:
+        info = topics.get(message.topic)
+        if info is None:
+            info = topics[message.topic] = TopicSummary(message.type_name)
+        info.message_count += 1
+        stamp = message.log_time_ns
+        if info.first_ns is None or stamp < info.first_ns:
+            info.first_ns = stamp
+        if info.last_ns is None or stamp > info.last_ns:
+            info.last_ns = stamp
+        start = stamp if start is None or stamp < start else start
+        end = stamp if end is None or stamp > end else end
+        total += 1
+    for name, declared in bag.topics.items():
+        topics.setdefault(name, TopicSummary(declared.type_name))
+    problems = list(bag.problems)
+    if bag.metadata is not None:
+        listed = bag.metadata.get("message_count")
+        if isinstance(listed, int) and listed != total:
+            problems.append(f"metadata.yaml lists {listed} messages, the files hold {total}")
+    return BagSummary(
+        path=bag.path,
+        files=list(bag.files),
+        topics=topics,
+        message_count=total,
+        start_ns=start,
+        end_ns=end,
+        problems=problems,
+    )
+
+
+# -- recovery -----------------------------------------------------------------------------
+
+
+def recover_bag(source: str | Path, destination: str | Path, **writer_options: Any) -> list[str]:
+    """Copy what is readable of ``source`` into a new, finished bag directory ``destination``.
+
+    Meant for a bag that a crash left unfinished (its last file has no summary and footer,
+    so rosbags and the MCAP index readers refuse it): every message up to the last complete
+    chunk is written again, with its log and publish times, topics, types and offered QoS,
+    through :class:`~flexaxis_sim.bag.writer.BagWriter` (``writer_options`` go to it). The
+    types must be installed here (their schemas are rebuilt from the .msg files). Returns
+    the problems found in ``source``.
+    """
+    from flexaxis_sim.bag.writer import BagWriter
+
+    bag = open_bag(source)
+    options = dict(writer_options)
+    if bag.metadata is not None:
+        custom = bag.metadata.get("custom_data")
+        if isinstance(custom, dict) and "custom_data" not in options:
+            options["custom_data"] = {str(k): str(v) for k, v in custom.items()}
+        if isinstance(bag.metadata.get("ros_distro"), str) and "ros_distro" not in options:
+            options["ros_distro"] = bag.metadata["ros_distro"] or None
+    with BagWriter(destination, **options) as writer:
+        added: set[str] = set()
+
+        def declare(topic: str) -> None:
+            info = bag.topics[topic]
+            writer.add_topic(topic, info.type_name, info.offered_qos_profiles or None)
+            added.add(topic)
+
+        for record in bag._records(None):
+            if record.topic not in added:
+                declare(record.topic)
+            writer.write(record.topic, record.data, record.log_time_ns, record.publish_time_ns)
+        for topic in bag.topics:
+            if topic not in added:
+                declare(topic)
+    return list(bag.problems)
+
+
+# -- deserialization ----------------------------------------------------------------------
+
+
+def message_class(type_name: str) -> type:
+    """The generated python class of ``pkg/msg/Type`` (imports ``pkg.msg``)."""
+    match = re.fullmatch(r"([A-Za-z][A-Za-z0-9_]*)/msg/([A-Za-z][A-Za-z0-9_]*)", type_name or "")
+    if match is None:
+        raise BagError(f"type_name must look like 'package/msg/Type', got {type_name!r}")
+    try:
+        module = importlib.import_module(f"{match.group(1)}.msg")
+        return getattr(module, match.group(2))
+    except (ImportError, AttributeError):
+        raise BagError(
+            f"message type {type_name!r} is not installed (no {match.group(1)}.msg.{match.group(2)})"
+        ) from None
+
+
+def deserialize(data: bytes, type_name: str) -> Any:
+    """CDR bytes -> rclpy message of ``type_name``, via ``rclpy.serialization`` (lazy import)."""
+    cls = message_class(type_name)
+    from rclpy.serialization import deserialize_message
+
+    try:
+        return deserialize_message(data, cls)
+    except Exception as err:  # rclpy raises a bare RuntimeError-like error on bad CDR
+        raise BagError(f"cannot deserialize {len(data)} bytes as {type_name}: {err}") from None

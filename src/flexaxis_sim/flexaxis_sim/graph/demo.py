@@ -1,0 +1,141 @@
+"""The paper's experiment through the ROS graph: every law, three stiffness cases.
+
+A 900 mm X move on the two-mass axis with the paper's parameters, for each law,
+with the axis's true stiffness as the planner assumes it and 30 % lower and higher
+(the paper measured about 30 % over the stroke). The three cases run side by side
+as three identical, independent X axes of one machine (joints named after the
+cases, each with its own true stiffness), driven by the same time-synchronised
+goal: one graph run per law instead of three. Planner, axis and monitor run as
+three processes in lockstep pacing; the monitor's bag is then analysed
+(:mod:`flexaxis_sim.analysis.recompute`) into ``summary.json``, ``report.md`` and figures.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from flexaxis_sim.plant.nominal import AxisParameters
+from flexaxis_sim.graph.client import GraphClient
+from flexaxis_sim.graph.launcher import Graph, default_params_file
+
+CASES: dict[str, float] = {"nominal": 1.0, "stiffness-30%": 0.7, "stiffness+30%": 1.3}
+"""Case label -> true stiffness over the stiffness the planner assumes."""
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    laws: Sequence[str]
+    cases: Sequence[str] = tuple(CASES)
+    distance_m: float = 0.9
+    settle_s: float = 2.0
+    out_dir: Path = Path("runs")
+
+    def __post_init__(self) -> None:
+        from flexaxis_planner.laws import LAW_NAMES
+
+        unknown = [law for law in self.laws if law not in LAW_NAMES]
+        if unknown or not self.laws:
+            raise ValueError(f"laws must be a non-empty list drawn from {list(LAW_NAMES)}, got {list(self.laws)}")
+        bad = [c for c in self.cases if c not in CASES]
+        if bad or not self.cases:
+            raise ValueError(f"cases must be drawn from {list(CASES)}, got {list(self.cases)}")
+        axis = AxisParameters()
+        if not (math.isfinite(self.distance_m) and 0 < self.distance_m <= axis.stroke_max_m - axis.stroke_min_m):
+            raise ValueError(f"distance must be in (0, {axis.stroke_max_m - axis.stroke_min_m:g}] m (the stroke), got {self.distance_m}")
+        if not (math.isfinite(self.settle_s) and self.settle_s > 0):
+            raise ValueError(f"settle must be finite and > 0 s, got {self.settle_s}")
+
+
+def run_graph_moves(config: DemoConfig, bag_dir: Path, log: Callable[[str], None]) -> list[dict[str, Any]]:
+    """Run every law through the graph, all cases at once; returns the monitor's reports (one per case)."""
+    axis = AxisParameters()
+    cases = list(config.cases)
+    overrides = [
+        "-p", "pacing:=lockstep",
+        "-p", f"joints:={cases}",
+        "-p", f"stiffness_scale:={[CASES[c] for c in cases]}",
+        "-p", f"output_dir:={bag_dir.parent}", "-p", f"bag_name:={bag_dir.name}",
+        "-p", f"settle_s:={config.settle_s}", "-p", f"lockstep_hold_s:={config.settle_s + 0.5}",
+    ]
+    graph = Graph(params_file=default_params_file(), ros_args=overrides, log_dir=bag_dir.parent / "logs")
+    reports: list[dict[str, Any]] = []
+    with graph, GraphClient("flexaxis_demo") as client:
+        client.wait_for_nodes(timeout_s=60.0)
+        position = axis.stroke_min_m
+        for i, law in enumerate(config.laws, start=1):
+            _set(client, "planner", {"law": law})
+            client.reset_axis()  # every move starts from rest
+            target = axis.stroke_min_m + config.distance_m if position == axis.stroke_min_m else axis.stroke_min_m
+            move = client.send_goal(cases, [target] * len(cases))
+            by_joint = {r.hardware_id: r for r in client.wait_report(move, timeout_s=60.0 + move.duration_s + config.settle_s)}
+            position = target
+            for case in cases:
+                reports.append({**by_joint[case].values, "joint": case})
+            residuals = ", ".join(f"{c} {float(by_joint[c].values['residual_vibration_m']) * 1e3:.4f}" for c in cases)
+            log(f"[{i}/{len(config.laws)}] {law:>11}: T_f {move.duration_s:.3f} s, residual (mm) {residuals}")
+    return reports
+
+
+def _set(client: GraphClient, node: str, values: dict[str, Any]) -> None:
+    for (ok, reason), name in zip(client.set_parameters(node, values), values):
+        if not ok:
+            raise RuntimeError(f"{node} refused {name}={values[name]!r}: {reason}")
+
+
+def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> str:
+    """One row per law, one column group per case: T_f, residual, cycle time, lost samples."""
+    laws = list(dict.fromkeys(m["law"] for m in moves))
+    by_key = {(m["law"], m["case"]): m for m in moves}
+    head1 = f"{'law':<12}" + "".join(f"| {case:^37} " for case in cases)
+    head2 = f"{'':<12}" + "".join(f"| {'T_f s':>7} {'resid mm':>9} {'cycle s':>8} {'lost':>5}   " for _ in cases)
+    lines = [head1, head2, "-" * len(head2)]
+    for law in laws:
+        row = f"{law:<12}"
+        for case in cases:
+            m = by_key.get((law, case))
+            if m is None:
+                row += f"| {'':37} "
+                continue
+            row += (f"| {_num(m['duration_s'], 3, 7)} {_num(m['residual_vibration_m'], 4, 9, 1e3)} "
+                    f"{_num(m['cycle_time_s'], 3, 8)} {int(m.get('lost_setpoints') or 0):>5}   ")
+        lines.append(row)
+    return "\n".join(lines)
+
+
+def _num(value: Any, digits: int, width: int, scale: float = 1.0) -> str:
+    if value is None or not math.isfinite(float(value)):
+        return f"{'—':>{width}}"
+    return f"{float(value) * scale:>{width}.{digits}f}"
+
+
+def run_demo(config: DemoConfig, log: Callable[[str], None] = lambda s: print(s, file=sys.stderr)) -> Path:
+    """Run the demo into ``config.out_dir/<timestamp>/``; returns the run directory."""
+    from flexaxis_sim.analysis.recompute import analyze_bag
+    from flexaxis_sim.analysis.report import write_outputs
+
+    run_dir = config.out_dir / time.strftime("%Y%m%d-%H%M%S")
+    run_dir.mkdir(parents=True, exist_ok=False)
+    started = time.monotonic()
+    run_graph_moves(config, run_dir / "bag", log)
+    log(f"graph runs done in {time.monotonic() - started:.1f} s; analysing the bag")
+    analysis = analyze_bag(run_dir / "bag")
+    axis = AxisParameters()
+    written = write_outputs(
+        analysis,
+        run_dir,
+        max_move_figures=len(analysis.moves),  # reference, position and error of every move
+        config_overrides={
+            "plant": "two_mass",
+            "distance_m": config.distance_m,
+            "cases": {case: {"stiffness_scale": CASES[case]} for case in config.cases},
+            "kv": axis.kv,
+            "kfv": axis.kfv,
+        },
+    )
+    return run_dir, written

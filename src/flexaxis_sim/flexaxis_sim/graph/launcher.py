@@ -1,0 +1,146 @@
+"""Start planner, axis and monitor as three processes, and stop them cleanly.
+
+This is what ``flexaxis launch``, ``flexaxis demo`` and the graph tests use in a pip
+install, where there is no ``ros2 launch``. Every node reads the same YAML parameter
+file; extra ``--ros-args`` go to all three.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+NODES = {
+    "axis": "flexaxis_sim.nodes.axis_node",
+    "planner": "flexaxis_planner.ros.node",
+    "monitor": "flexaxis_sim.nodes.monitor_node",
+}
+
+
+def default_params_file() -> Path:
+    """The shipped parameter file (src/flexaxis_sim/config/flexaxis.yaml, or its installed copy)."""
+    here = Path(__file__).resolve().parent
+    for candidate in (here.parents[1] / "config" / "flexaxis.yaml",):
+        if candidate.is_file():
+            return candidate
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("flexaxis_sim")) / "config" / "flexaxis.yaml"
+
+
+def split_overrides(ros_args: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
+    """Take the ``-p NAME:=VALUE`` pairs out of ROS arguments (values parsed as YAML)."""
+    overrides: dict[str, Any] = {}
+    rest: list[str] = []
+    args = list(ros_args)
+    i = 0
+    while i < len(args):
+        if args[i] in ("-p", "--param") and i + 1 < len(args) and ":=" in args[i + 1]:
+            name, value = args[i + 1].split(":=", 1)
+            overrides[name] = yaml.safe_load(value)
+            i += 2
+        else:
+            rest.append(args[i])
+            i += 1
+    return overrides, rest
+
+
+def merged_params_file(base: Path | None, common: dict[str, Any], per_node: dict[str, dict[str, Any]]) -> Path:
+    """A parameter file: ``base`` with overrides for all nodes and for single nodes.
+
+    rcl lets a --params-file win over ``-p``, so overrides are written into the file.
+    """
+    data = yaml.safe_load(base.read_text()) if base is not None else {}
+    data = data or {}
+    if common:
+        data.setdefault("/**", {}).setdefault("ros__parameters", {}).update(common)
+        for node, section in data.items():
+            if node != "/**":
+                for name in common:
+                    section.get("ros__parameters", {}).pop(name, None)
+    for node, values in per_node.items():
+        data.setdefault(node, {}).setdefault("ros__parameters", {}).update(values)
+    handle = tempfile.NamedTemporaryFile("w", prefix="flexaxis_params_", suffix=".yaml", delete=False)
+    with handle:
+        yaml.safe_dump(data, handle)
+    return Path(handle.name)
+
+
+@dataclass
+class Graph:
+    """The three node processes; a context manager that always stops them."""
+
+    params_file: Path | None = None
+    ros_args: Sequence[str] = ()
+    node_args: dict[str, Sequence[str]] = field(default_factory=dict)
+    nodes: Sequence[str] = tuple(NODES)
+    env: dict[str, str] | None = None
+    log_dir: Path | None = None
+    processes: dict[str, subprocess.Popen] = field(default_factory=dict)
+    _rest: list[str] = field(default_factory=list)
+
+    def command(self, name: str, params_file: Path) -> list[str]:
+        return [sys.executable, "-m", NODES[name], "--ros-args", "--params-file", str(params_file), *self._rest]
+
+    def start(self) -> Graph:
+        common, self._rest = split_overrides(self.ros_args)
+        per_node = {name: split_overrides(self.node_args.get(name, ()))[0] for name in self.nodes}
+        params_file = merged_params_file(self.params_file, common, per_node)
+        env = dict(os.environ if self.env is None else self.env)
+        env.setdefault("PYTHONUNBUFFERED", "1")
+        for name in self.nodes:
+            out = None
+            if self.log_dir is not None:
+                self.log_dir.mkdir(parents=True, exist_ok=True)
+                out = open(self.log_dir / f"{name}.log", "w")
+            self.processes[name] = subprocess.Popen(
+                self.command(name, params_file), env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
+                start_new_session=True,
+            )
+        return self
+
+    def check_alive(self) -> None:
+        for name, proc in self.processes.items():
+            if proc.poll() is not None:
+                raise RuntimeError(f"{name} exited with code {proc.returncode}" + self._log_tail(name))
+
+    def _log_tail(self, name: str) -> str:
+        if self.log_dir is None or not (self.log_dir / f"{name}.log").is_file():
+            return ""
+        return ":\n" + (self.log_dir / f"{name}.log").read_text()[-2000:]
+
+    def stop(self, sig: int = signal.SIGINT, timeout_s: float = 10.0) -> dict[str, int]:
+        """Signal every node (monitor last, so it records the others to the end); returns exit codes."""
+        order = [n for n in ("planner", "axis", "monitor") if n in self.processes]
+        for name in order:
+            if self.processes[name].poll() is None:
+                self.processes[name].send_signal(sig)
+                if name != "monitor":
+                    time.sleep(0.05)
+        codes = {}
+        deadline = time.monotonic() + timeout_s
+        for name in order:
+            proc = self.processes[name]
+            try:
+                proc.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+            codes[name] = proc.returncode
+        return codes
+
+    def __enter__(self) -> Graph:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()

@@ -1,0 +1,49 @@
+"""Parameters of the axis node and the plants they build."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from flexaxis_msgs_py.runtime.parameters import Param, per_joint
+from flexaxis_msgs_py.pacing import PACINGS
+
+from flexaxis_sim.plant.nominal import AxisParameters
+
+NOMINAL = AxisParameters()
+MODELS = ("two_mass", "reduced")
+
+
+AXIS_PARAMS = (
+    Param("joints", ["x"], "Joint names this axis answers for.", read_only=True),
+    Param("servo_rate_hz", 1000.0, "Servo rate of the setpoint stream, Hz.", low=0.0, low_open=True, high=1e5, read_only=True),
+    Param("initial_position", [0.0], "Position at start, m.", per_joint=True),
+    Param("pacing", "realtime", "Pacing of the planner (QoS of the servo topics: lockstep loses nothing).", choices=PACINGS, read_only=True),
+    Param("model", "two_mass", "Plant: the two-mass axis in its cascaded loop, or the reduced model of eq. (1).", choices=MODELS),
+    Param("frequency_hz", NOMINAL.frequency_hz, "Closed-loop mode of the reduced model, Hz.", low=0.0, low_open=True, high=1e4),
+    Param("damping_ratio", NOMINAL.damping_ratio, "Damping ratio of the reduced model's mode.", low=0.0, high=1.0, high_open=True),
+    Param("kv", NOMINAL.kv, "Position-loop gain, 1/s.", low=0.0, low_open=True, high=1e4),
+    Param("kfv", NOMINAL.kfv, "Velocity feedforward fraction (1 = full).", low=0.0, high=2.0),
+    Param("stiffness_scale", [1.0], "True transmission stiffness over nominal (moves the mode by its square root).", low=0.0, low_open=True, high=100.0, per_joint=True),
+    Param("stiffness_variation", 0.0, "Relative change of stiffness over the stroke (0.3 = 30 %).", low=0.0, high=0.9),
+    Param("coulomb_friction_n", 0.0, "Coulomb (dry) friction force on the load, N.", low=0.0, high=1e5),
+    Param("publish_load", True, "Also publish the load position on flexaxis/load_states."),
+)
+
+
+def build_axis_model(config: dict[str, Any], joints: Sequence[str]) -> list[Any]:
+    """One plant per joint from the node's configuration; ValueError names a bad parameter."""
+    from flexaxis_sim.plant import ReducedModel, TwoMassAxis
+
+    def make(scale: float) -> Any:
+        if config["model"] == "reduced":
+            return ReducedModel(config["frequency_hz"] * scale**0.5, config["damping_ratio"], config["kv"], config["kfv"])
+        return TwoMassAxis(
+            kv=config["kv"],
+            kfv=config["kfv"],
+            stiffness_scale=scale,
+            stiffness_variation=config["stiffness_variation"],
+            coulomb_friction_n=config["coulomb_friction_n"],
+        )
+
+    return [make(scale) for scale in per_joint(config["stiffness_scale"], joints, "stiffness_scale")]

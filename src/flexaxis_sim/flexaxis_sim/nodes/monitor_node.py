@@ -1,0 +1,214 @@
+"""The monitor node: measures every move and records every topic to a rosbag2 MCAP.
+
+It subscribes to setpoints and encoder samples with sensor-data (best-effort) QoS,
+cuts them into moves with :class:`~flexaxis_sim.measure.move_tracker.MoveTracker` (the same
+code ``flexaxis analyze`` runs on a recording), and publishes one
+``diagnostic_msgs/DiagnosticArray`` per move on ``flexaxis/move_report``. Every
+message it sees is written as received, as raw CDR, to a bag directory under
+``output_dir`` (see :mod:`flexaxis_sim.bag.writer`); topics that appear later on the
+graph are picked up once a second. SIGINT/SIGTERM finish the file cleanly.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
+
+from flexaxis_msgs_py import qos, topics
+from flexaxis_msgs_py.pacing import PACINGS
+from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint
+from flexaxis_msgs_py.convert import reports_from_msg, reports_to_msg
+from flexaxis_msgs_py.moves import move_start_from_report
+from flexaxis_msgs_py.runtime.parameters import Param, ParameterSet
+from flexaxis_msgs_py.runtime.spin import run_node
+from flexaxis_msgs_py.checks import ContractError
+from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker
+from flexaxis_sim.bag.writer import BagWriter
+from flexaxis_sim.measure.stream_check import StreamCheck
+
+MONITOR_PARAMS = (
+    Param("output_dir", "runs", "Directory under which the bag directory is created.", read_only=True),
+    Param("bag_name", "", "Bag directory name; empty: flexaxis_<date>_<time>.", read_only=True),
+    Param("max_bytes", 0, "Start a new MCAP file past this size, bytes (0: never).", low=0, high=2**62, read_only=True),
+    Param("max_duration_s", 0.0, "Start a new MCAP file after this long, s (0: never).", low=0.0, high=1e7, read_only=True),
+    Param("servo_rate_hz", 1000.0, "Servo rate of the setpoint stream, Hz.", low=0.0, low_open=True, high=1e5, read_only=True),
+    Param("settle_s", 1.5, "Measurement window after the reference stops, s.", low=0.0, low_open=True, high=600.0),
+    Param("band_m", 2e-4, "Cycle-time band around the target, m (paper: 0.2 mm).", low=0.0, low_open=True, high=1.0),
+    Param("pacing", "realtime", "Pacing of the planner: realtime monitors best-effort, lockstep reliably (loses nothing).", choices=PACINGS, read_only=True),
+    Param("measure", "load", "Signal measured against the reference: the load position (flexaxis/load_states, the tool) or the motor encoder (flexaxis/joint_states).", choices=("load", "encoder"), read_only=True),
+    Param("kv", 14.0, "Position-loop gain the lag fit assumes, 1/s.", low=0.0, low_open=True, high=1e4),
+    Param("kfv", 1.0, "Velocity feedforward fraction the lag fit assumes.", low=0.0, high=2.0),
+)
+
+NOT_RECORDED = {"/rosout", "/parameter_events"}
+SERVO_TOPICS = (topics.SETPOINT, topics.JOINT_STATES, topics.LOAD_STATES)
+
+
+def message_class(type_name: str) -> type:
+    """The Python class of a ROS type name such as ``sensor_msgs/msg/JointState``."""
+    package, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+class MonitorNode(Node):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("monitor", **kwargs)
+        self.params = ParameterSet(MONITOR_PARAMS)
+        self.params.on_accepted = self._configure_tracker
+        config = self.params.declare(self)
+        period_ns = round(1e9 / config["servo_rate_hz"])
+        self.setpoint_check = StreamCheck(period_ns)
+        self.encoder_check = StreamCheck(period_ns)
+        self.tracker = MoveTracker(period_ns)
+        self._configure_tracker(config)
+        self.reports_sent = 0
+        self.rejected = 0
+
+        name = config["bag_name"] or datetime.now().strftime("flexaxis_%Y%m%d_%H%M%S")
+        self.bag = BagWriter(
+            Path(config["output_dir"]) / name,
+            max_bytes=config["max_bytes"] or None,
+            max_duration_s=config["max_duration_s"] or None,
+            background_flush=True,
+        )
+        self._record_settings(config)
+        self.get_logger().info(f"recording to {self.bag.path}")
+        self.report_topic = self.resolve_topic_name(topics.MOVE_REPORT)
+        self.report_pub = self.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.REPORT_QOS)
+        self.bag.add_topic(self.report_topic, topics.TYPES[topics.MOVE_REPORT], qos.REPORT_QOS)
+        self._recorded: dict[str, str] = {}
+        self._added: set[str] = {self.report_topic}
+        self._recorders: list[Any] = []
+        measured = topics.LOAD_STATES if config["measure"] == "load" else topics.JOINT_STATES
+        handlers = {
+            topics.SETPOINT: self._on_setpoint,
+            measured: self._on_measured,
+            topics.PLANNER_STATUS: self._on_planner_status,
+        }
+        for topic, type_name in topics.TYPES.items():
+            if topic == topics.MOVE_REPORT:
+                continue
+            servo_qos = qos.monitoring_qos(config["pacing"])
+            profile = servo_qos if topic in SERVO_TOPICS else self._contract_qos(topic)
+            self._subscribe(self.resolve_topic_name(topic), type_name, profile, handlers.get(topic))
+        self.create_timer(1.0, self._discover)
+
+    @staticmethod
+    def _contract_qos(topic: str) -> QoSProfile:
+        return qos.GOAL_QOS if topic == topics.GOAL else qos.STATUS_QOS
+
+    def _configure_tracker(self, config: dict[str, Any]) -> None:
+        self.tracker.settle_s = config["settle_s"]
+        self.tracker.band_m = config["band_m"]
+        self.tracker.metric_options = {"kv": config["kv"], "kfv": config["kfv"]}
+        if hasattr(self, "bag"):  # a change at run time: the bag says what measured the later moves
+            self._record_settings(config)
+
+    def _record_settings(self, config: dict[str, Any]) -> None:
+        for name in ("kv", "kfv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz"):
+            self.bag.set_custom_data(f"monitor.{name}", str(config[name]))
+
+    # --- recording ----------------------------------------------------------------------
+    def _subscribe(self, topic: str, type_name: str, profile: QoSProfile, handler: Any = None) -> None:
+        self._recorded[topic] = type_name
+
+        def on_message(data: bytes) -> None:
+            self._record(topic, type_name, data)
+            if handler is not None:
+                handler(data)
+
+        self._recorders.append(self.create_subscription(message_class(type_name), topic, on_message, profile, raw=True))
+
+    def _record(self, topic: str, type_name: str, data: bytes) -> None:
+        if topic not in self._added:
+            offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+            self.bag.add_topic(topic, type_name, offered or None)
+            self._added.add(topic)
+        self.bag.write(topic, data, time.time_ns())
+
+    def _discover(self) -> None:
+        """Subscribe to topics that appeared on the graph since the last look."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._recorded or topic in NOT_RECORDED or topic == self.report_topic or len(types) != 1:
+                continue
+            infos = self.get_publishers_info_by_topic(topic)
+            reliable = bool(infos) and all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+            latched = bool(infos) and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+            profile = QoSProfile(
+                depth=100,
+                reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+            )
+            try:
+                self._subscribe(topic, types[0], profile)
+            except (ImportError, AttributeError, ValueError) as exc:
+                self._recorded[topic] = types[0]
+                self.get_logger().warning(f"not recording {topic} ({types[0]}): {exc}")
+
+    # --- measuring ----------------------------------------------------------------------
+    def _on_setpoint(self, data: bytes) -> None:
+        self._on_servo(data, decode_setpoint, self.setpoint_check, self.tracker.add_setpoint, "setpoint")
+
+    def _on_measured(self, data: bytes) -> None:
+        self._on_servo(data, decode_joint_state, self.encoder_check, self.tracker.add_encoder, "measured position")
+
+    def _on_servo(self, data: bytes, decode: Any, check: StreamCheck, add: Any, what: str) -> None:
+        try:
+            sample = decode(data)
+        except ContractError as exc:
+            self._reject(what, exc)
+            return
+        check.observe(sample.stamp_ns)
+        self._publish(add(sample))
+
+    def _on_planner_status(self, data: bytes) -> None:
+        try:
+            for report in reports_from_msg(deserialize_message(data, DiagnosticArray)):
+                move = move_start_from_report(report)
+                if move is not None:
+                    self._publish(self.tracker.start(move))
+        except ContractError as exc:
+            self._reject("planner_status", exc)
+
+    def _reject(self, what: str, exc: Exception) -> None:
+        self.rejected += 1
+        self.get_logger().warning(f"{what} message ignored: {exc}", throttle_duration_sec=1.0)
+
+    def _publish(self, results: list[MoveResult]) -> None:
+        if not results:
+            return
+        msg = reports_to_msg([r.to_report() for r in results], time.time_ns())
+        self.report_pub.publish(msg)
+        self.bag.write(self.report_topic, serialize_message(msg), time.time_ns())
+        self.reports_sent += 1
+        for result in results:
+            self.get_logger().info(result.to_report().message)
+
+    def close(self) -> None:
+        """Report the open move with what arrived, write the loss counts, finish the bag."""
+        if self.bag.closed:
+            return
+        self._publish(self.tracker.finish())
+        for name, check in (("setpoint", self.setpoint_check), ("measured", self.encoder_check)):
+            for key, value in check.as_values().items():
+                self.bag.set_custom_data(f"{name}_{key}", str(value))
+        self.bag.close()
+        self.get_logger().info(f"bag closed: {self.bag.path}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(MonitorNode, prog="monitor", description="flexaxis monitor: move reports and MCAP recording", argv=argv)
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

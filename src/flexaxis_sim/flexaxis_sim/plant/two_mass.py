@@ -1,0 +1,500 @@
+"""The two-mass axis in its cascaded loop: what the axis node runs by default.
+
+Mechanics, in axis-travel coordinates (a motor angle theta is x_m = r theta with
+r = ``transmission_m_per_rad``; the motor inertia acts as m_m = J_m / r^2 and a
+motor torque tau as the force F = tau / r):
+
+    m_m x_m'' = F - k (x_m - x_l) - c (x_m' - x_l')
+    m_l x_l'' = k (x_m - x_l) + c (x_m' - x_l') + F_friction
+
+Loops (a drive with continuous inner loops, fed a setpoint held per servo period):
+
+    velocity command   v_c = k_v (x_ref - x_m) + k_fv v_ref           (P position loop)
+    force command      F_c = K_p (e_v + z / T_i) + k_fa (m_m + m_l) a_ref,
+                       e_v = v_c - x_m', z' = e_v                      (PI velocity loop)
+    current loop       F' = (sat(F_c) - F) / tau_i                     (first-order lag)
+
+with K_p = ``velocity_gain_nms_per_rad`` / r^2. States [x_m, x_m', x_l, x_l', z, F];
+outputs: the motor encoder position x_m (quantised to ``encoder_counts_per_rev``)
+and the load position x_l.
+
+How this maps onto eq. (1): with an ideal velocity loop (x_m' = v_c), the motor
+follows (k_v + k_fv s) / (k_v + s), eq. (1)'s first factor, and the load follows
+the motor through (c s + k) / (m_l s^2 + c s + k), its second factor with
+omega = sqrt(k / m_l) and zeta = c / (2 sqrt(k m_l)). So eq. (1) is the *load*
+response of a stiff velocity loop. A real velocity loop acts on the mode like a
+damper of about K_p on the motor: it adds roughly m_l omega / (2 K_p) to the
+damping ratio and lets the motor encoder see the mode at about twice that
+fraction of the load's amplitude (a few per cent). The closed-loop mode is
+therefore computed, not assumed: :func:`closed_loop_mode` takes the lightest
+damped eigenvalue pair of the closed-loop state matrix, and the defaults
+(:func:`tune_transmission`) place it at 9.8 Hz, zeta = 0.0132.
+
+Optional effects (each switches to a per-step path that keeps the exact ZOH
+step of the linear loop between events):
+- torque saturation: F_c clipped to +-``torque_limit_nm`` / r, with the integrator
+  frozen while saturated (anti-windup); when the command crosses the limit inside
+  a servo period, the crossing instant is located and both parts of the period
+  are stepped exactly;
+- Coulomb friction ``coulomb_friction_n`` on the load guides, held over the period
+  and chosen, within +-F_c, to stop the load within the period when it can
+  (stiction), else opposing its motion;
+- stiffness varying linearly with the load position over the stroke by
+  ``stiffness_variation`` (0.3 = 30 % from one end to the other, nominal at
+  mid-stroke); the discretisation is interpolated from a table over k.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+import scipy.optimize
+
+from flexaxis_sim.plant.model import AxisModel, AxisStepper
+from flexaxis_msgs_py.checks import (
+    require_damping,
+    require_finite,
+    require_nonnegative,
+    require_positive,
+)
+from flexaxis_sim.plant.lti import zoh_discretize
+from flexaxis_sim.plant.reference import ReferenceSamples
+from flexaxis_sim.plant.nominal import DEFAULT_SERVO_PERIOD_S
+from flexaxis_sim.plant.reduced import ReducedModel
+
+
+@dataclass(frozen=True)
+class TwoMassParameters:
+    """Physical and loop parameters of the two-mass axis (SI units).
+
+    The defaults model the paper's X axis: a 30 kg carriage driven through a
+    belt and gearbox (40 mm of travel per motor revolution) by a motor of
+    1e-3 kg m^2, a drive with a 1.6 kHz current loop, a PI velocity loop of
+    1 N m s/rad (the paper's 2 A/(rad/s) with a torque constant of 0.5 N m/A;
+    about 70 Hz of bandwidth on the whole axis) and T_i = 10 ms, k_v = 14 1/s
+    and full velocity feedforward. Stiffness and damping are those
+    that :func:`tune_transmission` returns for a closed-loop mode of 9.8 Hz,
+    zeta = 0.0132.
+    """
+
+    motor_inertia_kgm2: float = 1.0e-3
+    transmission_m_per_rad: float = 0.04 / (2.0 * math.pi)
+    load_mass_kg: float = 30.0
+    stiffness_n_per_m: float = 1.18231944965e5
+    damping_ns_per_m: float = 26.5685076499
+    kv: float = 14.0
+    kfv: float = 1.0
+    kfa: float = 0.0
+    velocity_gain_nms_per_rad: float = 1.0
+    velocity_integral_time_s: float = 0.01
+    current_time_constant_s: float = 1.0e-4
+    torque_limit_nm: float = math.inf
+    encoder_counts_per_rev: int = 2**20
+    coulomb_friction_n: float = 0.0
+    stiffness_variation: float = 0.0
+    stroke_min_m: float = 0.0
+    stroke_max_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "motor_inertia_kgm2",
+            "transmission_m_per_rad",
+            "load_mass_kg",
+            "stiffness_n_per_m",
+            "kv",
+            "velocity_gain_nms_per_rad",
+            "velocity_integral_time_s",
+            "current_time_constant_s",
+        ):
+            require_positive(name, getattr(self, name))
+        for name in ("damping_ns_per_m", "kfv", "kfa", "coulomb_friction_n"):
+            require_nonnegative(name, getattr(self, name))
+        require_positive("torque_limit_nm", self.torque_limit_nm, allow_inf=True)
+        counts = self.encoder_counts_per_rev
+        if isinstance(counts, bool) or not isinstance(counts, (int, np.integer)) or counts < 0:
+            raise ValueError(f"encoder_counts_per_rev must be an integer >= 0 (0: no quantisation), got {counts!r}")
+        if not 0.0 <= require_finite("stiffness_variation", self.stiffness_variation) < 2.0:
+            raise ValueError(f"stiffness_variation must be in [0, 2), got {self.stiffness_variation!r}")
+        low = require_finite("stroke_min_m", self.stroke_min_m)
+        if not require_finite("stroke_max_m", self.stroke_max_m) > low:
+            raise ValueError(f"stroke_max_m must be > stroke_min_m ({low!r}), got {self.stroke_max_m!r}")
+
+    # --- derived quantities in axis coordinates --------------------------------------
+    @property
+    def motor_mass_kg(self) -> float:
+        """Motor inertia reflected to the axis, J_m / r^2."""
+        return self.motor_inertia_kgm2 / self.transmission_m_per_rad**2
+
+    @property
+    def velocity_gain_ns_per_m(self) -> float:
+        """Velocity-loop proportional gain in axis coordinates, K_p / r^2."""
+        return self.velocity_gain_nms_per_rad / self.transmission_m_per_rad**2
+
+    @property
+    def force_limit_n(self) -> float:
+        return self.torque_limit_nm / self.transmission_m_per_rad
+
+    @property
+    def encoder_resolution_m(self) -> float:
+        """Travel per encoder count (0 when the encoder is ideal)."""
+        if self.encoder_counts_per_rev == 0:
+            return 0.0
+        return 2.0 * math.pi * self.transmission_m_per_rad / self.encoder_counts_per_rev
+
+    @property
+    def is_linear(self) -> bool:
+        return (
+            math.isinf(self.torque_limit_nm) and self.coulomb_friction_n == 0.0 and self.stiffness_variation == 0.0
+        )
+
+
+# Closed-loop matrices ------------------------------------------------------------------
+# Inputs of the full model: [x_ref, v_ref, a_ref, F_friction, F_saturated].
+_N_STATES = 6
+_LINEAR, _SAT_POS, _SAT_NEG = 0, 1, 2
+
+
+def _command_gains(p: TwoMassParameters) -> tuple[np.ndarray, np.ndarray]:
+    """F_c = Kx x + Ku u (unsaturated force command)."""
+    kp = p.velocity_gain_ns_per_m
+    m_total = p.motor_mass_kg + p.load_mass_kg
+    kx = np.array([-kp * p.kv, -kp, 0.0, 0.0, kp / p.velocity_integral_time_s, 0.0])
+    ku = np.array([kp * p.kv, kp * p.kfv, p.kfa * m_total, 0.0, 0.0])
+    return kx, ku
+
+
+def closed_loop_matrices(
+    p: TwoMassParameters, stiffness_n_per_m: float, saturated: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) with inputs [x_ref, v_ref, a_ref, F_friction, F_saturated].
+
+    Unsaturated: the current loop follows F_c. Saturated: it follows the input
+    F_saturated and the velocity integrator is frozen.
+    """
+    m_m, m_l = p.motor_mass_kg, p.load_mass_kg
+    k, c, tau = stiffness_n_per_m, p.damping_ns_per_m, p.current_time_constant_s
+    a = np.zeros((_N_STATES, _N_STATES))
+    b = np.zeros((_N_STATES, 5))
+    a[0, 1] = 1.0
+    a[1, :4] = np.array([-k, -c, k, c]) / m_m
+    a[1, 5] = 1.0 / m_m
+    a[2, 3] = 1.0
+    a[3, :4] = np.array([k, c, -k, -c]) / m_l
+    b[3, 3] = 1.0 / m_l
+    a[5, 5] = -1.0 / tau
+    if saturated:
+        b[5, 4] = 1.0 / tau
+    else:
+        kx, ku = _command_gains(p)
+        # z' = e_v = kv (x_ref - x_m) + kfv v_ref - x_m'
+        a[4, 0], a[4, 1] = -p.kv, -1.0
+        b[4, 0], b[4, 1] = p.kv, p.kfv
+        a[5] += kx / tau
+        b[5] += ku / tau
+    return a, b
+
+
+_OUTPUT_MATRIX = np.array([[1.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0]])
+
+
+def _lightest_pair(a: np.ndarray) -> tuple[float, float]:
+    poles = np.linalg.eigvals(a)
+    pairs = poles[poles.imag > 0]
+    if pairs.size == 0:
+        raise ValueError("the closed loop has no oscillatory mode")
+    zetas = -pairs.real / np.abs(pairs)
+    pole = pairs[int(np.argmin(zetas))]
+    return float(abs(pole) / (2.0 * math.pi)), float(-pole.real / abs(pole))
+
+
+def closed_loop_mode(axis: TwoMassAxis | TwoMassParameters, stiffness_scale: float = 1.0) -> tuple[float, float]:
+    """(frequency_hz, damping_ratio) of the lightest damped closed-loop pole pair.
+
+    frequency_hz is the natural frequency |s| / 2 pi and damping_ratio = -Re(s) / |s|.
+    """
+    if isinstance(axis, TwoMassAxis):
+        parameters, stiffness = axis.parameters, axis.stiffness_n_per_m
+    else:
+        parameters = axis
+        stiffness = axis.stiffness_n_per_m * require_positive("stiffness_scale", stiffness_scale)
+    return _lightest_pair(closed_loop_matrices(parameters, stiffness)[0])
+
+
+def tune_transmission(
+    frequency_hz: float, damping_ratio: float, parameters: TwoMassParameters | None = None
+) -> TwoMassParameters:
+    """Parameters whose stiffness and damping put the closed-loop mode at (frequency_hz, damping_ratio).
+
+    Starts from the open-loop guesses k = m_l w^2, c = 2 zeta sqrt(k m_l) and
+    solves the two conditions on the closed-loop eigenvalues. Raises ValueError
+    when the loop alone damps the mode more than requested (c would be < 0).
+    """
+    frequency_hz = require_positive("frequency_hz", frequency_hz)
+    damping_ratio = require_damping("damping_ratio", damping_ratio)
+    base = parameters or TwoMassParameters()
+    w = 2.0 * math.pi * frequency_hz
+    k0 = base.load_mass_kg * w**2
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        trial = replace(base, stiffness_n_per_m=k0 * math.exp(x[0]), damping_ns_per_m=max(x[1], 0.0) * 1e3)
+        f, z = closed_loop_mode(trial)
+        return np.array([f / frequency_hz - 1.0, (z - damping_ratio) * 10.0 + min(x[1], 0.0)])
+
+    c0 = 2 * damping_ratio * math.sqrt(k0 * base.load_mass_kg) / 1e3
+    solution = scipy.optimize.fsolve(residual, np.array([0.0, c0]), xtol=1e-13, full_output=True)
+    x = solution[0]
+    if solution[2] != 1 or np.max(np.abs(residual(x))) > 1e-9 or x[1] < 0:
+        raise ValueError(
+            f"damping_ratio {damping_ratio!r} is below what the velocity loop alone gives at {frequency_hz!r} Hz; "
+            "raise velocity_gain_nms_per_rad or damping_ratio"
+        )
+    return replace(base, stiffness_n_per_m=k0 * math.exp(x[0]), damping_ns_per_m=x[1] * 1e3)
+
+
+class TwoMassAxis(AxisModel):
+    """The two-mass axis in a cascaded loop (see the module docstring).
+
+    ``TwoMassAxis(parameters=None, *, stiffness_scale=1.0, **overrides)``: any
+    field of :class:`TwoMassParameters` may be overridden by keyword.
+    ``stiffness_scale`` is true stiffness / nominal (the demo runs 0.7, 1.0, 1.3).
+    The reference may carry ``.velocity`` and ``.acceleration`` for the feedforwards.
+    """
+
+    n_inputs = 3
+
+    def __init__(self, parameters: TwoMassParameters | None = None, *, stiffness_scale: float = 1.0,
+                 **overrides: Any) -> None:
+        super().__init__()
+        known = {f.name for f in fields(TwoMassParameters)}
+        unknown = sorted(set(overrides) - known)
+        if unknown:
+            raise ValueError(f"unknown TwoMassAxis parameter(s) {unknown}; allowed: {sorted(known)}")
+        self.parameters = replace(parameters or TwoMassParameters(), **overrides)
+        self.stiffness_scale = require_positive("stiffness_scale", stiffness_scale)
+        self._mode = closed_loop_mode(self)
+        self._tables: dict[float, _StepTables] = {}
+
+    def __repr__(self) -> str:
+        return f"TwoMassAxis({self.parameters!r}, stiffness_scale={self.stiffness_scale!r})"
+
+    @property
+    def stiffness_n_per_m(self) -> float:
+        """True (scaled) stiffness at mid-stroke."""
+        return self.parameters.stiffness_n_per_m * self.stiffness_scale
+
+    @property
+    def mode_frequency_hz(self) -> float:
+        return self._mode[0]
+
+    def closed_loop_mode(self) -> tuple[float, float]:
+        """(frequency_hz, damping_ratio) of the closed-loop mode at mid-stroke stiffness."""
+        return self._mode
+
+    def equivalent_reduced_model(self) -> ReducedModel:
+        """Eq. (1) with this axis's closed-loop mode and gains."""
+        f, z = self._mode
+        return ReducedModel(f, z, self.parameters.kv, self.parameters.kfv)
+
+    def continuous_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a, b = closed_loop_matrices(self.parameters, self.stiffness_n_per_m)
+        return a, b[:, :3], _OUTPUT_MATRIX
+
+    def rest_state(self, position: np.ndarray) -> np.ndarray:
+        position = np.asarray(position, dtype=float)
+        zero = np.zeros_like(position)
+        return np.stack([position, zero, position, zero, zero, zero], axis=-1)
+
+    def quantize_motor(self, motor: np.ndarray) -> np.ndarray:
+        q = self.parameters.encoder_resolution_m
+        return motor if q == 0.0 else np.rint(motor / q) * q
+
+    # --- nonlinear options: per-step path --------------------------------------------
+    def _step_tables(self, dt: float) -> _StepTables:
+        tables = self._tables.get(dt)
+        if tables is None:
+            tables = _StepTables(self, dt)
+            self._tables[dt] = tables
+        return tables
+
+    def _simulate_rows(
+        self, ref: ReferenceSamples, start: np.ndarray, dt: float, outputs: tuple[str, ...] = ("motor", "load")
+    ) -> tuple[np.ndarray | None, np.ndarray | None]:
+        if self.parameters.is_linear:
+            return super()._simulate_rows(ref, start, dt, outputs)
+        u = self.input_rows(ref, start, dt)
+        motor = np.empty(ref.position.shape)
+        load = np.empty(ref.position.shape)
+        tables = self._step_tables(dt)
+        for m in range(u.shape[1]):
+            core = _NonlinearCore(tables, self.rest_state(np.array(start[m])))
+            for k in range(u.shape[2]):
+                motor[m, k], load[m, k] = core.step(u[:, m, k])
+        return motor, load
+
+    def stepper(self, dt: float = DEFAULT_SERVO_PERIOD_S, *, initial_position: float = 0.0) -> AxisStepper:
+        if self.parameters.is_linear:
+            return super().stepper(dt, initial_position=initial_position)
+        dt = self.check_dt(dt)
+        core = _NonlinearCore(self._step_tables(dt), self.rest_state(np.array(0.0)))
+        return AxisStepper(self, core, dt, require_finite("initial_position", initial_position))
+
+
+class _StepTables:
+    """Exact ZOH steps [Ad | Bd] of the three loop modes, tabulated over the stiffness range.
+
+    A step maps z = [x (6 states), u (x_ref, v_ref, a_ref, F_friction, F_saturated)]
+    to the next state: x_next = G z with G = [Ad | Bd].
+    """
+
+    def __init__(self, axis: TwoMassAxis, dt: float) -> None:
+        p = axis.parameters
+        self.parameters = p
+        self.dt = dt
+        k_mid = axis.stiffness_n_per_m
+        half = 0.5 * p.stiffness_variation
+        self.k_low, self.k_high = k_mid * (1.0 - half), k_mid * (1.0 + half)
+        self.grid_size = 65 if half > 0 else 1
+        grid = np.linspace(self.k_low, self.k_high, self.grid_size)
+        self.steps = np.empty((3, grid.size, _N_STATES, _N_STATES + 5))
+        for g, k in enumerate(grid):
+            for mode in (_LINEAR, _SAT_POS, _SAT_NEG):
+                self.steps[mode, g] = self.step_matrix(mode, k, dt)
+        self.step_deltas = np.diff(self.steps, axis=1)  # for linear interpolation in stiffness
+        kx, ku = _command_gains(p)
+        self.command_gain = np.concatenate([kx, ku])
+        self.force_limit = p.force_limit_n
+        self.friction = p.coulomb_friction_n
+        self.stroke_low, self.stroke_length = p.stroke_min_m, p.stroke_max_m - p.stroke_min_m
+
+    def step_matrix(self, mode: int, stiffness: float, h: float) -> np.ndarray:
+        """[Ad | Bd] of ``mode`` over a time h at the given stiffness."""
+        a, b = closed_loop_matrices(self.parameters, stiffness, saturated=mode != _LINEAR)
+        ad, bd = zoh_discretize(a, b, h)
+        return np.hstack([ad, bd])
+
+    def stiffness_fraction(self, load_position: float) -> float:
+        return min(max((load_position - self.stroke_low) / self.stroke_length, 0.0), 1.0)
+
+    def step(self, mode: int, load_position: float) -> np.ndarray:
+        """[Ad | Bd] over one period, interpolated in stiffness at the load position."""
+        if self.grid_size == 1:
+            return self.steps[mode, 0]
+        x = self.stiffness_fraction(load_position) * (self.grid_size - 1)
+        g = min(int(x), self.grid_size - 2)
+        w = x - g
+        return self.steps[mode, g] + w * self.step_deltas[mode, g]
+
+
+class _NonlinearCore:
+    """Per-step path for saturation, friction and varying stiffness, in physical states.
+
+    Within a period the loop is linear in one of three modes (unsaturated,
+    saturated +, saturated -). The step is exact in its mode; when the force
+    command crosses the limit inside the period, the crossing instant is found
+    by regula falsi and the rest of the period is stepped exactly in the new mode.
+    """
+
+    _MAX_ITERATIONS = 60
+    _FRICTION = _N_STATES + 3
+    _SATURATED = _N_STATES + 4
+
+    def __init__(self, tables: _StepTables, x0: np.ndarray) -> None:
+        self._tables = tables
+        self._z = np.zeros(_N_STATES + 5)
+        self.reset(x0)
+
+    def reset(self, x0: np.ndarray) -> None:
+        self._z[:] = 0.0
+        self._z[:_N_STATES] = x0
+        self._mode = _LINEAR
+
+    def _command(self, z: np.ndarray) -> float:
+        return float(self._tables.command_gain @ z)
+
+    def _mode_for(self, command: float, previous: int) -> int:
+        limit = self._tables.force_limit
+        if command > limit or (previous == _SAT_POS and command >= limit):
+            return _SAT_POS
+        if command < -limit or (previous == _SAT_NEG and command <= -limit):
+            return _SAT_NEG
+        return _LINEAR
+
+    def _set_mode_input(self, z: np.ndarray, mode: int) -> None:
+        limit = self._tables.force_limit
+        z[self._SATURATED] = limit if mode == _SAT_POS else -limit if mode == _SAT_NEG else 0.0
+
+    def _partial(self, mode: int, load_position: float, h: float) -> np.ndarray:
+        tables = self._tables
+        k = tables.k_low + tables.stiffness_fraction(load_position) * (tables.k_high - tables.k_low)
+        return tables.step_matrix(mode, k, h)
+
+    def _advance(self, z: np.ndarray) -> np.ndarray:
+        """The state one period later; z holds the state and the held inputs."""
+        tables = self._tables
+        mode = self._mode_for(self._command(z), self._mode)
+        self._set_mode_input(z, mode)
+        step = tables.step(mode, float(z[2]))
+        x_next = step @ z
+        if tables.friction > 0.0:
+            # Friction held over the period: stop the load within it if +-F_c can, else oppose the motion.
+            gain = step[3, self._FRICTION]
+            force = min(max(-x_next[3] / gain, -tables.friction), tables.friction)
+            z[self._FRICTION] = force
+            x_next = x_next + step[:, self._FRICTION] * force
+        if math.isinf(tables.force_limit):
+            return x_next
+        gain = tables.command_gain
+        command_end = float(gain[:_N_STATES] @ x_next + gain[_N_STATES:] @ z[_N_STATES:])
+        switched = self._mode_for(command_end, mode)
+        if switched == mode:
+            self._mode = mode
+            return x_next
+        # The command crossed the limit inside the period: find when, then finish in the new mode.
+        limit = tables.force_limit
+        boundary = limit if (mode == _SAT_POS or switched == _SAT_POS) else -limit
+        crossing = self._crossing_time(z, mode, boundary, command_end - boundary)
+        z_cross = z.copy()
+        z_cross[:_N_STATES] = self._partial(mode, float(z[2]), crossing) @ z
+        self._set_mode_input(z_cross, switched)
+        self._mode = switched
+        return self._partial(switched, float(z_cross[2]), tables.dt - crossing) @ z_cross
+
+    def _crossing_time(self, z: np.ndarray, mode: int, boundary: float, f_end: float) -> float:
+        """Instant in (0, dt] where the command reaches ``boundary`` (Illinois regula falsi)."""
+        lo, hi = 0.0, self._tables.dt
+        f_lo, f_hi = self._command(z) - boundary, f_end
+        tolerance = 1e-9 * self._tables.dt
+        trial = z.copy()
+        side = 0
+        for _ in range(self._MAX_ITERATIONS):
+            if f_hi == f_lo or hi - lo <= tolerance:
+                break
+            h = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+            if not lo < h < hi:
+                h = 0.5 * (lo + hi)
+            trial[:_N_STATES] = self._partial(mode, float(z[2]), h) @ z
+            f_h = self._command(trial) - boundary
+            if f_h == 0.0 or abs(f_h) <= 1e-9 * abs(boundary):
+                return h
+            if math.copysign(1.0, f_h) == math.copysign(1.0, f_lo):
+                lo, f_lo = h, f_h
+                if side == -1:
+                    f_hi *= 0.5
+                side = -1
+            else:
+                hi, f_hi = h, f_h
+                if side == 1:
+                    f_lo *= 0.5
+                side = 1
+        return hi
+
+    def step(self, u: Any) -> tuple[float, float]:
+        z = self._z
+        motor, load = float(z[0]), float(z[2])
+        z[_N_STATES:_N_STATES + 3] = u
+        z[self._FRICTION] = 0.0
+        z[:_N_STATES] = self._advance(z)
+        return motor, load
