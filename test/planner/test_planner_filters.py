@@ -9,10 +9,10 @@ import pytest
 from scipy.integrate import quad
 from scipy.signal import fftconvolve
 
-from flexaxis_planner.filters import Box, Cascade, DampedBox, ImpulseShaper, damped_box_for_mode
+from flexaxis_planner.filters import Box, Cascade, DampedBox, ImpulseShaper, damped_box_for_mode, residual_ratio
 from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.machine import Mode
-from flexaxis_planner.filters.shapers import make_shaper, residual_vibration
+from flexaxis_planner.filters.shapers import make_shaper
 
 
 def _kernel(filt, tau):
@@ -29,7 +29,7 @@ def test_box_transfer_is_sinc_with_zeros_at_multiples(width):
     box = Box(width)
     np.testing.assert_allclose(np.abs(box.transfer(1j * w)), np.abs(np.sinc(w * width / 2 / np.pi)), atol=1e-14)
     for k in (1, 2, 3):
-        assert residual_vibration(box, k / width) < 1e-14
+        assert residual_ratio(box, k / width) < 1e-14
 
 
 @pytest.mark.parametrize("filt", [Box(0.1), DampedBox(0.1, 0.8), DampedBox(0.07, 12.0)])
@@ -44,8 +44,8 @@ def test_transfer_matches_numerical_laplace(filt, s):
 def test_damped_box_cancels_the_damped_mode_where_the_box_does_not(zeta):
     mode = Mode(9.8, zeta)
     damped = damped_box_for_mode(mode)
-    assert residual_vibration(damped, 9.8, zeta) < 1e-12
-    assert residual_vibration(Box(1 / 9.8), 9.8, zeta) > 0.5 * zeta
+    assert residual_ratio(damped, 9.8, zeta) < 1e-12
+    assert residual_ratio(Box(1 / 9.8), 9.8, zeta) > 0.5 * zeta
     assert damped_box_for_mode(Mode(9.8, 0.0)).__class__ is Box
 
 
@@ -120,7 +120,7 @@ def test_impulse_convolution_merges_equal_times():
 
 def test_cascade_cancels_two_modes():
     cas = Cascade([make_shaper("zv", 9.8, 0.0132), make_shaper("zvd", 31.0, 0.05)])
-    assert residual_vibration(cas, 9.8, 0.0132) < 1e-12
-    assert residual_vibration(cas, 31.0, 0.05) < 1e-12
+    assert residual_ratio(cas, 9.8, 0.0132) < 1e-12
+    assert residual_ratio(cas, 31.0, 0.05) < 1e-12
     with pytest.raises(ValueError, match="at most one damped box"):
         Cascade([DampedBox(0.1, 1.0), DampedBox(0.05, 2.0)])

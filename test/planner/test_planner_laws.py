@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
-from flexaxis_planner.laws import LAW_NAMES, SHAPER_LAWS, plan
+from flexaxis_planner.laws import LAW_NAMES, SHAPER_LAWS, as_modes, build_motion, plan, validate_move
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_planner.filters.shapers import make_shaper, residual_vibration
+from flexaxis_planner.filters import residual_ratio
+from flexaxis_planner.filters.shapers import make_shaper
 from planner_reference import law_residual
 
 LIM = Limits(2.0, 4.0)
@@ -56,7 +57,7 @@ def test_shaped_residual_over_bangbang_is_the_filter_ratio(law):
     r_shaped = law_residual(shaped.position, dt, shaped.duration_s, f_true, z, reference_time=0.0)
     r_base = law_residual(base.position, dt, base.duration_s, f_true, z, reference_time=0.0)
     shaper = make_shaper(law, 9.8, 0.0132, **({"tolerance": 0.05} if "ei" in law or law == "si" else {}))
-    assert r_shaped / r_base == pytest.approx(residual_vibration(shaper, f_true, z), rel=2e-3, abs=2e-5)
+    assert r_shaped / r_base == pytest.approx(residual_ratio(shaper, f_true, z), rel=2e-3, abs=2e-5)
 
 
 @pytest.mark.parametrize("law", list(SHAPER_LAWS) + ["damped_jerk"])
@@ -165,3 +166,44 @@ def test_two_modes_cascade_cancels_both(law):
     if law == "jerk":
         assert tr.metadata["jerk_time_s"] == pytest.approx([1 / 9.8, 1 / 23.0])
         assert np.max(np.abs(tr.jerk)) <= tr.metadata["design_jerk"][0] * (1 + 1e-9)
+
+
+def _motion(law, start, target, limits=LIM, mode=MODE, **options):
+    s, g, per_joint, _ = validate_move(start, target, limits)
+    return build_motion(law, s, g, per_joint, as_modes(mode), options)
+
+
+@pytest.mark.parametrize("law", LAW_NAMES)
+def test_motion_sample_is_plan_and_at_time_its_continuous_form(law):
+    dt = 1e-3
+    motion = _motion(law, [0.0, 0.2], [0.9, -0.1])
+    tr = motion.sample(dt)
+    ref = plan(law, [0.0, 0.2], [0.9, -0.1], LIM, MODE, dt)
+    for ours, theirs in zip((tr.position, tr.velocity, tr.acceleration, tr.jerk),
+                            (ref.position, ref.velocity, ref.acceleration, ref.jerk)):
+        assert np.array_equal(ours, theirs)
+    p, v, a, j = motion.at_time(tr.t[:-1])
+    assert np.array_equal(p, tr.position[:-1]) and np.array_equal(v, tr.velocity[:-1])
+    assert np.array_equal(a, tr.acceleration[:-1]) and np.array_equal(j, tr.jerk[:-1])
+    assert np.allclose(motion.derivatives(tr.t[:-1], 2)[1], motion.derivative(tr.t[:-1], 1), rtol=0, atol=1e-12)
+    end = motion.at_time(motion.duration_s + 0.5)
+    assert np.array_equal(end[0], [0.9, -0.1]) and not np.any(end[1]) and end[0].shape == (2,)
+    with pytest.raises(ValueError, match="one-joint"):
+        motion.sample(dt, scalar=True)
+
+
+@pytest.mark.parametrize("law", ["jerk", "damped_jerk", "zv", "ei"])
+def test_base_motion_is_the_move_without_its_filter(law):
+    motion = _motion(law, 0.0, 0.9)
+    base = motion.base_motion()
+    assert base.filter is None and base.duration_s == motion.base_duration_s
+    assert motion.duration_s == pytest.approx(base.duration_s + motion.filter.duration_s, abs=1e-12)
+    tr = base.sample(1e-3, scalar=True)
+    bb = motion.bangbangs[0]
+    assert tr.duration_s == bb.duration_s and tr.position[-1] == 0.9
+    assert np.max(np.abs(tr.acceleration)) == pytest.approx(bb.acceleration, rel=1e-12)
+    if law in ("jerk", "damped_jerk"):  # the jerk laws' base keeps T1, T2 >= T_j
+        assert min(bb.plateau_s, bb.coast_s) >= motion.filter.duration_s * (1 - 1e-12)
+    unfiltered = _motion("bangbang", 0.0, 0.9)
+    assert unfiltered.base_motion() is unfiltered
+    assert _motion("zv", 0.0, 0.9, Limits(2.0, 4.0, 60.0)).bangbangs is None  # a Ruckig base

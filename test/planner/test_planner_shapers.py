@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flexaxis_planner.filters import ImpulseShaper, identity_filter
+from flexaxis_planner.filters import ImpulseShaper, identity_filter, residual_ratio
 from flexaxis_planner.filters.shaper_design import ei_family, ei_family_undamped
-from flexaxis_planner.filters.shapers import SHAPER_NAMES, make_shaper, residual_vibration
+from flexaxis_planner.filters.shapers import SHAPER_NAMES, make_shaper
 from planner_reference import residual_amplitude, simulate, eq1_transfer
 
 ZETAS = [0.0, 0.0132, 0.1, 0.3]
@@ -31,8 +31,19 @@ def test_structure(name, zeta):
 
 
 def test_unshaped_is_one():
-    assert residual_vibration(None, 9.8) == 1.0
-    assert residual_vibration(identity_filter(), 12.0, 0.2) == pytest.approx(1.0, abs=1e-15)
+    assert residual_ratio(None, 9.8) == 1.0
+    assert residual_ratio(identity_filter(), 12.0, 0.2) == pytest.approx(1.0, abs=1e-15)
+
+
+def test_kept_shapers_path_gives_the_same_designs_and_ratio():
+    from flexaxis_planner.shapers import make_shaper as kept_make_shaper
+    from flexaxis_planner.shapers import residual_vibration
+
+    kept = kept_make_shaper("zvd", 9.8, 0.0132)
+    new = make_shaper("zvd", 9.8, 0.0132)
+    assert np.array_equal(kept.amplitudes, new.amplitudes) and np.array_equal(kept.times, new.times)
+    for f, z in ((9.8, 0.0132), (11.0, 0.05)):
+        assert residual_vibration(kept, f, z) == residual_ratio(new, f, z) == float(new.residual_ratio(f, z))
 
 
 @settings(max_examples=60, deadline=None)
@@ -40,24 +51,24 @@ def test_unshaped_is_one():
        freq=st.floats(0.5, 200.0), zeta=st.floats(0.0, 0.9))
 def test_exact_zero_at_design_for_any_damping(name, freq, zeta):
     s = make_shaper(name, freq, zeta)
-    assert residual_vibration(s, freq, zeta) < 1e-12
+    assert residual_ratio(s, freq, zeta) < 1e-12
 
 
 @pytest.mark.parametrize("tolerance", [0.02, 0.05, 0.1])
 def test_ei_gives_the_tolerance_at_design_undamped(tolerance):
     s = make_shaper("ei", 9.8, 0.0, tolerance=tolerance)
-    assert residual_vibration(s, 9.8, 0.0) == pytest.approx(tolerance, abs=1e-14)
+    assert residual_ratio(s, 9.8, 0.0) == pytest.approx(tolerance, abs=1e-14)
 
 
 @pytest.mark.parametrize("zeta", [0.0132, 0.1, 0.3])
 def test_damped_ei_design_conditions(zeta):
     """Damped EI (solved numerically): V = tolerance at design, a local maximum there, zeros on both sides."""
     s = make_shaper("ei", 9.8, zeta, tolerance=0.05)
-    assert residual_vibration(s, 9.8, zeta) == pytest.approx(0.05, abs=1e-10)
+    assert residual_ratio(s, 9.8, zeta) == pytest.approx(0.05, abs=1e-10)
     f = np.linspace(9.8 * 0.99, 9.8 * 1.01, 2001)
-    assert np.max(s.residual(f, zeta)) <= 0.05 + 1e-10
+    assert np.max(s.residual_ratio(f, zeta)) <= 0.05 + 1e-10
     wide = np.linspace(9.8 * 0.5, 9.8 * 1.5, 20001)
-    v = wide_v = s.residual(wide, zeta)
+    v = wide_v = s.residual_ratio(wide, zeta)
     lows = np.nonzero((v[1:-1] < v[:-2]) & (v[1:-1] < v[2:]))[0]
     assert np.sum(wide_v[lows + 1] < 1e-3) >= 2
 
@@ -76,7 +87,7 @@ def test_ei_solver_reproduces_published_closed_forms(humps, tolerance):
 def test_multi_hump_ei_humps_equal_tolerance(name, humps):
     s = make_shaper(name, 10.0, 0.0, tolerance=0.05)
     f = np.linspace(5.0, 15.0, 200001)
-    v = s.residual(f, 0.0)
+    v = s.residual_ratio(f, 0.0)
     inner = (v[1:-1] > v[:-2]) & (v[1:-1] > v[2:]) & (f[1:-1] > 6.0) & (f[1:-1] < 14.0)
     peaks = v[1:-1][inner]
     assert peaks.size == humps
@@ -95,7 +106,7 @@ def test_um_zv_is_negative_unity_magnitude():
 def test_si_holds_tolerance_over_band(zeta, band):
     s = make_shaper("si", 9.8, zeta, tolerance=0.05, band_hz=band)
     f = np.linspace(band[0], band[1], 40001)
-    assert np.max(s.residual(f, zeta)) <= 0.05
+    assert np.max(s.residual_ratio(f, zeta)) <= 0.05
     assert np.all(s.amplitudes > 0)
 
 
@@ -109,7 +120,7 @@ def test_si_is_no_longer_than_a_classic_shaper_meeting_the_band(fraction):
     resolution = 1.0 / (48 * band[1])
     for name in ("zvd", "zvdd", "ei", "2hump_ei"):
         other = make_shaper(name, f0, 0.0, **({"tolerance": 0.05} if "ei" in name else {}))
-        if np.max(other.residual(grid, 0.0)) <= 0.05:
+        if np.max(other.residual_ratio(grid, 0.0)) <= 0.05:
             assert si.duration_s <= other.duration_s + resolution
 
 
@@ -123,7 +134,7 @@ def _shaped_ramp(shaper: ImpulseShaper, t: np.ndarray, length: float) -> np.ndar
 
 @pytest.mark.parametrize("name", ["zv", "zvd", "mzv", "ei", "2hump_ei", "si", "um_zv"])
 @pytest.mark.parametrize("ratio, zeta", [(1.0, 0.05), (1.12, 0.0132), (0.85, 0.1)])
-def test_residual_vibration_matches_simulation(name, ratio, zeta):
+def test_residual_ratio_matches_simulation(name, ratio, zeta):
     """V = |F(−ζω + jω_d)| equals the ratio of simulated residual amplitudes, shaped / unshaped."""
     design, true = 9.8, 9.8 * ratio
     shaper = make_shaper(name, design, zeta)
@@ -135,4 +146,4 @@ def test_residual_vibration_matches_simulation(name, ratio, zeta):
         u = _shaped_ramp(s, t, 0.3)
         err = u - simulate(num, den, t, u)
         amps.append(residual_amplitude(t, err, 0.3 + s.duration_s, true, zeta, reference_time=0.0))
-    assert amps[1] / amps[0] == pytest.approx(residual_vibration(shaper, true, zeta), abs=2e-4, rel=2e-3)
+    assert amps[1] / amps[0] == pytest.approx(residual_ratio(shaper, true, zeta), abs=2e-4, rel=2e-3)

@@ -10,7 +10,8 @@ import pytest
 from flexaxis_msgs_py import checks as v
 from flexaxis_planner.laws import LAW_NAMES, plan
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_planner.filters.shapers import make_shaper, residual_vibration
+from flexaxis_planner.filters import residual_ratio
+from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_planner.streamer import SetpointStreamer
 
 LIM = Limits(2.0, 4.0)
@@ -111,9 +112,9 @@ def test_make_shaper_bad_input():
     with pytest.raises(ValueError, match=r"band_hz must contain the nominal frequency"):
         make_shaper("si", 9.8, band_hz=(10.0, 12.0))
     with pytest.raises(ValueError, match=r"frequency_hz must be finite and > 0"):
-        residual_vibration(make_shaper("zv", 9.8), -1.0)
+        residual_ratio(make_shaper("zv", 9.8), -1.0)
     with pytest.raises(ValueError, match=r"damping_ratio must be in \[0, 1\)"):
-        residual_vibration(make_shaper("zv", 9.8), 9.8, 2.0)
+        residual_ratio(make_shaper("zv", 9.8), 9.8, 2.0)
 
 
 def test_plan_bad_input():

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from flexaxis_sim.plant import ReducedModel
+from flexaxis_sim.plant.reference import TrajectoryBatch
 from sim_moves import min_jerk, trapezoid
 
 
@@ -67,6 +68,23 @@ def test_batch_rows_equal_single_runs_and_objects() -> None:
     assert np.array_equal(both[1], model.simulate(b, dt))
     as_object = model.simulate(SimpleNamespace(position=a, velocity=np.zeros_like(a)), dt)
     assert np.array_equal(as_object, both[0])
+
+
+def test_trajectory_batch_holds_each_reference_at_rest_on_its_target() -> None:
+    dt = 1e-3
+    short = trapezoid(0.9, 2.0, 4.0, dt, duration=1.5)
+    long = min_jerk(-0.4, 0.7, dt, duration=2.5)
+    moves = [short, long]
+    samples = long.position.size + 10
+    batch = TrajectoryBatch.stack(moves, samples)
+    assert batch.samples == samples and batch.batched and batch.position.shape == (2, samples)
+    n = short.position.size
+    assert np.array_equal(batch.position[0, :n], short.position) and np.all(batch.position[0, n:] == short.position[-1])
+    assert not np.any(batch.velocity[0, n:]) and not np.any(batch.acceleration[0, n:])
+    model = ReducedModel()
+    assert np.array_equal(model.simulate(batch, dt)[1], model.simulate(batch.position[1], dt))
+    with pytest.raises(ValueError, match="samples must be >="):
+        TrajectoryBatch.stack(moves, n)
 
 
 def test_static_gain_and_offset_invariance() -> None:

@@ -14,10 +14,10 @@ import re
 import numpy as np
 import pytest
 
-from flexaxis_planner.filters import Box
+from flexaxis_planner.filters import Box, residual_ratio
 from flexaxis_planner.laws import plan
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_planner.filters.shapers import make_shaper, residual_vibration
+from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_sim.study.claims import PAPER_ZV_SAVING, SAVING_TOLERANCE, evaluate_claims
 from flexaxis_sim.study.report import parse_claims_table
 from study_reference import simulate_move
@@ -70,10 +70,10 @@ def test_zvd_cycle_time_comparable_recomputed(study_run):
     assert claim["verdict"] == ("holds" if abs(zvd / jerk - 1.0) <= 0.05 else "partly")
 
 
-def test_same_residual_at_a1_recomputed_from_residual_vibration(study_run):
-    ratios = {"zv": residual_vibration(make_shaper("zv", F, ZETA), F, ZETA),
-              "zvd": residual_vibration(make_shaper("zvd", F, ZETA), F, ZETA),
-              "jerk": residual_vibration(Box(1.0 / F), F, ZETA)}
+def test_same_residual_at_a1_recomputed_from_residual_ratio(study_run):
+    ratios = {"zv": residual_ratio(make_shaper("zv", F, ZETA), F, ZETA),
+              "zvd": residual_ratio(make_shaper("zvd", F, ZETA), F, ZETA),
+              "jerk": residual_ratio(Box(1.0 / F), F, ZETA)}
     claim = _claim(study_run, "same_residual_at_a1")
     for law, ratio in ratios.items():
         assert claim["values"]["filter_ratio_percent"][law] == pytest.approx(100 * ratio, abs=0.02)
@@ -91,9 +91,9 @@ def test_a0_bangbang_limit_recomputed(study_run):
     claim = _claim(study_run, "bangbang_at_a0")
     assert claim["values"]["jerk_percent_small_filter"] == pytest.approx(100 * r_small / r_bb, abs=0.05)
     assert 100 * r_small / r_bb == pytest.approx(100.0, abs=1.0)
-    assert residual_vibration(Box(2e-3), F, ZETA) == pytest.approx(1.0, abs=2e-3)
+    assert residual_ratio(Box(2e-3), F, ZETA) == pytest.approx(1.0, abs=2e-3)
     # the residual of a box of width T_j tends to 0 as T_j grows (a = T/T_j → 0), not to 1
-    assert residual_vibration(Box(5.5 / F), F, ZETA) < 0.1
+    assert residual_ratio(Box(5.5 / F), F, ZETA) < 0.1
     assert claim["verdict"] == "partly"
 
 
@@ -135,7 +135,7 @@ def test_robustness_is_a_worst_case_over_the_band(study_run):
     filters = {"jerk": Box(1.0 / F), "zv": make_shaper("zv", F, ZETA), "zvd": make_shaper("zvd", F, ZETA)}
     for law, filt in filters.items():
         for k, x in enumerate(br["half_widths"]):
-            dense = filt.residual(np.linspace(F * (1 - x), F * (1 + x), 4001), ZETA)
+            dense = filt.residual_ratio(np.linspace(F * (1 - x), F * (1 + x), 4001), ZETA)
             assert br["laws"][law]["worst_filter_ratio_percent_theory"][k] == pytest.approx(100 * dense.max(), abs=1e-3)
             # simulated on a grid that holds the band edges: never above the continuous worst case
             assert br["laws"][law]["worst_filter_ratio_percent_sim"][k] <= 100 * dense.max() + 0.05

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from flexaxis_planner.filters import Box
-from flexaxis_planner.filters.shapers import make_shaper, residual_vibration
+from flexaxis_planner.filters import Box, residual_ratio
+from flexaxis_planner.filters.shapers import make_shaper
 
 F, ZETA = 9.8, 0.0132
 
@@ -28,7 +28,7 @@ def test_fig9_jerk_points_follow_the_sinc(study_run):
     sim = _arr(ds["simulation"]["jerk"]["filter_ratio_percent"])
     sinc = 100 * np.abs(np.sin(np.pi / a) / (np.pi / a))
     assert np.nanmax(np.abs(sim - sinc)) < 2.0  # ζ = 0.0132 lifts the zeros to ≈ 1.4 %
-    damped = np.array([100 * residual_vibration(Box(1.0 / (x * F)), F, ZETA) for x in a])
+    damped = np.array([100 * residual_ratio(Box(1.0 / (x * F)), F, ZETA) for x in a])
     assert np.nanmax(np.abs(sim - damped)) < 0.05
     assert np.sum(np.isfinite(sim)) >= 0.8 * a.size
 
@@ -37,15 +37,15 @@ def test_fig4_points_follow_the_box_at_the_true_period(study_run):
     pu = study_run.numbers["period_uncertainty"]
     true_f = F / (1.0 + np.asarray(pu["period_error"]))
     sim = _arr(pu["simulation"]["filter_ratio_percent"])
-    box = 100 * Box(1.0 / F).residual(true_f, ZETA)
+    box = 100 * Box(1.0 / F).residual_ratio(true_f, ZETA)
     assert np.nanmax(np.abs(sim - box)) < 0.05
     assert pu["jerk_time_s"] == pytest.approx(1.0 / F)
 
 
-def test_fig7_shaper_points_follow_residual_vibration(study_run):
+def test_fig7_shaper_points_follow_residual_ratio(study_run):
     sr = study_run.numbers["shaper_robustness"]
     for law in ("zv", "zvd", "ei", "si"):
-        expected = np.array([100 * residual_vibration(make_shaper(law, x * F, ZETA), F, ZETA) for x in sr["a"]])
+        expected = np.array([100 * residual_ratio(make_shaper(law, x * F, ZETA), F, ZETA) for x in sr["a"]])
         assert np.max(np.abs(_arr(sr["simulation"][law]["filter_ratio_percent"]) - expected)) < 0.05, law
         # the drawn theory line is the same function on a finer grid
         line = sr["theory"][law]

@@ -1,6 +1,9 @@
 """Motion laws: every law is a base profile convolved with a filter, sampled at servo rate.
 
-``plan(law, start, target, limits, mode, dt, **options) -> Trajectory``
+``plan(law, start, target, limits, mode, dt, **options) -> Trajectory`` is
+``build_motion(...).sample(dt)``: a ``Motion`` is the continuous law (its derivatives at
+any time, ``at_time``, ``sample``), and ``Motion.base_motion()`` the same move with the
+filter removed.
 
 Laws (``LAW_NAMES``):
 
@@ -32,18 +35,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from flexaxis_planner.filters import Cascade, Filter, ImpulseShaper, box_for_mode, damped_box_for_mode
-from flexaxis_planner.bases.knots import KnotProfile
-from flexaxis_planner.machine import Limits, Mode
-from flexaxis_planner.bases.bangbang import size_bangbang, stretch_bangbang
+from flexaxis_planner.bases.bangbang import BangBang, size_bangbang, stretch_bangbang
 from flexaxis_planner.bases.jerk_limited import ruckig_move
-from flexaxis_planner.filters.shapers import SHAPER_NAMES, make_shaper, shaper_options
+from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.bases.smooth import SMOOTH_LAWS, SmoothMove
+from flexaxis_planner.filters import (Cascade, Evaluator, Filter, ImpulseShaper, box_for_mode,
+                                      damped_box_for_mode)
+from flexaxis_planner.filters.shapers import SHAPER_NAMES, make_shaper, shaper_options
+from flexaxis_planner.machine import Limits, Mode
 from flexaxis_msgs_py.checks import require_choice, require_int, require_known_options, require_positive, require_vector
 
 __all__ = [
@@ -59,7 +63,6 @@ __all__ = [
     "law_filter",
     "as_modes",
     "validate_move",
-    "sample_motion",
     "sample_grid",
     "MAX_SAMPLES",
 ]
@@ -120,7 +123,13 @@ class Trajectory:
 
 @dataclass
 class Motion:
-    """The continuous-time law for J joints: per-joint bases and one filter, or smooth moves."""
+    """The continuous-time law for J joints: p_j(t) = (h * b_j)(t), base b_j through the filter h.
+
+    A smooth law has no filter: its moves are the law itself (``smooth``). ``bangbangs``
+    holds each joint's sized bang-bang (a, T1, T2) when the base is one: the parameters of
+    the closed forms (A_base(s) = Σ_k Δa_k e^{−s t_k}/s). The filtered bases are prepared
+    once; ``derivatives`` evaluates them, ``sample`` samples them at servo rate.
+    """
 
     law: str
     start: np.ndarray
@@ -135,7 +144,8 @@ class Motion:
     acceleration_caps: list[float] = field(default_factory=list)
     spacing_s: float = 0.0
     metadata: dict[str, Any] = field(default_factory=dict)
-    _evaluators: list[Any] = field(default_factory=list, repr=False)
+    bangbangs: list[BangBang] | None = None
+    _evaluators: list[Evaluator] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.smooth is not None:
@@ -149,17 +159,66 @@ class Motion:
     def joints_count(self) -> int:
         return int(self.start.size)
 
-    def evaluate(self, t: np.ndarray, order: int) -> np.ndarray:
+    def derivative(self, t: np.ndarray, order: int) -> np.ndarray:
         """``order``-th derivative of every joint at times ``t``: shape (len(t), J)."""
         t = np.asarray(t, dtype=float)
         if self.joints_count == 1:
             return np.asarray(self._evaluators[0].derivative(t, order))[:, None]
         return np.stack([e.derivative(t, order) for e in self._evaluators], axis=-1)
 
+    def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray:
+        """Derivatives 0..count−1 of every joint at times ``t``: shape (count, len(t), J)."""
+        return np.stack([e.derivatives(t, count) for e in self._evaluators], axis=-1)
 
-def _all_derivatives(motion: "Motion", t: np.ndarray, count: int) -> np.ndarray:
-    """(count, len(t), J): derivatives 0..count−1 of every joint."""
-    return np.stack([e.derivatives(t, count) for e in motion._evaluators], axis=-1)
+    def at_time(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(p, v, a, jerk) of every joint: each (J,) for a scalar ``t``, (len(t), J) for 1-D ``t``.
+
+        From T_f on the law is the target at rest, as the last sample of ``sample``.
+        """
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        values = self.derivatives(times, 4)
+        done = times >= self.duration_s
+        values[0, done] = self.target
+        values[1:, done] = 0.0
+        if np.ndim(t) == 0:
+            values = values[:, 0]
+        return values[0], values[1], values[2], values[3]
+
+    def sample(self, dt: float, scalar: bool = False) -> Trajectory:
+        """The law on t_k = k·dt, k = 0..⌈T_f/dt⌉; the last sample is the target at rest exactly.
+
+        ``scalar`` gives (N+1,) arrays for a one-joint move, else (N+1, J).
+        """
+        step = require_positive("dt", dt)
+        if scalar and self.joints_count != 1:
+            raise ValueError(f"scalar sampling needs a one-joint move, got {self.joints_count} joints")
+        t = sample_grid(self.duration_s, step)
+        n = t.size - 1
+        values = list(np.empty((4, t.size, self.joints_count)))
+        if n > 0:
+            evaluated = self.derivatives(t[:n], 4)
+            for order in range(4):
+                values[order][:n] = evaluated[order]
+        for order in range(4):
+            values[order][n] = self.target if order == 0 else 0.0
+        if scalar:
+            values = [v[:, 0] for v in values]
+        for v in values:
+            v.setflags(write=False)
+        t.setflags(write=False)
+        return Trajectory(t, values[0], values[1], values[2], values[3], self.duration_s, self.law, step,
+                          dict(self.metadata))
+
+    def base_motion(self) -> "Motion":
+        """The same move with the filter removed: the bases alone, T_f = the base duration.
+
+        An unfiltered law (bang-bang, smooth) is its own base.
+        """
+        if self.filter is None:
+            return self
+        meta = {"base": self.base_kind, "base_duration_s": self.base_duration_s, "filter": "none",
+                "filter_duration_s": 0.0, "needs_headroom": False}
+        return replace(self, duration_s=self.base_duration_s, filter=None, metadata=meta)
 
 
 def sample_grid(duration_s: float, dt: float) -> np.ndarray:
@@ -208,16 +267,14 @@ def law_filter(law: str, modes: list[Mode], options: dict[str, Any]) -> Filter |
     return parts[0] if len(parts) == 1 else Cascade(parts)
 
 
-def _bangbang_bases(distances: np.ndarray, limits: list[Limits], caps: list[float], spacing: float,
-                    start: np.ndarray) -> tuple[list[KnotProfile], float, list[float]]:
+def _bangbang_bases(distances: np.ndarray, limits: list[Limits], caps: list[float], spacing: float
+                    ) -> tuple[list[BangBang], float]:
+    """Each joint's bang-bang with T1, T2 ≥ ``spacing``, stretched to the slowest joint's duration."""
     minimal = [size_bangbang(d, lim.max_velocity, a, spacing) for d, lim, a in zip(distances, limits, caps)]
     base_duration = max(b.duration_s for b in minimal)
-    bases, used = [], []
-    for d, lim, a, s, b in zip(distances, limits, caps, start, minimal):
-        bb = b if b.duration_s == base_duration else stretch_bangbang(d, lim.max_velocity, a, base_duration, spacing)
-        bases.append(bb.profile(float(s)))
-        used.append(bb.acceleration)
-    return bases, base_duration, used
+    sized = [b if b.duration_s == base_duration else stretch_bangbang(d, lim.max_velocity, a, base_duration, spacing)
+             for d, lim, a, b in zip(distances, limits, caps, minimal)]
+    return sized, base_duration
 
 
 def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[Limits],
@@ -251,7 +308,7 @@ def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[L
             rm = ruckig_move(start, np.zeros_like(start), np.zeros_like(start), target, limits, second_order=False)
             move_bases, base_duration = rm.profiles, rm.duration_s
         caps = [float(lim.max_acceleration) for lim in limits]
-        base_kind, spacing, used = "jerk_limited", 0.0, caps
+        base_kind, spacing, used, bangbangs = "jerk_limited", 0.0, caps, None
     else:
         caps = [float(lim.max_acceleration) for lim in limits]
         spacing = 0.0
@@ -262,7 +319,9 @@ def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[L
             base_kind = "spaced_bangbang"
             caps = [min(a, float(lim.max_jerk) / filt.kernel_peak) if lim.max_jerk is not None else a
                     for a, lim in zip(caps, limits)]
-        move_bases, base_duration, used = _bangbang_bases(distances, limits, caps, spacing, start)
+        bangbangs, base_duration = _bangbang_bases(distances, limits, caps, spacing)
+        move_bases = [bb.profile(float(s)) for bb, s in zip(bangbangs, start)]
+        used = [bb.acceleration for bb in bangbangs]
 
     needs_headroom = bool(filt is not None and filt.needs_headroom)
     promises: tuple[str, ...] = ("velocity", "acceleration")
@@ -285,27 +344,8 @@ def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[L
             meta["design_jerk"] = [a * filt.kernel_peak for a in used]
     total = base_duration + filter_duration if base_duration > 0 else 0.0
     return Motion(law, start, target, total, limits, filter=filt, bases=move_bases, base_kind=base_kind,
-                  base_duration_s=base_duration, acceleration_caps=caps, spacing_s=spacing, metadata=meta)
-
-
-def sample_motion(motion: Motion, dt: float, scalar: bool) -> Trajectory:
-    """Sample ``motion`` on t_k = k·dt; the last sample is the target at rest exactly."""
-    t = sample_grid(motion.duration_s, dt)
-    n = t.size - 1
-    values = list(np.empty((4, t.size, motion.joints_count)))
-    if n > 0:
-        evaluated = _all_derivatives(motion, t[:n], 4)
-        for order in range(4):
-            values[order][:n] = evaluated[order]
-    for order in range(4):
-        values[order][n] = motion.target if order == 0 else 0.0
-    if scalar:
-        values = [v[:, 0] for v in values]
-    for v in values:
-        v.setflags(write=False)
-    t.setflags(write=False)
-    return Trajectory(t, values[0], values[1], values[2], values[3], motion.duration_s, motion.law, dt,
-                      dict(motion.metadata))
+                  base_duration_s=base_duration, acceleration_caps=caps, spacing_s=spacing, metadata=meta,
+                  bangbangs=bangbangs)
 
 
 def validate_move(start: Any, target: Any, limits: Limits) -> tuple[np.ndarray, np.ndarray, list[Limits], bool]:
@@ -334,4 +374,4 @@ def plan(law: str, start: Any, target: Any, limits: Limits, mode: Mode | Sequenc
     step = require_positive("dt", dt)
     s, g, per_joint, scalar = validate_move(start, target, limits)
     motion = build_motion(law, s, g, per_joint, as_modes(mode), options)
-    return sample_motion(motion, step, scalar)
+    return motion.sample(step, scalar)

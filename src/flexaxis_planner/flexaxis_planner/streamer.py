@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from flexaxis_planner.bases.knots import KnotProfile
-from flexaxis_planner.laws import LAW_NAMES, Motion, _all_derivatives, as_modes, build_motion, sample_grid
+from flexaxis_planner.laws import LAW_NAMES, Motion, as_modes, build_motion, sample_grid
 from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.bases.jerk_limited import ruckig_move
 from flexaxis_msgs_py.checks import require_choice, require_int, require_positive, require_vector
@@ -88,7 +88,7 @@ def max_window_variation(profile: KnotProfile, width_s: float) -> float:
 def _splice(old: KnotProfile, t_p: float, new: KnotProfile, max_order: int = 3) -> KnotProfile:
     """old before t_p, then new(t − t_p): transition knots make every derivative ≤ max_order switch at t_p."""
     kept = old.truncated(t_p)
-    knots = list(zip(*kept._lists))
+    knots = kept.knots()
     after = new.values_at(0.0, max_order + 1)
     before = kept.values_at(t_p, max_order + 1, left=True)
     knots += [(t_p, r, after[r] - before[r]) for r in range(max_order + 1)]
@@ -208,7 +208,7 @@ class SetpointStreamer:
         ticks = t[first:last]
         samples = np.empty((last - first + 1, 3, self.joints_count))
         if ticks.size:
-            samples[:-1] = np.moveaxis(_all_derivatives(motion, ticks, 3), 0, 1)
+            samples[:-1] = np.moveaxis(motion.derivatives(ticks, 3), 0, 1)
         samples[-1, 0] = motion.target
         samples[-1, 1:] = 0.0
         self._motion = motion

@@ -39,16 +39,16 @@ def insensitivity_band(filt: Filter, frequency_hz: float, damping_ratio: float =
     z = require_damping("damping_ratio", damping_ratio)
     tol = require_tolerance("tolerance", tolerance)
     limit = tol * (1.0 + _SLACK)
-    if filt.residual(f, z) > limit:
+    if filt.residual_ratio(f, z) > limit:
         return None
 
     def excess(x: float) -> float:
-        return float(filt.residual(x, z)) - limit
+        return float(filt.residual_ratio(x, z)) - limit
 
     def edge(direction: int) -> float:
         end = f * (search[1] if direction > 0 else search[0])
         grid = np.geomspace(f, end, int(abs(math.log(end / f)) / 5e-4) + 2)
-        over = np.nonzero(filt.residual(grid, z) > limit)[0]
+        over = np.nonzero(filt.residual_ratio(grid, z) > limit)[0]
         if over.size == 0:
             return float(end)
         i = over[0]
@@ -61,10 +61,10 @@ def worst_residual(filt: Filter, band_hz: tuple[float, float], damping_ratio: fl
     """max V over the band: a 2001-point grid, refined around its maximum."""
     lo, hi = band_hz
     grid = np.linspace(lo, hi, 2001)
-    v = filt.residual(grid, damping_ratio)
+    v = filt.residual_ratio(grid, damping_ratio)
     i = int(np.argmax(v))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    res = minimize_scalar(lambda x: -float(filt.residual(x, damping_ratio)), bounds=(a, b), method="bounded",
+    res = minimize_scalar(lambda x: -float(filt.residual_ratio(x, damping_ratio)), bounds=(a, b), method="bounded",
                           options={"xatol": 1e-10 * hi})
     return max(float(v[i]), -float(res.fun))
 
@@ -93,7 +93,7 @@ def robustness(name: str, frequency_hz: float, damping_ratio: float = 0.0, toler
         opts.setdefault("tolerance", tolerance)
     shaper = make_shaper(name, frequency_hz, damping_ratio, **opts)
     return Robustness(name, shaper.duration_s, insensitivity_band(shaper, frequency_hz, damping_ratio, tolerance),
-                      float(shaper.residual(frequency_hz, damping_ratio)), shaper.needs_headroom)
+                      float(shaper.residual_ratio(frequency_hz, damping_ratio)), shaper.needs_headroom)
 
 
 def robustness_table(frequency_hz: float, damping_ratio: float = 0.0,

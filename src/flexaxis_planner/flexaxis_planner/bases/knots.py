@@ -69,6 +69,10 @@ class KnotProfile:
         return KnotProfile(float(initial), times[idx].astype(float), orders[idx].astype(int),
                            coefficients[idx].astype(float))
 
+    def knots(self) -> list[tuple[float, int, float]]:
+        """The (time, order, jump) triples in time order, as ``build`` takes them."""
+        return list(zip(*self._lists))
+
     @property
     def end_time(self) -> float:
         """Time of the last knot (the profile is polynomial after it)."""
@@ -242,5 +246,4 @@ class KnotProfile:
         """
         values = self.values_at(float(t_end), max_order + 1)
         extra = [(t_end, r, -(values[r] - (target if r == 0 else 0.0))) for r in range(max_order, -1, -1)]
-        knots = list(zip(self.times.tolist(), self.orders.tolist(), self.coefficients.tolist())) + extra
-        return KnotProfile.build(self.initial, knots)
+        return KnotProfile.build(self.initial, self.knots() + extra)

@@ -1,31 +1,27 @@
 """Filters: every vibration-cancelling law is a base profile convolved with one of these.
 
-- :mod:`.core`: the Filter type (unit DC gain, finite duration, its transfer function F(s)),
-  impulse shapers F(s) = Σ A_i e^{−s t_i}, the box and the damped box, cascades;
+- :mod:`.filter`: the Filter type (unit DC gain, finite duration, its transfer function
+  F(s)), the mode pole and the residual ratio V = |F(−ζω + jω_d)| / F(0);
+- :mod:`.impulse`: impulse shapers F(s) = Σ A_i e^{−s t_i};
+- :mod:`.box`: the box and the damped box (the jerk laws' filters);
+- :mod:`.cascade`: filters in series, one per mode;
 - :mod:`.shapers` and :mod:`.shaper_design`: the shaper table (ZV ... SI, UM-ZV) and the
   numerical designs behind EI, SI and UM-ZV;
 - :mod:`.stream`: the same filter as a causal FIR delay line at servo rate.
 """
 
-from flexaxis_planner.filters.core import (
-    Box,
-    Cascade,
-    DampedBox,
-    Filter,
-    ImpulseShaper,
-    box_for_mode,
-    damped_box_for_mode,
-    identity_filter,
-    mode_pole,
-    residual_ratio,
-)
-from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE, SHAPER_NAMES, make_shaper, residual_vibration
+from flexaxis_planner.filters.box import Box, DampedBox, box_for_mode, damped_box_for_mode
+from flexaxis_planner.filters.cascade import Cascade
+from flexaxis_planner.filters.filter import Evaluator, Filter, mode_pole, residual_ratio
+from flexaxis_planner.filters.impulse import ImpulseShaper, identity_filter
+from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE, SHAPER_NAMES, make_shaper
 from flexaxis_planner.filters.stream import StreamingFilter, filter_taps
 
 __all__ = [
     "Box",
     "Cascade",
     "DampedBox",
+    "Evaluator",
     "Filter",
     "ImpulseShaper",
     "box_for_mode",
@@ -36,7 +32,6 @@ __all__ = [
     "DEFAULT_TOLERANCE",
     "SHAPER_NAMES",
     "make_shaper",
-    "residual_vibration",
     "StreamingFilter",
     "filter_taps",
 ]

@@ -1,5 +1,6 @@
-"""Input shapers: one short design function per shaper, a table that selects them, and one
-generic residual evaluation (Singer & Seering; Singhose; the paper's section 2.4).
+"""Input shapers: one short design function per shaper and a table that selects them
+(Singer & Seering; Singhose; the paper's section 2.4). Their residual ratio is the
+filters' own, ``Filter.residual_ratio``.
 
 A shaper is F(s) = Σ A_i e^{−s t_i} with t_0 = 0 < t_1 < … and Σ A_i = 1. With
 K = exp(−ζπ/√(1 − ζ²)) and the damped period T_d = 1/f_d, the exact damped forms are
@@ -27,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_planner.filters.core import Filter, ImpulseShaper, residual_ratio
+from flexaxis_planner.filters.impulse import ImpulseShaper
 from flexaxis_planner.machine import Mode
 from flexaxis_planner.filters.shaper_design import ei_family, specified_insensitivity, um_zv_times
 from flexaxis_msgs_py.checks import require_band, require_choice, require_known_options, require_tolerance
@@ -37,7 +38,6 @@ __all__ = [
     "DEFAULT_TOLERANCE",
     "DEFAULT_BAND_FRACTION",
     "make_shaper",
-    "residual_vibration",
     "ImpulseShaper",
 ]
 
@@ -166,11 +166,3 @@ def _design(name: str, frequency_hz: float, damping_ratio: float, **options: Any
         info["band_hz"] = si_band(mode.frequency_hz, options.get("band_hz"), options.get("band_fraction"))
         info.pop("band_fraction", None)
     return ImpulseShaper(amplitudes, times, name=name, design=MappingProxyType(info))
-
-
-def residual_vibration(shaper: Filter | None, frequency_hz: float, damping_ratio: float = 0.0) -> float:
-    """Residual-vibration ratio V = |F(−ζω + jω_d)| / F(0) of any filter at the true mode.
-
-    ``None`` (an unshaped command) gives 1.0.
-    """
-    return residual_ratio(shaper, frequency_hz, damping_ratio)

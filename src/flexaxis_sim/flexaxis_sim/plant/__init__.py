@@ -16,6 +16,7 @@ from __future__ import annotations
 from flexaxis_sim.plant.model import AxisModel, AxisResponse, AxisSample, AxisStepper
 from flexaxis_sim.plant.nominal import DEFAULT_SERVO_PERIOD_S, AxisParameters
 from flexaxis_sim.plant.reduced import ReducedModel
+from flexaxis_sim.plant.reference import TrajectoryBatch
 from flexaxis_sim.plant.simulate import simulate_many
 from flexaxis_sim.plant.two_mass import TwoMassAxis, TwoMassParameters, closed_loop_mode, tune_transmission
 
@@ -27,6 +28,7 @@ __all__ = [
     "AxisStepper",
     "DEFAULT_SERVO_PERIOD_S",
     "ReducedModel",
+    "TrajectoryBatch",
     "TwoMassAxis",
     "TwoMassParameters",
     "closed_loop_mode",

@@ -17,7 +17,7 @@ import numpy as np
 
 from flexaxis_msgs_py.checks import require_choice, require_finite, require_sample_period
 from flexaxis_sim.plant.lti import SchurStepper, ZohSystem
-from flexaxis_sim.plant.reference import ReferenceSamples, backward_difference, read_reference
+from flexaxis_sim.plant.reference import TrajectoryBatch, backward_difference, read_reference
 from flexaxis_sim.plant.nominal import DEFAULT_SERVO_PERIOD_S
 
 
@@ -77,11 +77,11 @@ class AxisModel(ABC):
             self._systems[dt] = system
         return system
 
-    def input_rows(self, ref: ReferenceSamples, start: np.ndarray, dt: float) -> np.ndarray:
+    def input_rows(self, ref: TrajectoryBatch, start: np.ndarray, dt: float) -> np.ndarray:
         """Inputs (n_inputs, M, N): the held position, then velocity and acceleration.
 
         Missing velocity/acceleration come from backward differences (see
-        ``_reference``); an input the loop does not use (k_fv = 0, k_fa = 0) is left 0.
+        :mod:`flexaxis_sim.plant.reference`); an input the loop does not use (k_fv = 0, k_fa = 0) is left 0.
         """
         system = self.discrete_system(dt)
         rows = np.zeros((self.n_inputs,) + ref.position.shape)
@@ -98,7 +98,7 @@ class AxisModel(ABC):
             rows[2] = acceleration
         return rows
 
-    def _start_positions(self, ref: ReferenceSamples, initial_position: Any) -> np.ndarray:
+    def _start_positions(self, ref: TrajectoryBatch, initial_position: Any) -> np.ndarray:
         if initial_position is None:
             return ref.position[:, 0].copy()
         start = np.broadcast_to(np.asarray(initial_position, dtype=float), ref.position.shape[:1]).copy()
@@ -126,7 +126,7 @@ class AxisModel(ABC):
         )
 
     def _simulate_rows(
-        self, ref: ReferenceSamples, start: np.ndarray, dt: float, outputs: tuple[str, ...] = _OUTPUTS
+        self, ref: TrajectoryBatch, start: np.ndarray, dt: float, outputs: tuple[str, ...] = _OUTPUTS
     ) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Unquantised (motor, load), each (M, N) or None when not requested; the linear batch path."""
         system = self.discrete_system(dt)

@@ -1,6 +1,8 @@
 """Reading a sampled reference: plain arrays, batches, or trajectory objects.
 
-``simulate(reference, dt)`` accepts
+Every form is read into one ``TrajectoryBatch``: (M, N) arrays, M references of N samples
+(the planner's ``Trajectory`` is one reference; ``TrajectoryBatch.stack`` pads several to
+one length, each held at rest on its target). ``simulate(reference, dt)`` accepts
 
 - a 1-D array of N position samples (one reference),
 - a 2-D array (M, N): M references of N samples each (a batch),
@@ -17,6 +19,7 @@ to the distance moved, as the held staircase does.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,19 +27,44 @@ import numpy as np
 
 from flexaxis_msgs_py.checks import require_finite_array
 
+__all__ = ["TrajectoryBatch", "read_reference", "backward_difference"]
+
 
 @dataclass(frozen=True)
-class ReferenceSamples:
-    """Reference samples as (M, N) arrays; velocity/acceleration are None if not given."""
+class TrajectoryBatch:
+    """M sampled references as (M, N) arrays; velocity/acceleration are None if not given.
+
+    ``batched`` is False when the caller passed a single (1-D) reference.
+    """
 
     position: np.ndarray
-    velocity: np.ndarray | None
-    acceleration: np.ndarray | None
-    batched: bool  # False when the caller passed a single (1-D) reference
+    velocity: np.ndarray | None = None
+    acceleration: np.ndarray | None = None
+    batched: bool = True
+
+    @property
+    def samples(self) -> int:
+        """N, the samples of every reference."""
+        return int(self.position.shape[1])
 
     def unbatch(self, values: np.ndarray) -> np.ndarray:
         """Give results the caller's shape: (N,) for a single reference, else (M, N)."""
         return values[0] if not self.batched else values
+
+    @classmethod
+    def stack(cls, trajectories: Sequence[Any], samples: int) -> "TrajectoryBatch":
+        """1-D ``trajectories`` (``.position``, ``.velocity``, ``.acceleration``), each held at rest
+        on its last position up to ``samples`` samples."""
+        shape = (len(trajectories), samples)
+        position, velocity, acceleration = np.empty(shape), np.zeros(shape), np.zeros(shape)
+        for i, r in enumerate(trajectories):
+            n = r.position.size
+            if n > samples:
+                raise ValueError(f"samples must be >= the longest reference ({n}), got {samples}")
+            position[i, :n], position[i, n:] = r.position, r.position[-1]
+            velocity[i, :n] = r.velocity
+            acceleration[i, :n] = r.acceleration
+        return cls(position, velocity, acceleration)
 
 
 def _as_2d(name: str, values: Any) -> tuple[np.ndarray, bool]:
@@ -48,7 +76,7 @@ def _as_2d(name: str, values: Any) -> tuple[np.ndarray, bool]:
     return array, True
 
 
-def read_reference(reference: Any) -> ReferenceSamples:
+def read_reference(reference: Any) -> TrajectoryBatch:
     """Validate and normalise a reference (see the module docstring for the accepted forms)."""
     if hasattr(reference, "position"):
         position, batched = _as_2d("reference.position", reference.position)
@@ -65,9 +93,9 @@ def read_reference(reference: Any) -> ReferenceSamples:
                     f"got {array.shape}"
                 )
             extras[field] = array
-        return ReferenceSamples(position, extras["velocity"], extras["acceleration"], batched)
+        return TrajectoryBatch(position, extras["velocity"], extras["acceleration"], batched)
     position, batched = _as_2d("reference", reference)
-    return ReferenceSamples(position, None, None, batched)
+    return TrajectoryBatch(position, None, None, batched)
 
 
 def backward_difference(values: np.ndarray, previous: np.ndarray | float, dt: float) -> np.ndarray:

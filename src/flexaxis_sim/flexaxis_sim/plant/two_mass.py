@@ -61,7 +61,7 @@ from flexaxis_msgs_py.checks import (
     require_positive,
 )
 from flexaxis_sim.plant.lti import zoh_discretize
-from flexaxis_sim.plant.reference import ReferenceSamples
+from flexaxis_sim.plant.reference import TrajectoryBatch
 from flexaxis_sim.plant.nominal import DEFAULT_SERVO_PERIOD_S
 from flexaxis_sim.plant.reduced import ReducedModel
 
@@ -320,7 +320,7 @@ class TwoMassAxis(AxisModel):
         return tables
 
     def _simulate_rows(
-        self, ref: ReferenceSamples, start: np.ndarray, dt: float, outputs: tuple[str, ...] = ("motor", "load")
+        self, ref: TrajectoryBatch, start: np.ndarray, dt: float, outputs: tuple[str, ...] = ("motor", "load")
     ) -> tuple[np.ndarray | None, np.ndarray | None]:
         if self.parameters.is_linear:
             return super()._simulate_rows(ref, start, dt, outputs)

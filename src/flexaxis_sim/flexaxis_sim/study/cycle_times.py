@@ -50,7 +50,7 @@ def closed_form_duration(spec: LawSpec, scenario: Scenario) -> float | None:
     if spec.law == "zvd":
         return theory.zvd_cycle_time(d, a, f, z)
     if spec.law == "jerk":
-        tj = spec.options.get("jerk_time_s", 1.0 / f)
+        tj = spec.filter(scenario).duration_s
         ta, tv, _ = theory.jerk_law_phases(d, v, a, tj)
         return theory.jerk_law_cycle_time(tj, ta, tv)
     return None

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from flexaxis_planner import theory
-from flexaxis_planner.filters import Box, Filter, ImpulseShaper, mode_pole
+from flexaxis_planner.filters import Filter, ImpulseShaper, mode_pole
 
 from flexaxis_sim.plant.two_mass import TwoMassAxis
 from flexaxis_sim.study.closed_forms import law_residual_amplitude, servo_factor
@@ -98,18 +98,18 @@ def _paper_ratio(law: str, a: float, scenario: Scenario) -> float:
     raise ValueError(f"no closed form of the paper for law {law!r}")
 
 
-def _theory_filter(law: str, a: float, scenario: Scenario, nominal: Filter | None) -> Filter:
+def _theory_filter(spec: LawSpec, a: float, scenario: Scenario, nominal: Filter | None) -> Filter:
     """The law's filter designed for a·f: the jerk box T_j = 1/(a·f), or the nominal shaper with times/a.
 
     Every shaper design here is scale-free (impulse times ∝ 1/ω₁, amplitudes set by ζ and the
     tolerance), so the design for a·f is the nominal one time-scaled; this avoids one SI
     optimisation per theory point.
     """
-    if law == "jerk":
-        return Box(1.0 / (a * scenario.frequency_hz), name="jerk_box")
+    if spec.law == "jerk":
+        return spec.filter(scenario)
     if not isinstance(nominal, ImpulseShaper):
-        raise ValueError(f"law {law!r} needs its nominal impulse shaper, got {type(nominal).__name__}")
-    return ImpulseShaper(nominal.amplitudes, nominal.times / a, name=law)
+        raise ValueError(f"law {spec.law!r} needs its nominal impulse shaper, got {type(nominal).__name__}")
+    return ImpulseShaper(nominal.amplitudes, nominal.times / a, name=spec.law)
 
 
 def _theory_duration(law: str, a: float, scenario: Scenario, filt: Filter) -> float:
@@ -163,9 +163,9 @@ def design_theory(scenario: Scenario, a_values: np.ndarray, law: str) -> dict[st
     exact, ratio, paper, duration = [], [], [], []
     for a in a_values:
         spec = design_spec(law, float(a), scenario)
-        filt = _theory_filter(law, float(a), scenario, nominal)
+        filt = _theory_filter(spec, float(a), scenario, nominal)
         exact.append(100.0 * float(law_residual_amplitude(spec.base_profile(scenario), filt, f, z, kv, kfv)) / r_bb)
-        ratio.append(100.0 * float(filt.residual(f, z)))
+        ratio.append(100.0 * float(filt.residual_ratio(f, z)))
         paper.append(100.0 * _paper_ratio(law, float(a), scenario) if law in COMPARED_LAWS else math.nan)
         duration.append(_theory_duration(law, float(a), scenario, filt))
     return {"a": a_values.tolist(), "percent_of_bangbang": exact, "filter_ratio_percent": ratio,
@@ -225,6 +225,6 @@ def bangbang_limit(scenario: Scenario, jerk_time_s: float | None = None) -> dict
         "jerk_percent_of_bangbang": 100.0 * rows[0][1].residual_m / r_bb,
         "zv_a": 50.0,
         "zv_percent_of_bangbang": 100.0 * rows[0][2].residual_m / r_bb,
-        "jerk_filter_ratio_theory_percent": 100.0 * float(jerk.filter(scenario).residual(scenario.frequency_hz,
+        "jerk_filter_ratio_theory_percent": 100.0 * float(jerk.filter(scenario).residual_ratio(scenario.frequency_hz,
                                                                                            scenario.damping_ratio)),
     }

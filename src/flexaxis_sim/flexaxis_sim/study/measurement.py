@@ -15,12 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexaxis_planner import Trajectory
+
 from flexaxis_sim.plant.model import AxisModel
 from flexaxis_sim.measure.metrics import fit_residual_vibration, move_metrics
 from flexaxis_sim.plant import simulate_many
 from flexaxis_sim.plant.reduced import ReducedModel
+from flexaxis_sim.plant.reference import TrajectoryBatch
 from flexaxis_sim.plant.two_mass import TwoMassAxis
-from flexaxis_sim.study.references import Reference, batch
 from flexaxis_sim.study.scenario import Scenario
 
 __all__ = ["MoveMeasure", "measure", "model_mode", "model_gains", "lag_rates", "samples_for"]
@@ -67,13 +69,13 @@ def lag_rates(model: AxisModel, dt: float) -> list[float]:
     return sorted(float(r) for r in real)
 
 
-def samples_for(references: Sequence[Reference], scenario: Scenario) -> int:
+def samples_for(references: Sequence[Trajectory], scenario: Scenario) -> int:
     """Samples that hold the longest reference plus ``tail_s`` of rest."""
     longest = max(r.position.size for r in references)
     return longest + int(math.ceil(scenario.tail_s / scenario.dt))
 
 
-def measure(models: Sequence[AxisModel], references: Sequence[Reference], scenario: Scenario, *,
+def measure(models: Sequence[AxisModel], references: Sequence[Trajectory], scenario: Scenario, *,
             output: str = "motor", fit_from_s: Sequence[float | None] | None = None,
             tick: Callable[[int], None] | None = None, keep_positions: bool = False
             ) -> tuple[list[list[MoveMeasure]], np.ndarray | None]:
@@ -89,7 +91,7 @@ def measure(models: Sequence[AxisModel], references: Sequence[Reference], scenar
     if len(starts) != len(refs):
         raise ValueError(f"fit_from_s must give one value per reference ({len(refs)}), got {len(starts)}")
     n = samples_for(refs, scenario)
-    stacked = batch(refs, n)
+    stacked = TrajectoryBatch.stack(refs, n)
     t = np.arange(n) * scenario.dt
     kept = np.empty((len(models), len(refs), n)) if keep_positions else None
     out: list[list[MoveMeasure]] = []

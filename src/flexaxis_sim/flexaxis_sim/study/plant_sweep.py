@@ -71,7 +71,7 @@ def period_uncertainty(scenario: Scenario, grid: StudyGrid, progress: Progress) 
         "simulation": simulated["jerk"],
         "theory": {
             "period_error": e_theory.tolist(),
-            "filter_ratio_percent": (100.0 * filt.residual(f_theory, scenario.damping_ratio)).tolist(),
+            "filter_ratio_percent": (100.0 * filt.residual_ratio(f_theory, scenario.damping_ratio)).tolist(),
             "sinc_percent": (100.0 * np.abs(np.sin(x) / x)).tolist(),  # |sinc(ωT_j/2)|
             "residual_m": law_residual_amplitude(base, filt, f_theory, scenario.damping_ratio, scenario.kv,
                                                  scenario.kfv).tolist(),
@@ -79,7 +79,7 @@ def period_uncertainty(scenario: Scenario, grid: StudyGrid, progress: Progress) 
                                for f in f_theory],
         },
         "theory_at_simulated_points": {
-            "filter_ratio_percent": (100.0 * filt.residual(f_points, scenario.damping_ratio)).tolist(),
+            "filter_ratio_percent": (100.0 * filt.residual_ratio(f_points, scenario.damping_ratio)).tolist(),
             "sinc_percent": (100.0 * np.abs(np.sinc(f_points * tj))).tolist(),
             "residual_m": law_residual_amplitude(base, filt, f_points, scenario.damping_ratio, scenario.kv,
                                                  scenario.kfv).tolist(),
@@ -128,7 +128,7 @@ def band_robustness(scenario: Scenario, grid: StudyGrid, progress: Progress) -> 
         laws[spec.name] = {
             "filter_duration_s": filt.duration_s,
             "pulses": pulses,
-            "residual_at_design_percent": 100.0 * float(filt.residual(f0, z)),
+            "residual_at_design_percent": 100.0 * float(filt.residual_ratio(f0, z)),
             "band_5_percent": None if band5 is None else [band5[0] / f0 - 1.0, band5[1] / f0 - 1.0],
             "band_5_percent_width": None if band5 is None else (band5[1] - band5[0]) / f0,
             "worst_filter_ratio_percent_sim": worst_sim_ratio,

@@ -1,44 +1,34 @@
 """The moves the study simulates: laws planned by ``flexaxis_planner`` and their unfiltered bases.
 
-Every vibration-cancelling law is a bang-bang base convolved with a filter (ARCHITECTURE.md, "The one idea").
-A ``LawSpec`` names one law tuned to one design frequency; it gives the sampled law, the
-sampled base the law filters (the time-optimal bang-bang for the shapers, the base with
-T1, T2 ≥ T_j for the jerk laws), and the continuous base and filter the closed forms need.
+Every vibration-cancelling law is a base convolved with a filter (ARCHITECTURE.md, "The one idea").
+A ``LawSpec`` names one law tuned to one design frequency; the planner's ``Motion`` for the
+scenario's move gives the sampled law, its base sampled alike (``Motion.base_motion``: the
+time-optimal bang-bang for the shapers, the base with T1, T2 ≥ T_j for the jerk laws), and
+the bang-bang and the filter the closed forms need. Sampled moves are the planner's
+``Trajectory``, with the study's name for the move in ``metadata["label"]``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
+from flexaxis_planner import Limits, Motion, Trajectory, build_motion, plan
+from flexaxis_planner.bases import SMOOTH_LAWS, BangBang
 from flexaxis_planner.filters import Filter
-from flexaxis_planner.laws import JERK_LAWS, SMOOTH_LAW_NAMES, law_filter, plan, sample_grid
-from flexaxis_planner.machine import Limits
-from flexaxis_planner.bases.bangbang import BangBang, size_bangbang
-from flexaxis_planner.bases.smooth import SMOOTH_LAWS
+from flexaxis_planner.laws import SMOOTH_LAW_NAMES, as_modes
 
 from flexaxis_sim.study.scenario import Scenario
 
-__all__ = ["Reference", "LawSpec", "smooth_reference", "ReferenceBatch", "batch"]
+__all__ = ["LawSpec", "smooth_reference", "labelled"]
 
 
-@dataclass(frozen=True)
-class Reference:
-    """A sampled rest-to-rest reference (m, m/s, m/s² at t_k = k·dt) that stops at ``duration_s`` (T_f)."""
-
-    label: str
-    position: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    duration_s: float
-    metadata: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def target(self) -> float:
-        return float(self.position[-1])
+def labelled(trajectory: Trajectory, label: str) -> Trajectory:
+    """``trajectory`` with ``label`` in its metadata (the study's name for the move)."""
+    return replace(trajectory, metadata={**trajectory.metadata, "label": label})
 
 
 @dataclass(frozen=True)
@@ -61,37 +51,36 @@ class LawSpec:
     def _modes(self, scenario: Scenario):
         return None if self.law == "bangbang" or self.is_smooth else scenario.design_mode(self.design_frequency_hz)
 
-    def reference(self, scenario: Scenario) -> Reference:
+    def motion(self, scenario: Scenario) -> Motion:
+        """The planner's continuous law for the scenario's move (0 to ``distance_m``, one joint)."""
+        return build_motion(self.law, np.zeros(1), np.array([scenario.distance_m]), scenario.limits.per_joint(1),
+                            as_modes(self._modes(scenario)), dict(self.options))
+
+    def reference(self, scenario: Scenario) -> Trajectory:
         """The law planned for the scenario's move and sampled at its dt."""
-        tr = plan(self.law, 0.0, scenario.distance_m, scenario.limits, self._modes(scenario), scenario.dt,
-                  **self.options)
-        return Reference(self.name, np.asarray(tr.position), np.asarray(tr.velocity), np.asarray(tr.acceleration),
-                         float(tr.duration_s), dict(tr.metadata))
+        return labelled(self.motion(scenario).sample(scenario.dt, scalar=True), self.name)
 
     def filter(self, scenario: Scenario) -> Filter | None:
         """The law's filter (None for the bang-bang and the smooth laws)."""
-        if self.law == "bangbang" or self.is_smooth:
-            return None
-        return law_filter(self.law, [self._modes(scenario)], dict(self.options))
+        return self.motion(scenario).filter
+
+    def _bangbang_motion(self, scenario: Scenario) -> Motion:
+        motion = self.motion(scenario)
+        if motion.bangbangs is None:
+            raise ValueError(f"law '{self.law}' has no bang-bang base (a {motion.base_kind} base)")
+        return motion
 
     def base_profile(self, scenario: Scenario) -> BangBang:
         """The bang-bang base the filter acts on: T1, T2 ≥ T_j for the jerk laws, time-optimal otherwise."""
-        if self.is_smooth:
-            raise ValueError(f"law '{self.law}' has no bang-bang base (a smooth law)")
-        filt = self.filter(scenario)
-        spacing = filt.duration_s if (filt is not None and self.law in JERK_LAWS) else 0.0
-        return size_bangbang(scenario.distance_m, scenario.max_velocity, scenario.max_acceleration, spacing)
+        return self._bangbang_motion(scenario).bangbangs[0]
 
-    def base_reference(self, scenario: Scenario) -> Reference:
+    def base_reference(self, scenario: Scenario) -> Trajectory:
         """The base sampled like the law: the same move with the filter removed."""
-        base = self.base_profile(scenario)
-        t = sample_grid(base.duration_s, scenario.dt)
-        p, v, a = base.profile(0.0).derivatives(t, 3)
-        p[-1], v[-1], a[-1] = scenario.distance_m, 0.0, 0.0
-        return Reference(f"{self.name} base", p, v, a, base.duration_s, {"base": "bangbang"})
+        base = self._bangbang_motion(scenario).base_motion()
+        return labelled(base.sample(scenario.dt, scalar=True), f"{self.name} base")
 
 
-def smooth_reference(scenario: Scenario, law: str, duration_s: float) -> Reference:
+def smooth_reference(scenario: Scenario, law: str, duration_s: float) -> Trajectory:
     """Smooth law ``law`` lasting ``duration_s``: the acceleration limit is set so that it binds.
 
     The velocity limit is raised out of the way; the peak acceleration is c_a·D/T².
@@ -105,32 +94,4 @@ def smooth_reference(scenario: Scenario, law: str, duration_s: float) -> Referen
     tr = plan(law, 0.0, d, Limits(velocity, acceleration), None, scenario.dt)
     if not math.isclose(tr.duration_s, duration_s, rel_tol=1e-9):
         raise RuntimeError(f"{law}: planned duration {tr.duration_s} s differs from the requested {duration_s} s")
-    return Reference(f"{law} T={duration_s:.4g}s", np.asarray(tr.position), np.asarray(tr.velocity),
-                     np.asarray(tr.acceleration), float(tr.duration_s), dict(tr.metadata))
-
-
-@dataclass(frozen=True)
-class ReferenceBatch:
-    """References padded to one length N (held at the target): what ``simulate`` accepts as (M, N)."""
-
-    position: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-
-    @property
-    def samples(self) -> int:
-        return int(self.position.shape[1])
-
-
-def batch(references: list[Reference], samples: int) -> ReferenceBatch:
-    """Stack ``references``, each held at rest at its target up to ``samples`` samples."""
-    shape = (len(references), samples)
-    position, velocity, acceleration = np.empty(shape), np.zeros(shape), np.zeros(shape)
-    for i, r in enumerate(references):
-        n = r.position.size
-        if n > samples:
-            raise ValueError(f"samples must be >= the longest reference ({n}), got {samples}")
-        position[i, :n], position[i, n:] = r.position, r.position[-1]
-        velocity[i, :n] = r.velocity
-        acceleration[i, :n] = r.acceleration
-    return ReferenceBatch(position, velocity, acceleration)
+    return labelled(tr, f"{law} T={duration_s:.4g}s")

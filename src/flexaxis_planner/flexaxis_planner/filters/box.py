@@ -1,191 +1,28 @@
-"""Command filters: impulse trains (input shapers), the box FIR, the damped box, and cascades.
+"""The box FIR and the damped box: the filters of the jerk and damped-jerk laws.
 
-Every vibration-cancelling law is a base profile convolved with one of these filters
-(ARCHITECTURE.md, "The one idea"). A filter is described by its impulse response h(τ) of unit area on
-[0, duration_s]:
-
-- ``transfer(s)``: F(s) = ∫ h(τ) e^{−sτ} dτ;
-- ``ramp_response(n, τ)``: H_n(τ), the n-fold integral of h (H_0 = h, H_1 the step
-  response, H_2 the ramp response); the output for a base in the truncated-power basis
-  is p0 + Σ c_k H_{m_k+1}(t − t_k) (see ``knots``);
-- ``evaluate(profile, t, order)``: that output or one of its derivatives, exactly
-  (``prepare(profile)`` precomputes it once for many evaluations).
-
-Derivatives are taken almost everywhere: the Dirac parts of h', h'' (and of h for an
-impulse train) are dropped, i.e. the jerk of a shaped bang-bang profile is reported as
-the one-sided value 0 between its acceleration steps.
-
-The residual-vibration ratio of any filter at a true mode (ω, ζ) is
-V = |F(−ζω + jω_d)| / F(0) (``residual_ratio``).
+- ``Box``: h = 1/W on [0, W), F(s) = (1 − e^{−sW})/(sW), zeros at s = j2πk/W; a
+  bang-bang base through it is the 7-segment jerk-limited law (eq. (5)'s sinc);
+- ``DampedBox``: h = c·e^{−στ} on [0, W), zeros at s = −σ + j2πk/W, i.e. on a damped
+  mode's poles for σ = ζω, W = k/f_d; its output is a knot profile plus a closed-form
+  correction within W of each knot (``DampedBoxOutput``);
+- ``box_for_mode``, ``damped_box_for_mode``: the two tuned to a ``Mode``.
 """
 
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property, lru_cache
-from collections.abc import Mapping
-from typing import Any, Protocol
 
 import numpy as np
 from scipy.special import gammainc
 
 from flexaxis_planner.bases.knots import KnotProfile
+from flexaxis_planner.filters.filter import Filter
 from flexaxis_planner.machine import Mode
-from flexaxis_msgs_py.checks import require_damping, require_frequency, require_positive
+from flexaxis_msgs_py.checks import require_positive
 
-__all__ = [
-    "Filter",
-    "ImpulseShaper",
-    "Box",
-    "DampedBox",
-    "Cascade",
-    "identity_filter",
-    "residual_ratio",
-    "mode_pole",
-]
-
-
-def mode_pole(frequency_hz: float | np.ndarray, damping_ratio: float) -> np.ndarray | complex:
-    """Upper pole of a mode: −ζω + jω√(1 − ζ²)."""
-    omega = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
-    return omega * complex(-damping_ratio, math.sqrt(1.0 - damping_ratio**2))
-
-
-class Evaluator(Protocol):
-    """Anything that evaluates a profile: ``derivative(t, order)`` and ``derivatives(t, count)`` (count, len(t))."""
-
-    def derivative(self, t: np.ndarray, order: int = 0) -> np.ndarray: ...
-
-    def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray: ...
-
-
-class Filter(ABC):
-    """A linear, causal command filter of unit DC gain and finite duration."""
-
-    name: str = "filter"
-
-    @property
-    @abstractmethod
-    def duration_s(self) -> float:
-        """Length of the impulse response (the time the filter adds to a move)."""
-
-    @abstractmethod
-    def transfer(self, s: complex | np.ndarray) -> np.ndarray:
-        """F(s)."""
-
-    @property
-    @abstractmethod
-    def kernel_peak(self) -> float:
-        """max h(τ) in 1/s (inf for impulse trains): the output jerk per unit base acceleration step."""
-
-    @property
-    def is_positive(self) -> bool:
-        """True when h ≥ 0: the output then stays within the base's velocity and acceleration bounds."""
-        return True
-
-    @property
-    def needs_headroom(self) -> bool:
-        """True when the output may exceed the base's limits (negative impulses)."""
-        return not self.is_positive
-
-    def shape_knots(self, profile: KnotProfile) -> KnotProfile | None:
-        """The filtered profile in the knot basis, or None when it is not piecewise polynomial."""
-        return None
-
-    def prepare(self, profile: KnotProfile) -> "Evaluator":
-        """An object whose ``derivative(t, order)`` gives the filtered profile (precomputed once)."""
-        shaped = self.shape_knots(profile)
-        if shaped is None:  # pragma: no cover - filters without knots override prepare
-            raise NotImplementedError
-        return shaped
-
-    def evaluate(self, profile: KnotProfile, t: np.ndarray, order: int = 0) -> np.ndarray:
-        """``order``-th derivative of (h * profile)(t)."""
-        return self.prepare(profile).derivative(t, order)
-
-    def ramp_response(self, n: int, tau: np.ndarray) -> np.ndarray:
-        """H_n(τ): n-fold integral of h (n = 0 gives h itself, almost everywhere)."""
-        unit = KnotProfile(0.0, np.zeros(1), np.array([max(n - 1, 0)]), np.ones(1))
-        return self.evaluate(unit, np.asarray(tau, dtype=float), max(0, 1 - n))
-
-    def residual(self, frequency_hz: float | np.ndarray, damping_ratio: float = 0.0) -> np.ndarray:
-        """V = |F(−ζω + jω_d)| / F(0) at the true mode(s)."""
-        return np.abs(self.transfer(mode_pole(frequency_hz, damping_ratio))) / abs(self.transfer(0.0))
-
-
-@dataclass(frozen=True, eq=False)
-class ImpulseShaper(Filter):
-    """F(s) = Σ A_i e^{−s t_i}: an input shaper. Times start at 0 and ascend; amplitudes sum to 1."""
-
-    amplitudes: np.ndarray
-    times: np.ndarray
-    name: str = "shaper"
-    design: Mapping[str, Any] = field(default_factory=dict)  # read-only design record (shared by cached designs)
-
-    def __post_init__(self) -> None:
-        a = np.array(self.amplitudes, dtype=float).ravel()
-        t = np.array(self.times, dtype=float).ravel()
-        if a.size == 0 or a.size != t.size:
-            raise ValueError(f"amplitudes and times must be non-empty and of equal length, got {a.size} and {t.size}")
-        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(t))):
-            raise ValueError("amplitudes and times must be finite")
-        order = np.argsort(t, kind="stable")
-        a, t = a[order], t[order]
-        if t[0] < 0:
-            raise ValueError(f"impulse times must be >= 0, got {t[0]}")
-        total = a.sum()
-        if not abs(total - 1.0) < 1e-9:
-            raise ValueError(f"amplitudes must sum to 1, got {total}")
-        t = t - t[0]
-        a.setflags(write=False)
-        t.setflags(write=False)
-        object.__setattr__(self, "amplitudes", a)
-        object.__setattr__(self, "times", t)
-
-    @property
-    def duration_s(self) -> float:
-        return float(self.times[-1])
-
-    @property
-    def kernel_peak(self) -> float:
-        return math.inf
-
-    @property
-    def is_positive(self) -> bool:
-        return bool(np.all(self.amplitudes >= 0))
-
-    def transfer(self, s):
-        s = np.asarray(s, dtype=complex)
-        return np.exp(-s[..., None] * self.times) @ self.amplitudes
-
-    def shape_knots(self, profile: KnotProfile) -> KnotProfile:
-        """Σ A_i p(t − t_i): every knot is copied to each impulse with weight A_i."""
-        k = profile.times.size
-        times = (profile.times[None, :] + self.times[:, None]).ravel()
-        orders = np.tile(profile.orders, self.times.size)
-        coefficients = (self.amplitudes[:, None] * profile.coefficients[None, :]).ravel()
-        if k == 0:
-            return profile
-        return KnotProfile.from_arrays(profile.initial, times, orders, coefficients)
-
-    def convolve(self, other: "ImpulseShaper") -> "ImpulseShaper":
-        """The cascade of two impulse trains (impulses at equal times merged)."""
-        t = (self.times[:, None] + other.times[None, :]).ravel()
-        a = (self.amplitudes[:, None] * other.amplitudes[None, :]).ravel()
-        rounded = np.round(t, 12)
-        uniq, inverse = np.unique(rounded, return_inverse=True)
-        merged = np.zeros(uniq.size)
-        np.add.at(merged, inverse, a)
-        times = np.array([t[inverse == i].mean() for i in range(uniq.size)])
-        keep = merged != 0.0
-        return ImpulseShaper(merged[keep], times[keep], name=f"{self.name}*{other.name}")
-
-
-def identity_filter() -> ImpulseShaper:
-    """The unshaped command: one unit impulse at 0."""
-    return ImpulseShaper(np.ones(1), np.zeros(1), name="none")
+__all__ = ["Box", "DampedBox", "DampedBoxOutput", "box_for_mode", "damped_box_for_mode"]
 
 
 def _one_minus_exp_over(z: np.ndarray, width: float) -> np.ndarray:
@@ -219,7 +56,7 @@ class Box(Filter):
     def kernel_peak(self) -> float:
         return 1.0 / self.width_s
 
-    def transfer(self, s):
+    def transfer(self, s: complex | np.ndarray) -> np.ndarray:
         return _one_minus_exp_over(s, self.width_s) / self.width_s
 
     def shape_knots(self, profile: KnotProfile) -> KnotProfile:
@@ -314,7 +151,7 @@ class DampedBox(Filter):
     def kernel_peak(self) -> float:
         return self.height
 
-    def transfer(self, s):
+    def transfer(self, s: complex | np.ndarray) -> np.ndarray:
         s = np.asarray(s, dtype=complex)
         return self.height * _one_minus_exp_over(s + self.decay_rate, self.width_s)
 
@@ -445,95 +282,6 @@ class DampedBoxOutput:
     def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray:
         flat = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
         return self.polynomial.derivatives(flat, count) + self.box.correction(self.profile, flat, range(count))
-
-
-class Cascade(Filter):
-    """Series connection of filters: F = Π F_i, h = h_1 * h_2 * ….
-
-    Impulse trains merge into one; boxes map knots to knots; at most one damped box may
-    be present (it is applied last, in closed form).
-    """
-
-    def __init__(self, filters: list[Filter], name: str | None = None) -> None:
-        flat: list[Filter] = []
-        for f in filters:
-            flat.extend(f.parts if isinstance(f, Cascade) else [f])
-        if not flat:
-            raise ValueError("a cascade needs at least one filter")
-        shapers: list[ImpulseShaper] = []
-        boxes: list[Box] = []
-        damped: list[DampedBox] = []
-        for f in flat:
-            if isinstance(f, ImpulseShaper):
-                shapers.append(f)
-            elif isinstance(f, Box):
-                boxes.append(f)
-            elif isinstance(f, DampedBox):
-                damped.append(f)
-            else:
-                raise ValueError(f"cannot cascade filter of type {type(f).__name__}")
-        if len(damped) > 1:
-            raise ValueError("a cascade may hold at most one damped box (one damped-jerk mode); "
-                             f"got {len(damped)}")
-        shaper = shapers[0] if shapers else identity_filter()
-        for other in shapers[1:]:
-            shaper = shaper.convolve(other)
-        self.parts = flat
-        self.shaper = shaper
-        self.boxes = boxes
-        self.damped = damped[0] if damped else None
-        self.name = name or "*".join(f.name for f in flat)
-
-    @property
-    def duration_s(self) -> float:
-        return float(sum(f.duration_s for f in self.parts))
-
-    @property
-    def is_positive(self) -> bool:
-        return all(f.is_positive for f in self.parts)
-
-    def transfer(self, s):
-        out = np.ones(np.shape(s), dtype=complex)
-        for f in self.parts:
-            out = out * f.transfer(s)
-        return out
-
-    def _knot_stages(self, profile: KnotProfile) -> KnotProfile:
-        for box in self.boxes:
-            profile = box.shape_knots(profile)
-        return self.shaper.shape_knots(profile)
-
-    def shape_knots(self, profile: KnotProfile) -> KnotProfile | None:
-        return None if self.damped is not None else self._knot_stages(profile)
-
-    def prepare(self, profile: KnotProfile) -> Evaluator:
-        staged = self._knot_stages(profile)
-        return staged if self.damped is None else self.damped.prepare(staged)
-
-    @cached_property
-    def kernel_peak(self) -> float:
-        if not self.boxes and self.damped is None:
-            return math.inf
-        # h is piecewise smooth and monotone between the shifted corners of its factors:
-        # sample densely, corners included.
-        corners = [0.0]
-        for f in self.parts:
-            if isinstance(f, ImpulseShaper):
-                corners = [c + t for c in corners for t in f.times]
-            else:
-                corners = corners + [c + f.duration_s for c in corners]
-        grid = np.unique(np.concatenate([np.linspace(0.0, self.duration_s, 4001), np.array(corners)]))
-        grid = np.concatenate([grid, np.maximum(grid - 1e-12 * max(self.duration_s, 1.0), 0.0)])
-        return float(np.max(self.ramp_response(0, grid)))
-
-
-def residual_ratio(filt: Filter | None, frequency_hz: float, damping_ratio: float = 0.0) -> float:
-    """V = |F(−ζω + jω_d)| / F(0) of ``filt`` at the true mode (1.0 for ``None``: unshaped)."""
-    f = require_frequency("frequency_hz", frequency_hz)
-    z = require_damping("damping_ratio", damping_ratio)
-    if filt is None:
-        return 1.0
-    return float(filt.residual(f, z))
 
 
 @lru_cache(maxsize=256)
