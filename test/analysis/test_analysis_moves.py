@@ -25,16 +25,12 @@ from analysis_bags import (
     write_recording,
 )
 
-from flexaxis_msgs_py.moves import REPORT_KEYS
-from flexaxis_sim.analysis.recompute import (
-    MONITOR_DEFAULTS,
-    AnalysisError,
-    analyze_bag,
-    compare_values,
-    find_topics,
-    most_common,
-    parse_report_values,
-)
+from flexaxis_msgs_py.moves import REPORT_KEYS, parse_report_values
+from flexaxis_sim.analysis.compare import compare_values
+from flexaxis_sim.analysis.recompute import analyze_bag
+from flexaxis_sim.analysis.results import most_common
+from flexaxis_sim.analysis.settings import MONITOR_DEFAULTS
+from flexaxis_sim.bag.topics import NoFlexaxisTopicsError, find_topics
 from flexaxis_sim.measure.move_tracker import measure_move
 from flexaxis_sim.bag.writer import BagWriter
 
@@ -172,10 +168,25 @@ def test_missing_settings_fall_back_to_the_monitor_defaults(tmp_path):
 
 
 def test_monitor_defaults_are_the_monitor_node_parameter_defaults():
-    from flexaxis_sim.nodes.monitor_node import MONITOR_PARAMS
+    from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS
 
     defaults = {p.name: p.default for p in MONITOR_PARAMS}
     assert {k: defaults[k] for k in MONITOR_DEFAULTS} == MONITOR_DEFAULTS
+
+
+def test_a_bag_without_settings_is_measured_with_the_monitor_table_defaults(tmp_path):
+    """Every setting the monitor records falls back to its parameter table's default, and only those."""
+    from flexaxis_sim.analysis.settings import TRACKER_SETTINGS
+    from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS, RECORDED_SETTINGS
+
+    table = {p.name: p.default for p in MONITOR_PARAMS}
+    expected = {name: table[name] for name in RECORDED_SETTINGS}
+    assert sorted(TRACKER_SETTINGS) == sorted(RECORDED_SETTINGS)
+    assert MONITOR_DEFAULTS == expected
+    result = analyze_bag(write_recording(tmp_path / "bare", MOVES[:1], monitor_data={}).path)
+    assert result.settings == expected
+    for name in RECORDED_SETTINGS:
+        assert f"the bag does not record monitor.{name}; using the monitor default {table[name]!r}" in result.notes
 
 
 def test_encoder_measurement_reads_joint_states(tmp_path):
@@ -236,7 +247,7 @@ def test_find_topics_picks_the_monitor_namespace():
     assert topics.namespace == "/b/" and topics.setpoint == "/b/flexaxis/setpoint"
     assert find_topics(names, "encoder").measured == "/b/flexaxis/joint_states"
     assert find_topics([SETPOINT, LOAD]).planner_status is None
-    with pytest.raises(AnalysisError, match="not a flexaxis recording"):
+    with pytest.raises(NoFlexaxisTopicsError, match="not a flexaxis recording"):
         find_topics(["/chatter", "/rosout"])
     with pytest.raises(ValueError, match="measure must be"):
         find_topics(names, "motor")

@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from flexaxis_msgs_py.moves import REPORT_KEYS
-from flexaxis_sim.analysis.recompute import analyze_bag, compare_values, parse_report_values
+from flexaxis_msgs_py.moves import REPORT_KEYS, parse_report_values
+from flexaxis_sim.analysis import analyze_bag, compare_values
 
 pytestmark = pytest.mark.graph
 

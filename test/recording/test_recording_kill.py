@@ -15,7 +15,9 @@ import yaml
 from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader as Rosbag2Reader
 
-from flexaxis_sim.bag.reader import deserialize, open_bag, recover_bag
+from flexaxis_sim.bag.messages import deserialize
+from flexaxis_sim.bag.reader import open_bag
+from flexaxis_sim.bag.recovery import recover_bag
 
 CHUNK_INTERVAL_S = 0.2
 

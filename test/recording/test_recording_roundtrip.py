@@ -24,7 +24,8 @@ from recording_helpers import (
 )
 
 from flexaxis_sim.bag import msgdefs
-from flexaxis_sim.bag.reader import deserialize, open_bag
+from flexaxis_sim.bag.messages import deserialize
+from flexaxis_sim.bag.reader import open_bag
 from flexaxis_sim.bag.qos_yaml import QOS_KEYS
 from flexaxis_sim.bag.writer import BagWriter
 

@@ -10,7 +10,8 @@ from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader as Rosbag2Reader
 from recording_helpers import DT_NS, as_tuples, message_stream, record
 
-from flexaxis_sim.bag.reader import bag_summary, open_bag
+from flexaxis_sim.bag.reader import open_bag
+from flexaxis_sim.bag.summary import bag_summary
 from flexaxis_sim.bag.writer import MESSAGE_RECORD_OVERHEAD
 
 

@@ -11,7 +11,8 @@ import yaml
 from mcap.reader import make_reader
 from recording_helpers import ENCODER_TOPIC, ENCODER_TYPE, as_tuples, message_stream, record
 
-from flexaxis_sim.bag.reader import BagError, bag_summary, open_bag
+from flexaxis_sim.bag.reader import BagError, open_bag
+from flexaxis_sim.bag.summary import bag_summary
 from flexaxis_sim.bag.writer import BagWriter
 
 
@@ -220,7 +221,7 @@ def test_recover_bag_turns_an_unfinished_copy_into_a_finished_bag(tmp_path):
     from rosbags.rosbag2 import Reader as Rosbag2Reader
     from rosbags.rosbag2 import ReaderError
 
-    from flexaxis_sim.bag.reader import recover_bag
+    from flexaxis_sim.bag.recovery import recover_bag
 
     written = message_stream(1200)
     live = BagWriter(tmp_path / "live", max_bytes=40_000, chunk_size=4096, custom_data={"flexaxis.law": "ei"})

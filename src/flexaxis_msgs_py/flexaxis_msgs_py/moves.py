@@ -5,13 +5,15 @@ The planner publishes a ``flexaxis/planner`` status with ``event=move_started`` 
 stamp of the move's first setpoint, the reference duration T_f and the targets,
 so that a monitor (or a bag analysis) can cut the setpoint stream into moves.
 The monitor answers with one ``flexaxis/move`` status per joint on
-``flexaxis/move_report``, whose values carry :data:`REPORT_KEYS`.
+``flexaxis/move_report``, whose values carry :data:`REPORT_KEYS` (as text on the wire;
+:func:`parse_report_values` reads them back).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -43,6 +45,11 @@ REPORT_KEYS = (
     "preempted",
 )
 """Values of every move report (per joint); times in s from the move's first setpoint."""
+
+# The report values that are not floats (on the wire every value is text):
+_INT_KEYS = frozenset(("move_id", "start_stamp_ns", "lost_setpoints", "lost_encoder"))
+_BOOL_KEYS = frozenset(("settled", "preempted"))
+_TEXT_KEYS = frozenset(("law", "case"))
 
 
 @dataclass(frozen=True)
@@ -104,3 +111,21 @@ def move_start_from_report(report: Report) -> MoveStart | None:
     except KeyError as exc:
         raise ContractError(f"move_started status lacks value {exc.args[0]!r}") from None
 
+
+def parse_report_values(values: Mapping[str, Any]) -> dict[str, Any]:
+    """A move report's string values as Python values (int, bool, str, float; 'nan' -> NaN)."""
+    out: dict[str, Any] = {}
+    for key, raw in values.items():
+        text = str(raw)
+        try:
+            if key in _INT_KEYS:
+                out[key] = int(text)
+            elif key in _BOOL_KEYS:
+                out[key] = text.lower() == "true"
+            elif key in _TEXT_KEYS:
+                out[key] = text
+            else:
+                out[key] = float(text)
+        except ValueError:
+            out[key] = text
+    return out

@@ -21,7 +21,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from flexaxis_sim.analysis.recompute import Analysis, MoveAnalysis
+from flexaxis_sim.analysis.results import Analysis, MoveAnalysis
 
 __all__ = ["file_label", "law_figure", "move_figure", "pick_moves", "write_figures"]
 

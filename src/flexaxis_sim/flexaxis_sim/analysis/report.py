@@ -1,6 +1,6 @@
 """The outputs of ``flexaxis analyze``: a table, ``summary.json``, ``report.md`` and figures.
 
-:func:`write_outputs` writes them all for an :class:`~flexaxis_sim.analysis.recompute.Analysis`;
+:func:`write_outputs` writes them all for an :class:`~flexaxis_sim.analysis.results.Analysis`;
 :func:`summary` builds the summary.json mapping, :func:`format_table` the printed table.
 
 JSON rule: a number that is NaN (not measured, e.g. no mode identified) or infinite
@@ -22,7 +22,8 @@ import numpy as np
 
 from flexaxis_msgs_py.moves import REPORT_KEYS
 from flexaxis_sim.analysis.json_rules import json_safe
-from flexaxis_sim.analysis.recompute import MATCH_ABS_TOL, MATCH_REL_TOL, Analysis, MoveAnalysis
+from flexaxis_sim.analysis.compare import MATCH_ABS_TOL, MATCH_REL_TOL
+from flexaxis_sim.analysis.results import Analysis, MoveAnalysis
 
 __all__ = [
     "NULL_RULE",

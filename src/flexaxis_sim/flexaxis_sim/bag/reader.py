@@ -1,20 +1,18 @@
 """Tolerant reading of rosbag2 MCAP recordings (a bag directory or a single ``.mcap`` file).
 
-``open_bag(path)`` gives a :class:`Bag`; iterating it yields
+``open_bag(path)`` gives a :class:`BagReader`; iterating it yields
 ``BagMessage(topic, type_name, data, log_time_ns)`` in file order (the order of
-writing), file after file in the order metadata.yaml lists them. The records are scanned
+writing), file after file in the order metadata.yaml lists them; :meth:`BagReader.records`
+yields the full :class:`BagRecord` (with the publish time). The records are scanned
 sequentially, so a file that lacks its summary and footer (the writer was killed, or bytes
 were cut off) yields every message up to its last complete chunk; what went wrong is then
-listed in ``Bag.problems`` instead of raised. A file that is not a ros2 MCAP at all gives
-a :class:`BagError` with the reason. ``bag_summary(path)`` scans a bag and reports topics,
-types, counts, time range and problems. ``recover_bag(source, destination)``
-rewrites what is readable of an unfinished bag as a finished one. ``deserialize(data,
-type_name)`` turns CDR bytes into an rclpy message (rclpy is imported there and only there).
+listed in ``BagReader.problems`` instead of raised. A file that is not a ros2 MCAP at all
+gives a :class:`BagError` with the reason. The message bytes are never decoded here
+(:mod:`.messages` does that, with rclpy).
 """
 
 from __future__ import annotations
 
-import importlib
 import io
 import os
 import re
@@ -56,7 +54,9 @@ class BagMessage(NamedTuple):
     log_time_ns: int
 
 
-class _Record(NamedTuple):
+class BagRecord(NamedTuple):
+    """One recorded message with both its times (what a copy of the bag needs)."""
+
     topic: str
     type_name: str
     data: bytes
@@ -78,7 +78,7 @@ class TopicInfo:
 
 
 @dataclass
-class Bag:
+class BagReader:
     """A recording opened by :func:`open_bag`; iterate it for :class:`BagMessage` items.
 
     ``problems`` lists what the last full pass found wrong (truncation, bad chunks,
@@ -99,10 +99,12 @@ class Bag:
 
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
         """Messages of all files in order, optionally only those of ``topics``."""
-        for record in self._records(None if topics is None else set(topics)):
+        for record in self.records(topics):
             yield BagMessage(*record[:4])
 
-    def _records(self, wanted: set[str] | None) -> Iterator[_Record]:
+    def records(self, topics: Iterable[str] | None = None) -> Iterator[BagRecord]:
+        """Like :meth:`messages`, each message with its publish time too."""
+        wanted = None if topics is None else set(topics)
         self.problems = list(self._open_problems)
         self.metadata_records = []
         for path in self.files:
@@ -115,7 +117,7 @@ class Bag:
         return not self.problems
 
 
-def open_bag(path: str | Path) -> Bag:
+def open_bag(path: str | Path) -> BagReader:
     """Open a rosbag2 directory (metadata.yaml + .mcap files) or one ``.mcap`` file.
 
     Raises BagError if the path does not exist, holds no MCAP file, or a file is not a
@@ -127,7 +129,7 @@ def open_bag(path: str | Path) -> Bag:
     if root.is_dir():
         bag = _open_directory(root)
     else:
-        bag = Bag(path=root, files=[root])
+        bag = BagReader(path=root, files=[root])
     for file in bag.files:
         problem = _check_start(file, single=not root.is_dir())
         if problem:
@@ -137,7 +139,7 @@ def open_bag(path: str | Path) -> Bag:
     return bag
 
 
-def _open_directory(root: Path) -> Bag:
+def _open_directory(root: Path) -> BagReader:
     problems: list[str] = []
     on_disk = sorted(root.glob("*.mcap"), key=_file_order)
     metadata: dict[str, Any] | None = None
@@ -174,7 +176,7 @@ def _open_directory(root: Path) -> Bag:
         files = on_disk
     if not files:
         raise BagError(f"{str(root)!r} holds no .mcap file")
-    bag = Bag(path=root, files=files, metadata=metadata)
+    bag = BagReader(path=root, files=files, metadata=metadata)
     bag._open_problems.extend(problems)
     return bag
 
@@ -224,7 +226,7 @@ def _check_start(path: Path, *, single: bool) -> str | None:
 class _FileScan:
     """One sequential pass over one file: records, chunks, messages; problems to the bag."""
 
-    def __init__(self, bag: Bag, path: Path) -> None:
+    def __init__(self, bag: BagReader, path: Path) -> None:
         self.bag = bag
         self.path = path
         self.schemas: dict[int, Schema] = {}
@@ -234,7 +236,7 @@ class _FileScan:
     def problem(self, text: str) -> None:
         self.bag.problems.append(f"{self.path.name}: {text}")
 
-    def records(self, wanted: set[str] | None) -> Iterator[_Record]:
+    def records(self, wanted: set[str] | None) -> Iterator[BagRecord]:
         try:
             handle = open(self.path, "rb")
         except OSError as err:
@@ -244,7 +246,7 @@ class _FileScan:
             handle.seek(len(MCAP_MAGIC))  # open_bag checked the magic and the header
             yield from self._records(handle, wanted)
 
-    def _records(self, handle: BinaryIO, wanted: set[str] | None) -> Iterator[_Record]:
+    def _records(self, handle: BinaryIO, wanted: set[str] | None) -> Iterator[BagRecord]:
         """Walk the top-level records; stop with a problem at the first incomplete one."""
         size = os.fstat(handle.fileno()).st_size
         offset = len(MCAP_MAGIC)
@@ -286,7 +288,7 @@ class _FileScan:
                     self.problem("the footer is not followed by the closing MCAP magic")
                 return
 
-    def _chunk(self, body: memoryview, offset: int, wanted: set[str] | None) -> Iterator[_Record]:
+    def _chunk(self, body: memoryview, offset: int, wanted: set[str] | None) -> Iterator[BagRecord]:
         try:
             chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
             records = _decompress(chunk)
@@ -316,7 +318,7 @@ class _FileScan:
             elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
                 self._declaration(opcode, inner)
 
-    def _message(self, body: memoryview, offset: int, wanted: set[str] | None) -> _Record | None:
+    def _message(self, body: memoryview, offset: int, wanted: set[str] | None) -> BagRecord | None:
         if len(body) < _MESSAGE_HEAD.size:
             self.problem(f"message record near offset {offset} is too short ({len(body)} bytes)")
             return None
@@ -331,7 +333,7 @@ class _FileScan:
             return None
         schema = self.schemas.get(channel.schema_id)
         type_name = schema.name if schema is not None else ""
-        return _Record(channel.topic, type_name, bytes(body[_MESSAGE_HEAD.size :]), log_time, publish_time)
+        return BagRecord(channel.topic, type_name, bytes(body[_MESSAGE_HEAD.size :]), log_time, publish_time)
 
     def _declaration(self, opcode: int, body: memoryview) -> None:
         try:
@@ -399,162 +401,3 @@ def _decompress(chunk: Chunk) -> bytes:
     if len(records) != chunk.uncompressed_size:
         raise ValueError(f"chunk holds {len(records)} bytes, its header says {chunk.uncompressed_size}")
     return records
-
-
-# -- summary ------------------------------------------------------------------------------
-
-
-@dataclass
-class TopicSummary:
-    type_name: str
-    message_count: int = 0
-    first_ns: int | None = None
-    last_ns: int | None = None
-
-
-@dataclass
-class BagSummary:
-    """What :func:`bag_summary` found by reading every message of a recording."""
-
-    path: Path
-    files: list[Path]
-    topics: dict[str, TopicSummary]
-    message_count: int
-    start_ns: int | None
-    end_ns: int | None
-    problems: list[str]
-
-    @property
-    def duration_s(self) -> float:
-        if self.start_ns is None or self.end_ns is None:
-            return 0.0
-        return (self.end_ns - self.start_ns) * 1e-9
-
-    @property
-    def complete(self) -> bool:
-        return not self.problems
-
-    def format(self) -> str:
-        """A readable multi-line report (what ``ros2 bag info`` shows, plus problems)."""
-        lines = [
-            f"bag:      {self.path}",
-            f"files:    {', '.join(p.name for p in self.files)}",
-            f"messages: {self.message_count}",
-            f"duration: {self.duration_s:.3f} s",
-        ]
-        width = max((len(t) for t in self.topics), default=0)
-        for topic, info in self.topics.items():
-            lines.append(f"  {topic:<{width}}  {info.type_name}  {info.message_count}")
-        lines.extend(f"problem:  {p}" for p in self.problems)
-        return "\n".join(lines)
-
-
-def bag_summary(path: str | Path) -> BagSummary:
-    """Scan a recording: topics, types, counts per topic, time range and problems found.
-
-    Counts come from reading the messages, not from the summary section or metadata.yaml;
-    a count that disagrees with metadata.yaml is reported as a problem.
-    """
-    bag = open_bag(path)
-    topics: dict[str, TopicSummary] = {}
-    start: int | None = None
-    end: int | None = None
-    total = 0
-    for message in bag:
-        info = topics.get(message.topic)
-        if info is None:
-            info = topics[message.topic] = TopicSummary(message.type_name)
-        info.message_count += 1
-        stamp = message.log_time_ns
-        if info.first_ns is None or stamp < info.first_ns:
-            info.first_ns = stamp
-        if info.last_ns is None or stamp > info.last_ns:
-            info.last_ns = stamp
-        start = stamp if start is None or stamp < start else start
-        end = stamp if end is None or stamp > end else end
-        total += 1
-    for name, declared in bag.topics.items():
-        topics.setdefault(name, TopicSummary(declared.type_name))
-    problems = list(bag.problems)
-    if bag.metadata is not None:
-        listed = bag.metadata.get("message_count")
-        if isinstance(listed, int) and listed != total:
-            problems.append(f"metadata.yaml lists {listed} messages, the files hold {total}")
-    return BagSummary(
-        path=bag.path,
-        files=list(bag.files),
-        topics=topics,
-        message_count=total,
-        start_ns=start,
-        end_ns=end,
-        problems=problems,
-    )
-
-
-# -- recovery -----------------------------------------------------------------------------
-
-
-def recover_bag(source: str | Path, destination: str | Path, **writer_options: Any) -> list[str]:
-    """Copy what is readable of ``source`` into a new, finished bag directory ``destination``.
-
-    Meant for a bag that a crash left unfinished (its last file has no summary and footer,
-    so rosbags and the MCAP index readers refuse it): every message up to the last complete
-    chunk is written again, with its log and publish times, topics, types and offered QoS,
-    through :class:`~flexaxis_sim.bag.writer.BagWriter` (``writer_options`` go to it). The
-    types must be installed here (their schemas are rebuilt from the .msg files). Returns
-    the problems found in ``source``.
-    """
-    from flexaxis_sim.bag.writer import BagWriter
-
-    bag = open_bag(source)
-    options = dict(writer_options)
-    if bag.metadata is not None:
-        custom = bag.metadata.get("custom_data")
-        if isinstance(custom, dict) and "custom_data" not in options:
-            options["custom_data"] = {str(k): str(v) for k, v in custom.items()}
-        if isinstance(bag.metadata.get("ros_distro"), str) and "ros_distro" not in options:
-            options["ros_distro"] = bag.metadata["ros_distro"] or None
-    with BagWriter(destination, **options) as writer:
-        added: set[str] = set()
-
-        def declare(topic: str) -> None:
-            info = bag.topics[topic]
-            writer.add_topic(topic, info.type_name, info.offered_qos_profiles or None)
-            added.add(topic)
-
-        for record in bag._records(None):
-            if record.topic not in added:
-                declare(record.topic)
-            writer.write(record.topic, record.data, record.log_time_ns, record.publish_time_ns)
-        for topic in bag.topics:
-            if topic not in added:
-                declare(topic)
-    return list(bag.problems)
-
-
-# -- deserialization ----------------------------------------------------------------------
-
-
-def message_class(type_name: str) -> type:
-    """The generated python class of ``pkg/msg/Type`` (imports ``pkg.msg``)."""
-    match = re.fullmatch(r"([A-Za-z][A-Za-z0-9_]*)/msg/([A-Za-z][A-Za-z0-9_]*)", type_name or "")
-    if match is None:
-        raise BagError(f"type_name must look like 'package/msg/Type', got {type_name!r}")
-    try:
-        module = importlib.import_module(f"{match.group(1)}.msg")
-        return getattr(module, match.group(2))
-    except (ImportError, AttributeError):
-        raise BagError(
-            f"message type {type_name!r} is not installed (no {match.group(1)}.msg.{match.group(2)})"
-        ) from None
-
-
-def deserialize(data: bytes, type_name: str) -> Any:
-    """CDR bytes -> rclpy message of ``type_name``, via ``rclpy.serialization`` (lazy import)."""
-    cls = message_class(type_name)
-    from rclpy.serialization import deserialize_message
-
-    try:
-        return deserialize_message(data, cls)
-    except Exception as err:  # rclpy raises a bare RuntimeError-like error on bad CDR
-        raise BagError(f"cannot deserialize {len(data)} bytes as {type_name}: {err}") from None

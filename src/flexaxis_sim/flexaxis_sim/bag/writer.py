@@ -13,7 +13,7 @@ it reaches ``chunk_size`` bytes or when ``chunk_interval_s`` has passed since th
 (checked on every write, and by :meth:`BagWriter.flush_if_due`, which a timer or the
 optional background thread calls so that an idle recorder also closes its chunk), with an
 ``os.fsync`` too if ``fsync=True``. After a ``kill -9`` every closed chunk is on disk: the
-current file lacks its summary and footer, and :mod:`.bag_reader` reads it up to its last
+current file lacks its summary and footer, and :mod:`.reader` reads it up to its last
 complete chunk and reports the truncation. rosbags needs the footer: it reads the finished
 files of a split bag one by one, not the unfinished last one (nor the directory, whose
 metadata.yaml lists it). ``metadata.yaml`` is replaced atomically at the start, on every

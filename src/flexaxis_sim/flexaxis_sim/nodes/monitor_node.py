@@ -11,7 +11,6 @@ graph are picked up once a second. SIGINT/SIGTERM finish the file cleanly.
 
 from __future__ import annotations
 
-import importlib
 import time
 from datetime import datetime
 from pathlib import Path
@@ -23,42 +22,25 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
 from flexaxis_msgs_py import qos, topics
-from flexaxis_msgs_py.pacing import PACINGS
 from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint
 from flexaxis_msgs_py.convert import reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import move_start_from_report
-from flexaxis_msgs_py.runtime.parameters import Param, ParameterSet
+from flexaxis_msgs_py.runtime.parameters import ParameterSet
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.checks import ContractError
-from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker
+from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
+from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker
 from flexaxis_sim.measure.stream_check import StreamCheck
-
-MONITOR_PARAMS = (
-    Param("output_dir", "runs", "Directory under which the bag directory is created.", read_only=True),
-    Param("bag_name", "", "Bag directory name; empty: flexaxis_<date>_<time>.", read_only=True),
-    Param("max_bytes", 0, "Start a new MCAP file past this size, bytes (0: never).", low=0, high=2**62, read_only=True),
-    Param("max_duration_s", 0.0, "Start a new MCAP file after this long, s (0: never).", low=0.0, high=1e7, read_only=True),
-    Param("servo_rate_hz", 1000.0, "Servo rate of the setpoint stream, Hz.", low=0.0, low_open=True, high=1e5, read_only=True),
-    Param("settle_s", 1.5, "Measurement window after the reference stops, s.", low=0.0, low_open=True, high=600.0),
-    Param("band_m", 2e-4, "Cycle-time band around the target, m (paper: 0.2 mm).", low=0.0, low_open=True, high=1.0),
-    Param("pacing", "realtime", "Pacing of the planner: realtime monitors best-effort, lockstep reliably (loses nothing).", choices=PACINGS, read_only=True),
-    Param("measure", "load", "Signal measured against the reference: the load position (flexaxis/load_states, the tool) or the motor encoder (flexaxis/joint_states).", choices=("load", "encoder"), read_only=True),
-    Param("kv", 14.0, "Position-loop gain the lag fit assumes, 1/s.", low=0.0, low_open=True, high=1e4),
-    Param("kfv", 1.0, "Velocity feedforward fraction the lag fit assumes.", low=0.0, high=2.0),
-)
+from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS, RECORDED_SETTINGS
 
 NOT_RECORDED = {"/rosout", "/parameter_events"}
 SERVO_TOPICS = (topics.SETPOINT, topics.JOINT_STATES, topics.LOAD_STATES)
 
 
-def message_class(type_name: str) -> type:
-    """The Python class of a ROS type name such as ``sensor_msgs/msg/JointState``."""
-    package, _, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.msg"), name)
-
-
 class MonitorNode(Node):
+    """Measures and reports every move, and records every topic (module docstring)."""
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("monitor", **kwargs)
         self.params = ParameterSet(MONITOR_PARAMS)
@@ -113,7 +95,7 @@ class MonitorNode(Node):
             self._record_settings(config)
 
     def _record_settings(self, config: dict[str, Any]) -> None:
-        for name in ("kv", "kfv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz"):
+        for name in RECORDED_SETTINGS:
             self.bag.set_custom_data(f"monitor.{name}", str(config[name]))
 
     # --- recording ----------------------------------------------------------------------

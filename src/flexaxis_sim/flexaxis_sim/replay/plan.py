@@ -23,7 +23,7 @@ import numpy as np
 from flexaxis_msgs_py import topics as topic_names
 from flexaxis_msgs_py.convert import Report
 from flexaxis_msgs_py.moves import MOVE_REPORT_NAME
-from flexaxis_sim.analysis.recompute import find_topics
+from flexaxis_sim.bag.topics import find_topics, is_topic
 
 __all__ = [
     "ReplayClock",
@@ -31,6 +31,7 @@ __all__ = [
     "check_rate",
     "replay_offsets_s",
     "replay_topics",
+    "report_key",
     "report_keys",
     "topic_kind",
 ]
@@ -67,7 +68,7 @@ class ReplayTopic:
 def topic_kind(name: str) -> str:
     """'servo', 'status', 'goal' or 'other', from the flexaxis topic the name ends with."""
     for suffix, kind in _KINDS.items():
-        if name == "/" + suffix or name.endswith("/" + suffix):
+        if is_topic(name, suffix):
             return kind
     return OTHER
 
@@ -144,8 +145,11 @@ def replay_offsets_s(log_times_ns: Sequence[int] | np.ndarray, rate: float) -> n
     return np.maximum.accumulate(due)
 
 
+def report_key(report: Report) -> tuple[str, str]:
+    """(move_id, start_stamp_ns) of a move report, as text (how they travel)."""
+    return (str(report.values.get("move_id")), str(report.values.get("start_stamp_ns")))
+
+
 def report_keys(reports: Sequence[Report]) -> set[tuple[str, str]]:
-    """(move_id, start_stamp_ns) of the move reports among ``reports``, as text (how they travel)."""
-    return {
-        (str(r.values.get("move_id")), str(r.values.get("start_stamp_ns"))) for r in reports if r.name == MOVE_REPORT_NAME
-    }
+    """The :func:`report_key` of each move report among ``reports``."""
+    return {report_key(r) for r in reports if r.name == MOVE_REPORT_NAME}

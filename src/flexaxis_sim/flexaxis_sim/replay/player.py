@@ -37,8 +37,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from flexaxis_msgs_py import qos
 from flexaxis_msgs_py.convert import reports_from_msg
 from flexaxis_msgs_py.checks import ContractError
-from flexaxis_sim.bag.reader import Bag, BagError, deserialize, message_class
-from flexaxis_sim.replay.plan import GOAL, SERVO, STATUS, ReplayClock, ReplayTopic, check_rate, report_keys
+from flexaxis_sim.bag.messages import deserialize_reports, message_class
+from flexaxis_sim.bag.reader import BagError, BagReader
+from flexaxis_sim.replay.plan import GOAL, SERVO, STATUS, ReplayClock, ReplayTopic, check_rate, report_key, report_keys
 
 OTHER_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
@@ -78,7 +79,7 @@ class BagPlayer:
     player waits for the live monitor (module docstring); None: never wait.
     """
 
-    def __init__(self, node: Node, bag: Bag, topics: list[ReplayTopic], *, rate: float, pacing: str,
+    def __init__(self, node: Node, bag: BagReader, topics: list[ReplayTopic], *, rate: float, pacing: str,
                  event_gap_s: float = 0.01, report_topic: str | None = None, report_timeout_s: float = 10.0) -> None:
         self.rate = check_rate(rate)
         if not (0 <= event_gap_s < 10):
@@ -107,8 +108,7 @@ class BagPlayer:
         except ContractError:
             return
         for report in reports:
-            key = (str(report.values.get("move_id")), str(report.values.get("start_stamp_ns")))
-            self.live_reports[key] += 1
+            self.live_reports[report_key(report)] += 1
 
     def _spin(self, seconds: float) -> None:
         if self._executor is None:
@@ -205,6 +205,6 @@ class BagPlayer:
 
 def _recorded_report_keys(data: bytes, type_name: str) -> set[tuple[str, str]]:
     try:
-        return report_keys(reports_from_msg(deserialize(data, type_name or "diagnostic_msgs/msg/DiagnosticArray")))
+        return report_keys(deserialize_reports(data, type_name))
     except (BagError, ContractError):
         return set()

@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from flexaxis_sim.verbs._common import report_damage
+from flexaxis_sim.verbs._common import report_damage, report_error
 
 DESCRIPTION = (
     "Recompute every move's metrics from a monitor recording (rosbag2 directory or .mcap), "
@@ -39,30 +39,23 @@ def default_out_dir(bag: Path) -> Path:
     return bag / "analysis" if bag.is_dir() else bag.with_name(f"{bag.stem}_analysis")
 
 
-def _error(text: str) -> int:
-    print(f"flexaxis analyze: error: {' '.join(str(text).split())}", file=sys.stderr)
-    return 2
-
-
 def main(args: argparse.Namespace) -> int:
     from mcap.exceptions import McapError
 
-    from flexaxis_sim.analysis.recompute import analyze_bag
+    from flexaxis_sim.analysis import analyze_bag, format_table, summary, write_outputs
 
     try:
         analysis = analyze_bag(args.bag, settle_s=args.settle_s, band_m=args.band_m, measure=args.measure)
-    except (ValueError, OSError, McapError) as exc:  # BagError and AnalysisError are ValueErrors
-        return _error(str(exc))
+    except (ValueError, OSError, McapError) as exc:  # BagError and NoFlexaxisTopicsError are ValueErrors
+        return report_error("analyze", str(exc))
     except Exception as exc:  # never a traceback for a bad input: name what failed
-        return _error(f"cannot analyse {args.bag}: {type(exc).__name__}: {exc}")
-
-    from flexaxis_sim.analysis.report import format_table, summary, write_outputs
+        return report_error("analyze", f"cannot analyse {args.bag}: {type(exc).__name__}: {exc}")
 
     out = args.out if args.out is not None else default_out_dir(args.bag)
     try:
         written = write_outputs(analysis, out, figures=not args.no_figures, max_move_figures=args.max_move_figures)
     except (ValueError, OSError) as exc:
-        return _error(f"cannot write the outputs to {out}: {exc}")
+        return report_error("analyze", f"cannot write the outputs to {out}: {exc}")
 
     if args.json:
         print(json.dumps(summary(analysis), indent=2, allow_nan=False))

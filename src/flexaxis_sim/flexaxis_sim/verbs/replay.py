@@ -10,9 +10,13 @@ import argparse
 import signal
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
-from flexaxis_sim.verbs._common import report_damage
+from flexaxis_sim.verbs._common import report_damage, report_error
+
+if TYPE_CHECKING:
+    from flexaxis_sim.bag import BagReader
+    from flexaxis_sim.replay.plan import ReplayTopic
 
 DESCRIPTION = (
     "Republish a recording's setpoints, measured positions and planner events with their original "
@@ -46,18 +50,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _error(text: str) -> int:
-    print(f"flexaxis replay: error: {' '.join(str(text).split())}", file=sys.stderr)
-    return 2
-
-
 def main(args: argparse.Namespace) -> int:
     import math
 
     from mcap.exceptions import McapError
 
-    from flexaxis_sim.analysis.recompute import bag_custom_data, declared_topics, find_topics
-    from flexaxis_sim.bag.reader import open_bag
+    from flexaxis_sim.bag import bag_custom_data, declared_topics, find_topics, open_bag
     from flexaxis_sim.replay.plan import check_rate, replay_topics
 
     try:
@@ -73,14 +71,14 @@ def main(args: argparse.Namespace) -> int:
         chosen = replay_topics(recorded, args.topics, measure)
         report_topic = find_topics(recorded).move_report if args.report_timeout_s > 0 else None
     except (ValueError, OSError, McapError) as exc:  # BagError is a ValueError
-        return _error(str(exc))
+        return report_error("replay", str(exc))
     pacing = args.pacing or custom.get("monitor.pacing", "realtime")
     if pacing not in ("realtime", "lockstep"):
         pacing = "realtime"
     return _play(args, bag, chosen, rate, pacing, report_topic)
 
 
-def _play(args: argparse.Namespace, bag: Any, chosen: list[Any], rate: float, pacing: str,
+def _play(args: argparse.Namespace, bag: BagReader, chosen: list[ReplayTopic], rate: float, pacing: str,
           report_topic: str | None) -> int:
     import rclpy
     from rclpy.context import Context

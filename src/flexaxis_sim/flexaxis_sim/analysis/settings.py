@@ -1,0 +1,69 @@
+"""The settings of the move measurement: the caller's overrides, else the bag's, else the monitor's defaults.
+
+The monitor records its settings in the bag's custom data as ``monitor.<name>``
+(:data:`~flexaxis_sim.nodes.monitor_params.RECORDED_SETTINGS`); a bag that lacks one is
+measured with the default of the monitor's parameter table, with a note that says so.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from flexaxis_sim.nodes.monitor_params import monitor_defaults
+
+__all__ = ["MONITOR_DEFAULTS", "TRACKER_SETTINGS", "check_overrides", "tracker_settings"]
+
+TRACKER_SETTINGS = ("settle_s", "band_m", "kv", "kfv", "measure", "pacing", "servo_rate_hz")
+"""The settings of an analysis (``Analysis.settings``), in the order their notes are given."""
+
+MONITOR_DEFAULTS: dict[str, Any] = monitor_defaults(TRACKER_SETTINGS)
+"""The monitor's parameter defaults, used when a bag lacks a setting."""
+
+_FLOAT_SETTINGS = frozenset(name for name, value in MONITOR_DEFAULTS.items() if isinstance(value, float))
+
+
+def check_overrides(*, settle_s: float | None = None, band_m: float | None = None, kv: float | None = None,
+                    kfv: float | None = None, measure: str | None = None) -> dict[str, Any]:
+    """The caller's settings as a mapping, each None or valid (else ValueError naming it)."""
+    for name, value in (("settle_s", settle_s), ("band_m", band_m), ("kv", kv)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a finite number > 0, got {value}")
+    if kfv is not None and not (math.isfinite(kfv) and kfv >= 0):
+        raise ValueError(f"kfv must be a finite number >= 0, got {kfv}")
+    if measure is not None and measure not in ("load", "encoder"):
+        raise ValueError(f"measure must be 'load' or 'encoder', got {measure!r}")
+    return {"settle_s": settle_s, "band_m": band_m, "kv": kv, "kfv": kfv, "measure": measure}
+
+
+def tracker_settings(custom: Mapping[str, str], overrides: Mapping[str, Any], notes: list[str]) -> dict[str, Any]:
+    """Every tracker setting: ``overrides`` (checked ones), else monitor.* ``custom`` data, else the default.
+
+    A recorded value that is not valid falls back to the default; each fallback adds a note.
+    """
+    settings: dict[str, Any] = {}
+    for name, default in MONITOR_DEFAULTS.items():
+        if overrides.get(name) is not None:
+            settings[name] = overrides[name]
+            continue
+        text = custom.get(f"monitor.{name}")
+        if text is None:
+            notes.append(f"the bag does not record monitor.{name}; using the monitor default {default!r}")
+            settings[name] = default
+            continue
+        if name in _FLOAT_SETTINGS:
+            try:
+                value = float(text)
+            except ValueError:
+                value = math.nan
+            if not (math.isfinite(value) and (value > 0 or (name == "kfv" and value >= 0))):
+                notes.append(f"monitor.{name} = {text!r} is not a valid number; using the default {default!r}")
+                value = default
+            settings[name] = value
+        else:
+            settings[name] = text
+    if settings["measure"] not in ("load", "encoder"):
+        notes.append(f"monitor.measure = {settings['measure']!r} is unknown; measuring the load")
+        settings["measure"] = "load"
+    return settings
