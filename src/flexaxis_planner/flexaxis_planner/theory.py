@@ -219,7 +219,7 @@ def jerk_law_cycle_time(jerk_time_s: float, accel_time_s: float, cruise_time_s: 
 
 def jerk_law_phases(distance: float, max_velocity: float, max_acceleration: float,
                     jerk_time_s: float) -> tuple[float, float, float]:
-    """(T_a, T_v, A) of the shortest jerk law with jerk phases T_j (see ``profiles``)."""
+    """(T_a, T_v, A) of the shortest jerk law with jerk phases T_j (see :mod:`flexaxis_planner.bases.bangbang`)."""
     tj = require_positive("jerk_time_s", jerk_time_s)
     base = size_bangbang(require_finite("distance", distance), require_positive("max_velocity", max_velocity),
                          require_positive("max_acceleration", max_acceleration), tj)

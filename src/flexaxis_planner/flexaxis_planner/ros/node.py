@@ -2,7 +2,8 @@
 
 Setpoint k carries stamp t0 + k·dt and the law's value at exactly that time, taken
 from the tick index (:class:`~flexaxis_planner.streamer.SetpointStreamer`), never
-from the wall clock. Pacing:
+from the wall clock. When each tick goes out is the pacer's decision
+(:mod:`flexaxis_planner.ros.pacing`):
 
 - ``realtime``: a wall-clock timer; late timer calls catch up on the ticks that are
   due, so stamps never drift from t0 + k·dt.
@@ -37,11 +38,13 @@ from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
 from flexaxis_msgs_py.checks import ContractError
+from flexaxis_planner.ros.pacing import ServoClock, make_pacing
 from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer, stroke_of
 
 
-
 class PlannerNode(Node):
+    """Streams setpoints of the configured law, paced by :mod:`~flexaxis_planner.ros.pacing` (module docstring)."""
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("planner", **kwargs)
         self.params = ParameterSet(PLANNER_PARAMS, check=lambda c: build_streamer(c))
@@ -49,19 +52,14 @@ class PlannerNode(Node):
         self.params.on_rejected = lambda reason: self._status("error", f"parameter change rejected: {reason}", event="parameter_rejected", reason=reason)
         self.config = self.params.declare(self)
         self.joints = tuple(self.config["joints"])
-        self.period_ns = round(NS_PER_S / self.config["servo_rate_hz"])
         self.lockstep = self.config["pacing"] == "lockstep"
-        self.window = int(self.config["lockstep_window"])
         self.streamer = build_streamer(self.config)
         self._streamer_origin = 0  # node tick of the streamer's tick 0 (a new streamer restarts at 0)
         self._pending: Config | None = None
         self.move_id = 0
-        self.tick = 0
-        self.acked_tick = -1
-        self.free_run_until_tick = -1
-        self._last_ack_wall = time.monotonic()
-        self.t0_ns = self.get_clock().now().nanoseconds
-        self._wall0_ns = time.monotonic_ns()
+        self.tick = 0  # setpoints sent so far
+        self.servo_clock = ServoClock.at_rate(self.get_clock().now().nanoseconds, self.config["servo_rate_hz"])
+        self.pacer = make_pacing(self.config["pacing"], self.servo_clock, int(self.config["lockstep_window"]), time.monotonic_ns())
 
         servo_qos = qos.servo_qos(self.config["pacing"])
         self.setpoint_pub = self.create_publisher(JointTrajectory, topics.SETPOINT, servo_qos)
@@ -69,44 +67,28 @@ class PlannerNode(Node):
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
         if self.lockstep:
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, servo_qos, raw=True)
-        self.create_timer(self.period_ns / NS_PER_S, self._on_timer)
+        self.create_timer(self.servo_clock.period_ns / NS_PER_S, self._on_timer)
         self.create_timer(0.25, lambda: self._status("ok", "moving" if self.streamer.is_moving else "idle", event="heartbeat"))
         self._status("ok", f"streaming {self.config['law']} at {self.config['servo_rate_hz']:g} Hz ({self.config['pacing']})", event="started")
 
     # --- servo ticks --------------------------------------------------------------------
-    def _emit(self) -> None:
-        position, velocity, acceleration = self.streamer.step()
-        stamp = self.t0_ns + self.tick * self.period_ns
-        self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
-        self.tick += 1
-
-    @property
-    def free_running(self) -> bool:
-        return self.lockstep and self.tick <= self.free_run_until_tick
+    def _emit(self, count: int) -> None:
+        """Send the next ``count`` ticks, each stamped t0 + k·dt."""
+        for _ in range(count):
+            position, velocity, acceleration = self.streamer.step()
+            stamp = self.servo_clock.stamp_ns(self.tick)
+            self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
+            self.tick += 1
 
     def _on_timer(self) -> None:
-        if not self.lockstep:
-            due = (time.monotonic_ns() - self._wall0_ns) // self.period_ns + 1
-            for _ in range(min(due - self.tick, 100)):  # catch up on late timer calls
-                self._emit()
-            return
-        if self.free_running:
-            if time.monotonic() - self._last_ack_wall > 0.2:  # an answer went missing: nudge the loop
-                self._last_ack_wall = time.monotonic()
-                self._emit()
-            return
-        if self.tick - 1 - self.acked_tick < self.window:
-            self._emit()
+        self._emit(self.pacer.on_timer(self.tick, time.monotonic_ns()))
 
     def _on_encoder(self, data: bytes) -> None:
         try:
             stamp = header_stamp_ns(data)
         except ContractError:
             return
-        self.acked_tick = max(self.acked_tick, (stamp - self.t0_ns) // self.period_ns)
-        self._last_ack_wall = time.monotonic()
-        while self.free_running and self.tick - 1 - self.acked_tick < self.window:
-            self._emit()
+        self._emit(self.pacer.on_ack(stamp, self.tick, time.monotonic_ns()))
 
     # --- goals ----------------------------------------------------------------------------
     def _on_goal(self, msg: JointTrajectory) -> None:
@@ -136,8 +118,8 @@ class PlannerNode(Node):
         self.move_id += 1
         # A preempting plan keeps the old move's origin; this move starts at the next tick.
         first = max(info.start_tick, self.streamer.tick)
-        start_ns = self.t0_ns + (self._streamer_origin + first) * self.period_ns
-        duration = info.duration_s - (first - info.start_tick) * self.period_ns / NS_PER_S
+        start_ns = self.servo_clock.stamp_ns(self._streamer_origin + first)
+        duration = info.duration_s - (first - info.start_tick) * self.servo_clock.period_ns / NS_PER_S
         move = MoveStart(
             self.move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
             frequency_hz=self.config["frequency_hz"], damping_ratio=self.config["damping_ratio"],
@@ -149,12 +131,8 @@ class PlannerNode(Node):
         report = move.to_report()
         self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))
         self.get_logger().info(f"move {self.move_id}: {self.config['law']} to {targets.tolist()} m, T_f = {duration:.4f} s")
-        if self.lockstep:
-            hold_ticks = round(self.config["lockstep_hold_s"] * NS_PER_S / self.period_ns)
-            self.free_run_until_tick = self._streamer_origin + info.end_tick + hold_ticks
-            self._last_ack_wall = time.monotonic()
-            while self.free_running and self.tick - 1 - self.acked_tick < self.window:
-                self._emit()
+        end_tick = self._streamer_origin + info.end_tick
+        self._emit(self.pacer.on_move(end_tick, self.config["lockstep_hold_s"], self.tick, time.monotonic_ns()))
 
     # --- parameters and status ---------------------------------------------------------------
     def _on_params_accepted(self, candidate: Config) -> None:

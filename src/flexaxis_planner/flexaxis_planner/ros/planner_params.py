@@ -37,6 +37,7 @@ PLANNER_PARAMS = (
 
 
 def stroke_of(config: Config, joints: Sequence[str]) -> tuple[list[float], list[float]]:
+    """(low, high) ends of the stroke per joint; ValueError unless low < high for every joint."""
     low = per_joint(config["min_position"], joints, "min_position")
     high = per_joint(config["max_position"], joints, "max_position")
     for name, lo, hi in zip(joints, low, high):
@@ -45,8 +46,11 @@ def stroke_of(config: Config, joints: Sequence[str]) -> tuple[list[float], list[
     return low, high
 
 
-def build_streamer(config: Config, start: Any = None) -> SetpointStreamer:
-    """The streamer of a configuration; ValueError names the parameter at fault."""
+def build_streamer(config: Config, start: Sequence[float] | np.ndarray | None = None) -> SetpointStreamer:
+    """The streamer of a configuration, at rest at ``start`` (default: ``initial_position``).
+
+    ValueError names the parameter at fault.
+    """
     joints = list(config["joints"])
     stroke_of(config, joints)
     if start is None:

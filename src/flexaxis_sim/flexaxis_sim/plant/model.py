@@ -3,7 +3,7 @@
 A model supplies its continuous closed loop (A, B, C) with the inputs
 [x_ref, v_ref, a_ref][:n_inputs] and the outputs [motor, load][:n_outputs], and
 its state at rest at a position. The linear path then runs through an exact
-ZOH discretisation (see ``_lti``), batched with no per-sample Python loop, and
+ZOH discretisation (see :mod:`flexaxis_sim.plant.lti`), batched with no per-sample Python loop, and
 the stepper repeats its arithmetic sample by sample.
 """
 

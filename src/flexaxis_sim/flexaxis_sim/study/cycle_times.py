@@ -1,7 +1,7 @@
 """Fig. 12: the cycle time of every law, tuned to the paper's mode, with the 0.2 mm band.
 
 The cycle time is the first instant after which |x − x_target| stays inside 0.2 mm,
-from the start of the move (``metrics.move_metrics``). It is measured on eq. (1) with
+from the start of the move (``measure.metrics.move_metrics``). It is measured on eq. (1) with
 k_fv = 1 and k_fv = 0 and on the two-mass axis (motor encoder and load). The theory
 beside it is T_f, the instant the reference stops: the corrected closed forms of
 ``flexaxis_planner.theory`` and, for ZV and ZVD, the paper's printed ones.

@@ -4,7 +4,7 @@ The residual vibration of a move is the amplitude, at the instant the fit starts
 unless told otherwise), of the mode's oscillation in x_ref − x: ``metrics.fit_residual_vibration``
 (least squares on a constant, the model's mode and its decaying real closed-loop poles: k_v
 for eq. (1), the velocity and current loops' poles for the two-mass axis). The maximum
-|x_ref − x| after T_f and the cycle time (0.2 mm band) come from ``metrics.move_metrics``.
+|x_ref − x| after T_f and the cycle time (0.2 mm band) come from ``measure.metrics.move_metrics``.
 """
 
 from __future__ import annotations
