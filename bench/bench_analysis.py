@@ -30,10 +30,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test" / "analysis"
 from analysis_bags import LOAD, SETPOINT, Move, write_recording  # noqa: E402
 
 from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint  # noqa: E402
-from flexaxis_sim.analysis.recompute import analyze_bag  # noqa: E402
-from flexaxis_sim.bag.reader import open_bag  # noqa: E402
 from flexaxis_sim.analysis.figures import law_figure, move_figure  # noqa: E402
+from flexaxis_sim.analysis.recompute import analyze_bag  # noqa: E402
 from flexaxis_sim.analysis.report import write_outputs  # noqa: E402
+from flexaxis_sim.bag.reader import open_bag  # noqa: E402
 
 LAWS = ("zvd", "jerk", "ei", "sine", "mzv")
 

@@ -18,14 +18,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import header_stamp_ns
 from flexaxis_sim.bag.reader import open_bag
 from flexaxis_sim.graph.client import GraphClient
 from flexaxis_sim.graph.launcher import Graph, default_params_file
-from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import JointTrajectory
 
 
 def cpu_seconds(pid: int) -> float:

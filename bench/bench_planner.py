@@ -28,12 +28,12 @@ import numpy as np
 import ruckig
 from scipy.signal import lfilter
 
+from flexaxis_planner.filters.shaper_design import ei_family, specified_insensitivity
+from flexaxis_planner.filters.shapers import make_shaper
+from flexaxis_planner.filters.stream import StreamingFilter
 from flexaxis_planner.laws import LAW_NAMES, build_motion, plan, validate_move
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_planner.filters.shapers import make_shaper
-from flexaxis_planner.filters.shaper_design import ei_family, specified_insensitivity
 from flexaxis_planner.streamer import SetpointStreamer
-from flexaxis_planner.filters.stream import StreamingFilter
 
 DISTANCE = 0.9
 DT = 1e-3

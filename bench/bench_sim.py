@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test" / "sim"))
 from sim_moves import Move, box_smooth, impulse_shape, min_jerk, trapezoid  # noqa: E402
 
 from flexaxis_sim.measure.identification import identify_mode  # noqa: E402
-from flexaxis_sim.measure.metrics import fit_residual_vibration, final_time_index  # noqa: E402
+from flexaxis_sim.measure.metrics import final_time_index, fit_residual_vibration  # noqa: E402
 from flexaxis_sim.plant import ReducedModel, TwoMassAxis, simulate_many  # noqa: E402
 
 F_HZ, ZETA, KV = 9.8, 0.0132, 14.0

@@ -24,8 +24,8 @@ from rclpy.serialization import serialize_message
 from flexaxis_msgs_py.cdr import encode_joint_state, encode_setpoint
 from flexaxis_msgs_py.convert import EncoderSample, Report, Setpoint, reports_to_msg
 from flexaxis_msgs_py.moves import MoveStart
-from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker
 from flexaxis_sim.bag.writer import BagWriter
+from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker
 
 PERIOD_NS = 1_000_000
 DT = PERIOD_NS * 1e-9

@@ -16,8 +16,8 @@ from analysis_bags import (
     LOAD,
     MONITOR_DATA,
     REPORT,
-    SETTLE_S,
     SETPOINT,
+    SETTLE_S,
     STATUS,
     Move,
     residual_error,
@@ -31,8 +31,8 @@ from flexaxis_sim.analysis.recompute import analyze_bag
 from flexaxis_sim.analysis.results import most_common
 from flexaxis_sim.analysis.settings import MONITOR_DEFAULTS
 from flexaxis_sim.bag.topics import NoFlexaxisTopicsError, find_topics
-from flexaxis_sim.measure.move_tracker import measure_move
 from flexaxis_sim.bag.writer import BagWriter
+from flexaxis_sim.measure.move_tracker import measure_move
 
 MOVES = [
     Move("zvd", 0.9),

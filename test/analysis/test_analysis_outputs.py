@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from analysis_bags import MONITOR_DATA, Move, write_recording
 
-from flexaxis_sim.analysis.recompute import analyze_bag
 from flexaxis_sim.analysis.figures import file_label, pick_moves
+from flexaxis_sim.analysis.recompute import analyze_bag
 from flexaxis_sim.analysis.report import NULL_RULE, format_table, json_safe, summary, write_outputs
 
 MOVES = [

@@ -31,6 +31,7 @@ from flexaxis_msgs_py.cdr import (
     encode_joint_state,
     encode_setpoint,
 )
+from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import (
     EncoderSample,
     Setpoint,
@@ -40,7 +41,6 @@ from flexaxis_msgs_py.convert import (
     setpoint_to_msg,
 )
 from flexaxis_msgs_py.stamps import MAX_NS
-from flexaxis_msgs_py.checks import ContractError
 
 REFERENCE_SERVER = r"""
 import json, sys

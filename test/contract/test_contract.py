@@ -14,6 +14,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from flexaxis_msgs_py import qos, topics
+from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import (
     EncoderSample,
     Goal,
@@ -29,7 +30,6 @@ from flexaxis_msgs_py.convert import (
     setpoint_to_msg,
 )
 from flexaxis_msgs_py.stamps import MAX_NS, from_ns, to_ns
-from flexaxis_msgs_py.checks import ContractError
 
 finite = st.floats(min_value=-1e3, max_value=1e3, allow_nan=False)
 stamps = st.integers(min_value=0, max_value=MAX_NS)

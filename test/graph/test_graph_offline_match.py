@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from flexaxis_msgs_py.moves import MoveStart
 from flexaxis_planner.laws import plan
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_msgs_py.moves import MoveStart
 from flexaxis_sim.measure.move_tracker import measure_move
 from flexaxis_sim.plant import TwoMassAxis
 

@@ -9,10 +9,10 @@ import pytest
 from scipy.integrate import quad
 from scipy.signal import fftconvolve
 
-from flexaxis_planner.filters import Box, Cascade, DampedBox, ImpulseShaper, damped_box_for_mode, residual_ratio
 from flexaxis_planner.bases.knots import KnotProfile
-from flexaxis_planner.machine import Mode
+from flexaxis_planner.filters import Box, Cascade, DampedBox, ImpulseShaper, damped_box_for_mode, residual_ratio
 from flexaxis_planner.filters.shapers import make_shaper
+from flexaxis_planner.machine import Mode
 
 
 def _kernel(filt, tau):

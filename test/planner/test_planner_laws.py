@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from planner_reference import law_residual
 from scipy.integrate import cumulative_trapezoid
 
-from flexaxis_planner.laws import LAW_NAMES, SHAPER_LAWS, as_modes, build_motion, plan, validate_move
-from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.filters import residual_ratio
 from flexaxis_planner.filters.shapers import make_shaper
-from planner_reference import law_residual
+from flexaxis_planner.laws import LAW_NAMES, SHAPER_LAWS, as_modes, build_motion, plan, validate_move
+from flexaxis_planner.machine import Limits, Mode
 
 LIM = Limits(2.0, 4.0)
 MODE = Mode(9.8, 0.0132)

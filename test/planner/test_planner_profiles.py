@@ -9,12 +9,12 @@ import pytest
 import ruckig
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from planner_reference import law_residual
 
-from flexaxis_planner.laws import plan
-from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.bases.bangbang import size_bangbang, stretch_bangbang
 from flexaxis_planner.bases.jerk_limited import ruckig_move, trajectory_state
-from planner_reference import law_residual
+from flexaxis_planner.laws import plan
+from flexaxis_planner.machine import Limits, Mode
 
 
 def _ruckig(distance, v, a, j, start=(0.0, 0.0, 0.0)):

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from planner_reference import eq1_transfer, residual_amplitude, simulate
 
 from flexaxis_planner.filters import ImpulseShaper, identity_filter, residual_ratio
 from flexaxis_planner.filters.shaper_design import ei_family, ei_family_undamped
 from flexaxis_planner.filters.shapers import SHAPER_NAMES, make_shaper
-from planner_reference import residual_amplitude, simulate, eq1_transfer
 
 ZETAS = [0.0, 0.0132, 0.1, 0.3]
 

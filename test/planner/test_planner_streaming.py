@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from planner_reference import law_residual
 
 from flexaxis_planner.filters import Box, DampedBox
+from flexaxis_planner.filters.shapers import make_shaper
+from flexaxis_planner.filters.stream import StreamingFilter, filter_taps
 from flexaxis_planner.laws import JERK_LAWS, LAW_NAMES, plan
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_planner.streamer import SetpointStreamer
-from flexaxis_planner.filters.stream import StreamingFilter, filter_taps
-from planner_reference import law_residual
 
 LIM = Limits(2.0, 4.0)
 MODE = Mode(9.8, 0.0132)

@@ -8,14 +8,14 @@ import control
 import numpy as np
 import pytest
 import ruckig
+from planner_reference import law_residual
 
 from flexaxis_planner import theory
+from flexaxis_planner.bases.bangbang import size_bangbang
+from flexaxis_planner.bases.smooth import SMOOTH_LAWS
 from flexaxis_planner.filters import Box
 from flexaxis_planner.laws import plan
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_planner.bases.bangbang import size_bangbang
-from flexaxis_planner.bases.smooth import SMOOTH_LAWS
-from planner_reference import law_residual
 
 F = 9.8
 DT = 1e-4

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from flexaxis_msgs_py import checks as v
-from flexaxis_planner.laws import LAW_NAMES, plan
-from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.filters import residual_ratio
 from flexaxis_planner.filters.shapers import make_shaper
+from flexaxis_planner.laws import LAW_NAMES, plan
+from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.streamer import SetpointStreamer
 
 LIM = Limits(2.0, 4.0)

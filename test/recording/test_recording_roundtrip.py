@@ -8,8 +8,6 @@ import yaml
 from mcap.reader import make_reader
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
-from rosbags.highlevel import AnyReader
-from rosbags.rosbag2 import Reader as Rosbag2Reader
 from recording_helpers import (
     ENCODER_TOPIC,
     ENCODER_TYPE,
@@ -22,11 +20,13 @@ from recording_helpers import (
     message_stream,
     record,
 )
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import Reader as Rosbag2Reader
 
 from flexaxis_sim.bag import msgdefs
 from flexaxis_sim.bag.messages import deserialize
-from flexaxis_sim.bag.reader import open_bag
 from flexaxis_sim.bag.qos_yaml import QOS_KEYS
+from flexaxis_sim.bag.reader import open_bag
 from flexaxis_sim.bag.writer import BagWriter
 
 QOS = QoSProfile(depth=20, reliability=ReliabilityPolicy.BEST_EFFORT)

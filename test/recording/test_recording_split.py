@@ -7,8 +7,8 @@ import struct
 import pytest
 import yaml
 from mcap.reader import make_reader
-from rosbags.rosbag2 import Reader as Rosbag2Reader
 from recording_helpers import DT_NS, as_tuples, message_stream, record
+from rosbags.rosbag2 import Reader as Rosbag2Reader
 
 from flexaxis_sim.bag.reader import open_bag
 from flexaxis_sim.bag.summary import bag_summary

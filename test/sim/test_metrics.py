@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from sim_moves import trapezoid
 
 from flexaxis_sim.measure.metrics import move_metrics
 from flexaxis_sim.plant import ReducedModel
-from sim_moves import trapezoid
 
 F, ZETA, KV = 9.8, 0.0132, 14.0
 

@@ -8,10 +8,10 @@ from types import SimpleNamespace
 import control
 import numpy as np
 import pytest
+from sim_moves import min_jerk, trapezoid
 
 from flexaxis_sim.plant import ReducedModel
 from flexaxis_sim.plant.reference import TrajectoryBatch
-from sim_moves import min_jerk, trapezoid
 
 
 def eq1_transfer_function(frequency_hz: float, zeta: float, kv: float, kfv: float) -> control.TransferFunction:
@@ -149,8 +149,8 @@ def test_bad_dt_and_reference_raise() -> None:
 def test_own_matrix_exponential_matches_scipy() -> None:
     import scipy.linalg
 
-    from flexaxis_sim.plant.expm import expm
     from flexaxis_sim.plant import TwoMassAxis
+    from flexaxis_sim.plant.expm import expm
     from flexaxis_sim.plant.two_mass import closed_loop_matrices
 
     cases = [ReducedModel().continuous_model()[:2], ReducedModel(50.0, 0.5, 100.0, 0.3).continuous_model()[:2],

@@ -7,8 +7,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from sim_moves import trapezoid
 
-from flexaxis_sim.plant.lti import ZohSystem
 from flexaxis_sim.measure.identification import identify_mode
 from flexaxis_sim.plant import (
     AxisParameters,
@@ -18,7 +18,7 @@ from flexaxis_sim.plant import (
     closed_loop_mode,
     tune_transmission,
 )
-from sim_moves import trapezoid
+from flexaxis_sim.plant.lti import ZohSystem
 
 DT = 1e-3
 

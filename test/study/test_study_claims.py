@@ -13,14 +13,14 @@ import re
 
 import numpy as np
 import pytest
+from study_reference import simulate_move
 
 from flexaxis_planner.filters import Box, residual_ratio
+from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_planner.laws import plan
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_sim.study.claims import PAPER_ZV_SAVING, SAVING_TOLERANCE, evaluate_claims
 from flexaxis_sim.study.report import parse_claims_table
-from study_reference import simulate_move
 
 F, ZETA, KV, KFV = 9.8, 0.0132, 14.0, 1.0
 D, V, A, DT = 0.9, 2.0, 4.0, 1e-3

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from study_reference import simulate_move
 
 from flexaxis_planner.laws import plan
 from flexaxis_planner.machine import Limits, Mode
@@ -18,7 +19,6 @@ from flexaxis_sim.study.progress import Progress
 from flexaxis_sim.study.references import LawSpec, smooth_reference
 from flexaxis_sim.study.report import claims_markdown, json_ready, parse_claims_table
 from flexaxis_sim.study.scenario import Scenario, StudyGrid, paper_scenario
-from study_reference import simulate_move
 
 SC = paper_scenario()
 

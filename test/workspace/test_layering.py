@@ -17,7 +17,6 @@ import sys
 from collections.abc import Iterable, Mapping
 
 import pytest
-
 from source_imports import PACKAGES, Import, all_modules, imports, modules, subpackage, targets
 
 KNOWN = all_modules()

@@ -23,7 +23,6 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import pytest
-
 from source_imports import PACKAGES, ROOT, Import, imports, modules
 
 THIRD_PARTY = {

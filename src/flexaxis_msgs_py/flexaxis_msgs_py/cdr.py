@@ -29,9 +29,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from flexaxis_msgs_py.checks import ContractError, finite_vector, joint_names
 from flexaxis_msgs_py.convert import EncoderSample, Setpoint
 from flexaxis_msgs_py.stamps import MAX_NS, NS_PER_S, from_ns
-from flexaxis_msgs_py.checks import ContractError, finite_vector, joint_names
 
 __all__ = [
     "JointStateEncoder",

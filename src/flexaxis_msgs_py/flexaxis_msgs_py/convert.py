@@ -15,8 +15,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from flexaxis_msgs_py.stamps import from_ns, to_ns
 from flexaxis_msgs_py.checks import ContractError, finite_vector, joint_names
+from flexaxis_msgs_py.stamps import from_ns, to_ns
 
 
 @dataclass(frozen=True)

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_msgs_py.convert import Report
 from flexaxis_msgs_py.checks import ContractError, finite_vector, joint_names
+from flexaxis_msgs_py.convert import Report
 
 PLANNER_STATUS_NAME = "flexaxis/planner"
 MOVE_REPORT_NAME = "flexaxis/move"

@@ -40,15 +40,14 @@ from typing import Any
 
 import numpy as np
 
+from flexaxis_msgs_py.checks import require_choice, require_int, require_known_options, require_positive, require_vector
 from flexaxis_planner.bases.bangbang import BangBang, size_bangbang, stretch_bangbang
 from flexaxis_planner.bases.jerk_limited import ruckig_move
 from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.bases.smooth import SMOOTH_LAWS, SmoothMove
-from flexaxis_planner.filters import (Cascade, Evaluator, Filter, ImpulseShaper, box_for_mode,
-                                      damped_box_for_mode)
+from flexaxis_planner.filters import Cascade, Evaluator, Filter, ImpulseShaper, box_for_mode, damped_box_for_mode
 from flexaxis_planner.filters.shapers import SHAPER_NAMES, make_shaper, shaper_options
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_msgs_py.checks import require_choice, require_int, require_known_options, require_positive, require_vector
 
 __all__ = [
     "LAW_NAMES",

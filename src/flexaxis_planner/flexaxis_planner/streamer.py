@@ -38,11 +38,11 @@ from typing import Any
 
 import numpy as np
 
+from flexaxis_msgs_py.checks import require_choice, require_int, require_positive, require_vector
+from flexaxis_planner.bases.jerk_limited import ruckig_move
 from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.laws import LAW_NAMES, Motion, as_modes, build_motion, sample_grid
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_planner.bases.jerk_limited import ruckig_move
-from flexaxis_msgs_py.checks import require_choice, require_int, require_positive, require_vector
 
 __all__ = ["SetpointStreamer", "PlanInfo", "max_window_variation"]
 

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import math
 
-from flexaxis_planner.filters import Filter, residual_ratio
-from flexaxis_planner.bases.bangbang import size_bangbang
 from flexaxis_msgs_py.checks import require_finite, require_frequency, require_nonnegative, require_positive
+from flexaxis_planner.bases.bangbang import size_bangbang
+from flexaxis_planner.filters import Filter, residual_ratio
 
 __all__ = [
     "residual_ratio",

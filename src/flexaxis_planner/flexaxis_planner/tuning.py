@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from flexaxis_planner.filters import Filter, box_for_mode, damped_box_for_mode
-from flexaxis_planner.machine import Mode
-from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE, SHAPER_NAMES, make_shaper, si_band
 from flexaxis_msgs_py.checks import require_damping, require_frequency, require_int, require_tolerance
+from flexaxis_planner.filters import Filter, box_for_mode, damped_box_for_mode
+from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE, SHAPER_NAMES, make_shaper, si_band
+from flexaxis_planner.machine import Mode
 
 __all__ = ["Robustness", "Candidate", "Selection", "insensitivity_band", "worst_residual", "robustness",
            "robustness_table", "select_law"]

@@ -17,10 +17,10 @@ from functools import cached_property, lru_cache
 import numpy as np
 from scipy.special import gammainc
 
+from flexaxis_msgs_py.checks import require_positive
 from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.filters.filter import Filter
 from flexaxis_planner.machine import Mode
-from flexaxis_msgs_py.checks import require_positive
 
 __all__ = ["Box", "DampedBox", "DampedBoxOutput", "box_for_mode", "damped_box_for_mode"]
 

@@ -26,8 +26,8 @@ from typing import Protocol
 
 import numpy as np
 
-from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_msgs_py.checks import require_damping, require_frequency
+from flexaxis_planner.bases.knots import KnotProfile
 
 __all__ = ["Evaluator", "Filter", "mode_pole", "residual_ratio"]
 

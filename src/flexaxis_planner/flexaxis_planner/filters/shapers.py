@@ -28,10 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_planner.filters.impulse import ImpulseShaper
-from flexaxis_planner.machine import Mode
-from flexaxis_planner.filters.shaper_design import ei_family, specified_insensitivity, um_zv_times
 from flexaxis_msgs_py.checks import require_band, require_choice, require_known_options, require_tolerance
+from flexaxis_planner.filters.impulse import ImpulseShaper
+from flexaxis_planner.filters.shaper_design import ei_family, specified_insensitivity, um_zv_times
+from flexaxis_planner.machine import Mode
 
 __all__ = [
     "SHAPER_NAMES",

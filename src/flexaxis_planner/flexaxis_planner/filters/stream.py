@@ -19,9 +19,9 @@ import math
 
 import numpy as np
 
+from flexaxis_msgs_py.checks import require_positive, require_vector
 from flexaxis_planner.filters.filter import Filter
 from flexaxis_planner.filters.impulse import ImpulseShaper
-from flexaxis_msgs_py.checks import require_positive, require_vector
 
 __all__ = ["filter_taps", "StreamingFilter"]
 

@@ -32,12 +32,12 @@ from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
+from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import PLANNER_STATUS_NAME, MoveStart
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
-from flexaxis_msgs_py.checks import ContractError
 from flexaxis_planner.ros.pacing import ServoClock, make_pacing
 from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer, stroke_of
 

@@ -7,12 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_msgs_py.runtime.parameters import Config, Param, per_joint
 from flexaxis_msgs_py.pacing import PACINGS
-from flexaxis_planner.laws import LAW_NAMES, law_options as options_of_law
+from flexaxis_msgs_py.runtime.parameters import Config, Param, per_joint
+from flexaxis_planner.laws import LAW_NAMES
+from flexaxis_planner.laws import law_options as options_of_law
 from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.streamer import SetpointStreamer
-
 
 PLANNER_PARAMS = (
     Param("law", "jerk", "Motion law of the next move.", choices=LAW_NAMES),

@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 import json
 
+from flexaxis_msgs_py.checks import require_tolerance
 from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE, SHAPER_NAMES, make_shaper, shaper_options
 from flexaxis_planner.tuning import insensitivity_band
-from flexaxis_msgs_py.checks import require_tolerance
 
 DESCRIPTION = "Design an input shaper: impulses, duration and insensitivity band."
 

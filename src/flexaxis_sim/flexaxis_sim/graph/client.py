@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.srv import SetParameters
 from rclpy.context import Context
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -23,7 +24,6 @@ from trajectory_msgs.msg import JointTrajectory
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.convert import Goal, Report, goal_to_msg, reports_from_msg
 from flexaxis_msgs_py.moves import MoveStart, move_start_from_report
-from rcl_interfaces.srv import SetParameters
 
 
 class GoalRejected(ValueError):
@@ -63,14 +63,25 @@ class GraphClient:
         return condition() or None
 
     def wait_for_nodes(self, names: Sequence[str] = ("planner", "axis", "monitor"), timeout_s: float = 20.0) -> None:
-        """Wait until the nodes are on the graph and, with a planner, until its setpoints reach them.
+        """Wait until the nodes are on the graph and their streams reach each other.
 
-        The planner's heartbeat says how many subscribers its setpoint publisher has matched.
+        The planner's heartbeat says how many subscribers its setpoint publisher has matched,
+        the axis's status how many its encoder and load publishers have (the monitor records
+        both), so a node still starting or not yet discovered is never taken for one that is up.
         """
         consumers = len([n for n in names if n != "planner"])
 
+        def axis_ready() -> bool:
+            if "axis" not in names:
+                return True
+            if not self.axis_statuses:
+                return False
+            needed = 1 if "monitor" in names else 0
+            values = self.axis_statuses[-1].values
+            return all(int(values.get(key, 0)) >= needed for key in ("encoder_subscribers", "load_subscribers"))
+
         def ready() -> bool:
-            if not set(names) <= set(self.node.get_node_names()):
+            if not set(names) <= set(self.node.get_node_names()) or not axis_ready():
                 return False
             if "planner" not in names:
                 return True

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from flexaxis_sim.plant.nominal import AxisParameters
 from flexaxis_sim.graph.client import GraphClient
 from flexaxis_sim.graph.launcher import Graph, default_params_file
+from flexaxis_sim.plant.nominal import AxisParameters
 
 CASES: dict[str, float] = {"nominal": 1.0, "stiffness-30%": 0.7, "stiffness+30%": 1.3}
 """Case label -> true stiffness over the stiffness the planner assumes."""

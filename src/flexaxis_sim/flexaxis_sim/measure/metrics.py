@@ -27,7 +27,13 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_msgs_py.checks import require_damping, require_finite, require_finite_array, require_nonnegative, require_positive
+from flexaxis_msgs_py.checks import (
+    require_damping,
+    require_finite,
+    require_finite_array,
+    require_nonnegative,
+    require_positive,
+)
 from flexaxis_sim.measure.identification import IdentifiedMode, identify_mode, uniform_sample_period
 
 _MIN_FIT_SAMPLES = 8

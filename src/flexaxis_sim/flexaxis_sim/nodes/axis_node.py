@@ -13,21 +13,20 @@ from __future__ import annotations
 
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import decode_setpoint, encode_joint_state
-from flexaxis_msgs_py.convert import Report, reports_to_msg
-from flexaxis_msgs_py.runtime.parameters import Config, Param, ParameterSet, per_joint
-from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.checks import ContractError
-from diagnostic_msgs.msg import DiagnosticArray
-from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import JointTrajectory
-
-from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model
+from flexaxis_msgs_py.convert import Report, reports_to_msg
+from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
+from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.measure.stream_check import Arrival, StreamCheck
+from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model
 
 
 class AxisNode(Node):
@@ -131,6 +130,8 @@ class AxisNode(Node):
             "rejected": self.rejected,
             "last_rejection": getattr(self, "last_rejection", ""),
             "model": self.params_model(),
+            "encoder_subscribers": self.encoder_pub.get_subscription_count() if hasattr(self, "encoder_pub") else 0,
+            "load_subscribers": self.load_pub.get_subscription_count() if hasattr(self, "load_pub") else 0,
         }
         report = Report("flexaxis/axis", message, level, ",".join(self.joints), values)
         self.status_pub.publish(reports_to_msg([report], self.check.last_ns or 0))

@@ -5,9 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from flexaxis_msgs_py.runtime.parameters import Param, per_joint
 from flexaxis_msgs_py.pacing import PACINGS
-
+from flexaxis_msgs_py.runtime.parameters import Param, per_joint
 from flexaxis_sim.plant.nominal import AxisParameters
 
 NOMINAL = AxisParameters()

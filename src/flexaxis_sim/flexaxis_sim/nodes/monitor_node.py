@@ -23,11 +23,11 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint
+from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import move_start_from_report
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
 from flexaxis_msgs_py.runtime.spin import run_node
-from flexaxis_msgs_py.checks import ContractError
 from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
 from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker

@@ -13,25 +13,39 @@ setpoint in, one :class:`AxisSample` out, bit-identical to the batch path).
 
 from __future__ import annotations
 
-from flexaxis_sim.plant.model import AxisModel, AxisResponse, AxisSample, AxisStepper
-from flexaxis_sim.plant.nominal import DEFAULT_SERVO_PERIOD_S, AxisParameters
-from flexaxis_sim.plant.reduced import ReducedModel
-from flexaxis_sim.plant.reference import TrajectoryBatch
-from flexaxis_sim.plant.simulate import simulate_many
-from flexaxis_sim.plant.two_mass import TwoMassAxis, TwoMassParameters, closed_loop_mode, tune_transmission
+import importlib
+from typing import Any
 
-__all__ = [
-    "AxisModel",
-    "AxisParameters",
-    "AxisResponse",
-    "AxisSample",
-    "AxisStepper",
-    "DEFAULT_SERVO_PERIOD_S",
-    "ReducedModel",
-    "TrajectoryBatch",
-    "TwoMassAxis",
-    "TwoMassParameters",
-    "closed_loop_mode",
-    "tune_transmission",
-    "simulate_many",
-]
+_HOMES = {
+    "AxisModel": "model",
+    "AxisResponse": "model",
+    "AxisSample": "model",
+    "AxisStepper": "model",
+    "AxisParameters": "nominal",
+    "DEFAULT_SERVO_PERIOD_S": "nominal",
+    "ReducedModel": "reduced",
+    "TrajectoryBatch": "reference",
+    "simulate_many": "simulate",
+    "TwoMassAxis": "two_mass",
+    "TwoMassParameters": "two_mass",
+    "closed_loop_mode": "two_mass",
+    "tune_transmission": "two_mass",
+}
+__all__ = list(_HOMES)
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name's module on first use (PEP 562).
+
+    ``flexaxis_sim.plant.nominal`` is what a node reads at start; the models pull in scipy,
+    so they load only when asked for.
+    """
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_HOMES[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -17,8 +17,8 @@ import numpy as np
 
 from flexaxis_msgs_py.checks import require_choice, require_finite, require_sample_period
 from flexaxis_sim.plant.lti import SchurStepper, ZohSystem
-from flexaxis_sim.plant.reference import TrajectoryBatch, backward_difference, read_reference
 from flexaxis_sim.plant.nominal import DEFAULT_SERVO_PERIOD_S
+from flexaxis_sim.plant.reference import TrajectoryBatch, backward_difference, read_reference
 
 
 class AxisSample(NamedTuple):

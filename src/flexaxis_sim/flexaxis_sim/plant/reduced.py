@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
-from flexaxis_sim.plant.model import AxisModel
 from flexaxis_msgs_py.checks import require_damping, require_nonnegative, require_positive
+from flexaxis_sim.plant.model import AxisModel
 
 
 class ReducedModel(AxisModel):

@@ -53,7 +53,6 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
-from flexaxis_sim.plant.model import AxisModel, AxisStepper
 from flexaxis_msgs_py.checks import (
     require_damping,
     require_finite,
@@ -61,9 +60,10 @@ from flexaxis_msgs_py.checks import (
     require_positive,
 )
 from flexaxis_sim.plant.lti import zoh_discretize
-from flexaxis_sim.plant.reference import TrajectoryBatch
+from flexaxis_sim.plant.model import AxisModel, AxisStepper
 from flexaxis_sim.plant.nominal import DEFAULT_SERVO_PERIOD_S
 from flexaxis_sim.plant.reduced import ReducedModel
+from flexaxis_sim.plant.reference import TrajectoryBatch
 
 
 @dataclass(frozen=True)

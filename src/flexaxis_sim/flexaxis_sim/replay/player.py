@@ -35,8 +35,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from flexaxis_msgs_py import qos
-from flexaxis_msgs_py.convert import reports_from_msg
 from flexaxis_msgs_py.checks import ContractError
+from flexaxis_msgs_py.convert import reports_from_msg
 from flexaxis_sim.bag.messages import deserialize_reports, message_class
 from flexaxis_sim.bag.reader import BagError, BagReader
 from flexaxis_sim.replay.plan import GOAL, SERVO, STATUS, ReplayClock, ReplayTopic, check_rate, report_key, report_keys

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexaxis_planner.filters import Filter, mode_pole
 from flexaxis_planner.bases import BangBang
+from flexaxis_planner.filters import Filter, mode_pole
 
 __all__ = ["servo_factor", "bangbang_acceleration_transform", "law_residual_amplitude", "bangbang_residual_amplitude"]
 

@@ -15,7 +15,6 @@ import numpy as np
 
 from flexaxis_planner import theory
 from flexaxis_planner.laws import LAW_NAMES
-
 from flexaxis_sim.plant.two_mass import TwoMassAxis
 from flexaxis_sim.study.measurement import measure
 from flexaxis_sim.study.printed import printed_zv_cycle_time, printed_zvd_cycle_time

@@ -25,7 +25,6 @@ import numpy as np
 
 from flexaxis_planner import theory
 from flexaxis_planner.filters import Filter, ImpulseShaper, mode_pole
-
 from flexaxis_sim.plant.two_mass import TwoMassAxis
 from flexaxis_sim.study.closed_forms import law_residual_amplitude, servo_factor
 from flexaxis_sim.study.measurement import MoveMeasure, measure, model_mode

@@ -16,10 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexaxis_planner import Trajectory
-
-from flexaxis_sim.plant.model import AxisModel
 from flexaxis_sim.measure.metrics import fit_residual_vibration, move_metrics
 from flexaxis_sim.plant import simulate_many
+from flexaxis_sim.plant.model import AxisModel
 from flexaxis_sim.plant.reduced import ReducedModel
 from flexaxis_sim.plant.reference import TrajectoryBatch
 from flexaxis_sim.plant.two_mass import TwoMassAxis

@@ -17,7 +17,6 @@ import numpy as np
 from flexaxis_planner import theory
 from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE
 from flexaxis_planner.tuning import insensitivity_band, worst_residual
-
 from flexaxis_sim.study.closed_forms import law_residual_amplitude
 from flexaxis_sim.study.design_sweep import ratios
 from flexaxis_sim.study.measurement import measure

@@ -20,7 +20,6 @@ from flexaxis_planner import Limits, Motion, Trajectory, build_motion, plan
 from flexaxis_planner.bases import SMOOTH_LAWS, BangBang
 from flexaxis_planner.filters import Filter
 from flexaxis_planner.laws import SMOOTH_LAW_NAMES, as_modes
-
 from flexaxis_sim.study.scenario import Scenario
 
 __all__ = ["LawSpec", "smooth_reference", "labelled"]

@@ -14,9 +14,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from flexaxis_planner.machine import Limits, Mode
-
 from flexaxis_msgs_py.checks import require_damping, require_nonnegative, require_positive
+from flexaxis_planner.machine import Limits, Mode
 from flexaxis_sim.plant.nominal import AxisParameters
 from flexaxis_sim.plant.reduced import ReducedModel
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 from typing import Any
 
 from flexaxis_planner import theory
-
 from flexaxis_sim.study.measurement import measure
 from flexaxis_sim.study.printed import printed_sine_law_ratio
 from flexaxis_sim.study.progress import Progress

@@ -20,7 +20,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     from flexaxis_planner.laws import LAW_NAMES
-
     from flexaxis_sim.graph.demo import CASES, DemoConfig, format_case_table, run_demo
 
     config = DemoConfig(
