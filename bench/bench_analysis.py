@@ -4,7 +4,7 @@ The recording holds ``moves`` moves, written as the monitor writes them (setpoin
 positions at 1 kHz, move events, the monitor's reports; the generator of the analysis tests,
 test/analysis/analysis_bags.py). Peers measured in the same run, best of ``repeats``:
 
-- read: iterate every message of the bag (bag_reader), no decoding;
+- read: iterate every message of the bag (BagReader), no decoding;
 - decode: read the servo topics and decode every setpoint and position (the CDR codec);
 - analyze: :func:`analyze_bag`, which also feeds the monitor's MoveTracker and measures each move;
 - outputs: :func:`write_outputs` without figures (summary.json, report.md, table), and the time of

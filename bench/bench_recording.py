@@ -5,7 +5,7 @@ JointState encoder samples, alternating, 1 ms apart), the same schemas and chann
 metadata, the same chunk size and compression. The mcap Writer is the peer: it has no
 time-based chunk closing, no flush to the OS per chunk, no splitting, no metadata.yaml and
 no locking. The ratio is BagWriter's rate divided by the peer's, measured in the same run
-(best of ``repeats``). The read rate of bag_reader is compared the same way with the mcap
+(best of ``repeats``). The read rate of BagReader is compared the same way with the mcap
 reader (file order) and rosbags' rosbag2 Reader on the bag BagWriter wrote.
 
 Run: ``.venv/bin/python bench/bench_recording.py [--messages N]``
@@ -128,7 +128,7 @@ def _size(path: Path) -> int:
 
 def run(messages: int = 100_000, repeats: int = 3) -> dict:
     """Write: messages/s of both writers for "zstd" and "none", ratio = ours / plain mcap.
-    Read ("read"): messages/s of bag_reader, the mcap reader and rosbags on one zstd bag."""
+    Read ("read"): messages/s of BagReader, the mcap reader and rosbags on one zstd bag."""
     data = make_messages(messages)
     results: dict[str, dict[str, float]] = {}
     root = Path(tempfile.mkdtemp(prefix="bench_recording_"))
@@ -150,16 +150,16 @@ def run(messages: int = 100_000, repeats: int = 3) -> dict:
                 "bagwriter_bytes": sizes["bagwriter"],
                 "mcap_bytes": sizes["mcap"],
             }
-        # Read rates of the same zstd bag: bag_reader against the mcap reader and rosbags.
+        # Read rates of the same zstd bag: BagReader against the mcap reader and rosbags.
         path = root / "read"
         write_bagwriter(path, data, "zstd")
         best = {name: min(fn(path) for _ in range(repeats))
-                for name, fn in (("bag_reader", read_ours), ("mcap", read_mcap), ("rosbags", read_rosbags))}
+                for name, fn in (("BagReader", read_ours), ("mcap", read_mcap), ("rosbags", read_rosbags))}
         results["read"] = {
             "messages": messages,
             **{f"{name}_msgs_per_s": messages / t for name, t in best.items()},
-            "ratio_vs_mcap": best["mcap"] / best["bag_reader"],
-            "ratio_vs_rosbags": best["rosbags"] / best["bag_reader"],
+            "ratio_vs_mcap": best["mcap"] / best["BagReader"],
+            "ratio_vs_rosbags": best["rosbags"] / best["BagReader"],
         }
     finally:
         shutil.rmtree(root, ignore_errors=True)
@@ -182,9 +182,9 @@ def main() -> None:
     print(f"({results['zstd']['messages']} messages each, best of {args.repeats}; ratio = BagWriter rate / mcap Writer rate)")
     r = results["read"]
     print()
-    print(f"{'read (zstd)':<12}{'bag_reader msg/s':>17}{'mcap reader msg/s':>19}{'rosbags msg/s':>15}")
-    print(f"{'':<12}{r['bag_reader_msgs_per_s']:>17,.0f}{r['mcap_msgs_per_s']:>19,.0f}{r['rosbags_msgs_per_s']:>15,.0f}")
-    print(f"(ratios: bag_reader / mcap reader {r['ratio_vs_mcap']:.2f}, bag_reader / rosbags {r['ratio_vs_rosbags']:.2f})")
+    print(f"{'read (zstd)':<12}{'BagReader msg/s':>17}{'mcap reader msg/s':>19}{'rosbags msg/s':>15}")
+    print(f"{'':<12}{r['BagReader_msgs_per_s']:>17,.0f}{r['mcap_msgs_per_s']:>19,.0f}{r['rosbags_msgs_per_s']:>15,.0f}")
+    print(f"(ratios: BagReader / mcap reader {r['ratio_vs_mcap']:.2f}, BagReader / rosbags {r['ratio_vs_rosbags']:.2f})")
 
 
 if __name__ == "__main__":

@@ -142,8 +142,8 @@ def test_analyze_refuses_bad_options(bag, tmp_path, run_verb):
 @pytest.mark.parametrize(
     "args, text",
     [
-        (("--rate", "-1"), "rate must be a finite number >= 0"),
-        (("--rate", "nan"), "rate must be a finite number >= 0"),
+        (("--rate", "-1"), "rate must be finite and >= 0"),
+        (("--rate", "nan"), "rate must be finite and >= 0"),
         (("--topics", "/nope"), "'/nope' is not a recorded topic"),
         (("--wait-s", "-2"), "--wait-s must be in"),
     ],
@@ -167,4 +167,4 @@ def test_random_bytes_and_a_bad_rate_in_a_subprocess(bag, tmp_path):
     assert_clean(flexaxis("analyze", noise), 2)
     result = flexaxis("replay", bag, "--rate", "-1")
     assert_clean(result, 2)
-    assert "rate must be a finite number >= 0" in result.stderr
+    assert "rate must be finite and >= 0" in result.stderr

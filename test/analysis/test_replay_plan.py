@@ -59,9 +59,11 @@ def test_topic_kinds():
     assert topic_kind("/xflexaxis/setpoint") == "other"
 
 
-@pytest.mark.parametrize("rate", [-1.0, math.nan, math.inf, "fast", None])
-def test_bad_rates_are_refused(rate):
-    with pytest.raises(ValueError, match="rate must be a finite number >= 0"):
+@pytest.mark.parametrize(("rate", "words"), [(-1.0, "finite and >= 0"), (math.nan, "finite and >= 0"),
+                                             (math.inf, "finite and >= 0"), ("fast", "a real number"),
+                                             (None, "a real number")])
+def test_bad_rates_are_refused(rate, words):
+    with pytest.raises(ValueError, match=f"rate must be {words}"):
         check_rate(rate)
 
 

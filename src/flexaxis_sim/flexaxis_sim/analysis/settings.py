@@ -11,6 +11,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from flexaxis_msgs_py.checks import require_choice, require_nonnegative, require_positive
 from flexaxis_sim.nodes.monitor_params import monitor_defaults
 
 __all__ = ["MONITOR_DEFAULTS", "TRACKER_SETTINGS", "check_overrides", "tracker_settings"]
@@ -21,20 +22,23 @@ TRACKER_SETTINGS = ("settle_s", "band_m", "kv", "kfv", "measure", "pacing", "ser
 MONITOR_DEFAULTS: dict[str, Any] = monitor_defaults(TRACKER_SETTINGS)
 """The monitor's parameter defaults, used when a bag lacks a setting."""
 
+MEASURES = ("load", "encoder")
 _FLOAT_SETTINGS = frozenset(name for name, value in MONITOR_DEFAULTS.items() if isinstance(value, float))
 
 
 def check_overrides(*, settle_s: float | None = None, band_m: float | None = None, kv: float | None = None,
                     kfv: float | None = None, measure: str | None = None) -> dict[str, Any]:
     """The caller's settings as a mapping, each None or valid (else ValueError naming it)."""
-    for name, value in (("settle_s", settle_s), ("band_m", band_m), ("kv", kv)):
-        if value is not None and not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a finite number > 0, got {value}")
-    if kfv is not None and not (math.isfinite(kfv) and kfv >= 0):
-        raise ValueError(f"kfv must be a finite number >= 0, got {kfv}")
-    if measure is not None and measure not in ("load", "encoder"):
-        raise ValueError(f"measure must be 'load' or 'encoder', got {measure!r}")
-    return {"settle_s": settle_s, "band_m": band_m, "kv": kv, "kfv": kfv, "measure": measure}
+    def optional(check: Any, name: str, value: Any, *args: Any) -> Any:
+        return None if value is None else check(name, value, *args)
+
+    return {
+        "settle_s": optional(require_positive, "settle_s", settle_s),
+        "band_m": optional(require_positive, "band_m", band_m),
+        "kv": optional(require_positive, "kv", kv),
+        "kfv": optional(require_nonnegative, "kfv", kfv),
+        "measure": optional(require_choice, "measure", measure, MEASURES),
+    }
 
 
 def tracker_settings(custom: Mapping[str, str], overrides: Mapping[str, Any], notes: list[str]) -> dict[str, Any]:
@@ -63,7 +67,7 @@ def tracker_settings(custom: Mapping[str, str], overrides: Mapping[str, Any], no
             settings[name] = value
         else:
             settings[name] = text
-    if settings["measure"] not in ("load", "encoder"):
+    if settings["measure"] not in MEASURES:
         notes.append(f"monitor.measure = {settings['measure']!r} is unknown; measuring the load")
         settings["measure"] = "load"
     return settings

@@ -45,6 +45,7 @@ from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
+from flexaxis_msgs_py.checks import require_int, require_positive
 from flexaxis_sim.bag import msgdefs
 from flexaxis_sim.bag.qos_yaml import dump_qos_profiles, offered_qos_profiles_yaml, qos_profile_dicts
 
@@ -98,18 +99,11 @@ class _OpenFile:
     channel_ids: dict[str, int] = field(default_factory=dict)
 
 
-def _limit(name: str, value: Any, *, integer: bool = False, at_least: int | None = None) -> Any:
-    """Validate an optional limit: None, or a finite number > 0 (an int >= ``at_least``)."""
+def _limit(name: str, value: Any, *, integer: bool = False, at_least: int = 1) -> Any:
+    """An optional limit: None, or a finite number > 0 (an integer >= ``at_least``)."""
     if value is None:
         return None
-    kind = "an integer" if integer else "a finite number"
-    bound = f">= {at_least}" if at_least is not None else "> 0"
-    wrong_type = isinstance(value, bool) or not isinstance(value, int if integer else (int, float))
-    if wrong_type or value != value or value in (float("inf"), float("-inf")):
-        raise ValueError(f"{name} must be {kind} {bound} or None, got {value!r}")
-    if (at_least is not None and value < at_least) or value <= 0:
-        raise ValueError(f"{name} must be {kind} {bound} or None, got {value!r}")
-    return value
+    return require_int(name, value, minimum=at_least) if integer else require_positive(name, value)
 
 
 def _timestamp(name: str, value: Any) -> int:

@@ -177,7 +177,7 @@ class AxisStepper:
 
     def step(self, position: float, velocity: float | None = None, acceleration: float | None = None) -> AxisSample:
         if not math.isfinite(position):
-            raise ValueError(f"position must be a finite number, got {position!r}")
+            raise ValueError(f"position must be finite, got {position!r}")
         n_inputs = self._model.n_inputs
         u: tuple[float, ...]
         if n_inputs == 1:
@@ -186,11 +186,11 @@ class AxisStepper:
             if velocity is None:
                 velocity = (position - self._previous_position) / self._dt
             elif not math.isfinite(velocity):
-                raise ValueError(f"velocity must be a finite number, got {velocity!r}")
+                raise ValueError(f"velocity must be finite, got {velocity!r}")
             if acceleration is None:
                 acceleration = (velocity - self._previous_velocity) / self._dt
             elif not math.isfinite(acceleration):
-                raise ValueError(f"acceleration must be a finite number, got {acceleration!r}")
+                raise ValueError(f"acceleration must be finite, got {acceleration!r}")
             u = (float(position), float(velocity), float(acceleration))[:n_inputs]
             self._previous_velocity = velocity
         self._previous_position = position

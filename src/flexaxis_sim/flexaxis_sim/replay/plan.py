@@ -14,13 +14,13 @@ replayed unless asked for, since a running planner would act on them.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from flexaxis_msgs_py import topics as topic_names
+from flexaxis_msgs_py.checks import require_nonnegative
 from flexaxis_msgs_py.convert import Report
 from flexaxis_msgs_py.moves import MOVE_REPORT_NAME
 from flexaxis_sim.bag.topics import find_topics, is_topic
@@ -75,13 +75,7 @@ def topic_kind(name: str) -> str:
 
 def check_rate(rate: float) -> float:
     """The replay rate: finite and >= 0 (0: as fast as possible)."""
-    try:
-        value = float(rate)
-    except (TypeError, ValueError):
-        raise ValueError(f"rate must be a finite number >= 0 (0: as fast as possible), got {rate!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise ValueError(f"rate must be a finite number >= 0 (0: as fast as possible), got {rate!r}")
-    return value
+    return require_nonnegative("rate", rate)
 
 
 def replay_topics(recorded: Mapping[str, str], requested: Sequence[str] | None = None,
