@@ -25,6 +25,7 @@ import numpy as np
 
 from flexaxis_planner import theory
 from flexaxis_planner.filters import Filter, ImpulseShaper, mode_pole
+from flexaxis_planner.laws import Motion
 from flexaxis_sim.plant.two_mass import TwoMassAxis
 from flexaxis_sim.study.closed_forms import law_residual_amplitude, servo_factor
 from flexaxis_sim.study.measurement import MoveMeasure, measure, model_mode
@@ -97,18 +98,19 @@ def _paper_ratio(law: str, a: float, scenario: Scenario) -> float:
     raise ValueError(f"no closed form of the paper for law {law!r}")
 
 
-def _theory_filter(spec: LawSpec, a: float, scenario: Scenario, nominal: Filter | None) -> Filter:
+def _theory_filter(law: str, motion: Motion, a: float, nominal: Filter | None) -> Filter:
     """The law's filter designed for a·f: the jerk box T_j = 1/(a·f), or the nominal shaper with times/a.
 
     Every shaper design here is scale-free (impulse times ∝ 1/ω₁, amplitudes set by ζ and the
     tolerance), so the design for a·f is the nominal one time-scaled; this avoids one SI
     optimisation per theory point.
     """
-    if spec.law == "jerk":
-        return spec.filter(scenario)
+    if law == "jerk":
+        assert motion.filter is not None
+        return motion.filter
     if not isinstance(nominal, ImpulseShaper):
-        raise ValueError(f"law {spec.law!r} needs its nominal impulse shaper, got {type(nominal).__name__}")
-    return ImpulseShaper(nominal.amplitudes, nominal.times / a, name=spec.law)
+        raise ValueError(f"law {law!r} needs its nominal impulse shaper, got {type(nominal).__name__}")
+    return ImpulseShaper(nominal.amplitudes, nominal.times / a, name=law)
 
 
 def _theory_duration(law: str, a: float, scenario: Scenario, filt: Filter) -> float:
@@ -161,9 +163,9 @@ def design_theory(scenario: Scenario, a_values: np.ndarray, law: str) -> dict[st
     nominal = None if law == "jerk" else design_spec(law, 1.0, scenario).filter(scenario)
     exact, ratio, paper, duration = [], [], [], []
     for a in a_values:
-        spec = design_spec(law, float(a), scenario)
-        filt = _theory_filter(spec, float(a), scenario, nominal)
-        exact.append(100.0 * float(law_residual_amplitude(spec.base_profile(scenario), filt, f, z, kv, kfv)) / r_bb)
+        motion = design_spec(law, float(a), scenario).bangbang_motion(scenario)  # one planned move per point
+        filt = _theory_filter(law, motion, float(a), nominal)
+        exact.append(100.0 * float(law_residual_amplitude(motion.bangbangs[0], filt, f, z, kv, kfv)) / r_bb)
         ratio.append(100.0 * float(filt.residual_ratio(f, z)))
         paper.append(100.0 * _paper_ratio(law, float(a), scenario) if law in COMPARED_LAWS else math.nan)
         duration.append(_theory_duration(law, float(a), scenario, filt))

@@ -63,7 +63,8 @@ class LawSpec:
         """The law's filter (None for the bang-bang and the smooth laws)."""
         return self.motion(scenario).filter
 
-    def _bangbang_motion(self, scenario: Scenario) -> Motion:
+    def bangbang_motion(self, scenario: Scenario) -> Motion:
+        """:meth:`motion`, checked to have a bang-bang base (``bangbangs``); ValueError otherwise."""
         motion = self.motion(scenario)
         if motion.bangbangs is None:
             raise ValueError(f"law '{self.law}' has no bang-bang base (a {motion.base_kind} base)")
@@ -71,11 +72,11 @@ class LawSpec:
 
     def base_profile(self, scenario: Scenario) -> BangBang:
         """The bang-bang base the filter acts on: T1, T2 ≥ T_j for the jerk laws, time-optimal otherwise."""
-        return self._bangbang_motion(scenario).bangbangs[0]
+        return self.bangbang_motion(scenario).bangbangs[0]
 
     def base_reference(self, scenario: Scenario) -> Trajectory:
         """The base sampled like the law: the same move with the filter removed."""
-        base = self._bangbang_motion(scenario).base_motion()
+        base = self.bangbang_motion(scenario).base_motion()
         return labelled(base.sample(scenario.dt, scalar=True), f"{self.name} base")
 
 
