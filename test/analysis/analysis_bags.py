@@ -19,10 +19,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rclpy.serialization import serialize_message
 
 from flexaxis_msgs_py.cdr import encode_joint_state, encode_setpoint
 from flexaxis_msgs_py.convert import EncoderSample, Report, Setpoint, reports_to_msg
+from flexaxis_msgs_py.message_cdr import serialize
 from flexaxis_msgs_py.moves import MoveStart
 from flexaxis_sim.bag.writer import BagWriter
 from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker
@@ -144,7 +144,7 @@ def write_recording(
                 report = Report(report.name, report.message, report.level, report.hardware_id, {**report.values, **extra})
             reports.append(report)
         results.extend(new)
-        record(REPORT, serialize_message(reports_to_msg(reports, 0)))
+        record(REPORT, serialize(reports_to_msg(reports, 0)))
 
     n = len(joints)
 
@@ -157,7 +157,7 @@ def write_recording(
 
     if plant is not None:
         axis = Report("flexaxis/axis", "running", "ok", "", {"received": 0, "model": plant})
-        record(AXIS, serialize_message(reports_to_msg([axis], 0)))
+        record(AXIS, serialize(reports_to_msg([axis], 0)))
     position = np.full(n, start)
     for k in range(idle_samples):
         sample(stamp, position, position, True)
@@ -169,7 +169,7 @@ def write_recording(
         starts.append(event)
         for joint in joints:
             tampered[(move_id, joint)] = move.tamper
-        record(STATUS, serialize_message(reports_to_msg([event.to_report()], stamp)))
+        record(STATUS, serialize(reports_to_msg([event.to_report()], stamp)))
         publish(tracker.start(event))
         window = round((move.duration_s + SETTLE_S) / DT) + 1
         count = window + idle_samples if move.next_after_s is None else round(move.next_after_s / DT)

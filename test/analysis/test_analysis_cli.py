@@ -118,13 +118,13 @@ def test_unreadable_inputs_give_one_line(kind, tmp_path, run_verb):
 
 
 def test_an_unrelated_ros2_bag(tmp_path):
-    from rclpy.serialization import serialize_message
+    from flexaxis_msgs_py.message_cdr import serialize
     from std_msgs.msg import String
 
     with BagWriter(tmp_path / "chatter") as writer:
         writer.add_topic("/chatter", "std_msgs/msg/String")
         for i in range(10):
-            writer.write("/chatter", serialize_message(String(data=f"hello {i}")), 1_000_000 * (i + 1))
+            writer.write("/chatter", serialize(String(data=f"hello {i}")), 1_000_000 * (i + 1))
     result = flexaxis("analyze", tmp_path / "chatter")
     assert_clean(result, 2)
     assert "not a flexaxis recording" in result.stderr and "/chatter" in result.stderr

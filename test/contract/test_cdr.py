@@ -1,10 +1,13 @@
-"""The CDR codec against rclpy.serialization (the reference) and against convert's parsers.
+"""The CDR codec against rclpy.serialization and rosbags (the references) and against convert's parsers.
 
-Byte identity: serialize_message leaves alignment gaps and the tail of its estimated-size buffer
-unwritten, so in-process its output holds allocator garbage there. The reference bytes therefore come
-from two helper processes with glibc's malloc perturbation (fresh allocations filled with 0xAA in one,
-0x55 in the other; the per-thread cache, which skips the fill, is off). Bytes on which the two agree
-are the ones Fast DDS writes; the others must be exactly the fill byte in each, and zero in ours.
+Byte identity: serialize_message returns a buffer of Fast DDS's estimated size and leaves alignment gaps
+and the tail past the data unwritten, so in-process its output holds allocator garbage there. The
+reference bytes therefore come from two helper processes with glibc's malloc perturbation (fresh
+allocations filled with 0xAA in one, 0x55 in the other; the per-thread cache, which skips the fill, is
+off). Bytes on which the two agree are the ones Fast DDS writes. Ours are exactly as long as the data
+(what a publisher sends over DDS and rosbag2 records): every written byte inside that length equal, the
+unwritten ones zero, and everything past it unwritten. rosbags' writer, which writes that exact length
+with zero padding, must give our bytes too.
 """
 
 from __future__ import annotations
@@ -98,11 +101,21 @@ def reference():
 def assert_matches_reference(ours: bytes, servers: list[ReferenceServer], case: list) -> None:
     first, second = (np.frombuffer(s.serialize(case), np.uint8) for s in servers)
     mine = np.frombuffer(ours, np.uint8)
-    assert first.size == second.size == mine.size
+    assert first.size == second.size >= mine.size
     written = first == second
     assert np.all(first[~written] == servers[0].fill) and np.all(second[~written] == servers[1].fill)
-    np.testing.assert_array_equal(mine[written], first[written])
-    assert not mine[~written].any()
+    assert not written[mine.size :].any()  # nothing past our length is data
+    n = mine.size
+    np.testing.assert_array_equal(mine[written[:n]], first[:n][written[:n]])
+    assert not mine[~written[:n]].any()
+    kind, stamp_ns, names, vectors = case
+    arrays = [None if v is None else np.array(v, dtype=float) for v in vectors]
+    if kind == "setpoint":
+        msg, typename = setpoint_to_msg(Setpoint(stamp_ns, tuple(names), *arrays)), "trajectory_msgs/msg/JointTrajectory"
+    else:
+        msg, typename = encoder_to_msg(EncoderSample(stamp_ns, tuple(names), *arrays)), "sensor_msgs/msg/JointState"
+    if "\0" not in "".join(names):  # rosbags keeps an embedded NUL, rclpy cuts the name there
+        assert rosbags_cdr(msg, typename, little_endian=True) == ours
 
 
 finite = st.floats(allow_nan=False, allow_infinity=False)

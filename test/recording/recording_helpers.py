@@ -1,9 +1,4 @@
-"""Real messages for the recording tests, serialized with rclpy.serialization.
-
-Every float64[] field is filled: rclpy's serialize_message (Jazzy wheels) returns a few
-trailing padding bytes after an empty float64[] at the end of a message, which the strict
-rosbags deserializer rejects; messages received over DDS do not carry them.
-"""
+"""Real messages for the recording tests, serialized at their exact CDR size (what DDS delivers)."""
 
 from __future__ import annotations
 
@@ -11,8 +6,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rclpy.serialization import serialize_message
 
+from flexaxis_msgs_py.message_cdr import serialize
 from flexaxis_sim.bag.writer import BagWriter
 
 SETPOINT_TOPIC = "/flexaxis/setpoint"
@@ -89,13 +84,13 @@ def message_stream(count: int, report_every: int = 250) -> list[Written]:
         t = T0_NS + k * DT_NS
         if k % 2 == 0:
             msg = setpoint(k)
-            out.append(Written(SETPOINT_TOPIC, SETPOINT_TYPE, serialize_message(msg), t, msg))
+            out.append(Written(SETPOINT_TOPIC, SETPOINT_TYPE, serialize(msg), t, msg))
         else:
             msg = encoder(k)
-            out.append(Written(ENCODER_TOPIC, ENCODER_TYPE, serialize_message(msg), t, msg))
+            out.append(Written(ENCODER_TOPIC, ENCODER_TYPE, serialize(msg), t, msg))
         if report_every and k % report_every == report_every - 1:
             msg = report(k)
-            out.append(Written(REPORT_TOPIC, REPORT_TYPE, serialize_message(msg), t + 1, msg))
+            out.append(Written(REPORT_TOPIC, REPORT_TYPE, serialize(msg), t + 1, msg))
     return out
 
 

@@ -24,7 +24,7 @@ CHUNK_INTERVAL_S = 0.2
 CHILD = textwrap.dedent(
     """
     import sys, time
-    from rclpy.serialization import serialize_message
+    from flexaxis_msgs_py.message_cdr import serialize
     from sensor_msgs.msg import JointState
     from flexaxis_sim.bag.writer import BagWriter
 
@@ -35,7 +35,7 @@ CHILD = textwrap.dedent(
         for _ in range(10):
             msg = JointState(name=["x"], position=[k * 1e-3], velocity=[2.0 * k], effort=[-1.0])
             msg.header.stamp.sec = k
-            bag.write("/flexaxis/encoder", serialize_message(msg), 1_000_000 * k)
+            bag.write("/flexaxis/encoder", serialize(msg), 1_000_000 * k)
             k += 1
         print(k, time.monotonic(), flush=True)
         time.sleep(0.005)

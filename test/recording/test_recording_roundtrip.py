@@ -7,7 +7,6 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
 from recording_helpers import (
     ENCODER_TOPIC,
     ENCODER_TYPE,
@@ -23,6 +22,7 @@ from recording_helpers import (
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader as Rosbag2Reader
 
+from flexaxis_msgs_py.message_cdr import serialize
 from flexaxis_sim.bag import msgdefs
 from flexaxis_sim.bag.messages import deserialize
 from flexaxis_sim.bag.qos_yaml import QOS_KEYS
@@ -156,7 +156,7 @@ def test_our_reader_returns_exactly_what_was_written(recorded):
 
 
 def test_single_file_open_and_publish_time(tmp_path):
-    data = serialize_message(encoder(1))
+    data = serialize(encoder(1))
     with BagWriter(tmp_path / "b", compression="lz4") as bag:
         bag.add_topic(ENCODER_TOPIC, ENCODER_TYPE)
         bag.add_topic(ENCODER_TOPIC, ENCODER_TYPE)  # same type again: no-op
@@ -196,7 +196,7 @@ def test_empty_bag_is_valid(tmp_path):
 
 
 def test_writer_rejects_bad_use(tmp_path):
-    data = serialize_message(encoder(0))
+    data = serialize(encoder(0))
     bag = BagWriter(tmp_path / "b")
     with pytest.raises(ValueError, match="topic '/nope' was not added"):
         bag.write("/nope", data, 1)

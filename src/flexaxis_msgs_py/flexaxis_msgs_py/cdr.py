@@ -2,7 +2,7 @@
 
 At 1 kHz, building rclpy message objects and converting them to C costs most of the CPU; nodes publish
 and receive these two shapes as serialized bytes instead (``publisher.publish(bytes)``, subscriptions
-with ``raw=True``). The bytes are what ``rclpy.serialization.serialize_message`` writes with Fast DDS:
+with ``raw=True``). The bytes are what a Fast DDS publisher sends for the message:
 
 - a 4-byte encapsulation header ``00 01 00 00`` (CDR, little endian; ``00 00`` is big endian, which
   the decoder also reads), then plain CDR (XCDR1) with alignment counted from the end of that header;
@@ -10,10 +10,10 @@ with ``raw=True``). The bytes are what ``rclpy.serialization.serialize_message``
 - a string is a uint32 length that includes the terminating NUL, then the UTF-8 bytes and the NUL;
 - a sequence is a uint32 count, then its elements; an empty float64 sequence adds no padding.
 
-``serialize_message`` returns a buffer of Fast DDS's *estimated* size, which pads before every float64
-sequence even when it is empty, and it leaves alignment gaps and the excess at the end unwritten (they
-hold whatever the allocator left there). The encoder writes the same length with zeros in those bytes;
-every byte Fast DDS writes is reproduced exactly. The decoder ignores trailing bytes.
+The encoder writes the exact serialized size, with zeros in the alignment gaps: the bytes a Fast DDS
+publisher sends for the message and rosbag2 records (``serialize_message`` returns a buffer of Fast
+DDS's *estimated* size instead, 4-8 bytes longer, with the gaps and that tail left unwritten; readers
+such as rosbags refuse that length). The decoder ignores trailing bytes.
 
 Decoded fields go through :mod:`flexaxis_msgs_py.checks` exactly as :mod:`flexaxis_msgs_py.convert`
 does, so a decoded sample equals ``convert.*_from_msg`` of the deserialized message, and bad content
@@ -69,33 +69,27 @@ def _cdr_string(text: str) -> bytes:
 class _Layout:
     """The constant bytes of one message shape, between its variable slots (the stamp, float64 arrays).
 
-    Built field by field in message order. ``offset`` is the CDR payload offset of the bytes laid out;
-    ``estimate`` follows Fast DDS's size estimate (the length serialize_message returns), which also
-    pads before empty float64 sequences.
+    Built field by field in message order. ``offset`` is the CDR payload offset of the bytes laid out.
     """
 
     def __init__(self) -> None:
         self.chunks: list[bytes] = []
         self._chunk = bytearray(_CDR_LE)
         self.offset = 0
-        self.estimate = 0
 
     def _align(self, size: int) -> None:
         gap = _pad(self.offset, size)
         self._chunk += bytes(gap)
         self.offset += gap
-        self.estimate += _pad(self.estimate, size)
 
     def _write(self, data: bytes) -> None:
         self._chunk += data
         self.offset += len(data)
-        self.estimate += len(data)
 
     def _slot(self, size: int) -> None:
         self.chunks.append(bytes(self._chunk))
         self._chunk = bytearray()
         self.offset += size
-        self.estimate += size
 
     def u32(self, value: int) -> None:
         self._align(4)
@@ -121,18 +115,14 @@ class _Layout:
         self.u32(count)
         if count:
             self._align(8)
-        else:
-            self.estimate += _pad(self.estimate, 8)
         self._slot(8 * count)
 
     def empty_f64s(self) -> None:
-        """A float64 sequence that is always empty: no slot, no padding (but padding in the estimate)."""
+        """A float64 sequence that is always empty: no slot, no padding."""
         self.u32(0)
-        self.estimate += _pad(self.estimate, 8)
 
     def finish(self) -> tuple[bytes, ...]:
-        """Constant chunks around the slots; the last one carries the zeros up to the estimated size."""
-        self._chunk += bytes(self.estimate - self.offset)
+        """Constant chunks around the slots (the last one ends the message: no trailing padding)."""
         return (*self.chunks, bytes(self._chunk))
 
 
@@ -177,7 +167,7 @@ def _f64(field: str, values: Sequence[float] | np.ndarray) -> np.ndarray:
 
 
 class SetpointEncoder:
-    """Setpoints for a fixed joint-name list, as ``convert.setpoint_to_msg`` + ``serialize_message`` write them.
+    """Setpoints for a fixed joint-name list: the exact CDR of ``convert.setpoint_to_msg``'s message.
 
     The constant bytes (header, names, counts, padding) are laid out once; vectors of other lengths than
     the names are written as given, like setpoint_to_msg does (the decoder refuses them).
@@ -206,7 +196,7 @@ class SetpointEncoder:
 
 
 class JointStateEncoder:
-    """Encoder samples for a fixed joint-name list, as ``convert.encoder_to_msg`` + ``serialize_message``."""
+    """Encoder samples for a fixed joint-name list: the exact CDR of ``convert.encoder_to_msg``'s message."""
 
     def __init__(self, names: Sequence[str]) -> None:
         self.joint_names = tuple(names)

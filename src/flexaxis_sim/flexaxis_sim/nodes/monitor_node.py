@@ -19,9 +19,9 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
 
-from flexaxis_msgs_py import qos, topics
+from flexaxis_msgs_py import message_cdr, qos, topics
 from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint
 from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import reports_from_msg, reports_to_msg
@@ -169,7 +169,7 @@ class MonitorNode(Node):
             return
         msg = reports_to_msg([r.to_report() for r in results], time.time_ns())
         self.report_pub.publish(msg)
-        self.bag.write(self.report_topic, serialize_message(msg), time.time_ns())
+        self.bag.write(self.report_topic, message_cdr.serialize(msg), time.time_ns())
         self.reports_sent += 1
         for result in results:
             self.get_logger().info(result.to_report().message)
