@@ -8,9 +8,9 @@ tolerance). ``--json`` prints one object with keys amplitudes, times, duration_s
 from __future__ import annotations
 
 import argparse
-import json
 
 from flexaxis_msgs_py.checks import require_tolerance
+from flexaxis_msgs_py.json_rules import print_json
 from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE, SHAPER_NAMES, make_shaper, shaper_options
 from flexaxis_planner.tuning import insensitivity_band
 
@@ -43,17 +43,17 @@ def main(args: argparse.Namespace) -> int:
     shaper = make_shaper(args.name, args.frequency, args.damping, **options)
     band = insensitivity_band(shaper, args.frequency, args.damping, tolerance)
     if args.json:
-        print(json.dumps({
+        print_json({
             "name": args.name,
             "frequency_hz": args.frequency,
             "damping_ratio": args.damping,
             "tolerance": tolerance,
-            "amplitudes": shaper.amplitudes.tolist(),
-            "times": shaper.times.tolist(),
+            "amplitudes": shaper.amplitudes,
+            "times": shaper.times,
             "duration_s": shaper.duration_s,
-            "band_hz": list(band) if band is not None else None,
+            "band_hz": band,
             "needs_headroom": shaper.needs_headroom,
-        }))
+        })
         return 0
     print(f"{args.name} shaper for {args.frequency:g} Hz, damping ratio {args.damping:g}")
     print(f"{'impulse':>7}  {'time [s]':>12}  {'amplitude':>12}")

@@ -22,7 +22,7 @@ import numpy as np
 
 from flexaxis_msgs_py.moves import REPORT_KEYS
 from flexaxis_sim.analysis.compare import MATCH_ABS_TOL, MATCH_REL_TOL
-from flexaxis_sim.analysis.json_rules import json_safe
+from flexaxis_msgs_py.json_rules import json_safe
 from flexaxis_sim.analysis.results import Analysis, MoveAnalysis
 
 __all__ = [

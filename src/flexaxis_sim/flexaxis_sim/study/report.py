@@ -11,7 +11,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-from flexaxis_sim.analysis.json_rules import json_safe
+from flexaxis_msgs_py.json_rules import json_safe
 from flexaxis_sim.study.claims import Claim
 from flexaxis_sim.study.figure_data import FigureData
 

@@ -8,10 +8,10 @@ when the input is not a readable flexaxis recording or the outputs cannot be wri
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
+from flexaxis_msgs_py.json_rules import print_json
 from flexaxis_sim.verbs._common import report_damage, report_error
 
 DESCRIPTION = (
@@ -58,7 +58,7 @@ def main(args: argparse.Namespace) -> int:
         return report_error("analyze", f"cannot write the outputs to {out}: {exc}")
 
     if args.json:
-        print(json.dumps(summary(analysis), indent=2, allow_nan=False))
+        print_json(summary(analysis))
     else:
         print(format_table(analysis))
         figures = len(written.get("moves", [])) + (written.get("by_law") is not None)

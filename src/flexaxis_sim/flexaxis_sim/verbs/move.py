@@ -1,10 +1,17 @@
-"""`flexaxis move X [Y Z] [--law L]`: send a goal and wait for its move report."""
+"""`flexaxis move X [Y Z] [--law L] [--json]`: send a goal and wait for its move report.
+
+``--json`` prints one object on stdout: the move (move_id, law, targets_m, duration_s) and
+``reports``, one per joint with the report's values typed (numbers, booleans, NaN as null);
+every other line goes to stderr.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 
+from flexaxis_msgs_py.json_rules import print_json
+from flexaxis_msgs_py.moves import parse_report_values
 from flexaxis_sim.graph.client import GoalRejected, GraphClient
 
 DESCRIPTION = "Send a goal to the planner and print the move report the monitor publishes for it."
@@ -15,11 +22,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--joints", default="x,y,z", help="joint names, comma separated (default x,y,z: as many as targets)")
     parser.add_argument("--law", default=None, help="set the planner's law first (e.g. zvd, jerk, ei)")
     parser.add_argument("--timeout", type=float, default=60.0, help="seconds to wait for the report")
-    parser.add_argument("--json", action="store_true", help="print the report values as JSON")
+    parser.add_argument("--json", action="store_true", help="print the move and its reports as one JSON object")
 
 
 def main(args: argparse.Namespace) -> int:
     joints = args.joints.split(",")[: len(args.targets)]
+    info = sys.stderr if args.json else sys.stdout
     if len(joints) != len(args.targets):
         raise ValueError(f"--joints names {len(joints)} joints for {len(args.targets)} targets")
     with GraphClient("flexaxis_move") as client:
@@ -27,18 +35,25 @@ def main(args: argparse.Namespace) -> int:
         if args.law is not None:
             ((ok, reason),) = client.set_parameters("planner", {"law": args.law})
             if not ok:
-                print(f"flexaxis move: law refused: {reason}")
+                print(f"flexaxis move: law refused: {reason}", file=sys.stderr)
                 return 1
         try:
             move = client.send_goal(joints, args.targets)
         except GoalRejected as exc:
-            print(f"flexaxis move: goal rejected: {exc}")
+            print(f"flexaxis move: goal rejected: {exc}", file=sys.stderr)
             return 1
-        print(f"move {move.move_id}: {move.law} to {move.targets.tolist()} m, T_f = {move.duration_s:.4f} s")
+        targets = [round(float(x), 6) for x in move.targets]
+        print(f"move {move.move_id}: {move.law} to {targets} m, T_f = {move.duration_s:.4f} s", file=info)
         reports = client.wait_report(move, timeout_s=move.duration_s + args.timeout)
+    if args.json:
+        print_json({
+            "move_id": move.move_id,
+            "law": move.law,
+            "targets_m": move.targets,
+            "duration_s": move.duration_s,
+            "reports": [{"joint": r.hardware_id, **parse_report_values(r.values)} for r in reports],
+        })
+        return 0
     for report in reports:
-        if args.json:
-            print(json.dumps({"joint": report.hardware_id, **report.values}))
-        else:
-            print(report.message)
+        print(report.message)
     return 0

@@ -1,7 +1,9 @@
-"""One JSON rule for every file the project writes: plain types, non-finite numbers as null."""
+"""One JSON rule for every file the project writes and every ``--json`` it prints: plain types,
+numbers as numbers, booleans as booleans, non-finite numbers as null."""
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping
 from pathlib import Path
@@ -30,3 +32,13 @@ def json_safe(value: Any) -> Any:
     if isinstance(value, Path):
         return str(value)
     return value
+
+
+def dumps(value: Any) -> str:
+    """``value`` as JSON text under the rule (:func:`json_safe`), indented, never NaN or Infinity."""
+    return json.dumps(json_safe(value), indent=2, allow_nan=False)
+
+
+def print_json(value: Any) -> None:
+    """What a verb's ``--json`` prints: one JSON document on stdout and nothing else."""
+    print(dumps(value))
