@@ -77,6 +77,20 @@ def ros2_run_path(pkg: str, exe: str, env: dict[str, str]) -> Path:
     raise AssertionError(f"package {pkg} not found in the ament index")
 
 
+def test_install_has_setup_bash_and_sourcing_it_finds_the_packages(colcon_install):
+    """ROS users type `source install/setup.bash` (colcon-bash, pinned in requirements.lock, writes it)."""
+    setup = colcon_install / "setup.bash"
+    assert setup.is_file() and (colcon_install / "local_setup.bash").is_file()
+    code = "from ament_index_python.packages import get_package_prefix as p; print(p('flexaxis_sim'))"
+    script = f'source "{setup}" && echo "$AMENT_PREFIX_PATH" && "{sys.executable}" -c "{code}"'
+    env = {k: v for k, v in os.environ.items() if k not in ("AMENT_PREFIX_PATH", "PYTHONPATH")}
+    result = subprocess.run(["bash", "-c", script], env=env, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    prefixes, found = result.stdout.split()
+    assert set(prefixes.split(os.pathsep)) >= {str(colcon_install / pkg) for pkg in PACKAGES}
+    assert found == str(colcon_install / "flexaxis_sim")
+
+
 def test_ament_index_lists_our_packages(colcon_install):
     env = sourced_env(colcon_install)
     code = "from ament_index_python.packages import get_packages_with_prefixes as g; print(sorted(g()))"
