@@ -22,8 +22,9 @@ services:
     depends_on: [axis]
   monitor:
     <<: *flexaxis
+    # The second file sets monitor.output_dir to the mounted /runs (a later file wins; `-p` would not).
     command: ["ros2", "run", "flexaxis_sim", "monitor", "--ros-args", "--params-file", "/params/flexaxis.yaml",
-              "-p", "output_dir:=/runs"]
+              "--params-file", "/params/monitor_overrides.yaml"]
     volumes:
       - ../src/flexaxis_sim/config/flexaxis.yaml:/params/flexaxis.yaml:ro
       - ../runs:/runs

@@ -20,7 +20,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>mcap</exec_depend>
+  <!-- mcap (Python) comes from pip: it has no rosdep key. See README, Running the nodes. -->
   <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
 

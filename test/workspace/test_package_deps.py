@@ -7,7 +7,9 @@ An imported top-level module is
   workspace's packages, or if its name is a ROS package's (:data:`ROS_NAME`: rclpy,
   ``*_msgs``, ``*_srvs``, ``*_interfaces``, ``rosidl_*``, ``ament_*`` …): it must be an
   ``<exec_depend>`` or ``<depend>`` under its own name;
-- a third-party Python module: it must be declared under its key in :data:`THIRD_PARTY`;
+- a third-party Python module: it must be declared under its rosdep key in :data:`THIRD_PARTY`,
+  or, for those rosdep cannot install (:data:`PIP_ONLY`), be pinned in requirements.lock,
+  installed with pip in the Docker image and named in the README's native-ROS section;
 - the standard library: nothing to declare.
 
 Anything else fails the test until it is classified.
@@ -30,12 +32,16 @@ THIRD_PARTY = {
     "scipy": "python3-scipy",
     "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib",
-    "ruckig": "ruckig",
-    "mcap": "mcap",
+    "ruckig": None,
+    "mcap": None,
     "zstandard": "python3-zstandard",  # compressed MCAP chunks
     "lz4": "python3-lz4",
 }
-"""Rosdep key of each third-party module the sources import."""
+"""Rosdep key of each third-party module the sources import (None: from pip, see :data:`PIP_ONLY`)."""
+
+PIP_ONLY = {"ruckig": "ruckig", "mcap": "mcap"}
+"""Modules without a rosdep key that installs them (rosdep's ``ruckig`` is the C++ library, and
+Ubuntu's python3-ruckig is not PyPI's ruckig; mcap has none): module -> PyPI name."""
 
 ROS_NAME = re.compile(r"rclpy|rcl_\w+|rosidl_\w+|rosbag2_\w+|ament_\w+|rpyutils|\w+_(msgs|srvs|interfaces)")
 """Names of ROS packages, for those pip installs without a share/ directory."""
@@ -78,6 +84,8 @@ def missing_dependencies(pkg: str, found: Iterable[Import], manifest: str) -> di
             key = top
         elif top in THIRD_PARTY:
             key = THIRD_PARTY[top]
+            if key is None:  # pip-only: checked by test_pip_only_modules_are_installed_with_pip
+                continue
         else:
             key = f"{top} (unclassified: add it to THIRD_PARTY)"
         if key not in deps:
@@ -131,3 +139,17 @@ def test_synthetic_imports_are_classified():
         "python3-yaml": ["p.b:6"],
         "leftpad (unclassified: add it to THIRD_PARTY)": ["p.b:7"],
     }
+
+
+@pytest.mark.parametrize("module", PIP_ONLY)
+def test_pip_only_modules_are_installed_with_pip(module):
+    """No rosdep key for it in any package.xml; pinned, installed by the image's pip, named in the README."""
+    name = PIP_ONLY[module]
+    for pkg in PACKAGES:
+        assert name not in declared(manifest_of(pkg)), f"{pkg}/package.xml: {name} is not a rosdep key"
+    pins = dict(line.split("==") for line in (ROOT / "requirements.lock").read_text().splitlines() if "==" in line)
+    assert name in pins
+    dockerfile = (ROOT / "docker" / "Dockerfile").read_text()
+    assert re.search(rf"pip3 install [^\n]*\b{name}=={re.escape(pins[name])}\b", dockerfile)
+    native = (ROOT / "README.md").read_text().split("## Running the nodes", 1)[1].split("\n## ", 1)[0]
+    assert re.search(rf"pip install [^\n]*\b{name}=={re.escape(pins[name])}\b", native)
