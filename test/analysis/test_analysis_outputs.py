@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 from analysis_bags import MONITOR_DATA, Move, write_recording
 
-from flexaxis_sim.analysis.figures import file_label, pick_moves
+from flexaxis_sim.analysis.figures import figure_names, file_label, move_title, pick_moves
 from flexaxis_sim.analysis.recompute import analyze_bag
 from flexaxis_sim.analysis.report import NULL_RULE, format_table, json_safe, summary, write_outputs
+from flexaxis_sim.graph.demo import format_case_table
 
 MOVES = [
     Move("zvd", 0.9, case="nominal"),
@@ -67,9 +69,9 @@ def test_non_finite_numbers_are_null_and_settled_tells_why(outputs):
     assert preempted["monitor"]["cycle_time_s"] is None
 
 
-def test_by_law_groups_law_and_case(outputs):
+def test_by_law_and_case_groups_law_and_case(outputs):
     analysis, _ = outputs
-    rows = summary(analysis)["by_law"]
+    rows = summary(analysis)["by_law_and_case"]
     assert [(r["law"], r["case"], r["moves"]) for r in rows] == [
         ("zvd", "nominal", 1), ("zvd", "stiffness +30%", 1), ("jerk", "nominal", 1), ("jerk", "stiffness +30%", 1)]
     jerk_nominal = rows[2]
@@ -83,7 +85,7 @@ def test_report_and_table_name_the_moves_and_the_disagreement(outputs):
     analysis, written = outputs
     report = Path(written["report"]).read_text()
     assert "3 of 4 reported joint moves agree" in report
-    assert "residual_vibration_m: recomputed" in report and "reported 1.0" in report
+    assert "residual_vibration_m: recomputed" in report and re.search(r"reported 1$", report, re.MULTILINE)
     for path in [written["by_law"], *written["moves"]]:
         assert f"]({Path(path).relative_to(Path(written['report']).parent).as_posix()})" in report
     table = format_table(analysis)
@@ -126,8 +128,67 @@ def test_a_bag_without_moves_gives_empty_outputs(tmp_path):
 
 
 def test_figure_names_are_safe_file_names():
-    assert file_label("stiffness-30%") == "stiffness-30pct" and file_label("stiffness+30%") == "stiffnessplus30pct"
+    assert file_label("stiffness-30%") == "stiffness-30pct" and file_label("stiffness+30%") == "stiffness+30pct"
     assert file_label("a b/c") == "a_b_c" and file_label("") == "_"
+
+
+def test_figures_are_named_by_law_and_case_and_titled_once(outputs):
+    analysis, written = outputs
+    assert [Path(p).name for p in written["moves"]] == ["zvd_nominal_x.png", "zvd_stiffness_+30pct_x.png",
+                                                       "jerk_nominal_x.png"]
+    twice = [analysis.moves[0], analysis.moves[0]]
+    assert figure_names(twice) == ["zvd_nominal_x.png", "zvd_nominal_x_move1.png"]
+    title = move_title(analysis.moves[1])
+    assert title.startswith("zvd, stiffness +30%, x (move 2): residual ") and title.count("stiffness") == 1
+    assert "not settled" in move_title(analysis.moves[2]) and "not measured" in move_title(analysis.moves[2])
+
+
+def test_report_by_law_is_a_mean_over_the_cases_and_names_its_reference(tmp_path):
+    moves = [Move("bangbang", 0.9, case="a", amplitude_m=2e-3), Move("bangbang", 0.0, case="b", amplitude_m=1e-3),
+             Move("zv", 0.9, case="a", amplitude_m=1e-4, duration_s=0.9), Move("zv", 0.0, case="b", amplitude_m=0.0)]
+    analysis = analyze_bag(write_recording(tmp_path / "bag", moves).path)
+    written = write_outputs(analysis, tmp_path / "out", figures=False)
+    data = _strict_json(Path(written["summary"]).read_text())
+    values = {(m.law, m.case): m.values for m in analysis.moves}
+    zv = next(r for r in data["by_law"] if r["law"] == "zv")
+    residuals = [values["zv", c]["residual_vibration_m"] for c in "ab"]
+    assert zv["moves"] == 2 and zv["cases"] == ["a", "b"]
+    assert zv["residual_vibration_m"]["mean"] == pytest.approx(sum(residuals) / 2)
+    assert zv["residual_vibration_m"]["mean"] < zv["residual_vibration_m"]["max"]
+    cycles = {k: v["cycle_time_s"] for k, v in values.items()}
+    expected = 100 * (cycles["zv", "a"] + cycles["zv", "b"]) / (cycles["bangbang", "a"] + cycles["bangbang", "b"])
+    assert zv["cycle_time_percent_of_bangbang"] == pytest.approx(expected)
+    report = Path(written["report"]).read_text()
+    law_table = report.split("## By law", 1)[1].split("## Moves by law", 1)[0]
+    assert "% of bang-bang" in law_table and f"| {expected:.0f} % |" in law_table
+    assert "< 0.002 |" in report  # zv on case b does not vibrate: below the floor, not 1e-9 mm
+    for section in report.split("### ")[1:]:
+        header = section.splitlines()[2]
+        columns = [c.strip() for c in header.strip("|").split("|")]
+        assert len(columns) == len(set(columns)) and "law" not in columns
+
+
+def test_no_number_in_the_report_is_unrounded(outputs):
+    _, written = outputs
+    report = Path(written["report"]).read_text()
+    long_numbers = re.findall(r"\d+\.\d{7,}", report)
+    assert not long_numbers, long_numbers[:5]
+
+
+def test_demo_table_columns_line_up_with_their_headers():
+    moves = [{"law": law, "case": case, "duration_s": 1.0416, "residual_vibration_m": 1.2e-4, "cycle_time_s": 1.5,
+              "lost_setpoints": 0} for law in ("bangbang", "zv") for case in ("nominal", "stiffness-30%")]
+    moves.append({"law": "ei", "case": "nominal", "duration_s": 1.1, "residual_vibration_m": None,
+                  "cycle_time_s": None, "lost_setpoints": 3})
+    lines = format_case_table(moves, ["nominal", "stiffness-30%"]).splitlines()
+    bars = {tuple(i for i, ch in enumerate(line) if ch == "|") for line in lines if "|" in line}
+    assert len(bars) == 1  # every row's separators sit where the header's do
+    (positions,) = bars
+    head = lines[0]
+    for start, end, case in zip(positions, [*positions[1:], len(lines[1])], ["nominal", "stiffness-30%"]):
+        group = head[start + 1 : end]
+        assert group.strip() == case and abs(len(group) - len(group.lstrip()) - (len(group) - len(group.rstrip()))) <= 1
+    assert all(len(line) == len(lines[1]) for line in lines[3:] if line.startswith(("bangbang", "zv")))
 
 
 def test_json_safe_turns_every_number_into_json():

@@ -130,7 +130,7 @@ class PlannerNode(Node):
         )
         report = move.to_report()
         self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))
-        self.get_logger().info(f"move {self.move_id}: {self.config['law']} to {targets.tolist()} m, T_f = {duration:.4f} s")
+        self.get_logger().info(f"move {self.move_id}: {self.config['law']} to {[round(float(x), 6) for x in targets]} m, T_f = {duration:.4f} s")
         end_tick = self._streamer_origin + info.end_tick
         self._emit(self.pacer.on_move(end_tick, self.config["lockstep_hold_s"], self.tick, time.monotonic_ns()))
 

@@ -3,10 +3,14 @@
 Drawn with matplotlib's object API on the Agg canvas (no pyplot, no global state), with a
 fixed layout (matplotlib's automatic layouts double the drawing time):
 
-- ``move_<id>_<joint>.png``: reference and measured position; the error x_ref - x in mm
-  with T_f marked; x - target in mm with the cycle-time band (0.2 mm) and the cycle time.
+- ``<law>_<case>.png`` (:func:`figure_names`): reference and measured position; the error
+  x_ref - x in mm with T_f marked; x - target in mm with the cycle-time band (0.2 mm) and
+  the cycle time.
 - ``by_law.png``: residual vibration and cycle time per law, bars grouped by case when
-  there are several; a bar is the mean over the moves, its whisker spans min to max.
+  there are several; a bar is the mean over the moves, its whisker spans min to max (drawn
+  when there are several). The residual panel draws the band as a line, and a residual
+  below the measurement floor (:func:`measurement_floor_m`) as a marker on the floor instead
+  of a bar, so that round-off on a log scale does not pass for a vibration.
 """
 
 from __future__ import annotations
@@ -23,9 +27,30 @@ from matplotlib.figure import Figure
 
 from flexaxis_sim.analysis.results import Analysis, MoveAnalysis
 
-__all__ = ["file_label", "law_figure", "move_figure", "pick_moves", "write_figures"]
+__all__ = ["figure_names", "file_label", "law_figure", "measurement_floor_m", "move_figure", "move_title",
+           "pick_moves", "write_figures"]
 
 DPI = 100
+FLOOR_FRACTION_OF_BAND = 0.01
+"""The measurement floor as a fraction of the cycle-time band: 2 µm with the paper's 0.2 mm band.
+A residual below it is a hundred times too small to decide a cycle time, and under the resolution of
+a typical machine's encoder: the chart marks it as below the floor instead of drawing its size."""
+
+
+def measurement_floor_m(band_m: float) -> float:
+    """Residual vibration below which the by-law chart draws a 'below floor' marker: 1 % of the band."""
+    return FLOOR_FRACTION_OF_BAND * band_m
+
+
+def move_title(move: MoveAnalysis) -> str:
+    """'law, case' (the joint too when it is not the case's name), the move number, residual and cycle time."""
+    where = ", ".join(part for part in (move.case, move.joint if move.joint != move.case else "") if part)
+    residual = float(move.values["residual_vibration_m"])
+    cycle = float(move.values["cycle_time_s"])
+    residual_text = f"{residual * 1e3:.3g} mm" if math.isfinite(residual) else "not measured"
+    cycle_text = f"{cycle:.3f} s" if math.isfinite(cycle) else "not settled"
+    return (f"{move.law}" + (f", {where}" if where else "") + f" (move {move.values['move_id']}): "
+            f"residual {residual_text}, cycle time {cycle_text}")
 
 
 def pick_moves(moves: Sequence[MoveAnalysis], limit: int) -> list[MoveAnalysis]:
@@ -86,12 +111,7 @@ def move_figure(move: MoveAnalysis, band_m: float, path: Path) -> Path:
     if math.isfinite(cycle):
         bottom.axvline(cycle, color="C3", lw=0.8, label=f"cycle time {cycle:.3f} s")
     bottom.legend(loc="upper right", fontsize="small")
-    residual = float(move.values["residual_vibration_m"])
-    case = f", {move.case}" if move.case else ""
-    figure.suptitle(
-        f"move {move.values['move_id']} {move.law}{case} ({move.joint}): "
-        f"residual {residual * 1e3:.3g} mm, cycle " + (f"{cycle:.3f} s" if math.isfinite(cycle) else "not settled")
-    )
+    figure.suptitle(move_title(move))
     return _save(figure, path)
 
 
@@ -106,48 +126,79 @@ def _grouped(analysis: Analysis, key: str) -> tuple[list[str], list[str], dict[t
     return laws, cases, values
 
 
-def _bars(axes: Any, analysis: Analysis, key: str, scale: float, label: str) -> None:
+def _bars(axes: Any, analysis: Analysis, key: str, scale: float, label: str, floor: float | None = None) -> None:
+    """Bars of ``key`` per law, grouped by case; with ``floor`` (scaled), a log axis on which a mean
+    below the floor is a marker on it instead of a bar."""
     laws, cases, values = _grouped(analysis, key)
     width = 0.8 / max(len(cases), 1)
     x = np.arange(len(laws))
-    positive: list[float] = []
+    below: list[tuple[float, str]] = []
     for c, case in enumerate(cases):
         means, low, high = [], [], []
-        for law in laws:
+        centres = x + (c - (len(cases) - 1) / 2) * width
+        for i, law in enumerate(laws):
             group = np.array(values.get((law, case), []), dtype=float) * scale
             mean = float(np.mean(group)) if group.size else math.nan
+            if floor is not None and mean < floor:
+                below.append((float(centres[i]), f"C{c}"))
+                mean = math.nan
+            spread = group.size > 1 and math.isfinite(mean)
             means.append(mean)
-            low.append(mean - float(np.min(group)) if group.size else 0.0)
-            high.append(float(np.max(group)) - mean if group.size else 0.0)
-            positive += [v for v in group.tolist() if v > 0]
-        axes.bar(x + (c - (len(cases) - 1) / 2) * width, means, width, yerr=[low, high], capsize=2,
-                 label=case or "(no case)")
+            low.append(mean - float(np.min(group)) if spread else 0.0)
+            high.append(float(np.max(group)) - mean if spread else 0.0)
+        axes.bar(centres, means, width, yerr=[low, high] if any(low) or any(high) else None, capsize=2,
+                 label=case or "(no case)", color=f"C{c}")
     axes.set_xticks(x, laws, rotation=30, ha="right")
     axes.set_ylabel(label)
     axes.grid(True, axis="y", alpha=0.3)
-    if positive and max(positive) > 100 * min(positive):
+    if floor is not None:
         axes.set_yscale("log")
-    if len(cases) > 1:
-        axes.legend(fontsize="small")
+        axes.axhline(floor, color="0.4", lw=0.8, ls=":", label=f"measurement floor {floor:.3g}")
+        for centre, color in below:
+            axes.plot(centre, floor, marker="v", ms=8, color=color, ls="none")
+            axes.annotate("below floor", (centre, floor), xytext=(0, 7), textcoords="offset points", ha="center",
+                          va="bottom", rotation=90, fontsize="x-small", color="0.25")
+        axes.set_ylim(bottom=floor / 2)
+    axes.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
 
 
 def law_figure(analysis: Analysis, path: Path) -> Path:
     """Residual vibration (mm) and cycle time (s) per law, grouped by case (module docstring)."""
     if not analysis.moves:
         raise ValueError("the analysis has no moves to plot")
-    figure = Figure(figsize=(max(6.0, 1.0 + 0.9 * len({m.law for m in analysis.moves})), 7))
-    figure.subplots_adjust(left=0.14, right=0.97, top=0.93, bottom=0.12, hspace=0.45)
+    band_mm = analysis.settings["band_m"] * 1e3
+    figure = Figure(figsize=(max(7.5, 3.0 + 0.9 * len({m.law for m in analysis.moves})), 7))
+    figure.subplots_adjust(left=0.1, right=0.74, top=0.92, bottom=0.12, hspace=0.45)
     top, bottom = figure.subplots(2, 1)
-    _bars(top, analysis, "residual_vibration_m", 1e3, "residual vibration (mm)")
+    top.axhline(band_mm, color="C3", lw=1.0, ls="--", label=f"band {band_mm:g} mm")
+    _bars(top, analysis, "residual_vibration_m", 1e3, "residual vibration (mm)",
+          floor=measurement_floor_m(analysis.settings["band_m"]) * 1e3)
     _bars(bottom, analysis, "cycle_time_s", 1.0, "cycle time (s)")
     unsettled = sum(1 for m in analysis.moves if not m.values.get("settled"))
-    figure.suptitle("by law" + (f" ({unsettled} moves not settled, left out of the cycle times)" if unsettled else ""))
+    figure.suptitle("Residual vibration and cycle time by law"
+                    + (f" ({unsettled} moves not settled, left out of the cycle times)" if unsettled else ""))
     return _save(figure, path)
 
 
 def file_label(text: str) -> str:
-    """``text`` as a file-name part: '%' -> 'pct', '+' -> 'plus', other unsafe runs -> '_'."""
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text.replace("%", "pct").replace("+", "plus")) or "_"
+    """``text`` as a file-name part, one rule for every sign: '%' -> 'pct'; letters, digits, '+', '-',
+    '.' and '_' kept; any other run -> '_' ('stiffness-30%' -> 'stiffness-30pct', 'stiffness+30%' ->
+    'stiffness+30pct')."""
+    return re.sub(r"[^A-Za-z0-9_.+-]+", "_", text.replace("%", "pct")) or "_"
+
+
+def figure_names(moves: Sequence[MoveAnalysis]) -> list[str]:
+    """A file name per move: '<law>_<case>' (the joint added when it is not the case's name), then
+    '_move<id>' for a name already taken, '.png'."""
+    names, taken = [], set()
+    for move in moves:
+        parts = [move.law, move.case, move.joint if move.joint != move.case else ""]
+        stem = "_".join(file_label(p) for p in parts if p)
+        if stem in taken:
+            stem = f"{stem}_move{move.values['move_id']}"
+        taken.add(stem)
+        names.append(f"{stem}.png")
+    return names
 
 
 def write_figures(analysis: Analysis, directory: Path, *, max_move_figures: int = 16) -> dict[str, Any]:
@@ -155,7 +206,7 @@ def write_figures(analysis: Analysis, directory: Path, *, max_move_figures: int 
     out: dict[str, Any] = {"by_law": None, "moves": []}
     if analysis.moves:
         out["by_law"] = law_figure(analysis, directory / "by_law.png")
-    for move in pick_moves(analysis.moves, max_move_figures):
-        name = f"move_{move.values['move_id']}_{file_label(move.joint)}.png"
+    chosen = pick_moves(analysis.moves, max_move_figures)
+    for move, name in zip(chosen, figure_names(chosen)):
         out["moves"].append(move_figure(move, analysis.settings["band_m"], directory / name))
     return out

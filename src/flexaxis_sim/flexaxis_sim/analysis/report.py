@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 from urllib.parse import quote
@@ -29,9 +29,11 @@ __all__ = [
     "NULL_RULE",
     "SCHEMA",
     "by_law",
+    "by_law_and_case",
     "format_table",
     "json_safe",
     "move_entry",
+    "percent_of_bangbang",
     "report_markdown",
     "summary",
     "write_outputs",
@@ -70,30 +72,69 @@ def _stats(values: Sequence[float]) -> dict[str, Any]:
     return {"mean": float(np.mean(finite)), "min": min(finite), "max": max(finite), "count": len(finite)}
 
 
-def by_law(analysis: Analysis) -> list[dict[str, Any]]:
+BANGBANG = "bangbang"
+"""The paper's reference move for percentages (the bang-bang in acceleration)."""
+
+
+def _group_stats(moves: Sequence[MoveAnalysis]) -> dict[str, Any]:
+    return {
+        "moves": len(moves),
+        "settled": sum(bool(m.values.get("settled")) for m in moves),
+        "residual_vibration_m": _stats([m.values["residual_vibration_m"] for m in moves]),
+        "max_error_after_m": _stats([m.values["max_error_after_m"] for m in moves]),
+        "cycle_time_s": _stats([m.values["cycle_time_s"] for m in moves]),
+        "duration_s": _stats([m.values["duration_s"] for m in moves]),
+    }
+
+
+def by_law_and_case(analysis: Analysis) -> list[dict[str, Any]]:
     """Residual vibration and cycle time per (law, case), in order of first appearance."""
     groups: dict[tuple[str, str], list[MoveAnalysis]] = {}
     for move in analysis.moves:
         groups.setdefault((move.law, move.case), []).append(move)
-    rows = []
-    for (law, case), moves in groups.items():
-        rows.append(
-            {
-                "law": law,
-                "case": case,
-                "moves": len(moves),
-                "settled": sum(bool(m.values.get("settled")) for m in moves),
-                "residual_vibration_m": _stats([m.values["residual_vibration_m"] for m in moves]),
-                "max_error_after_m": _stats([m.values["max_error_after_m"] for m in moves]),
-                "cycle_time_s": _stats([m.values["cycle_time_s"] for m in moves]),
-                "duration_s": _stats([m.values["duration_s"] for m in moves]),
-            }
-        )
-    return rows
+    return [{"law": law, "case": case, **_group_stats(moves)} for (law, case), moves in groups.items()]
+
+
+def _mean(values: Iterable[Any]) -> float:
+    finite = [float(v) for v in values if v is not None and math.isfinite(float(v))]
+    return float(np.mean(finite)) if finite else math.nan
+
+
+def percent_of_bangbang(moves: Sequence[MoveAnalysis], reference: Sequence[MoveAnalysis], key: str) -> float:
+    """100 × the mean of ``key`` over ``moves`` / the bang-bang's mean over the same (case, joint) pairs.
+
+    Only pairs both ran with a finite value count, so a law is never compared with other cases than
+    its reference's. NaN without a bang-bang move to compare with.
+    """
+    ref = {(m.case, m.joint): float(m.values[key]) for m in reference}
+    pairs = [(float(m.values[key]), ref[(m.case, m.joint)]) for m in moves if (m.case, m.joint) in ref]
+    pairs = [(a, b) for a, b in pairs if math.isfinite(a) and math.isfinite(b)]
+    if not pairs or sum(b for _, b in pairs) <= 0:
+        return math.nan
+    return 100.0 * sum(a for a, _ in pairs) / sum(b for _, b in pairs)
+
+
+def by_law(analysis: Analysis) -> list[dict[str, Any]]:
+    """Per law, over all its moves (every case): statistics, and cycle time and residual as % of bang-bang."""
+    groups: dict[str, list[MoveAnalysis]] = {}
+    for move in analysis.moves:
+        groups.setdefault(move.law, []).append(move)
+    reference = groups.get(BANGBANG, [])
+    return [
+        {
+            "law": law,
+            "cases": list(dict.fromkeys(m.case for m in moves)),
+            **_group_stats(moves),
+            "cycle_time_percent_of_bangbang": percent_of_bangbang(moves, reference, "cycle_time_s"),
+            "residual_percent_of_bangbang": percent_of_bangbang(moves, reference, "residual_vibration_m"),
+        }
+        for law, moves in groups.items()
+    ]
 
 
 def summary(analysis: Analysis, config_overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The summary.json mapping (already JSON-safe): schema, bag, config, streams, monitor, moves, by_law."""
+    """The summary.json mapping (already JSON-safe): schema, bag, config, streams, monitor, moves, by_law,
+    by_law_and_case."""
     config = {**analysis.config, **dict(config_overrides or {})}
     compared = analysis.compared
     data = {
@@ -123,6 +164,7 @@ def summary(analysis: Analysis, config_overrides: Mapping[str, Any] | None = Non
         },
         "moves": [move_entry(m) for m in analysis.moves],
         "by_law": by_law(analysis),
+        "by_law_and_case": by_law_and_case(analysis),
     }
     return json_safe(data)
 
@@ -194,8 +236,67 @@ def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> lis
     return lines
 
 
+def _config_value(value: Any) -> str:
+    """A configuration value for report.md: floats to 6 significant digits, the rest as JSON."""
+    if isinstance(value, float):
+        return _num(value, digits=6)
+    return json.dumps(value)
+
+
+def _residual_mm(value: Any, floor_m: float) -> str:
+    """A residual in mm (3 significant digits), or '< floor' below the measurement floor."""
+    if value is not None and math.isfinite(float(value)) and float(value) < floor_m:
+        return f"< {floor_m * 1e3:.3g}"
+    return _num(value, 1e3, 3)
+
+
+def _percent(value: Any) -> str:
+    return "-" if value is None or not math.isfinite(float(value)) else f"{float(value):.0f} %"
+
+
+def _law_table(data: Mapping[str, Any], floor_m: float) -> list[str]:
+    header = ["law", "moves", "settled", "cycle mean s", "cycle worst s", "cycle % of bang-bang",
+              "residual mean mm", "residual worst mm", "residual % of bang-bang"]
+    rows = []
+    for row in data["by_law"]:
+        res, cyc = row["residual_vibration_m"], row["cycle_time_s"]
+        rows.append([
+            row["law"], str(row["moves"]), str(row["settled"]), _num(cyc["mean"]), _num(cyc["max"]),
+            _percent(row["cycle_time_percent_of_bangbang"]), _residual_mm(res["mean"], floor_m),
+            _residual_mm(res["max"], floor_m), _percent(row["residual_percent_of_bangbang"]),
+        ])
+    return _markdown_table(header, rows)
+
+
+def _moves_of_law(analysis: Analysis, law: str, floor_m: float) -> list[str]:
+    """One law's moves: a case column (and a joint column if a joint is not named after its case)."""
+    moves = [m for m in analysis.moves if m.law == law]
+    reference = [m for m in analysis.moves if m.law == BANGBANG]
+    with_case = any(m.case for m in analysis.moves)
+    with_joint = any(m.joint != m.case for m in analysis.moves)
+    header = ["move", *(["case"] if with_case else []), *(["joint"] if with_joint else []), "T_f s", "cycle s",
+              "cycle % of bang-bang", "residual mm", "max error after mm", "overshoot mm", "f_id Hz", "zeta_id",
+              "lost setpoints", "lost measured", "settled", "monitor"]
+    rows = []
+    for m in moves:
+        v = m.values
+        rows.append([
+            str(v["move_id"]), *([m.case or "-"] if with_case else []), *([m.joint] if with_joint else []),
+            _num(v["duration_s"]), _num(v["cycle_time_s"]),
+            _percent(percent_of_bangbang([m], reference, "cycle_time_s")),
+            _residual_mm(v["residual_vibration_m"], floor_m), _num(v["max_error_after_m"], 1e3, 3),
+            _num(v["overshoot_m"], 1e3, 3), _num(v["identified_frequency_hz"], 1.0, 4),
+            _num(v["identified_damping_ratio"], 1.0, 3), str(v["lost_setpoints"]), str(v["lost_encoder"]),
+            _num(v["settled"]), _match(m),
+        ])
+    return _markdown_table(header, rows)
+
+
 def report_markdown(analysis: Analysis, data: Mapping[str, Any], figures: Mapping[str, Any], out_dir: Path) -> str:
-    """report.md: the bag, its problems, the configuration, the moves, per law, the monitor check, figures."""
+    """report.md: the bag, its problems, the configuration, per law, each law's moves, the monitor check, figures."""
+    from flexaxis_sim.analysis.figures import measurement_floor_m
+
+    floor_m = measurement_floor_m(analysis.settings["band_m"])
     lines = [f"# flexaxis analysis of `{analysis.path}`", ""]
     bag = data["bag"]
     lines += [
@@ -208,20 +309,24 @@ def report_markdown(analysis: Analysis, data: Mapping[str, Any], figures: Mappin
     if analysis.notes:
         lines += ["", "## Notes", "", *[f"- {n}" for n in analysis.notes]]
     lines += ["", "## Configuration", ""]
-    lines += _markdown_table(["key", "value"], [[k, json.dumps(v)] for k, v in data["config"].items()])
-    lines += ["", "## Moves", "", "Distances in m, times in s, errors in mm; T_f is the reference duration.", ""]
-    lines += _markdown_table(*_rows(analysis)) if analysis.moves else ["No moves found."]
+    lines += _markdown_table(["key", "value"], [[k, _config_value(v)] for k, v in data["config"].items()])
     lines += ["", "## By law", ""]
-    law_rows = []
-    for row in data["by_law"]:
-        res, cyc = row["residual_vibration_m"], row["cycle_time_s"]
-        law_rows.append([
-            row["law"], row["case"] or "-", str(row["moves"]), str(row["settled"]),
-            _num(res["mean"], 1e3, 3), _num(res["max"], 1e3, 3), _num(cyc["mean"]), _num(cyc["max"]),
-        ])
-    lines += _markdown_table(
-        ["law", "case", "moves", "settled", "residual mean mm", "residual max mm", "cycle mean s", "cycle max s"], law_rows
-    ) if law_rows else ["No moves found."]
+    if analysis.moves:
+        lines += [
+            "Each law over all its moves (every case): the mean and the worst. % of bang-bang: the law's "
+            "cycle time (residual) summed over the cases it shares with the bang-bang move, over the "
+            f"bang-bang's (the paper's reference); '-' without one. Residuals below the measurement floor "
+            f"({floor_m * 1e3:.3g} mm, 1 % of the {analysis.settings['band_m'] * 1e3:g} mm band) read '< floor'.",
+            "",
+            *_law_table(data, floor_m),
+        ]
+    else:
+        lines.append("No moves found.")
+    lines += ["", "## Moves by law", "", "Times in s, errors in mm; T_f is the reference duration."]
+    for law in dict.fromkeys(m.law for m in analysis.moves):
+        lines += ["", f"### {law}", "", *_moves_of_law(analysis, law, floor_m)]
+    if not analysis.moves:
+        lines += ["", "No moves found."]
     monitor = data["monitor"]
     lines += ["", "## Check against the monitor", ""]
     lines.append(
@@ -231,7 +336,8 @@ def report_markdown(analysis: Analysis, data: Mapping[str, Any], figures: Mappin
     )
     for m in analysis.mismatched:
         lines.append(f"- move {m.values['move_id']} ({m.joint}) differs in:")
-        lines += [f"  - {k}: recomputed {m.values.get(k)!r}, reported {m.monitor.get(k)!r}" for k in m.mismatches]
+        lines += [f"  - {k}: recomputed {_num(m.values.get(k), digits=6)}, reported {_num(m.monitor.get(k), digits=6)}"
+                  for k in m.mismatches]
     if monitor["unmatched_reports"]:
         lines.append(f"- {len(monitor['unmatched_reports'])} monitor reports have no recomputed move")
     if figures:
@@ -239,7 +345,7 @@ def report_markdown(analysis: Analysis, data: Mapping[str, Any], figures: Mappin
         for path in [figures.get("by_law"), *figures.get("moves", [])]:
             if path is not None:
                 rel = Path(path).relative_to(out_dir)
-                lines.append(f"![{rel.stem}]({quote(rel.as_posix())})")
+                lines.append(f"![{rel.stem}]({quote(rel.as_posix(), safe='/+')})")
     lines += ["", f"summary.json: {NULL_RULE}.", ""]
     return "\n".join(lines)
 

@@ -89,7 +89,7 @@ class GraphClient:
             return bool(beats) and int(beats[-1].values["setpoint_subscribers"]) >= consumers and self.goal_pub.get_subscription_count() > 0
 
         if not self.spin_until(ready, timeout_s):
-            raise TimeoutError(f"nodes {list(names)} not ready after {timeout_s} s; seen {self.node.get_node_names()}")
+            raise TimeoutError(f"nodes {list(names)} not ready after {timeout_s:.1f} s; seen {self.node.get_node_names()}")
 
     def set_parameters(self, node_name: str, values: Mapping[str, Any], timeout_s: float = 5.0) -> list[tuple[bool, str]]:
         """Set parameters of a node; returns (successful, reason) per parameter."""
@@ -135,7 +135,7 @@ class GraphClient:
 
         result = self.spin_until(answer, timeout_s)
         if result is None:
-            raise TimeoutError(f"the planner did not answer the goal within {timeout_s} s")
+            raise TimeoutError(f"the planner did not answer the goal within {timeout_s:.1f} s")
         if isinstance(result, Report):
             raise GoalRejected(str(result.values.get("reason", result.message)))
         return result
@@ -149,7 +149,7 @@ class GraphClient:
 
         result = self.spin_until(found, timeout_s)
         if not result:
-            raise TimeoutError(f"no move report for move {move.move_id} within {timeout_s} s")
+            raise TimeoutError(f"no move report for move {move.move_id} within {timeout_s:.1f} s")
         return result
 
     def close(self) -> None:

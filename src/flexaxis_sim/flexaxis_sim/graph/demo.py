@@ -92,18 +92,20 @@ def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> 
     """One row per law, one column group per case: T_f, residual, cycle time, lost samples."""
     laws = list(dict.fromkeys(m["law"] for m in moves))
     by_key = {(m["law"], m["case"]): m for m in moves}
-    head1 = f"{'law':<12}" + "".join(f"| {case:^37} " for case in cases)
-    head2 = f"{'':<12}" + "".join(f"| {'T_f s':>7} {'resid mm':>9} {'cycle s':>8} {'lost':>5}   " for _ in cases)
+    cell = f"{'T_f s':>7} {'resid mm':>9} {'cycle s':>8} {'lost':>5}"
+    width = len(cell)  # every group (case name, column names, values) is exactly this wide
+    head1 = f"{'law':<12}" + "".join(f" | {case:^{width}}" for case in cases)
+    head2 = f"{'':<12}" + "".join(f" | {cell}" for _ in cases)
     lines = [head1, head2, "-" * len(head2)]
     for law in laws:
         row = f"{law:<12}"
         for case in cases:
             m = by_key.get((law, case))
             if m is None:
-                row += f"| {'':37} "
+                row += f" | {'':{width}}"
                 continue
-            row += (f"| {_num(m['duration_s'], 3, 7)} {_num(m['residual_vibration_m'], 4, 9, 1e3)} "
-                    f"{_num(m['cycle_time_s'], 3, 8)} {int(m.get('lost_setpoints') or 0):>5}   ")
+            row += (f" | {_num(m['duration_s'], 3, 7)} {_num(m['residual_vibration_m'], 4, 9, 1e3)} "
+                    f"{_num(m['cycle_time_s'], 3, 8)} {int(m.get('lost_setpoints') or 0):>5}")
         lines.append(row)
     return "\n".join(lines)
 
