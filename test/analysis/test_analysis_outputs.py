@@ -138,9 +138,11 @@ def test_figures_are_named_by_law_and_case_and_titled_once(outputs):
                                                        "jerk_nominal_x.png"]
     twice = [analysis.moves[0], analysis.moves[0]]
     assert figure_names(twice) == ["zvd_nominal_x.png", "zvd_nominal_x_move1.png"]
-    title = move_title(analysis.moves[1])
+    title = move_title(analysis.moves[1], 2e-4)
     assert title.startswith("zvd, stiffness +30%, x (move 2): residual ") and title.count("stiffness") == 1
-    assert "not settled" in move_title(analysis.moves[2]) and "not measured" in move_title(analysis.moves[2])
+    assert "not settled" in move_title(analysis.moves[2], 2e-4) and "not measured" in move_title(analysis.moves[2], 2e-4)
+    residual = analysis.moves[1].values["residual_vibration_m"]
+    assert f"below the floor ({2 * residual * 1e3:.3g} mm)" in move_title(analysis.moves[1], 200 * residual)
 
 
 def test_report_by_law_is_a_mean_over_the_cases_and_names_its_reference(tmp_path):

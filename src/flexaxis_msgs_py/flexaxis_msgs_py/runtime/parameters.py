@@ -92,6 +92,27 @@ class Param:
         return f"{left}{low}, {high}{right}"
 
 
+def parameters_help(specs: Sequence[Param], width: int = 88) -> str:
+    """The parameter list a node's ``--help`` prints, from the descriptors the node declares.
+
+    One entry per parameter: ``name (type, default D[, read-only])``, then the descriptor's description,
+    which carries the choices and the allowed range.
+    """
+    import textwrap
+
+    lines = ["parameters (set with --ros-args -p NAME:=VALUE or --params-file FILE.yaml):"]
+    for spec in specs:
+        desc = spec.descriptor()
+        default = spec.default
+        shown = f"{default!r}" if isinstance(default, str) else str(list(default) if isinstance(default, tuple) else default)
+        flags = f"{type(default).__name__ if not isinstance(default, (list, tuple)) else 'list'}, default {shown}"
+        if desc.read_only:
+            flags += ", read-only"
+        lines.append(f"  {desc.name} ({flags})")
+        lines += textwrap.wrap(desc.description, width=width, initial_indent=" " * 6, subsequent_indent=" " * 6)
+    return "\n".join(lines)
+
+
 def per_joint(values: Sequence[float], joints: Sequence[str], name: str) -> list[float]:
     """Broadcast a per-joint parameter (one value, or one per joint) to the joint list."""
     values = list(values)

@@ -35,14 +35,25 @@ def run_node(
     prog: str,
     description: str,
     argv: Sequence[str] | None = None,
+    parameters: Sequence[Any] = (),
 ) -> int:
-    """Start one node built by ``make_node`` and spin it until SIGINT/SIGTERM or shutdown."""
+    """Start one node built by ``make_node`` and spin it until SIGINT/SIGTERM or shutdown.
+
+    ``parameters``: the node's :class:`~flexaxis_msgs_py.runtime.parameters.Param` table, which
+    ``--help`` lists with defaults and ranges from the descriptors the node declares.
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
     ours, ros = split_ros_args(argv)
+    epilog = "ROS arguments pass through to rclpy: --ros-args -p NAME:=VALUE --params-file FILE.yaml"
+    if parameters and any(arg in ("-h", "--help") for arg in ours):
+        from flexaxis_msgs_py.runtime.parameters import parameters_help
+
+        epilog = f"{parameters_help(parameters)}\n\n{epilog}"
     parser = argparse.ArgumentParser(
         prog=prog,
         description=description,
-        epilog="ROS arguments pass through to rclpy: --ros-args -p NAME:=VALUE --params-file FILE.yaml",
+        epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.parse_args(ours)
 

@@ -162,7 +162,8 @@ class PlannerNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(PlannerNode, prog="planner", description="flexaxis planner: shaped or jerk-limited setpoints at servo rate", argv=argv)
+    return run_node(PlannerNode, prog="planner", description="flexaxis planner: shaped or jerk-limited setpoints at servo rate", argv=argv,
+                    parameters=PLANNER_PARAMS)
 
 
 if __name__ == "__main__":

@@ -42,12 +42,16 @@ def measurement_floor_m(band_m: float) -> float:
     return FLOOR_FRACTION_OF_BAND * band_m
 
 
-def move_title(move: MoveAnalysis) -> str:
-    """'law, case' (the joint too when it is not the case's name), the move number, residual and cycle time."""
+def move_title(move: MoveAnalysis, band_m: float) -> str:
+    """'law, case' (the joint too when it is not the case's name), the move number, residual (or that it is
+    below the measurement floor) and cycle time."""
     where = ", ".join(part for part in (move.case, move.joint if move.joint != move.case else "") if part)
     residual = float(move.values["residual_vibration_m"])
     cycle = float(move.values["cycle_time_s"])
+    floor = measurement_floor_m(band_m)
     residual_text = f"{residual * 1e3:.3g} mm" if math.isfinite(residual) else "not measured"
+    if residual < floor:
+        residual_text = f"below the floor ({floor * 1e3:.3g} mm)"
     cycle_text = f"{cycle:.3f} s" if math.isfinite(cycle) else "not settled"
     return (f"{move.law}" + (f", {where}" if where else "") + f" (move {move.values['move_id']}): "
             f"residual {residual_text}, cycle time {cycle_text}")
@@ -111,7 +115,7 @@ def move_figure(move: MoveAnalysis, band_m: float, path: Path) -> Path:
     if math.isfinite(cycle):
         bottom.axvline(cycle, color="C3", lw=0.8, label=f"cycle time {cycle:.3f} s")
     bottom.legend(loc="upper right", fontsize="small")
-    figure.suptitle(move_title(move))
+    figure.suptitle(move_title(move, band_m))
     return _save(figure, path)
 
 
@@ -127,8 +131,8 @@ def _grouped(analysis: Analysis, key: str) -> tuple[list[str], list[str], dict[t
 
 
 def _bars(axes: Any, analysis: Analysis, key: str, scale: float, label: str, floor: float | None = None) -> None:
-    """Bars of ``key`` per law, grouped by case; with ``floor`` (scaled), a log axis on which a mean
-    below the floor is a marker on it instead of a bar."""
+    """Bars of ``key`` per law, grouped by case; with ``floor`` (in mm, the scaled unit), a log axis on
+    which a mean below the floor is a marker on it instead of a bar."""
     laws, cases, values = _grouped(analysis, key)
     width = 0.8 / max(len(cases), 1)
     x = np.arange(len(laws))
@@ -153,7 +157,7 @@ def _bars(axes: Any, analysis: Analysis, key: str, scale: float, label: str, flo
     axes.grid(True, axis="y", alpha=0.3)
     if floor is not None:
         axes.set_yscale("log")
-        axes.axhline(floor, color="0.4", lw=0.8, ls=":", label=f"measurement floor {floor:.3g}")
+        axes.axhline(floor, color="0.4", lw=0.8, ls=":", label=f"floor {floor:.3g} mm")
         for centre, color in below:
             axes.plot(centre, floor, marker="v", ms=8, color=color, ls="none")
             axes.annotate("below floor", (centre, floor), xytext=(0, 7), textcoords="offset points", ha="center",
@@ -168,9 +172,9 @@ def law_figure(analysis: Analysis, path: Path) -> Path:
         raise ValueError("the analysis has no moves to plot")
     band_mm = analysis.settings["band_m"] * 1e3
     figure = Figure(figsize=(max(7.5, 3.0 + 0.9 * len({m.law for m in analysis.moves})), 7))
-    figure.subplots_adjust(left=0.1, right=0.74, top=0.92, bottom=0.12, hspace=0.45)
+    figure.subplots_adjust(left=0.1, right=0.72, top=0.92, bottom=0.12, hspace=0.45)
     top, bottom = figure.subplots(2, 1)
-    top.axhline(band_mm, color="C3", lw=1.0, ls="--", label=f"band {band_mm:g} mm")
+    top.axhline(band_mm, color="C3", lw=1.0, ls="--", label=f"band ±{band_mm:g} mm")
     _bars(top, analysis, "residual_vibration_m", 1e3, "residual vibration (mm)",
           floor=measurement_floor_m(analysis.settings["band_m"]) * 1e3)
     _bars(bottom, analysis, "cycle_time_s", 1.0, "cycle time (s)")

@@ -141,7 +141,8 @@ class AxisNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(AxisNode, prog="axis", description="flexaxis simulated axis: two-mass plant in a cascaded loop", argv=argv)
+    return run_node(AxisNode, prog="axis", description="flexaxis simulated axis: two-mass plant in a cascaded loop", argv=argv,
+                    parameters=AXIS_PARAMS)
 
 
 if __name__ == "__main__":

@@ -187,7 +187,8 @@ class MonitorNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(MonitorNode, prog="monitor", description="flexaxis monitor: move reports and MCAP recording", argv=argv)
+    return run_node(MonitorNode, prog="monitor", description="flexaxis monitor: move reports and MCAP recording", argv=argv,
+                    parameters=MONITOR_PARAMS)
 
 
 if __name__ == "__main__":
