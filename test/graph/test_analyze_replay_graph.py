@@ -57,7 +57,8 @@ def test_analyze_gives_the_monitor_metrics(start_graph, bag_path, tmp_path):
     assert config["plant"] == "two_mass"
     assert [m["matches_monitor"] for m in summary["moves"]] == [True, True]
     assert [m["case"] for m in summary["moves"]] == ["nominal", "nominal"]
-    assert len(list((tmp_path / "out" / "figures").glob("move_*.png"))) == 1
+    moves = [p.name for p in (tmp_path / "out" / "figures").glob("*.png") if p.name != "by_law.png"]
+    assert moves == ["zvd_nominal_x.png"]  # named by law, case and joint
 
 
 def test_replay_into_a_fresh_monitor_reproduces_its_report(start_graph, bag_path, tmp_path):

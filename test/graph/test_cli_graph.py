@@ -47,10 +47,10 @@ def test_launch_starts_three_nodes_move_reports_and_ctrl_c_stops_all(tmp_path):
             [str(BIN / "flexaxis"), "move", "0.3", "--law", "zv", "--json"], capture_output=True, text=True, timeout=60
         )
         assert move.returncode == 0, move.stderr
-        report = json.loads(move.stdout.strip().splitlines()[-1])
-        assert report["law"] == "zv" and report["joint"] == "x" and float(report["target_m"]) == 0.3
+        (report,) = json.loads(move.stdout)["reports"]
+        assert report["law"] == "zv" and report["joint"] == "x" and report["target_m"] == 0.3
         refused = subprocess.run([str(BIN / "flexaxis"), "move", "1.7"], capture_output=True, text=True, timeout=60)
-        assert refused.returncode == 1 and "outside the stroke" in refused.stdout
+        assert refused.returncode == 1 and "outside the stroke" in refused.stderr
     finally:
         launch.send_signal(signal.SIGINT)
         out, _ = launch.communicate(timeout=30)
