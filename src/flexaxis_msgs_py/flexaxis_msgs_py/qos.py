@@ -56,6 +56,14 @@ LOCKSTEP_QOS = QoSProfile(
 )
 """Servo topics in lockstep pacing: nothing is dropped anywhere."""
 
+PROGRESS_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""The monitor's progress: only the latest matters (depth 1 never blocks the writer), none is lost."""
+
 MONITOR_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=SERVO_HISTORY_DEPTH,

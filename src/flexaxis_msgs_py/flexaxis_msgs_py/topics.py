@@ -29,6 +29,10 @@ PLANNER_STATUS: Final = "flexaxis/planner_status"
 AXIS_STATUS: Final = "flexaxis/axis_status"
 """diagnostic_msgs/DiagnosticArray: gaps and duplicates the axis saw in the setpoint stream."""
 
+MONITOR_PROGRESS: Final = "flexaxis/monitor_progress"
+"""sensor_msgs/JointState, header only: the latest servo stamp the monitor has processed on every
+servo topic (lockstep back-pressure: the planner keeps a bounded window ahead of it). Not recorded."""
+
 TYPES: Final[dict[str, str]] = {
     GOAL: "trajectory_msgs/msg/JointTrajectory",
     SETPOINT: "trajectory_msgs/msg/JointTrajectory",

@@ -10,7 +10,12 @@ from the wall clock. When each tick goes out is the pacer's decision
 - ``lockstep``: during a move (and ``lockstep_hold_s`` after it) the next setpoint
   goes out when the encoder answers, with at most ``lockstep_window`` unanswered;
   when idle, holding ticks go out at the servo rate. The stream is the same as in
-  realtime pacing, only faster, and deterministic.
+  realtime pacing, only faster, and deterministic. The monitor's progress
+  (``flexaxis/monitor_progress``) bounds the ticks ahead of it too: a slow recorder
+  holds the planner back (back-pressure) instead of failing a write anywhere.
+
+Every publish is guarded (:mod:`flexaxis_msgs_py.runtime.publish`): a failed write is
+retried, counted and reported in the heartbeat; the node goes on.
 
 A goal during a move preempts it: the streamer replans the base profile from its
 current state with Ruckig and keeps shaping, so position, velocity and acceleration
@@ -36,6 +41,7 @@ from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import PLANNER_STATUS_NAME, MoveStart
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
+from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
 from flexaxis_planner.ros.pacing import ServoClock, make_pacing
@@ -62,13 +68,17 @@ class PlannerNode(Node):
         self.pacer = make_pacing(self.config["pacing"], self.servo_clock, int(self.config["lockstep_window"]), time.monotonic_ns())
 
         servo_qos = qos.servo_qos(self.config["pacing"])
-        self.setpoint_pub = self.create_publisher(JointTrajectory, topics.SETPOINT, servo_qos)
-        self.status_pub = self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.STATUS_QOS)
+        self.setpoint_pub = GuardedPublisher(self.create_publisher(JointTrajectory, topics.SETPOINT, servo_qos), "setpoint")
+        self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.STATUS_QOS), "status")
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
+        self._progress_sub = None
         if self.lockstep:
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, servo_qos, raw=True)
+            self._progress_sub = self.create_subscription(
+                JointState, topics.MONITOR_PROGRESS, self._on_monitor_progress, qos.PROGRESS_QOS, raw=True
+            )
         self.create_timer(self.servo_clock.period_ns / NS_PER_S, self._on_timer)
-        self.create_timer(0.25, lambda: self._status("ok", "moving" if self.streamer.is_moving else "idle", event="heartbeat"))
+        self.create_timer(0.25, self._heartbeat)
         self._status("ok", f"streaming {self.config['law']} at {self.config['servo_rate_hz']:g} Hz ({self.config['pacing']})", event="started")
 
     # --- servo ticks --------------------------------------------------------------------
@@ -89,6 +99,22 @@ class PlannerNode(Node):
         except ContractError:
             return
         self._emit(self.pacer.on_ack(stamp, self.tick, time.monotonic_ns()))
+
+    def _on_monitor_progress(self, data: bytes) -> None:
+        try:
+            stamp = header_stamp_ns(data)
+        except ContractError:
+            return
+        self._emit(self.pacer.on_consumer_ack("monitor", stamp, self.tick, time.monotonic_ns()))
+
+    def _heartbeat(self) -> None:
+        if self._progress_sub is not None and self.count_publishers(topics.MONITOR_PROGRESS) == 0:
+            self.pacer.forget("monitor")  # the monitor left: it holds nothing back
+        level = "warn" if self.setpoint_pub.dropped else "ok"
+        values = publish_values([self.setpoint_pub, self.status_pub])
+        if self.lockstep:
+            values["waited_on_consumers"] = self.pacer.waited_on_consumers
+        self._status(level, "moving" if self.streamer.is_moving else "idle", event="heartbeat", **values)
 
     # --- goals ----------------------------------------------------------------------------
     def _on_goal(self, msg: JointTrajectory) -> None:

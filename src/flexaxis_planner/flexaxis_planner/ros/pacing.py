@@ -13,6 +13,13 @@ ticks ``ticks`` … ``ticks + n − 1`` now.
   ``window`` unanswered (``ticks − 1 − acked < window``); if no answer came for
   ``stall_ns``, the timer nudges one tick out regardless. Idle, the timer sends one
   holding tick per call (servo rate), still within the window.
+
+  Back-pressure from slower consumers: a consumer that acknowledges its progress
+  (the monitor, :meth:`LockstepPacing.on_consumer_ack`) bounds the ticks ahead of it
+  by ``consumer_window`` as the encoder does by ``window``, so a slow recorder holds
+  the planner back instead of filling a writer's history until a write fails. A
+  consumer silent for ``consumer_timeout_ns`` (or :meth:`forget`-ten: it left the
+  graph) no longer holds anything back.
 """
 
 from __future__ import annotations
@@ -83,44 +90,71 @@ class RealtimePacing:
 class LockstepPacing:
     """Encoder-paced ticks during a move and its hold; servo-rate holding ticks when idle."""
 
-    def __init__(self, clock: ServoClock, window: int, wall_ns: int, stall_ns: int = 200_000_000) -> None:
+    def __init__(
+        self, clock: ServoClock, window: int, wall_ns: int, stall_ns: int = 200_000_000,
+        consumer_window: int | None = None, consumer_timeout_ns: int = 5_000_000_000,
+    ) -> None:
         self.clock = clock
         self.window = window
         self.stall_ns = stall_ns
+        self.consumer_window = 8 * window if consumer_window is None else consumer_window
+        self.consumer_timeout_ns = consumer_timeout_ns
         self.acked = -1  # highest tick the encoder answered
         self.lockstep_until = -1  # last tick of the current move's hold
         self.last_ack_ns = wall_ns
+        self.consumers: dict[str, tuple[int, int]] = {}  # name -> (highest tick acknowledged, wall ns of it)
+        self.waited_on_consumers = 0  # releases cut short by a consumer's window
 
     def in_lockstep(self, ticks: int) -> bool:
         """True while the next tick (number ``ticks``) goes out on the encoder's answers."""
         return ticks <= self.lockstep_until
 
-    def room(self, ticks: int) -> int:
-        """Ticks the window still allows: window − (ticks − 1 − acked)."""
-        return self.window - (ticks - 1 - self.acked)
+    def room(self, ticks: int, wall_ns: int | None = None) -> int:
+        """Ticks the windows still allow: window − (ticks − 1 − acked), and the same for each live consumer."""
+        room = self.window - (ticks - 1 - self.acked)
+        for tick, seen_ns in self.consumers.values():
+            if wall_ns is None or wall_ns - seen_ns <= self.consumer_timeout_ns:
+                room = min(room, self.consumer_window - (ticks - 1 - tick))
+        return room
+
+    def on_consumer_ack(self, name: str, stamp_ns: int, ticks: int, wall_ns: int) -> int:
+        """A consumer (e.g. the monitor) has processed every tick up to ``stamp_ns``."""
+        previous = self.consumers.get(name, (-1, wall_ns))[0]
+        self.consumers[name] = (max(previous, self.clock.tick_of(stamp_ns)), wall_ns)
+        return self._release(ticks, wall_ns)
+
+    def forget(self, name: str) -> None:
+        """A consumer left: it holds nothing back any more."""
+        self.consumers.pop(name, None)
 
     def on_timer(self, ticks: int, wall_ns: int) -> int:
         if self.in_lockstep(ticks):
-            if wall_ns - self.last_ack_ns > self.stall_ns:  # an answer went missing: nudge the loop
+            held_by_consumer = self.room(ticks, wall_ns) < self.window - (ticks - 1 - self.acked)
+            if wall_ns - self.last_ack_ns > self.stall_ns and not held_by_consumer:  # an answer went missing: nudge
                 self.last_ack_ns = wall_ns
                 return 1
             return 0
-        return 1 if self.room(ticks) > 0 else 0
+        return 1 if self.room(ticks, wall_ns) > 0 else 0
 
     def on_ack(self, stamp_ns: int, ticks: int, wall_ns: int) -> int:
         self.acked = max(self.acked, self.clock.tick_of(stamp_ns))
         self.last_ack_ns = wall_ns
-        return self._release(ticks)
+        return self._release(ticks, wall_ns)
 
     def on_move(self, end_tick: int, hold_s: float, ticks: int, wall_ns: int) -> int:
         """A move whose last tick is ``end_tick``: lockstep until ``end_tick + hold_s/dt``."""
         self.lockstep_until = end_tick + self.clock.ticks_in(hold_s)
         self.last_ack_ns = wall_ns
-        return self._release(ticks)
+        return self._release(ticks, wall_ns)
 
-    def _release(self, ticks: int) -> int:
-        """Ticks that may go out at once: up to the window and no further than the hold."""
-        return max(0, min(self.lockstep_until + 1 - ticks, self.room(ticks)))
+    def _release(self, ticks: int, wall_ns: int) -> int:
+        """Ticks that may go out at once: up to the windows and no further than the hold."""
+        if ticks > self.lockstep_until:
+            return 0
+        room = self.room(ticks, wall_ns)
+        if room < self.window - (ticks - 1 - self.acked):
+            self.waited_on_consumers += 1
+        return max(0, min(self.lockstep_until + 1 - ticks, room))
 
 
 def make_pacing(pacing: str, clock: ServoClock, window: int, wall_ns: int) -> Pacing:

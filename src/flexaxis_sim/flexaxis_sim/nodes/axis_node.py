@@ -7,6 +7,13 @@ stamp (and ``flexaxis/load_states``). A gap in the stamps is bridged by holding
 the last setpoint for the missing cycles; a duplicate is answered with the last
 sample without stepping. Both are counted and reported on ``flexaxis/axis_status``.
 Before the first setpoint the axis holds still at ``initial_position``.
+
+``~/reset`` puts the plant at rest exactly at the last setpoint's position. A linear
+plant is stepped in coordinates relative to that origin (inputs x_ref − x_0, outputs
++ x_0), so at rest under the held setpoint its state is exactly zero and stays so,
+however many holding ticks pass before the next move: every move starts from the
+same state, bit for bit, whenever the reset landed. A failed publish is retried,
+counted and reported on the status topic (:mod:`flexaxis_msgs_py.runtime.publish`).
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ from flexaxis_msgs_py.cdr import decode_setpoint, encode_joint_state
 from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import Report, reports_to_msg
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
+from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.measure.stream_check import Arrival, StreamCheck
 from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model
@@ -48,9 +56,9 @@ class AxisNode(Node):
         self._build(config, positions)
 
         servo_qos = qos.servo_qos(config["pacing"])
-        self.encoder_pub = self.create_publisher(JointState, topics.JOINT_STATES, servo_qos)
-        self.load_pub = self.create_publisher(JointState, topics.LOAD_STATES, servo_qos)
-        self.status_pub = self.create_publisher(DiagnosticArray, topics.AXIS_STATUS, qos.STATUS_QOS)
+        self.encoder_pub = GuardedPublisher(self.create_publisher(JointState, topics.JOINT_STATES, servo_qos), "encoder")
+        self.load_pub = GuardedPublisher(self.create_publisher(JointState, topics.LOAD_STATES, servo_qos), "load")
+        self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.AXIS_STATUS, qos.STATUS_QOS), "status")
         self.create_subscription(JointTrajectory, topics.SETPOINT, self._on_setpoint, servo_qos, raw=True)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(1.0, lambda: self._publish_status("warn" if self.rejected else "ok", "running"))
@@ -63,7 +71,9 @@ class AxisNode(Node):
     def _build(self, config: Config, positions: list[float]) -> None:
         self.config = config
         models = build_axis_model(config, self.joints)
-        self.steppers = [m.stepper(self.dt, initial_position=p) for m, p in zip(models, positions)]
+        # Linear plants run relative to the origin (exact rest at zero); others in absolute positions.
+        self.origin = [p if _is_linear(m) else 0.0 for m, p in zip(models, positions)]
+        self.steppers = [m.stepper(self.dt, initial_position=p - o) for m, p, o in zip(models, positions, self.origin)]
         self.motor = list(positions)
         self.load = list(positions)
 
@@ -73,7 +83,8 @@ class AxisNode(Node):
         self._publish_status("ok", "plant parameters changed; plant restarted at rest")
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        self._build(self.config, list(self.motor))
+        held = list(self._last_setpoint[0]) if self._last_setpoint is not None else list(self.motor)
+        self._build(self.config, held)
         response.success = True
         response.message = f"plant at rest at {self.motor}"
         return response
@@ -120,24 +131,34 @@ class AxisNode(Node):
 
     def _step(self, position: list[float], velocity: list[float], acceleration: list[float]) -> None:
         for i, stepper in enumerate(self.steppers):
-            sample = stepper.step(position[i], velocity[i], acceleration[i])
-            self.motor[i] = sample.motor_position
-            self.load[i] = sample.load_position
+            sample = stepper.step(position[i] - self.origin[i], velocity[i], acceleration[i])
+            self.motor[i] = sample.motor_position + self.origin[i]
+            self.load[i] = sample.load_position + self.origin[i]
 
     def _publish_status(self, level: str, message: str) -> None:
         values = {
             **self.check.as_values(),
+            **publish_values([self.encoder_pub, self.load_pub, self.status_pub] if hasattr(self, "status_pub") else []),
             "rejected": self.rejected,
             "last_rejection": getattr(self, "last_rejection", ""),
             "model": self.params_model(),
             "encoder_subscribers": self.encoder_pub.get_subscription_count() if hasattr(self, "encoder_pub") else 0,
             "load_subscribers": self.load_pub.get_subscription_count() if hasattr(self, "load_pub") else 0,
         }
+        dropped = sum(int(v) for k, v in values.items() if k.endswith("_publish_dropped"))
+        if level == "ok" and dropped:
+            level, message = "warn", f"{message}; {dropped} message(s) not published"
         report = Report("flexaxis/axis", message, level, ",".join(self.joints), values)
         self.status_pub.publish(reports_to_msg([report], self.check.last_ns or 0))
 
     def params_model(self) -> str:
         return str(getattr(self, "config", {}).get("model", ""))
+
+
+def _is_linear(model: Any) -> bool:
+    """True when the plant is linear (no friction, constant stiffness), hence translation-invariant."""
+    parameters = getattr(model, "parameters", None)
+    return bool(getattr(parameters, "is_linear", True))
 
 
 def main(argv: list[str] | None = None) -> int:

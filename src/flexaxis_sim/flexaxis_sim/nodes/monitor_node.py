@@ -7,6 +7,12 @@ code ``flexaxis analyze`` runs on a recording), and publishes one
 message it sees is written as received, as raw CDR, to a bag directory under
 ``output_dir`` (see :mod:`flexaxis_sim.bag.writer`); topics that appear later on the
 graph are picked up once a second. SIGINT/SIGTERM finish the file cleanly.
+
+In lockstep pacing it publishes its progress on ``flexaxis/monitor_progress`` (the
+latest stamp processed on every servo topic, each ``PROGRESS_EVERY`` samples), so
+the planner never runs further ahead of it than a bounded window: back-pressure
+instead of a writer's history filling up. Report publishes are guarded
+(:mod:`flexaxis_msgs_py.runtime.publish`).
 """
 
 from __future__ import annotations
@@ -20,13 +26,15 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
 
 from flexaxis_msgs_py import qos, topics
-from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint
+from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint, encode_joint_state, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import move_start_from_report
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
+from flexaxis_msgs_py.runtime.publish import GuardedPublisher
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
@@ -36,6 +44,7 @@ from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS, RECORDED_SETTINGS
 
 NOT_RECORDED = {"/rosout", "/parameter_events"}
 SERVO_TOPICS = (topics.SETPOINT, topics.JOINT_STATES, topics.LOAD_STATES)
+PROGRESS_EVERY = 8
 
 
 class MonitorNode(Node):
@@ -64,10 +73,16 @@ class MonitorNode(Node):
         self._record_settings(config)
         self.get_logger().info(f"recording to {self.bag.path}")
         self.report_topic = self.resolve_topic_name(topics.MOVE_REPORT)
-        self.report_pub = self.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.REPORT_QOS)
+        self.report_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.REPORT_QOS), "report")
+        self.progress_topic = self.resolve_topic_name(topics.MONITOR_PROGRESS)
+        self.progress_pub = None
+        if config["pacing"] == "lockstep":
+            self.progress_pub = GuardedPublisher(self.create_publisher(JointState, topics.MONITOR_PROGRESS, qos.PROGRESS_QOS), "progress")
+        self._servo_last: dict[str, int] = {}
+        self._servo_count = 0
         self.bag.add_topic(self.report_topic, topics.TYPES[topics.MOVE_REPORT], qos.REPORT_QOS)
         self._recorded: dict[str, str] = {}
-        self._added: set[str] = {self.report_topic}
+        self._added: set[str] = {self.report_topic, self.progress_topic}
         self._recorders: list[Any] = []
         measured = topics.LOAD_STATES if config["measure"] == "load" else topics.JOINT_STATES
         handlers = {
@@ -102,10 +117,14 @@ class MonitorNode(Node):
     def _subscribe(self, topic: str, type_name: str, profile: QoSProfile, handler: Any = None) -> None:
         self._recorded[topic] = type_name
 
+        servo = topic in {self.resolve_topic_name(t) for t in SERVO_TOPICS}
+
         def on_message(data: bytes) -> None:
             self._record(topic, type_name, data)
             if handler is not None:
                 handler(data)
+            if servo and self.progress_pub is not None:
+                self._progress(topic, data)
 
         self._recorders.append(self.create_subscription(message_class(type_name), topic, on_message, profile, raw=True))
 
@@ -116,10 +135,20 @@ class MonitorNode(Node):
             self._added.add(topic)
         self.bag.write(topic, data, time.time_ns())
 
+    def _progress(self, topic: str, data: bytes) -> None:
+        """Every PROGRESS_EVERY servo samples: the latest stamp seen on every servo topic."""
+        try:
+            self._servo_last[topic] = header_stamp_ns(data)
+        except ContractError:
+            return
+        self._servo_count += 1
+        if self._servo_count % PROGRESS_EVERY == 0:
+            self.progress_pub.publish(encode_joint_state(min(self._servo_last.values()), (), []))
+
     def _discover(self) -> None:
         """Subscribe to topics that appeared on the graph since the last look."""
         for topic, types in self.get_topic_names_and_types():
-            if topic in self._recorded or topic in NOT_RECORDED or topic == self.report_topic or len(types) != 1:
+            if topic in self._recorded or topic in NOT_RECORDED or topic in (self.report_topic, self.progress_topic) or len(types) != 1:
                 continue
             infos = self.get_publishers_info_by_topic(topic)
             reliable = bool(infos) and all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
