@@ -1,4 +1,9 @@
-"""`flexaxis demo` end to end, with a shortened law list (the full list is what `make demo` runs)."""
+"""`flexaxis demo` end to end, with a shortened law list (the full list is what `make demo` runs).
+
+The same demo runs twice, the second time beside one CPU hog per core: lockstep pacing
+must give bit-identical move values (every move starts from the same plant state, and
+no sample is lost under back-pressure).
+"""
 
 from __future__ import annotations
 
@@ -6,11 +11,17 @@ import json
 import math
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import pytest
+from load import CpuHogs
+
+from flexaxis_sim.graph.compare_runs import differing_moves
 
 pytestmark = pytest.mark.graph
 
+LAWS = ("zv", "jerk", "zvd", "bangbang")
 CONFIG_KEYS = {"frequency_hz", "damping_ratio", "kv", "kfv", "distance_m", "max_velocity", "max_acceleration", "plant"}
 MOVE_KEYS = {
     "law", "case", "duration_s", "residual_vibration_m", "max_error_after_m", "cycle_time_s",
@@ -18,22 +29,33 @@ MOVE_KEYS = {
 }
 
 
-def test_demo_runs_end_to_end(tmp_path):
+def run_demo(out: Path) -> tuple[subprocess.CompletedProcess, Path, float]:
+    started = time.monotonic()
     result = subprocess.run(
-        [sys.executable, "-m", "flexaxis_planner.cli", "demo", "--laws", "zv,jerk", "--out", str(tmp_path)],
+        [sys.executable, "-m", "flexaxis_planner.cli", "demo", "--laws", ",".join(LAWS), "--out", str(out)],
         capture_output=True, text=True, timeout=300,
     )
     assert result.returncode == 0, result.stderr[-3000:]
-    (run_dir,) = [p for p in tmp_path.iterdir() if p.is_dir()]
+    (run_dir,) = [p for p in out.iterdir() if p.is_dir()]
+    return result, run_dir, time.monotonic() - started
+
+
+@pytest.fixture(scope="module")
+def quiet_demo(tmp_path_factory):
+    return run_demo(tmp_path_factory.mktemp("quiet"))
+
+
+def test_demo_runs_end_to_end(quiet_demo):
+    result, run_dir, _ = quiet_demo
     assert f"Report: {run_dir / 'report.md'}" in result.stdout
-    for law in ("zv", "jerk"):
+    for law in LAWS:
         assert any(line.startswith(law) for line in result.stdout.splitlines())
     summary = json.loads((run_dir / "summary.json").read_text())
     assert CONFIG_KEYS <= set(summary["config"])
     assert summary["config"]["plant"] == "two_mass" and summary["config"]["distance_m"] == 0.9
     moves = summary["moves"]
     assert {(m["law"], m["case"]) for m in moves} == {
-        (law, case) for law in ("zv", "jerk") for case in ("nominal", "stiffness-30%", "stiffness+30%")
+        (law, case) for law in LAWS for case in ("nominal", "stiffness-30%", "stiffness+30%")
     }
     for move in moves:
         assert MOVE_KEYS <= set(move)
@@ -46,3 +68,16 @@ def test_demo_runs_end_to_end(tmp_path):
     assert math.isclose(nominal["zv"]["identified_frequency_hz"] or 9.8, 9.8, rel_tol=0.02)
     assert (run_dir / "report.md").is_file() and list(run_dir.glob("**/*.png"))
     assert list((run_dir / "bag").glob("*.mcap"))
+
+
+def test_demo_under_cpu_load_equals_the_quiet_run_bit_for_bit(quiet_demo, tmp_path):
+    _, quiet_dir, quiet_s = quiet_demo
+    with CpuHogs() as hogs:
+        _, loaded_dir, loaded_s = run_demo(tmp_path)
+        assert hogs.running() == hogs.count  # the load lasted the whole run
+    quiet = json.loads((quiet_dir / "summary.json").read_text())["moves"]
+    loaded = json.loads((loaded_dir / "summary.json").read_text())["moves"]
+    assert len(loaded) == len(LAWS) * 3
+    assert differing_moves(quiet, loaded) == [], f"quiet {quiet_s:.1f} s, loaded {loaded_s:.1f} s"
+    # The moves ran from different wall-clock stamps: the equality is not one run read twice.
+    assert {m["start_stamp_ns"] for m in quiet}.isdisjoint(m["start_stamp_ns"] for m in loaded)

@@ -1,7 +1,9 @@
 """A small client of the flexaxis graph: set parameters, send goals, wait for reports.
 
 Used by ``flexaxis move``, ``flexaxis demo`` and the graph tests. It talks to the
-nodes only through their topics and parameter services.
+nodes only through their topics and parameter services. Given ``watch`` (e.g.
+:meth:`~flexaxis_sim.graph.launcher.Graph.check_alive`), every wait calls it between
+spins, so a node that died ends the wait at once with its own error, not a time-out.
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ class GoalRejected(ValueError):
 class GraphClient:
     """Owns one node in its own context; call :meth:`close` (or use ``with``)."""
 
-    def __init__(self, name: str = "flexaxis_client", namespace: str = "") -> None:
+    def __init__(self, name: str = "flexaxis_client", namespace: str = "", watch: Callable[[], None] | None = None) -> None:
+        self.watch = watch
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = Node(name, namespace=namespace, context=self.context)
@@ -59,7 +62,11 @@ class GraphClient:
             value = condition()
             if value:
                 return value
+            if self.watch is not None:
+                self.watch()
             self.executor.spin_once(timeout_sec=0.02)
+        if self.watch is not None:
+            self.watch()
         return condition() or None
 
     def wait_for_nodes(self, names: Sequence[str] = ("planner", "axis", "monitor"), timeout_s: float = 20.0) -> None:
@@ -95,7 +102,7 @@ class GraphClient:
         """Set parameters of a node; returns (successful, reason) per parameter."""
         client = self.node.create_client(SetParameters, f"/{node_name}/set_parameters")
         try:
-            if not client.wait_for_service(timeout_sec=timeout_s):
+            if not self._wait_for_service(client, timeout_s):
                 raise TimeoutError(f"/{node_name}/set_parameters not available")
             request = SetParameters.Request()
             request.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
@@ -110,12 +117,17 @@ class GraphClient:
     def reset_axis(self, timeout_s: float = 5.0) -> None:
         client = self.node.create_client(Trigger, "/axis/reset")
         try:
-            if not client.wait_for_service(timeout_sec=timeout_s):
+            if not self._wait_for_service(client, timeout_s):
                 raise TimeoutError("/axis/reset not available")
             future = client.call_async(Trigger.Request())
-            self.spin_until(future.done, timeout_s)
+            if not self.spin_until(future.done, timeout_s) or not future.result().success:
+                raise TimeoutError(f"/axis/reset did not answer within {timeout_s} s")
         finally:
             self.node.destroy_client(client)
+
+    def _wait_for_service(self, client: Any, timeout_s: float) -> bool:
+        """wait_for_service in short slices, watching the nodes between them."""
+        return bool(self.spin_until(lambda: client.wait_for_service(timeout_sec=0.05), timeout_s))
 
     def send_goal(self, joints: Sequence[str], targets: Sequence[float], timeout_s: float = 10.0) -> MoveStart:
         """Publish a goal; returns the move the planner started, or raises GoalRejected."""

@@ -65,12 +65,12 @@ def run_graph_moves(config: DemoConfig, bag_dir: Path, log: Callable[[str], None
     ]
     graph = Graph(params_file=default_params_file(), ros_args=overrides, log_dir=bag_dir.parent / "logs")
     reports: list[dict[str, Any]] = []
-    with graph, GraphClient("flexaxis_demo") as client:
+    with graph, GraphClient("flexaxis_demo", watch=graph.check_alive) as client:
         client.wait_for_nodes(timeout_s=60.0)
         position = axis.stroke_min_m
         for i, law in enumerate(config.laws, start=1):
             _set(client, "planner", {"law": law})
-            client.reset_axis()  # every move starts from rest
+            client.reset_axis()  # every move starts exactly at rest at the held setpoint (lockstep: bit for bit)
             target = axis.stroke_min_m + config.distance_m if position == axis.stroke_min_m else axis.stroke_min_m
             move = client.send_goal(cases, [target] * len(cases))
             by_joint = {r.hardware_id: r for r in client.wait_report(move, timeout_s=60.0 + move.duration_s + config.settle_s)}

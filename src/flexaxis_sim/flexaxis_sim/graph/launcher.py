@@ -3,10 +3,17 @@
 This is what ``flexaxis launch``, ``flexaxis demo`` and the graph tests use in a pip
 install, where there is no ``ros2 launch``. Every node reads the same YAML parameter
 file; extra ``--ros-args`` go to all three.
+
+The nodes never outlive the launcher, however it ends: each is started with a
+parent-death signal (Linux ``prctl(PR_SET_PDEATHSIG, SIGTERM)``), so a launcher killed
+with SIGKILL still takes its nodes down (they finish their files on SIGTERM).
+:meth:`Graph.check_alive` names a node that exited, with its exit status and the last
+lines of its log, so a caller can stop at once instead of waiting for a time-out.
 """
 
 from __future__ import annotations
 
+import ctypes
 import os
 import signal
 import subprocess
@@ -25,6 +32,23 @@ NODES = {
     "planner": "flexaxis_planner.ros.node",
     "monitor": "flexaxis_sim.nodes.monitor_node",
 }
+
+
+PR_SET_PDEATHSIG = 1
+LOG_TAIL_LINES = 15
+
+
+class NodeExited(RuntimeError):
+    """A node of the graph exited while it should be running; the text names it, its status and log."""
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """In the child before exec: SIGTERM when the parent dies; exit at once if it already has."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) != 0:
+        return  # not Linux: the launcher's own stop is the only guard
+    if os.getppid() != parent_pid:
+        os._exit(1)
 
 
 def default_params_file() -> Path:
@@ -98,6 +122,7 @@ class Graph:
         params_file = merged_params_file(self.params_file, common, per_node)
         env = dict(os.environ if self.env is None else self.env)
         env.setdefault("PYTHONUNBUFFERED", "1")
+        parent = os.getpid()
         for name in self.nodes:
             out = None
             if self.log_dir is not None:
@@ -105,19 +130,23 @@ class Graph:
                 out = open(self.log_dir / f"{name}.log", "w")
             self.processes[name] = subprocess.Popen(
                 self.command(name, params_file), env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
-                start_new_session=True,
+                start_new_session=True, preexec_fn=lambda: _die_with_parent(parent),
             )
         return self
 
     def check_alive(self) -> None:
+        """Raise :class:`NodeExited` if any node has exited (name, exit status, last log lines)."""
         for name, proc in self.processes.items():
             if proc.poll() is not None:
-                raise RuntimeError(f"{name} exited with code {proc.returncode}" + self._log_tail(name))
+                raise NodeExited(f"node {name} (pid {proc.pid}) exited with status {proc.returncode}" + self.log_tail(name))
 
-    def _log_tail(self, name: str) -> str:
-        if self.log_dir is None or not (self.log_dir / f"{name}.log").is_file():
+    def log_tail(self, name: str, lines: int = LOG_TAIL_LINES) -> str:
+        """The last lines of a node's log, as text to append to a message ('' without a log)."""
+        path = None if self.log_dir is None else self.log_dir / f"{name}.log"
+        if path is None or not path.is_file():
             return ""
-        return ":\n" + (self.log_dir / f"{name}.log").read_text()[-2000:]
+        tail = path.read_text(errors="replace").splitlines()[-lines:]
+        return f"; last lines of {path}:\n" + "\n".join(f"  {line}" for line in tail)
 
     def stop(self, sig: int = signal.SIGINT, timeout_s: float = 10.0) -> dict[str, int]:
         """Signal every node (monitor last, so it records the others to the end); returns exit codes."""
