@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
+import re
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -59,3 +62,65 @@ def test_launch_starts_three_nodes_move_reports_and_ctrl_c_stops_all(tmp_path):
     (bag_dir,) = [p.parent for p in tmp_path.glob("*/metadata.yaml")]
     bag = open_bag(bag_dir)
     assert sum(1 for _ in bag) > 0 and bag.complete, bag.problems  # the monitor finished its file
+
+
+def _node_pids(launch: subprocess.Popen) -> dict[str, int]:
+    """The pids `flexaxis launch` prints on its first line."""
+    line = launch.stdout.readline()
+    found = dict(re.findall(r"(\w+) \(pid (\d+)\)", line))
+    assert set(found) == {"planner", "axis", "monitor"}, line
+    return {name: int(pid) for name, pid in found.items()}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat") as stat:  # a zombie is dead, only not yet reaped
+        return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def test_kill_9_of_launch_leaves_no_node_running(tmp_path):
+    launch = subprocess.Popen(
+        [str(BIN / "flexaxis"), "launch", "--output-dir", str(tmp_path)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
+    )
+    pids = _node_pids(launch)
+    with GraphClient("cli_probe") as client:
+        client.wait_for_nodes(timeout_s=30)
+    launch.kill()
+    launch.wait(timeout=5)
+    deadline = time.monotonic() + 5.0
+    while any(_alive(pid) for pid in pids.values()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    left = {name: pid for name, pid in pids.items() if _alive(pid)}
+    for pid in left.values():
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"nodes still running after kill -9 of flexaxis launch: {left}"
+    (bag_dir,) = [p.parent for p in tmp_path.glob("*/metadata.yaml")]
+    assert open_bag(bag_dir).complete  # the monitor got SIGTERM and finished its file
+
+
+def test_launch_names_a_node_that_dies_within_a_second(tmp_path):
+    launch = subprocess.Popen(
+        [str(BIN / "flexaxis"), "launch", "--output-dir", str(tmp_path)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
+    )
+    pids = _node_pids(launch)
+    try:
+        with GraphClient("cli_probe") as client:
+            client.wait_for_nodes(timeout_s=30)
+        os.kill(pids["axis"], signal.SIGKILL)
+        killed = time.monotonic()
+        lines = iter(launch.stdout.readline, "")
+        noticed = next((line for line in lines if "exited with status" in line), "")
+        noticed_s = time.monotonic() - killed
+        out, _ = launch.communicate(timeout=15)
+    finally:
+        if launch.poll() is None:
+            launch.kill()
+    assert f"node axis (pid {pids['axis']}) exited with status -9" in noticed, out
+    assert noticed_s < 1.0, noticed_s
+    assert launch.returncode == 1, out
+    assert not any(_alive(pid) for pid in pids.values())

@@ -27,15 +27,16 @@ def main(args: argparse.Namespace) -> int:
     stop = {"now": False}
     signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
     graph = Graph(params_file=params, ros_args=ros_args, node_args=node_args).start()
-    print(f"flexaxis launch: planner, axis and monitor running with {params}; Ctrl-C to stop")
+    pids = ", ".join(f"{name} (pid {proc.pid})" for name, proc in graph.processes.items())
+    print(f"flexaxis launch: {pids} running with {params}; Ctrl-C to stop", flush=True)
     try:
         while not stop["now"]:
             graph.check_alive()
-            time.sleep(0.2)
+            time.sleep(0.1)
     except KeyboardInterrupt:
         pass
-    except RuntimeError as exc:
-        print(f"flexaxis launch: {exc}")
+    except RuntimeError as exc:  # NodeExited: the node, its exit status (and its log, when kept)
+        print(f"flexaxis launch: {exc}; stopping the others", flush=True)
         graph.stop()
         return 1
     codes = graph.stop()
