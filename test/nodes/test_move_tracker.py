@@ -86,6 +86,21 @@ def test_lost_samples_are_counted_and_preemption_is_flagged():
     assert last.move.move_id == 2 and last.values["settled"] is False
 
 
+def test_a_report_names_lost_samples_as_the_reason_apart_from_settling():
+    t, reference, measured, move = synthetic_move()
+    complete = MoveTracker(PERIOD_NS, settle_s=0.8)
+    complete.start(move)
+    (whole,) = feed(complete, t, reference, measured)
+    assert whole.to_report().level == "ok" and "lost" not in whole.to_report().message
+    lossy = MoveTracker(PERIOD_NS, settle_s=0.8)
+    lossy.start(move)
+    (cut,) = feed(lossy, t, reference, measured, drop=set(range(400, 1400)))
+    report = cut.to_report()
+    assert report.level == "warn"
+    assert "1000 setpoint(s) and 0 measurement(s) of the window lost" in report.message
+    assert "not settled" not in report.message  # the loss is the reason, not the axis
+
+
 def test_bad_tracker_settings_name_the_parameter():
     with pytest.raises(ValueError, match="period_ns"):
         MoveTracker(0)

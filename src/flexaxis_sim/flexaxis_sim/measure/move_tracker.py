@@ -39,13 +39,19 @@ class MoveResult:
     values: Mapping[str, Any]
 
     def to_report(self) -> Report:
+        """The report; samples lost in the window are named as the reason, apart from settling."""
         settled = bool(self.values.get("settled", False))
+        lost = {what: int(self.values.get(f"lost_{what}", 0) or 0) for what in ("setpoints", "encoder")}
         message = (
             f"move {self.move.move_id} ({self.move.law}) on {self.joint}: "
             f"residual {self.values['residual_vibration_m'] * 1e3:.4f} mm, "
-            + (f"cycle time {self.values['cycle_time_s']:.4f} s" if settled else "not settled in the window")
+            + (f"cycle time {self.values['cycle_time_s']:.4f} s" if settled
+               else "settling not measurable" if any(lost.values()) else "not settled in the window")
         )
-        level = "ok" if settled and not self.values.get("preempted") else "warn"
+        if any(lost.values()):
+            message += (f"; measurement incomplete: {lost['setpoints']} setpoint(s) and {lost['encoder']} "
+                        "measurement(s) of the window lost on the way to the monitor")
+        level = "ok" if settled and not self.values.get("preempted") and not any(lost.values()) else "warn"
         return Report(MOVE_REPORT_NAME, message, level, self.joint, dict(self.values))
 
 
