@@ -14,6 +14,10 @@ from the wall clock. When each tick goes out is the pacer's decision
   (``flexaxis/monitor_progress``) bounds the ticks ahead of it too: a slow recorder
   holds the planner back (back-pressure) instead of failing a write anywhere.
 
+The planner listens to the encoder's answers in both pacings: an axis silent for
+``AXIS_SILENCE_S`` is reported at once (event ``axis_silent``, level error) and its
+return too (``axis_back``); streaming goes on meanwhile.
+
 Every publish is guarded (:mod:`flexaxis_msgs_py.runtime.publish`): a failed write is
 retried, counted and reported in the heartbeat; the node goes on.
 
@@ -42,10 +46,15 @@ from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import PLANNER_STATUS_NAME, MoveStart
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
+from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
 from flexaxis_planner.ros.pacing import ServoClock, make_pacing
 from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer, stroke_of
+
+
+AXIS_SILENCE_S = 0.3
+"""An axis that answered and then stays silent this long is reported lost."""
 
 
 class PlannerNode(Node):
@@ -72,13 +81,17 @@ class PlannerNode(Node):
         self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.STATUS_QOS), "status")
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
         self._progress_sub = None
+        self.axis_watch = SilenceWatch(round(AXIS_SILENCE_S * NS_PER_S))
         if self.lockstep:
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, servo_qos, raw=True)
             self._progress_sub = self.create_subscription(
                 JointState, topics.MONITOR_PROGRESS, self._on_monitor_progress, qos.PROGRESS_QOS, raw=True
             )
+        else:  # realtime: the answers pace nothing, they only say the axis is there
+            self.create_subscription(JointState, topics.JOINT_STATES, self._on_answer, qos.monitoring_qos("realtime"), raw=True)
         self.create_timer(self.servo_clock.period_ns / NS_PER_S, self._on_timer)
         self.create_timer(0.25, self._heartbeat)
+        self.create_timer(0.05, self._check_axis)
         self._status("ok", f"streaming {self.config['law']} at {self.config['servo_rate_hz']:g} Hz ({self.config['pacing']})", event="started")
 
     # --- servo ticks --------------------------------------------------------------------
@@ -98,7 +111,20 @@ class PlannerNode(Node):
             stamp = header_stamp_ns(data)
         except ContractError:
             return
+        self._on_answer(data)
         self._emit(self.pacer.on_ack(stamp, self.tick, time.monotonic_ns()))
+
+    def _on_answer(self, _data: bytes) -> None:
+        if self.axis_watch.heard(time.monotonic_ns()) == BACK:
+            self.get_logger().info("the axis answers again")
+            self._status("ok", "the axis answers again", event="axis_back")
+
+    def _check_axis(self) -> None:
+        now = time.monotonic_ns()
+        if self.axis_watch.check(now) == SILENT:
+            message = f"no encoder answer for {self.axis_watch.silent_for_s(now):.2f} s: the axis is gone or stalled"
+            self.get_logger().error(message)
+            self._status("error", message, event="axis_silent")
 
     def _on_monitor_progress(self, data: bytes) -> None:
         try:
@@ -110,8 +136,8 @@ class PlannerNode(Node):
     def _heartbeat(self) -> None:
         if self._progress_sub is not None and self.count_publishers(topics.MONITOR_PROGRESS) == 0:
             self.pacer.forget("monitor")  # the monitor left: it holds nothing back
-        level = "warn" if self.setpoint_pub.dropped else "ok"
-        values = publish_values([self.setpoint_pub, self.status_pub])
+        level = "error" if self.axis_watch.silent else "warn" if self.setpoint_pub.dropped else "ok"
+        values = {**publish_values([self.setpoint_pub, self.status_pub]), "axis_silent": self.axis_watch.silent}
         if self.lockstep:
             values["waited_on_consumers"] = self.pacer.waited_on_consumers
         self._status(level, "moving" if self.streamer.is_moving else "idle", event="heartbeat", **values)

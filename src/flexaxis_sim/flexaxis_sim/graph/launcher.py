@@ -112,6 +112,7 @@ class Graph:
     log_dir: Path | None = None
     processes: dict[str, subprocess.Popen] = field(default_factory=dict)
     _rest: list[str] = field(default_factory=list)
+    _params: Path | None = None
 
     def command(self, name: str, params_file: Path) -> list[str]:
         return [sys.executable, "-m", NODES[name], "--ros-args", "--params-file", str(params_file), *self._rest]
@@ -119,20 +120,25 @@ class Graph:
     def start(self) -> Graph:
         common, self._rest = split_overrides(self.ros_args)
         per_node = {name: split_overrides(self.node_args.get(name, ()))[0] for name in self.nodes}
-        params_file = merged_params_file(self.params_file, common, per_node)
+        self._params = merged_params_file(self.params_file, common, per_node)
+        for name in self.nodes:
+            self.start_node(name)
+        return self
+
+    def start_node(self, name: str) -> subprocess.Popen:
+        """Start (or start again, after it exited) one node, with the graph's parameter file."""
         env = dict(os.environ if self.env is None else self.env)
         env.setdefault("PYTHONUNBUFFERED", "1")
         parent = os.getpid()
-        for name in self.nodes:
-            out = None
-            if self.log_dir is not None:
-                self.log_dir.mkdir(parents=True, exist_ok=True)
-                out = open(self.log_dir / f"{name}.log", "w")
-            self.processes[name] = subprocess.Popen(
-                self.command(name, params_file), env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
-                start_new_session=True, preexec_fn=lambda: _die_with_parent(parent),
-            )
-        return self
+        out = None
+        if self.log_dir is not None:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            out = open(self.log_dir / f"{name}.log", "a")
+        self.processes[name] = subprocess.Popen(
+            self.command(name, self._params), env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
+            start_new_session=True, preexec_fn=lambda: _die_with_parent(parent),
+        )
+        return self.processes[name]
 
     def check_alive(self) -> None:
         """Raise :class:`NodeExited` if any node has exited (name, exit status, last log lines)."""

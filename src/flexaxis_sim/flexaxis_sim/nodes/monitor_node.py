@@ -12,7 +12,9 @@ In lockstep pacing it publishes its progress on ``flexaxis/monitor_progress`` (t
 latest stamp processed on every servo topic, each ``PROGRESS_EVERY`` samples), so
 the planner never runs further ahead of it than a bounded window: back-pressure
 instead of a writer's history filling up. Report publishes are guarded
-(:mod:`flexaxis_msgs_py.runtime.publish`).
+(:mod:`flexaxis_msgs_py.runtime.publish`). When the measurements stop while setpoints
+still arrive (the axis died), the open move is reported at once with what arrived,
+its lost samples named, instead of waiting for a window that will never fill.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from flexaxis_msgs_py.convert import reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import move_start_from_report
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher
+from flexaxis_msgs_py.runtime.silence import SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
@@ -45,6 +48,10 @@ from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS, RECORDED_SETTINGS
 NOT_RECORDED = {"/rosout", "/parameter_events"}
 SERVO_TOPICS = (topics.SETPOINT, topics.JOINT_STATES, topics.LOAD_STATES)
 PROGRESS_EVERY = 8
+MEASURE_SILENCE_S = {"realtime": 0.3, "lockstep": 3.0}
+"""Measurements silent this long while setpoints still flow: the axis is gone, the open move is
+reported. Lockstep waits longer: there a starved axis only slows the loop down (the planner
+nudges a stalled loop every 0.2 s), and a move closed early would differ from run to run."""
 
 
 class MonitorNode(Node):
@@ -97,6 +104,9 @@ class MonitorNode(Node):
             profile = servo_qos if topic in SERVO_TOPICS else self._contract_qos(topic)
             self._subscribe(self.resolve_topic_name(topic), type_name, profile, handlers.get(topic))
         self.create_timer(1.0, self._discover)
+        self.measure_watch = SilenceWatch(round(MEASURE_SILENCE_S[config["pacing"]] * 1e9))
+        self._last_setpoint_ns: int | None = None
+        self.create_timer(0.05, self._check_measurements)
 
     @staticmethod
     def _contract_qos(topic: str) -> QoSProfile:
@@ -165,10 +175,27 @@ class MonitorNode(Node):
                 self.get_logger().warning(f"not recording {topic} ({types[0]}): {exc}")
 
     # --- measuring ----------------------------------------------------------------------
+    def _check_measurements(self) -> None:
+        """The axis is gone when setpoints went on arriving for the whole timeout after the last measurement."""
+        watch, last_setpoint = self.measure_watch, self._last_setpoint_ns
+        if watch.silent or watch.last_ns is None or last_setpoint is None or last_setpoint - watch.last_ns < watch.timeout_ns:
+            return
+        now = time.monotonic_ns()
+        if watch.check(now) != SILENT:
+            return
+        open_move = self.tracker.open_move
+        self.get_logger().error(
+            f"no measurement for {watch.silent_for_s(now):.2f} s while setpoints arrive: the axis is gone"
+            + (f"; reporting move {open_move.move_id} with what arrived" if open_move is not None else "")
+        )
+        self._publish(self.tracker.finish())
+
     def _on_setpoint(self, data: bytes) -> None:
+        self._last_setpoint_ns = time.monotonic_ns()
         self._on_servo(data, decode_setpoint, self.setpoint_check, self.tracker.add_setpoint, "setpoint")
 
     def _on_measured(self, data: bytes) -> None:
+        self.measure_watch.heard(time.monotonic_ns())
         self._on_servo(data, decode_joint_state, self.encoder_check, self.tracker.add_encoder, "measured position")
 
     def _on_servo(self, data: bytes, decode: Any, check: StreamCheck, add: Any, what: str) -> None:

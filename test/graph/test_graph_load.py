@@ -1,0 +1,86 @@
+"""The graph under load and losing a node: realtime streaming beside CPU hogs, an axis killed mid-move."""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import numpy as np
+import pytest
+import yaml
+from load import CpuHogs
+
+from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint
+from flexaxis_sim.bag.reader import open_bag
+
+pytestmark = pytest.mark.graph
+PERIOD_NS = 1_000_000
+STREAM_S = 20.0
+
+
+def missing_in(stamps: list[int]) -> int:
+    """Ticks absent between the first and the last stamp (an independent count of the loss)."""
+    unique = np.unique(np.array(stamps, dtype=np.int64))
+    return int((unique[-1] - unique[0]) // PERIOD_NS + 1 - unique.size)
+
+
+def test_realtime_streaming_under_cpu_load_counts_every_lost_sample(start_graph, bag_path):
+    with CpuHogs() as hogs:
+        graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}, "monitor": {"settle_s": 0.5}})
+        client.watch = graph.check_alive  # a node that dies fails the test at once, named
+        started, targets, reports = time.monotonic(), [0.6, 0.1], []
+        while time.monotonic() - started < STREAM_S:
+            move = client.send_goal(["x"], [targets[len(reports) % 2]])
+            reports += client.wait_report(move, timeout_s=15)
+        client.spin_until(lambda: False, 0.5)
+        assert hogs.running() == hogs.count
+        axis_status = [r for r in client.axis_statuses if "lost" in r.values][-1]
+        codes = graph.stop(signal.SIGTERM)
+    assert codes == {"planner": 0, "axis": 0, "monitor": 0}
+    assert len(reports) >= 5
+    # The monitor's loss counts equal what its recording shows missing, stream by stream.
+    custom = yaml.safe_load((bag_path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["custom_data"]
+    bag = open_bag(bag_path)
+    setpoints = [decode_setpoint(m.data).stamp_ns for m in bag.messages(["/flexaxis/setpoint"])]
+    measured = [decode_joint_state(m.data).stamp_ns for m in bag.messages(["/flexaxis/load_states"])]
+    assert int(custom["setpoint_lost"]) == missing_in(setpoints)
+    assert int(custom["measured_lost"]) == missing_in(measured)
+    for report in reports:  # each report's loss is the window's missing stamps in the recording
+        start, end = int(report.values["start_stamp_ns"]), None
+        end = start + round((float(report.values["duration_s"]) + 0.5) * 1e3) * PERIOD_NS
+        window = (end - start) // PERIOD_NS + 1
+        assert int(report.values["lost_setpoints"]) == window - len({s for s in setpoints if start <= s <= end})
+        lost = int(report.values["lost_setpoints"]) + int(report.values["lost_encoder"])
+        assert ("measurement incomplete" in report.message) == (lost > 0)
+    # The axis (reliable setpoints) reports its gaps: counted, and none on a reliable stream.
+    assert int(axis_status.values["lost"]) == 0 and int(axis_status.values["received"]) > STREAM_S * 900
+
+
+def test_axis_killed_mid_move_is_reported_within_a_second_and_a_restarted_axis_is_picked_up(start_graph):
+    graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}, "monitor": {"settle_s": 1.0}})
+    move = client.send_goal(["x"], [0.9])
+    client.spin_until(lambda: False, 0.4)
+    graph.processes["axis"].send_signal(signal.SIGKILL)
+    killed = time.monotonic()
+
+    def silent():
+        return any(r.values.get("event") == "axis_silent" for r in client.statuses)
+
+    def reported():
+        return [r for r in client.reports if r.values.get("move_id") == str(move.move_id)]
+
+    assert client.spin_until(silent, 5.0)
+    planner_s = time.monotonic() - killed
+    (report,) = client.spin_until(reported, 5.0)
+    monitor_s = time.monotonic() - killed
+    assert planner_s < 1.0 and monitor_s < 1.0, (planner_s, monitor_s)
+    assert int(report.values["lost_encoder"]) > 500 and "measurement incomplete" in report.message
+    assert graph.processes["planner"].poll() is None and graph.processes["monitor"].poll() is None
+
+    graph.start_node("axis")
+    assert client.spin_until(lambda: any(r.values.get("event") == "axis_back" for r in client.statuses), 30.0)
+    again = client.send_goal(["x"], [0.2])
+    (after,) = client.wait_report(again, timeout_s=30)
+    window = round((again.duration_s + 1.0) * 1e3) + 1
+    assert int(after.values["lost_encoder"]) <= 0.01 * window  # the new axis answers the whole move
+    graph.check_alive()
