@@ -70,6 +70,7 @@ def test_replay_into_a_fresh_monitor_reproduces_its_report(start_graph, bag_path
     result = flexaxis("replay", bag_path, "--rate", "0", "--wait-s", "20")
     assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
     assert "published" in result.stdout
+    assert "the live monitor reproduced all 1 recorded move report(s)" in result.stdout
     (replayed,) = fresh.wait_report(move, timeout_s=60)
     expected, got = parse_report_values(original.values), parse_report_values(replayed.values)
     assert compare_values(got, expected, REPORT_KEYS) == (), (got, expected)
@@ -77,3 +78,17 @@ def test_replay_into_a_fresh_monitor_reproduces_its_report(start_graph, bag_path
     assert second.stop()["monitor"] == 0
     again = analyze_bag(bag_path.parent / "replayed")  # the fresh monitor's own recording of the replay
     assert again.complete and [m.matches_monitor for m in again.moves] == [True]
+
+
+def test_replay_names_a_move_the_live_monitor_measures_differently(start_graph, bag_path):
+    graph, client = start_graph({**LOCKSTEP, "planner": {"law": "zv"}, "monitor": {"settle_s": SETTLE_S}})
+    move = client.send_goal(["x"], [0.4])
+    client.wait_report(move, timeout_s=60)
+    assert graph.stop()["monitor"] == 0
+    # A monitor with a shorter window measures another residual: the replay must say so and fail.
+    second, _ = start_graph({**LOCKSTEP, "monitor": {"settle_s": SETTLE_S / 2, "bag_name": "other"}}, nodes=("monitor",))
+    result = flexaxis("replay", bag_path, "--rate", "0", "--wait-s", "20")
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert f"differs: move {move.move_id} (zv) on x:" in result.stderr
+    assert "1 problem(s) in 1 recorded move report(s)" in result.stderr
+    assert second.stop()["monitor"] == 0

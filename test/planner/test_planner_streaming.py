@@ -193,3 +193,30 @@ def test_repeated_preemptions_multi_joint():
     assert np.all(np.abs(v) <= np.array([2.0, 1.5]) * (1 + 1e-9))
     assert np.all(np.abs(a) <= np.array([4.0, 3.0]) * (1 + 1e-9))
     assert np.all(np.abs(np.diff(a, axis=0)) <= 80.0 * DT * (1 + 1e-9))
+
+
+@pytest.mark.parametrize("law", ["zvd", "jerk", "bangbang", "minjerk"])
+def test_a_preemption_planned_ahead_equals_set_goal_at_that_tick(law):
+    """Planned at tick 300 for tick 340 (off the tick path), installed at 340: the stream of set_goal at 340."""
+    inline = SetpointStreamer(law, 0.0, LIM, MODE, DT)
+    inline.set_goal(0.9)
+    before = _run(inline, 340)
+    inline_info = inline.set_goal(0.2)
+    expected = _run(inline)
+
+    ahead = SetpointStreamer(law, 0.0, LIM, MODE, DT)
+    ahead.set_goal(0.9)
+    _run(ahead, 300)
+    request = ahead.preemption(0.2, 340)
+    planned = request.plan()  # the tick path goes on meanwhile
+    early = _run(ahead, 40)
+    with pytest.raises(ValueError, match="planned for tick 340"):
+        SetpointStreamer(law, 0.0, LIM, MODE, DT).install(planned)
+    info = ahead.install(planned)
+    got = _run(ahead)
+    assert (info.start_tick, info.end_tick, info.strategy) == (inline_info.start_tick, inline_info.end_tick, inline_info.strategy)
+    for x, y in zip(early, (b[300:] for b in before)):
+        assert np.array_equal(x, y)
+    for x, y in zip(got, expected):
+        assert np.array_equal(x, y)
+    assert ahead.preemption(0.5, 10**6) is None  # the move is over by then

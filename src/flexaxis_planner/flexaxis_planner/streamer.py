@@ -14,6 +14,12 @@
 
 Set_goal precomputes the whole remaining move on the tick grid; ``step`` only indexes.
 
+A preemption can also be planned off the tick path: ``preemption(target, at_tick)``
+captures what the plan needs (cheap, between ticks), :meth:`Preemption.plan` computes
+the successor and samples it (about a millisecond; pure, so another thread may run
+it while ticks go on), and ``install(planned)`` at tick ``at_tick`` only swaps arrays.
+``set_goal`` mid-move is exactly ``install(preemption(target, tick).plan())``.
+
 Guarantees across a preemption (checked exactly on the knots, with a fallback):
 
 - bang-bang bases are replanned second order (acceleration free, v_max and a_max kept);
@@ -44,7 +50,7 @@ from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.laws import LAW_NAMES, Motion, as_modes, build_motion, sample_grid
 from flexaxis_planner.machine import Limits, Mode
 
-__all__ = ["SetpointStreamer", "PlanInfo", "max_window_variation"]
+__all__ = ["SetpointStreamer", "PlanInfo", "Preemption", "PlannedPreemption", "max_window_variation"]
 
 
 @dataclass(frozen=True)
@@ -102,6 +108,45 @@ def _coast(position: float, velocity: float, duration_s: float, then: KnotProfil
     """Constant velocity for ``duration_s``, then ``then`` (whose t = 0 is the end of the coast)."""
     coast = KnotProfile.build(position, [(0.0, 1, velocity)])
     return _splice(coast, duration_s, then)
+
+
+@dataclass(frozen=True)
+class PlannedPreemption:
+    """A successor motion sampled from tick ``at_tick`` on, ready for :meth:`SetpointStreamer.install`."""
+
+    old: Motion
+    goal: np.ndarray
+    at_tick: int
+    motion: Motion
+    strategy: str
+    first: int
+    last_index: int
+    samples: np.ndarray
+
+
+@dataclass(frozen=True)
+class Preemption:
+    """What preempting the move ``old`` (origin tick ``origin``) at tick ``at_tick`` needs; :meth:`plan` is pure."""
+
+    streamer: SetpointStreamer
+    old: Motion
+    old_samples: np.ndarray
+    origin: int
+    goal: np.ndarray
+    at_tick: int
+
+    def plan(self) -> PlannedPreemption:
+        """Replan the base from its state at the preemption tick and sample the successor (see module docs)."""
+        s, old, k_p = self.streamer, self.old, self.at_tick - self.origin
+        t_p = k_p * s.dt
+        if old.smooth is not None or old.base_kind == "jerk_limited":
+            motion, strategy = s._replan_jerk_limited(old, self.goal, t_p, self.old_samples)
+        elif t_p >= old.base_duration_s:
+            motion, strategy = s._after_base(old, self.goal, t_p)
+        else:
+            motion, strategy = s._replan_bangbang(old, self.goal, t_p)
+        last, samples = s._sample(motion, k_p)
+        return PlannedPreemption(old, self.goal, self.at_tick, motion, strategy, k_p, last, samples)
 
 
 class SetpointStreamer:
@@ -202,7 +247,8 @@ class SetpointStreamer:
         self._install(motion, 0)
         return self._info(False, "fresh")
 
-    def _install(self, motion: Motion, first: int) -> None:
+    def _sample(self, motion: Motion, first: int) -> tuple[int, np.ndarray]:
+        """(last index, samples (ticks, 3, J) from index ``first`` to the final sample at rest)."""
         t = sample_grid(motion.duration_s, self.dt)
         last = t.size - 1
         ticks = t[first:last]
@@ -211,6 +257,12 @@ class SetpointStreamer:
             samples[:-1] = np.moveaxis(motion.derivatives(ticks, 3), 0, 1)
         samples[-1, 0] = motion.target
         samples[-1, 1:] = 0.0
+        return last, samples
+
+    def _install(self, motion: Motion, first: int) -> None:
+        self._set_motion(motion, first, *self._sample(motion, first))
+
+    def _set_motion(self, motion: Motion, first: int, last: int, samples: np.ndarray) -> None:
         self._motion = motion
         self._first = first
         self._last_index = last
@@ -223,22 +275,37 @@ class SetpointStreamer:
 
     # -- preemption -----------------------------------------------------------------------
     def _preempt(self, goal: np.ndarray) -> PlanInfo:
-        old = self._motion
-        assert old is not None
-        k_p = self._tick - self._origin
-        if k_p == 0:  # nothing of the old move was output yet: plan afresh
+        if self._tick == self._origin:  # nothing of the old move was output yet: plan afresh
             self._motion = None
             return self._fresh(goal)
-        t_p = k_p * self.dt
-        if old.smooth is not None or old.base_kind == "jerk_limited":
-            motion, strategy = self._replan_jerk_limited(old, goal, t_p)
-        elif t_p >= old.base_duration_s:
-            motion, strategy = self._after_base(old, goal, t_p)
-        else:
-            motion, strategy = self._replan_bangbang(old, goal, t_p)
-        self._goal = goal
-        self._install(motion, k_p)
-        return self._info(True, strategy)
+        request = self.preemption(goal, self._tick)
+        assert request is not None
+        return self.install(request.plan())
+
+    def preemption(self, target: Any, at_tick: int) -> Preemption | None:
+        """A preemption of the current move at tick ``at_tick`` (≥ the next tick) to plan off the tick path.
+
+        None when there is nothing to preempt there: idle, the goal unchanged, nothing of the
+        move output by then, or the move over before ``at_tick`` (plan it with ``set_goal``).
+        """
+        goal = np.array(require_vector("target", target, length=self.joints_count))
+        if at_tick < self._tick:
+            raise ValueError(f"at_tick must be >= the next tick {self._tick}, got {at_tick}")
+        old, samples = self._motion, self._samples
+        if old is None or samples is None or np.array_equal(goal, self._goal):
+            return None
+        if not self._origin < at_tick <= self._origin + self._last_index:
+            return None
+        return Preemption(self, old, samples, self._origin, goal, at_tick)
+
+    def install(self, planned: PlannedPreemption) -> PlanInfo:
+        """Switch to a planned preemption; only at its tick and while its move still runs."""
+        if planned.old is not self._motion or planned.at_tick != self._tick:
+            raise ValueError(f"the preemption was planned for tick {planned.at_tick} of another move state; "
+                             f"the streamer is at tick {self._tick}")
+        self._goal = planned.goal
+        self._set_motion(planned.motion, planned.first, planned.last_index, planned.samples)
+        return self._info(True, planned.strategy)
 
     def _base_states(self, old: Motion, t_p: float) -> np.ndarray:
         """(J, 3) base p, v, a(t_p−)."""
@@ -255,12 +322,12 @@ class SetpointStreamer:
                       bases=bases, base_kind=base_kind, base_duration_s=end_s,
                       acceleration_caps=old.acceleration_caps, spacing_s=old.spacing_s, metadata=meta)
 
-    def _replan_jerk_limited(self, old: Motion, goal: np.ndarray, t_p: float) -> tuple[Motion, str]:
+    def _replan_jerk_limited(self, old: Motion, goal: np.ndarray, t_p: float,
+                             old_samples: np.ndarray) -> tuple[Motion, str]:
         states = self._base_states(old, t_p)
         if old.smooth is not None:
             # the law's own largest per-tick jerk: the replan then steps the acceleration no more than the law
-            assert self._samples is not None
-            own = float(np.max(np.abs(np.diff(self._samples[:, 2, :], axis=0)))) / self.dt
+            own = float(np.max(np.abs(np.diff(old_samples[:, 2, :], axis=0)))) / self.dt
             jerk = own if own > 0 else max(lim.max_acceleration for lim in old.limits) / self.dt
             limits = [Limits(lim.max_velocity, lim.max_acceleration, jerk) for lim in old.limits]
         else:

@@ -29,8 +29,10 @@ logged and published on ``flexaxis/planner_status``; streaming goes on.
 
 from __future__ import annotations
 
+import sys
 import time
-from dataclasses import replace
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -51,10 +53,24 @@ from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
 from flexaxis_planner.ros.pacing import ServoClock, make_pacing
 from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer, stroke_of
+from flexaxis_planner.streamer import PlanInfo, PlannedPreemption, Preemption
 
 
 AXIS_SILENCE_S = 0.3
 """An axis that answered and then stays silent this long is reported lost."""
+PREEMPT_LEAD_TICKS = 20
+"""A preempting goal takes effect this many ticks after it arrives, planned meanwhile off the tick path."""
+GIL_SWITCH_INTERVAL_S = 0.0002
+"""The worker planning a preemption hands the interpreter back to the tick path this often."""
+
+
+@dataclass
+class _PendingPreemption:
+    move_id: int
+    at_tick: int  # streamer tick it takes effect
+    targets: np.ndarray
+    goal_stamp: int
+    future: Future | None = None
 
 
 class PlannerNode(Node):
@@ -73,6 +89,11 @@ class PlannerNode(Node):
         self._pending: Config | None = None
         self.move_id = 0
         self.tick = 0  # setpoints sent so far
+        self._preemption: _PendingPreemption | None = None
+        self._queued: tuple[np.ndarray, int] | None = None
+        self.preemptions_late = 0  # preemptions whose plan was not ready at its tick
+        self._planner_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="preempt")
+        sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
         self.servo_clock = ServoClock.at_rate(self.get_clock().now().nanoseconds, self.config["servo_rate_hz"])
         self.pacer = make_pacing(self.config["pacing"], self.servo_clock, int(self.config["lockstep_window"]), time.monotonic_ns())
 
@@ -98,6 +119,8 @@ class PlannerNode(Node):
     def _emit(self, count: int) -> None:
         """Send the next ``count`` ticks, each stamped t0 + k·dt."""
         for _ in range(count):
+            if self._preemption is not None and self.streamer.tick == self._preemption.at_tick:
+                self._take_preemption()
             position, velocity, acceleration = self.streamer.step()
             stamp = self.servo_clock.stamp_ns(self.tick)
             self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
@@ -161,19 +184,35 @@ class PlannerNode(Node):
             if self._pending is not None and not self.streamer.is_moving:
                 self.config, self._pending = self._pending, None
                 self._replace_streamer(self.config)
-            info = self.streamer.set_goal(targets)
+            if self._preemption is not None:  # one is being planned: this goal follows it (latest wins)
+                self._queue_goal(targets, goal_stamp)
+                return
+            released = self._start_goal(targets, goal_stamp)
         except ValueError as exc:  # ContractError included
-            reason = str(exc)
-            self.get_logger().warning(f"goal rejected: {reason}")
-            self._status("error", f"goal rejected: {reason}", event="goal_rejected", reason=reason, goal_stamp_ns=goal_stamp)
+            self._reject_goal(str(exc), goal_stamp)
             return
+        self._emit(released)
+
+    def _start_goal(self, targets: np.ndarray, goal_stamp: int) -> int:
+        """Plan a goal: mid-move off the tick path when there is time, else at once; returns ticks to release."""
+        if self._plan_ahead(targets, goal_stamp):
+            return 0
+        info = self.streamer.set_goal(targets)
         self.move_id += 1
-        # A preempting plan keeps the old move's origin; this move starts at the next tick.
-        first = max(info.start_tick, self.streamer.tick)
+        self._announce(self.move_id, info, targets, goal_stamp, max(info.start_tick, self.streamer.tick))
+        end_tick = self._streamer_origin + info.end_tick
+        return self.pacer.on_move(end_tick, self.config["lockstep_hold_s"], self.tick, time.monotonic_ns())
+
+    def _reject_goal(self, reason: str, goal_stamp: int) -> None:
+        self.get_logger().warning(f"goal rejected: {reason}")
+        self._status("error", f"goal rejected: {reason}", event="goal_rejected", reason=reason, goal_stamp_ns=goal_stamp)
+
+    def _announce(self, move_id: int, info: PlanInfo, targets: np.ndarray, goal_stamp: int, first: int) -> None:
+        """Publish the move_started event of a move whose first new sample is streamer tick ``first``."""
         start_ns = self.servo_clock.stamp_ns(self._streamer_origin + first)
         duration = info.duration_s - (first - info.start_tick) * self.servo_clock.period_ns / NS_PER_S
         move = MoveStart(
-            self.move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
+            move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
             frequency_hz=self.config["frequency_hz"], damping_ratio=self.config["damping_ratio"],
             extra={
                 name: ",".join(repr(float(v)) for v in per_joint(self.config[name], self.joints, name))
@@ -182,9 +221,58 @@ class PlannerNode(Node):
         )
         report = move.to_report()
         self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))
-        self.get_logger().info(f"move {self.move_id}: {self.config['law']} to {targets.tolist()} m, T_f = {duration:.4f} s")
-        end_tick = self._streamer_origin + info.end_tick
-        self._emit(self.pacer.on_move(end_tick, self.config["lockstep_hold_s"], self.tick, time.monotonic_ns()))
+        self.get_logger().info(f"move {move_id}: {self.config['law']} to {targets.tolist()} m, T_f = {duration:.4f} s")
+
+    # --- preemption off the tick path -----------------------------------------------------
+    def _plan_ahead(self, targets: np.ndarray, goal_stamp: int) -> bool:
+        """Mid-move: plan the preemption in the worker for PREEMPT_LEAD_TICKS ahead; False if it must be inline."""
+        if not self.streamer.is_moving:
+            return False
+        request = self.streamer.preemption(targets, self.streamer.tick + PREEMPT_LEAD_TICKS)
+        if request is None:
+            return False
+        self.move_id += 1
+        pending = _PendingPreemption(self.move_id, request.at_tick, targets, goal_stamp)
+        self._preemption = pending
+        pending.future = self._planner_pool.submit(self._plan_preemption, request, pending)
+        return True
+
+    def _plan_preemption(self, request: Preemption, pending: _PendingPreemption) -> PlannedPreemption:
+        """In the worker thread: plan, then announce the move (its first tick is known)."""
+        planned = request.plan()
+        info = PlanInfo(self.streamer.law, planned.goal, request.origin, request.origin + planned.last_index,
+                        planned.motion.duration_s, True, planned.strategy, dict(planned.motion.metadata))
+        self._announce(pending.move_id, info, pending.targets, pending.goal_stamp, request.at_tick)
+        return planned
+
+    def _take_preemption(self) -> None:
+        """On the tick path, at the planned tick: switch to the planned successor (waits only if it is late)."""
+        pending, self._preemption = self._preemption, None
+        assert pending is not None and pending.future is not None
+        if not pending.future.done():
+            self.preemptions_late += 1
+        try:
+            info = self.streamer.install(pending.future.result())
+        except ValueError as exc:
+            self._reject_goal(str(exc), pending.goal_stamp)
+        else:
+            self.pacer.on_move(self._streamer_origin + info.end_tick, self.config["lockstep_hold_s"], self.tick,
+                               time.monotonic_ns())
+        if self._queued is not None:
+            (targets, goal_stamp), self._queued = self._queued, None
+            try:
+                self._start_goal(targets, goal_stamp)
+            except ValueError as exc:
+                self._reject_goal(str(exc), goal_stamp)
+
+    def _queue_goal(self, targets: np.ndarray, goal_stamp: int) -> None:
+        if self._queued is not None:
+            self._reject_goal("superseded by a later goal before it took effect", self._queued[1])
+        self._queued = (targets, goal_stamp)
+
+    def close(self) -> None:
+        """Stop the preemption worker (run_node calls this on shutdown)."""
+        self._planner_pool.shutdown(wait=False, cancel_futures=True)
 
     # --- parameters and status ---------------------------------------------------------------
     def _on_params_accepted(self, candidate: Config) -> None:

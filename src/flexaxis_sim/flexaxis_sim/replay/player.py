@@ -36,7 +36,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from flexaxis_msgs_py import qos
 from flexaxis_msgs_py.checks import ContractError
-from flexaxis_msgs_py.convert import reports_from_msg
+from flexaxis_msgs_py.convert import Report, reports_from_msg
 from flexaxis_sim.bag.messages import deserialize_reports, message_class
 from flexaxis_sim.bag.reader import BagError, BagReader
 from flexaxis_sim.replay.plan import GOAL, SERVO, STATUS, ReplayClock, ReplayTopic, check_rate, report_key, report_keys
@@ -96,6 +96,8 @@ class BagPlayer:
         }
         self.report_topic = report_topic if report_topic not in self.topics else None
         self.live_reports: Counter[tuple[str, str]] = Counter()
+        self.live: list[Report] = []  # the live monitor's move reports, as received
+        self.recorded: list[Report] = []  # the recorded monitor's move reports, as replayed past
         self._executor: SingleThreadedExecutor | None = None
         if self.report_topic is not None:
             node.create_subscription(DiagnosticArray, self.report_topic, self._on_report, qos.REPORT_QOS)
@@ -109,6 +111,7 @@ class BagPlayer:
             return
         for report in reports:
             self.live_reports[report_key(report)] += 1
+            self.live.append(report)
 
     def _spin(self, seconds: float) -> None:
         if self._executor is None:
@@ -164,7 +167,9 @@ class BagPlayer:
                 break
             if message.topic == self.report_topic:
                 if use_reports:
-                    pending |= _recorded_report_keys(message.data, message.type_name)
+                    reports = _recorded_reports(message.data, message.type_name)
+                    self.recorded += reports
+                    pending |= report_keys(reports)
                 continue
             if pending:
                 waited = self._await_reports(pending, baseline, result)
@@ -185,6 +190,8 @@ class BagPlayer:
             result.published[message.topic] += 1
             if event and fast_events:
                 time.sleep(self.event_gap_s)
+        if pending and use_reports:  # the last moves' reports come after their last samples
+            result.waited_s += self._await_reports(pending, baseline, result)
         result.wall_s = time.monotonic() - start
         result.unmatched = [n for n, pub in self.publishers.items() if pub.get_subscription_count() == 0]
         return result
@@ -203,8 +210,8 @@ class BagPlayer:
             self._executor.shutdown(timeout_sec=1.0)
 
 
-def _recorded_report_keys(data: bytes, type_name: str) -> set[tuple[str, str]]:
+def _recorded_reports(data: bytes, type_name: str) -> list[Report]:
     try:
-        return report_keys(deserialize_reports(data, type_name))
+        return list(deserialize_reports(data, type_name))
     except (BagError, ContractError):
-        return set()
+        return []

@@ -1,7 +1,10 @@
 """`flexaxis replay BAG [--rate R] [--topics ...]`: republish a recording for a running monitor.
 
-Exit status: 0 when every message was sent, 1 when the bag is damaged (what could be
-read was sent) or the replay was stopped, 2 with a one-line error for a bad input.
+With a live monitor on the graph, every move report it publishes is compared with the
+recorded one (:mod:`flexaxis_sim.replay.verify`). Exit status: 0 when every message was
+sent and every recorded move came back the same, 1 when a move differs, came out NaN,
+lost samples or got no live report (each is named), when the bag is damaged (what could
+be read was sent) or the replay was stopped, 2 with a one-line error for a bad input.
 """
 
 from __future__ import annotations
@@ -86,6 +89,7 @@ def _play(args: argparse.Namespace, bag: BagReader, chosen: list[ReplayTopic], r
     from rclpy.signals import SignalHandlerOptions
 
     from flexaxis_sim.replay.player import BagPlayer
+    from flexaxis_sim.replay.verify import replay_differences, too_fast_warning
 
     stop = {"now": False}
     previous = signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
@@ -99,13 +103,18 @@ def _play(args: argparse.Namespace, bag: BagReader, chosen: list[ReplayTopic], r
                            report_topic=report_topic, report_timeout_s=args.report_timeout_s)
         speed = "as fast as possible" if rate == 0 else f"at rate {rate:g}"
         print(f"flexaxis replay: {args.bag}: {', '.join(t.name for t in chosen)} {speed} ({pacing} QoS)", flush=True)
+        warning = too_fast_warning(rate, pacing)
+        if warning:
+            print(f"flexaxis replay: warning: {warning}", file=sys.stderr, flush=True)
         missing = player.wait_for_subscribers(args.wait_s)
         if missing:
             print(f"flexaxis replay: no subscriber after {args.wait_s:g} s on {', '.join(missing)}; starting anyway",
                   file=sys.stderr, flush=True)
         player.settle(args.delay_s)
-        if report_topic is not None and not player.monitor_present():
-            print(f"flexaxis replay: no monitor publishes {report_topic}; not waiting for reports", flush=True)
+        checked = report_topic is not None and player.monitor_present()
+        if report_topic is not None and not checked:
+            print(f"flexaxis replay: no monitor publishes {report_topic}; not waiting for reports, comparing none",
+                  flush=True)
         try:
             result = player.play(stop=lambda: stop["now"])
         except KeyboardInterrupt:
@@ -123,6 +132,15 @@ def _play(args: argparse.Namespace, bag: BagReader, chosen: list[ReplayTopic], r
         if stop["now"]:
             print("flexaxis replay: stopped before the end", file=sys.stderr)
             return 1
+        if checked:
+            differences = replay_differences(player.recorded, player.live)
+            for line in differences:
+                print(f"differs: {line}", file=sys.stderr)
+            moves = len({(r.values.get("move_id"), r.hardware_id) for r in player.recorded})
+            if differences:
+                print(f"flexaxis replay: {len(differences)} problem(s) in {moves} recorded move report(s)", file=sys.stderr)
+                return 1
+            print(f"flexaxis replay: the live monitor reproduced all {moves} recorded move report(s)")
         if bag.problems:
             return report_damage("replay", args.bag, bag.problems, "what could be read was published")
         return 0
