@@ -4,17 +4,28 @@
   period as received (p50 / p99 / max), each node's CPU share, and the latency from a
   setpoint to the encoder sample that answers it (both received by this process);
 - lockstep pacing: setpoints per second during moves (the ratio to the servo rate is
-  the speed-up over real time), and the monitor's MCAP write rate.
+  the speed-up over real time), and the monitor's MCAP write rate;
+- under load (one CPU hog per core, :mod:`flexaxis_sim.graph.load`), each beside its quiet
+  peer measured in the same run: the realtime figures above with the monitor's lost
+  samples; the demo ``--demo-runs`` times (runs passed, bit-identical to the quiet run,
+  wall time over the quiet run's);
+- preemption: time a preempting goal adds to the servo ticks, planned inline on the tick
+  (as before) and off the tick path (the planner node's way), median and p99.
 
-Run: .venv/bin/python bench/bench_graph.py [--seconds 60]
+Run: .venv/bin/python bench/bench_graph.py [--seconds 60] [--demo-runs 5] [--demo-laws all]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import statistics
+import subprocess
+import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -24,8 +35,14 @@ from trajectory_msgs.msg import JointTrajectory
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import header_stamp_ns
 from flexaxis_sim.bag.reader import open_bag
+from flexaxis_msgs_py.cdr import encode_setpoint
+from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.ros.node import GIL_SWITCH_INTERVAL_S, PREEMPT_LEAD_TICKS
+from flexaxis_planner.streamer import SetpointStreamer
 from flexaxis_sim.graph.client import GraphClient
+from flexaxis_sim.graph.compare_runs import differing_moves
 from flexaxis_sim.graph.launcher import Graph, default_params_file
+from flexaxis_sim.graph.load import CpuHogs
 
 
 def cpu_seconds(pid: int) -> float:
@@ -34,8 +51,8 @@ def cpu_seconds(pid: int) -> float:
 
 
 def realtime(seconds: float, out: Path) -> dict:
-    graph = Graph(params_file=default_params_file(), ros_args=["-p", "pacing:=realtime", "-p", f"output_dir:={out}"])
-    with graph, GraphClient("bench_graph") as client:
+    graph = Graph(params_file=default_params_file(), ros_args=["-p", "pacing:=realtime", "-p", f"output_dir:={out}", "-p", "bag_name:=realtime"])
+    with graph, GraphClient("bench_graph", watch=graph.check_alive) as client:
         client.wait_for_nodes(timeout_s=60)
         setpoints: list[tuple[int, int]] = []
         encoder: list[tuple[int, int]] = []
@@ -48,6 +65,7 @@ def realtime(seconds: float, out: Path) -> dict:
         wall = time.monotonic() - wall0
         cpu = {name: (cpu_seconds(p.pid) - cpu0[name]) / wall for name, p in graph.processes.items()}
         axis_lost = int(client.axis_statuses[-1].values["lost"]) if client.axis_statuses else -1
+    monitor_lost = _monitor_lost(out / "realtime")
     stamps = np.array([s for s, _ in setpoints[start:]], dtype=np.int64)
     arrivals = np.array([a for _, a in setpoints[start:]], dtype=np.int64)
     period_ms = np.diff(arrivals) / 1e6
@@ -57,6 +75,7 @@ def realtime(seconds: float, out: Path) -> dict:
         "seconds": wall,
         "setpoints": int(stamps.size),
         "lost_setpoints_axis": axis_lost,
+        "lost_at_monitor": monitor_lost,
         "stamp_gaps": int(np.count_nonzero(np.diff(stamps) != 1_000_000)),
         "period_ms_p50": float(np.percentile(period_ms, 50)),
         "period_ms_p99": float(np.percentile(period_ms, 99)),
@@ -103,20 +122,143 @@ def lockstep_loop(seconds: float = 4.0) -> dict:
     return {"setpoints_per_s": rate, "x_real_time": rate / 1000.0}
 
 
-def run(seconds: float = 60.0) -> dict:
+def _monitor_lost(bag: Path) -> dict[str, int]:
+    """The monitor's own loss counts, from its bag's custom data (written when it stops)."""
+    import yaml
+
+    custom = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"].get("custom_data", {})
+    return {name: int(custom.get(f"{name}_lost", -1)) for name in ("setpoint", "measured")}
+
+
+def demo_runs(runs: int, laws: str, out: Path) -> dict:
+    """The demo once quiet, then ``runs`` times beside one CPU hog per core: passes, equality, wall time."""
+    def once(tag: str) -> tuple[bool, float, list | None, str]:
+        target = out / tag
+        started = time.monotonic()
+        result = subprocess.run([sys.executable, "-m", "flexaxis_planner.cli", "demo", "--laws", laws, "--out", str(target)],
+                                capture_output=True, text=True, timeout=1800)
+        wall = time.monotonic() - started
+        summaries = list(target.glob("*/summary.json"))
+        moves = json.loads(summaries[0].read_text())["moves"] if result.returncode == 0 and summaries else None
+        return result.returncode == 0, wall, moves, result.stderr[-500:]
+
+    ok, quiet_s, quiet, error = once("quiet")
+    if not ok:
+        raise RuntimeError(f"the quiet demo failed: {error}")
+    passed = identical = 0
+    walls = []
+    for i in range(runs):
+        with CpuHogs():
+            ok, wall, moves, error = once(f"loaded{i}")
+        walls.append(wall)
+        passed += ok
+        identical += bool(ok and not differing_moves(quiet, moves))
+        if not ok:
+            print(f"  loaded demo {i + 1} failed: {error}", flush=True)
+    return {"runs": runs, "passed": passed, "bit_identical": identical, "quiet_s": quiet_s,
+            "loaded_s_median": statistics.median(walls), "loaded_over_quiet": statistics.median(walls) / quiet_s}
+
+
+def preemption_ticks(repeats: int = 30, law: str = "jerk") -> dict:
+    """Extra time a preempting goal adds to the servo ticks, inline vs off the tick path.
+
+    A 1 kHz loop (streamer step + CDR encoding, as the node's tick) runs in this thread; at
+    tick 300 a goal preempts. Inline: ``set_goal`` runs on that tick. Off the path: the plan
+    runs in a worker thread (the interpreter switch interval set as the node sets it) and is
+    installed PREEMPT_LEAD_TICKS later. Added time: the longest tick (its own work, waiting
+    for the interpreter included) of ticks 300 … 300 + 2·lead, minus the median tick before;
+    lateness likewise (the tick's end past its due time), which also holds the scheduler's noise.
+    """
+    limits, mode, dt_ns = Limits(2.0, 4.0, 100.0), Mode(9.8, 0.0132), 1_000_000
+    pool = ThreadPoolExecutor(max_workers=1)
+    previous = sys.getswitchinterval()
+
+    def one(off_path: bool) -> tuple[float, float]:
+        streamer = SetpointStreamer(law, 0.0, limits, mode, dt_ns * 1e-9)
+        streamer.set_goal(0.9)
+        work, late = [], []
+        future = at = None
+        t0 = time.perf_counter_ns()
+        for k in range(300 + 2 * PREEMPT_LEAD_TICKS):
+            due = t0 + k * dt_ns
+            while time.perf_counter_ns() < due:
+                pass
+            begin = time.perf_counter_ns()
+            if k == 300:
+                if off_path:
+                    request = streamer.preemption(0.2, streamer.tick + PREEMPT_LEAD_TICKS)
+                    at, future = request.at_tick, pool.submit(request.plan)
+                else:
+                    streamer.set_goal(0.2)
+            if future is not None and streamer.tick == at:
+                streamer.install(future.result())
+                future = None
+            p, v, a = streamer.step()
+            encode_setpoint(due, ("x",), p, v, a)
+            end = time.perf_counter_ns()
+            work.append(end - begin)
+            late.append(end - due)
+        return ((max(work[300:]) - statistics.median(work[200:300])) / 1e6,
+                (max(late[300:]) - statistics.median(late[200:300])) / 1e6)
+
+    try:
+        sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+        runs = {name: [one(off) for _ in range(repeats)] for name, off in (("inline", False), ("off_path", True))}
+    finally:
+        sys.setswitchinterval(previous)
+        pool.shutdown()
+    out: dict = {"law": law, "repeats": repeats}
+    for name, values in runs.items():
+        for i, what in enumerate(("ms", "late_ms")):
+            column = [v[i] for v in values]
+            out[f"{name}_{what}_median"] = statistics.median(column)
+            out[f"{name}_{what}_p99"] = float(np.percentile(column, 99))
+    return out
+
+
+def run(seconds: float = 60.0, demo_runs_count: int = 5, demo_laws: str = "all") -> dict:
+    from flexaxis_planner.laws import LAW_NAMES
+
+    laws = ",".join(LAW_NAMES) if demo_laws == "all" else demo_laws
     with tempfile.TemporaryDirectory() as tmp:
-        return {"realtime": realtime(seconds, Path(tmp)), "lockstep": lockstep(Path(tmp)), "lockstep_loop": lockstep_loop()}
+        result = {"realtime": realtime(seconds, Path(tmp) / "quiet"), "lockstep": lockstep(Path(tmp)), "lockstep_loop": lockstep_loop()}
+        with CpuHogs() as hogs:
+            result["realtime_loaded"] = realtime(seconds, Path(tmp) / "loaded")
+            result["hogs"] = hogs.count
+        result["preemption"] = preemption_ticks()
+        if demo_runs_count:
+            result["demo"] = demo_runs(demo_runs_count, laws, Path(tmp))
+        return result
+
+
+def print_realtime(title: str, rt: dict) -> None:
+    print(f"{title} {rt['seconds']:.1f} s at 1 kHz: {rt['setpoints']} setpoints, lost at the axis {rt['lost_setpoints_axis']}, "
+          f"lost at the monitor {rt['lost_at_monitor']}, stamp gaps {rt['stamp_gaps']}")
+    print(f"  setpoint period received: p50 {rt['period_ms_p50']:.3f} ms, p99 {rt['period_ms_p99']:.3f} ms, max {rt['period_ms_max']:.3f} ms")
+    print(f"  setpoint -> encoder latency: p50 {rt['latency_ms_p50']:.3f} ms, p99 {rt['latency_ms_p99']:.3f} ms")
+    print("  CPU share: " + ", ".join(f"{k} {v * 100:.1f} %" for k, v in rt["cpu_share"].items()))
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
-    result = run(parser.parse_args().seconds)
-    rt, ls = result["realtime"], result["lockstep"]
-    print(f"realtime {rt['seconds']:.1f} s at 1 kHz: {rt['setpoints']} setpoints, lost at the axis {rt['lost_setpoints_axis']}, stamp gaps {rt['stamp_gaps']}")
-    print(f"  setpoint period received: p50 {rt['period_ms_p50']:.3f} ms, p99 {rt['period_ms_p99']:.3f} ms, max {rt['period_ms_max']:.3f} ms")
-    print(f"  setpoint -> encoder latency: p50 {rt['latency_ms_p50']:.3f} ms, p99 {rt['latency_ms_p99']:.3f} ms")
-    print(f"  CPU share: " + ", ".join(f"{k} {v * 100:.1f} %" for k, v in rt["cpu_share"].items()))
+    parser.add_argument("--demo-runs", type=int, default=5, help="loaded demo runs (0: none)")
+    parser.add_argument("--demo-laws", default="all", help="laws of the demo runs, comma separated (default all)")
+    args = parser.parse_args()
+    print(f"(load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores before the run)")
+    result = run(args.seconds, args.demo_runs, args.demo_laws)
+    ls = result["lockstep"]
+    print_realtime("realtime, quiet:", result["realtime"])
+    print_realtime(f"realtime beside {result['hogs']} CPU hogs:", result["realtime_loaded"])
     print(f"lockstep, three nodes (the monitor lossless, keep-all): {ls['setpoints_per_s']:.0f} setpoints/s = {ls['x_real_time']:.2f}x real time; monitor MCAP {ls['mcap_messages_per_s']:.0f} msg/s")
     loop = result["lockstep_loop"]
     print(f"lockstep, planner and axis alone: {loop['setpoints_per_s']:.0f} setpoints/s = {loop['x_real_time']:.2f}x real time")
+    pre = result["preemption"]
+    print(f"preemption ({pre['law']}, {pre['repeats']} goals each): added tick time")
+    for name, label in (("inline", "inline on the tick"), ("off_path", "off the tick path")):
+        print(f"  {label:<19} median {pre[f'{name}_ms_median']:.3f} ms, p99 {pre[f'{name}_ms_p99']:.3f} ms; "
+              f"added lateness median {pre[f'{name}_late_ms_median']:.3f} ms, p99 {pre[f'{name}_late_ms_p99']:.3f} ms")
+    if "demo" in result:
+        d = result["demo"]
+        print(f"demo beside CPU hogs: {d['passed']}/{d['runs']} passed, {d['bit_identical']}/{d['runs']} bit-identical to the quiet run; "
+              f"wall {d['loaded_s_median']:.1f} s (median) vs quiet {d['quiet_s']:.1f} s = {d['loaded_over_quiet']:.2f}x")

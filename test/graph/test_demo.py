@@ -15,9 +15,9 @@ import time
 from pathlib import Path
 
 import pytest
-from load import CpuHogs
 
 from flexaxis_sim.graph.compare_runs import differing_moves
+from flexaxis_sim.graph.load import CpuHogs
 
 pytestmark = pytest.mark.graph
 

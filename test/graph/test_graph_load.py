@@ -8,10 +8,10 @@ import time
 import numpy as np
 import pytest
 import yaml
-from load import CpuHogs
 
 from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint
 from flexaxis_sim.bag.reader import open_bag
+from flexaxis_sim.graph.load import CpuHogs
 
 pytestmark = pytest.mark.graph
 PERIOD_NS = 1_000_000

@@ -112,9 +112,12 @@ def _coast(position: float, velocity: float, duration_s: float, then: KnotProfil
 
 @dataclass(frozen=True)
 class PlannedPreemption:
-    """A successor motion sampled from tick ``at_tick`` on, ready for :meth:`SetpointStreamer.install`."""
+    """A successor motion sampled from tick ``at_tick`` on, ready for :meth:`SetpointStreamer.install`.
 
-    old: Motion
+    ``serial`` names the streamer's move it preempts (plans may travel to another process and back).
+    """
+
+    serial: int
     goal: np.ndarray
     at_tick: int
     motion: Motion
@@ -129,6 +132,7 @@ class Preemption:
     """What preempting the move ``old`` (origin tick ``origin``) at tick ``at_tick`` needs; :meth:`plan` is pure."""
 
     streamer: SetpointStreamer
+    serial: int
     old: Motion
     old_samples: np.ndarray
     origin: int
@@ -146,7 +150,7 @@ class Preemption:
         else:
             motion, strategy = s._replan_bangbang(old, self.goal, t_p)
         last, samples = s._sample(motion, k_p)
-        return PlannedPreemption(old, self.goal, self.at_tick, motion, strategy, k_p, last, samples)
+        return PlannedPreemption(self.serial, self.goal, self.at_tick, motion, strategy, k_p, last, samples)
 
 
 class SetpointStreamer:
@@ -181,6 +185,7 @@ class SetpointStreamer:
         self._first = 0
         self._samples: np.ndarray | None = None  # (ticks, 3, J): p, v, a
         self._last_index = -1
+        self._serial = 0  # counts installed motions: a planned preemption names the one it replaces
         self._zeros = np.zeros(position.size)
 
     # -- public state ---------------------------------------------------------------------
@@ -263,6 +268,7 @@ class SetpointStreamer:
         self._set_motion(motion, first, *self._sample(motion, first))
 
     def _set_motion(self, motion: Motion, first: int, last: int, samples: np.ndarray) -> None:
+        self._serial += 1
         self._motion = motion
         self._first = first
         self._last_index = last
@@ -296,11 +302,11 @@ class SetpointStreamer:
             return None
         if not self._origin < at_tick <= self._origin + self._last_index:
             return None
-        return Preemption(self, old, samples, self._origin, goal, at_tick)
+        return Preemption(self, self._serial, old, samples, self._origin, goal, at_tick)
 
     def install(self, planned: PlannedPreemption) -> PlanInfo:
         """Switch to a planned preemption; only at its tick and while its move still runs."""
-        if planned.old is not self._motion or planned.at_tick != self._tick:
+        if planned.serial != self._serial or self._motion is None or planned.at_tick != self._tick:
             raise ValueError(f"the preemption was planned for tick {planned.at_tick} of another move state; "
                              f"the streamer is at tick {self._tick}")
         self._goal = planned.goal

@@ -1,4 +1,4 @@
-"""Bounded CPU hogs beside the graph: one busy process per core, each ending by itself.
+"""Bounded CPU hogs beside the graph (load tests and benchmarks): one busy process per core.
 
 Every hog spins for at most ``max_s`` seconds even if the test that started it dies,
 and :meth:`CpuHogs.stop` (or leaving the ``with`` block) ends them at once.
