@@ -89,7 +89,7 @@ def realtime(seconds: float, out: Path) -> dict:
 def lockstep(out: Path, laws=("zvd", "jerk", "zv", "ei")) -> dict:
     graph = Graph(params_file=default_params_file(), ros_args=["-p", "pacing:=lockstep", "-p", f"output_dir:={out}", "-p", "bag_name:=lockstep", "-p", "settle_s:=1.0"])
     simulated = wall = 0.0
-    with graph, GraphClient("bench_graph") as client:
+    with graph, GraphClient("bench_graph", watch=graph.check_alive) as client:
         client.wait_for_nodes(timeout_s=60)
         for i, law in enumerate(laws):
             client.set_parameters("planner", {"law": law})
@@ -106,7 +106,7 @@ def lockstep(out: Path, laws=("zvd", "jerk", "zv", "ei")) -> dict:
 def lockstep_loop(seconds: float = 4.0) -> dict:
     """Planner and axis alone in lockstep (no monitor): ticks per second of the bare servo loop."""
     graph = Graph(params_file=default_params_file(), nodes=("axis", "planner"), ros_args=["-p", "pacing:=lockstep", "-p", "lockstep_hold_s:=60.0"])
-    with graph, GraphClient("bench_graph") as client:
+    with graph, GraphClient("bench_graph", watch=graph.check_alive) as client:
         client.wait_for_nodes(("axis", "planner"), timeout_s=60)
         client.send_goal(["x"], [0.9])
         client.spin_until(lambda: False, 0.5)

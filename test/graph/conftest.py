@@ -35,7 +35,7 @@ def start_graph(tmp_path: Path) -> Iterator[Any]:
         if "monitor" in overrides and "output_dir" not in overrides["monitor"]:
             overrides["monitor"] = {"output_dir": str(tmp_path / "runs"), "bag_name": "bag", **overrides["monitor"]}
         graph = Graph(params_file=params_file(tmp_path, overrides), nodes=nodes, log_dir=tmp_path / "logs").start()
-        client = GraphClient("test_client")
+        client = GraphClient("test_client", watch=graph.check_alive)  # a node that dies fails the wait at once
         started.append((graph, client))
         try:
             client.wait_for_nodes(nodes, timeout_s=30.0)

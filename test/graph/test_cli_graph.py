@@ -124,3 +124,17 @@ def test_launch_names_a_node_that_dies_within_a_second(tmp_path):
     assert noticed_s < 1.0, noticed_s
     assert launch.returncode == 1, out
     assert not any(_alive(pid) for pid in pids.values())
+
+
+def test_move_stops_when_the_planner_dies_instead_of_waiting_for_the_time_out(start_graph):
+    graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}})
+    move = subprocess.Popen([str(BIN / "flexaxis"), "move", "0.8", "--timeout", "60"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert client.spin_until(lambda: any(r.values.get("event") == "move_started" for r in client.statuses), 30)
+    client.watch = None  # the planner dies on purpose
+    graph.processes["planner"].send_signal(signal.SIGKILL)
+    killed = time.monotonic()
+    out, err = move.communicate(timeout=30)
+    assert move.returncode == 1, out + err
+    assert "the planner's heartbeat stopped" in err
+    assert time.monotonic() - killed < 10.0  # the heartbeat watch (2 s), not the 60 s time-out

@@ -27,7 +27,6 @@ def missing_in(stamps: list[int]) -> int:
 def test_realtime_streaming_under_cpu_load_counts_every_lost_sample(start_graph, bag_path):
     with CpuHogs() as hogs:
         graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}, "monitor": {"settle_s": 0.5}})
-        client.watch = graph.check_alive  # a node that dies fails the test at once, named
         started, targets, reports = time.monotonic(), [0.6, 0.1], []
         while time.monotonic() - started < STREAM_S:
             move = client.send_goal(["x"], [targets[len(reports) % 2]])
@@ -60,6 +59,7 @@ def test_axis_killed_mid_move_is_reported_within_a_second_and_a_restarted_axis_i
     graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}, "monitor": {"settle_s": 1.0}})
     move = client.send_goal(["x"], [0.9])
     client.spin_until(lambda: False, 0.4)
+    client.watch = None  # the axis dies on purpose
     graph.processes["axis"].send_signal(signal.SIGKILL)
     killed = time.monotonic()
 
@@ -81,6 +81,7 @@ def test_axis_killed_mid_move_is_reported_within_a_second_and_a_restarted_axis_i
     assert client.spin_until(lambda: any(r.values.get("event") == "axis_back" for r in client.statuses), 30.0)
     again = client.send_goal(["x"], [0.2])
     (after,) = client.wait_report(again, timeout_s=30)
+    client.watch = graph.check_alive
     window = round((again.duration_s + 1.0) * 1e3) + 1
     assert int(after.values["lost_encoder"]) <= 0.01 * window  # the new axis answers the whole move
     graph.check_alive()

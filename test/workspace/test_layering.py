@@ -42,7 +42,9 @@ RCLPY_FREE = (
     [m for m in modules("flexaxis_planner") if not m.startswith("flexaxis_planner.ros")]
     + ["flexaxis_planner.ros", "flexaxis_planner.ros.planner_params", "flexaxis_planner.ros.pacing"]
     + [m for m in modules("flexaxis_sim") if within(m, [f"flexaxis_sim.{s}" for s in ("plant", "measure", "study", "analysis", "bag")])]
-    + [f"flexaxis_msgs_py.{m}" for m in ("checks", "topics", "pacing", "stamps", "moves", "cdr", "convert", "runtime.parameters")]
+    + [f"flexaxis_msgs_py.{m}" for m in ("checks", "topics", "pacing", "stamps", "moves", "cdr", "convert", "runtime.parameters",
+                                          "runtime.publish", "runtime.silence")]
+    + [f"flexaxis_sim.{m}" for m in ("graph.compare_runs", "graph.load", "replay.verify")]
 )
 MUST_USE_RCLPY: frozenset[str] = frozenset()
 """Modules of the sub-packages above that may import rclpy (none today)."""

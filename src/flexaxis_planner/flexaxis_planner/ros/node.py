@@ -103,6 +103,7 @@ class PlannerNode(Node):
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
         self._progress_sub = None
         self.axis_watch = SilenceWatch(round(AXIS_SILENCE_S * NS_PER_S))
+        self._answered = -1  # highest tick the encoder answered
         if self.lockstep:
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, servo_qos, raw=True)
             self._progress_sub = self.create_subscription(
@@ -137,14 +138,24 @@ class PlannerNode(Node):
         self._on_answer(data)
         self._emit(self.pacer.on_ack(stamp, self.tick, time.monotonic_ns()))
 
-    def _on_answer(self, _data: bytes) -> None:
-        if self.axis_watch.heard(time.monotonic_ns()) == BACK:
+    def _on_answer(self, data: bytes) -> None:
+        try:
+            self._answered = max(self._answered, self.servo_clock.tick_of(header_stamp_ns(data)))
+        except ContractError:
+            return
+        self._heard_axis(time.monotonic_ns())
+
+    def _heard_axis(self, now: int) -> None:
+        if self.axis_watch.heard(now) == BACK:
             self.get_logger().info("the axis answers again")
             self._status("ok", "the axis answers again", event="axis_back")
 
     def _check_axis(self) -> None:
+        """An axis is silent when ticks it has not answered wait longer than AXIS_SILENCE_S."""
         now = time.monotonic_ns()
-        if self.axis_watch.check(now) == SILENT:
+        if self.axis_watch.last_ns is not None and self._answered >= self.tick - 1:
+            self._heard_axis(now)  # every tick sent is answered (lockstep held back by the monitor): not silent
+        elif self.axis_watch.check(now) == SILENT:
             message = f"no encoder answer for {self.axis_watch.silent_for_s(now):.2f} s: the axis is gone or stalled"
             self.get_logger().error(message)
             self._status("error", message, event="axis_silent")

@@ -46,14 +46,29 @@ class GraphClient:
         self.reports: list[Report] = []
         self.axis_statuses: list[Report] = []
         self.goal_pub = self.node.create_publisher(JointTrajectory, topics.GOAL, qos.GOAL_QOS)
+        self.last_heartbeat: float | None = None  # monotonic time the planner's last heartbeat arrived
         for topic, store in (
             (topics.PLANNER_STATUS, self.statuses),
             (topics.MOVE_REPORT, self.reports),
             (topics.AXIS_STATUS, self.axis_statuses),
         ):
             self.node.create_subscription(
-                DiagnosticArray, topic, lambda msg, store=store: store.extend(reports_from_msg(msg)), qos.STATUS_QOS
+                DiagnosticArray, topic, lambda msg, store=store: self._store(store, msg), qos.STATUS_QOS
             )
+
+    def _store(self, store: list[Report], msg: DiagnosticArray) -> None:
+        reports = reports_from_msg(msg)
+        store.extend(reports)
+        if store is self.statuses and any(r.values.get("event") == "heartbeat" for r in reports):
+            self.last_heartbeat = time.monotonic()
+
+    def heartbeat_watch(self, max_gap_s: float = 2.0) -> Callable[[], None]:
+        """A watch for a graph this client did not start: fails once the planner's heartbeat (4 Hz) stops."""
+        def watch() -> None:
+            if self.last_heartbeat is not None and time.monotonic() - self.last_heartbeat > max_gap_s:
+                raise RuntimeError(f"the planner's heartbeat stopped {time.monotonic() - self.last_heartbeat:.1f} s ago: "
+                                   "it is gone or stalled")
+        return watch
 
     def spin_until(self, condition: Callable[[], Any], timeout_s: float) -> Any:
         """Spin until ``condition()`` is truthy (returns it) or the timeout (returns None)."""

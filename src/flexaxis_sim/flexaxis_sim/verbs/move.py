@@ -24,6 +24,7 @@ def main(args: argparse.Namespace) -> int:
         raise ValueError(f"--joints names {len(joints)} joints for {len(args.targets)} targets")
     with GraphClient("flexaxis_move") as client:
         client.wait_for_nodes(("planner",), timeout_s=10.0)
+        client.watch = client.heartbeat_watch()  # a planner that dies ends the wait, not the time-out
         if args.law is not None:
             ((ok, reason),) = client.set_parameters("planner", {"law": args.law})
             if not ok:
