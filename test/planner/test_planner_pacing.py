@@ -180,3 +180,29 @@ def test_lockstep_a_move_restarts_the_stall_clock():
     sent = pacer.on_move(end_tick=1000, hold_s=0.0, ticks=0, wall_ns=late)
     assert pacer.on_timer(sent, late + STALL) == 0
     assert pacer.on_timer(sent, late + STALL + 1) == 1
+
+
+# --- back-pressure from a slower consumer (the monitor) ---------------------------------------
+def test_lockstep_a_slow_consumer_bounds_the_lead_and_its_answers_release_ticks():
+    pacer = LockstepPacing(ServoClock(T0, DT), 8, WALL0, consumer_window=20)
+    sent = pacer.on_move(end_tick=1000, hold_s=0.0, ticks=0, wall_ns=WALL0)
+    assert pacer.on_consumer_ack("monitor", T0 - DT, sent, WALL0) == 0  # it has seen nothing yet
+    while (n := ack(pacer, sent - 1, sent)) > 0:  # the axis answers everything at once
+        sent += n
+    assert sent == 20, "never more than consumer_window ticks past what the monitor processed"
+    assert pacer.waited_on_consumers > 0
+    assert pacer.on_timer(sent, WALL0 + 10 * STALL) == 0, "no nudge while the consumer holds the loop"
+    released = pacer.on_consumer_ack("monitor", T0 + 11 * DT + DT // 2, sent, WALL0 + DT)
+    assert released == 8  # the axis window (8) now binds again: 12 more allowed by the monitor
+    sent += released
+    assert sent - 1 - pacer.consumers["monitor"][0] <= 20
+
+
+def test_lockstep_a_consumer_that_left_or_fell_silent_holds_nothing_back():
+    pacer = LockstepPacing(ServoClock(T0, DT), 8, WALL0, consumer_window=20, consumer_timeout_ns=1_000_000_000)
+    sent = pacer.on_move(end_tick=1000, hold_s=0.0, ticks=0, wall_ns=WALL0)
+    pacer.on_consumer_ack("monitor", T0, sent, WALL0)
+    assert pacer.room(30, WALL0) < 0
+    assert pacer.room(30, WALL0 + 2_000_000_000) == 8 - (30 - 1 - pacer.acked), "silent past the timeout"
+    pacer.forget("monitor")
+    assert pacer.room(30, WALL0) == 8 - (30 - 1 - pacer.acked)
