@@ -148,7 +148,7 @@ def demo_runs(runs: int, laws: str, out: Path) -> dict:
     passed = identical = 0
     walls = []
     for i in range(runs):
-        with CpuHogs():
+        with CpuHogs(max_s=1800):
             ok, wall, moves, error = once(f"loaded{i}")
         walls.append(wall)
         passed += ok

@@ -72,7 +72,7 @@ def test_demo_runs_end_to_end(quiet_demo):
 
 def test_demo_under_cpu_load_equals_the_quiet_run_bit_for_bit(quiet_demo, tmp_path):
     _, quiet_dir, quiet_s = quiet_demo
-    with CpuHogs() as hogs:
+    with CpuHogs(max_s=600) as hogs:
         _, loaded_dir, loaded_s = run_demo(tmp_path)
         assert hogs.running() == hogs.count  # the load lasted the whole run
     quiet = json.loads((quiet_dir / "summary.json").read_text())["moves"]
