@@ -63,3 +63,91 @@ def law_residual(position: np.ndarray, dt: float, t_f: float, frequency_hz: floa
     num, den = eq1_transfer(frequency_hz, damping_ratio, kv, kfv)
     x = simulate(num, den, t, x_ref - x_ref[0]) + x_ref[0]
     return residual_amplitude(t, x_ref - x, t_f, frequency_hz, damping_ratio, kv, periods, reference_time)
+
+
+def zero_vibration_bound(distance: float, max_velocity: float, max_acceleration: float, max_jerk: float | None,
+                         modes: list[tuple[float, float]], robust: bool = False, nodes: int = 240,
+                         lower: float | None = None, upper: float | None = None, tolerance: float = 2e-5) -> float:
+    """Shortest zero-vibration rest-to-rest duration, formulated apart from the planner's programme.
+
+    The unknowns are node values of a piecewise-linear signal on ``nodes`` intervals: the
+    velocity (no jerk limit: a = v' piecewise constant) or the acceleration (jerk limit).
+    Residual conditions are ∫ v e^{−pt} dt = 0 (⇔ A(p) = pV(p) = 0 at rest) or
+    ∫ a e^{−pt} dt = 0, and robust ∫ t·(…) e^{−pt} dt = 0, by 6-point Gauss-Legendre
+    quadrature per interval; limits on the nodes; plain bisection on feasibility.
+    """
+    from scipy.optimize import linprog
+
+    gx, gw = np.polynomial.legendre.leggauss(6)
+    poles = [2 * math.pi * f * complex(-z, math.sqrt(1 - z * z)) for f, z in modes]
+
+    def feasible(T: float) -> bool:
+        n = nodes
+        h = T / n
+        # hat functions: value at node i, linear between nodes; quadrature points per interval
+        tq = ((np.arange(n)[:, None] + (gx[None, :] + 1) / 2) * h).ravel()
+        wq = np.tile(gw * h / 2, n)
+        frac = ((gx + 1) / 2)
+        hat = np.zeros((tq.size, n + 1))
+        for k in range(n):
+            rows = slice(k * 6, (k + 1) * 6)
+            hat[rows, k] = 1 - frac
+            hat[rows, k + 1] = frac
+        eq, rhs = [], []
+        for p in poles:
+            weights = [np.exp(-p * tq)]
+            if robust:
+                weights.append(tq * np.exp(-p * tq))
+            for w in weights:
+                row = (wq * w) @ hat
+                row = row / np.max(np.abs(row))
+                eq += [row.real, row.imag]
+                rhs += [0.0, 0.0]
+        trap = np.full(n + 1, h)
+        trap[[0, -1]] = h / 2
+        if max_jerk is None:
+            # x = v at nodes; a_k = (v_{k+1} − v_k)/h; Σ trapezoid v = D
+            eq.append(trap / distance)
+            rhs.append(1.0)
+            diff = (np.eye(n + 1, k=1) - np.eye(n + 1))[:n] / h
+            a_ub = np.vstack([diff, -diff])
+            b_ub = np.full(2 * n, max_acceleration)
+            bounds = [(0, 0)] + [(-max_velocity, max_velocity)] * (n - 1) + [(0, 0)]
+        else:
+            # x = a at nodes; v = cumulative trapezoid; p(T) = Σ_k (h v_k + h² (2a_k + a_{k+1})/6)
+            cum = np.zeros((n + 1, n + 1))
+            for k in range(n):
+                cum[k + 1] = cum[k]
+                cum[k + 1, k] += h / 2
+                cum[k + 1, k + 1] += h / 2
+            pos = h * cum[:n].sum(axis=0)
+            for k in range(n):
+                pos[k] += h * h / 3
+                pos[k + 1] += h * h / 6
+            eq += [cum[-1], pos / distance]
+            rhs += [0.0, 1.0]
+            diff = (np.eye(n + 1, k=1) - np.eye(n + 1))[:n] / h
+            a_ub = np.vstack([diff, -diff, cum, -cum])
+            b_ub = np.concatenate([np.full(2 * n, max_jerk), np.full(2 * (n + 1), max_velocity)])
+            bounds = [(0, 0)] + [(-max_acceleration, max_acceleration)] * (n - 1) + [(0, 0)]
+        out = linprog(np.zeros(n + 1), A_ub=a_ub, b_ub=b_ub, A_eq=np.array(eq), b_eq=np.array(rhs),
+                      bounds=bounds, method="highs")
+        return out.status == 0
+
+    lo = lower if lower is not None else 0.5 * distance / max_velocity
+    hi = upper if upper is not None else 4.0 * (distance / max_velocity + max_velocity / max_acceleration)
+    assert feasible(hi)
+    while hi - lo > tolerance * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
+    return hi
+
+
+def held_residual(position: np.ndarray, dt: float, frequency_hz: float, damping_ratio: float) -> float:
+    """|Σ_k (x_k − x_{k−1}) e^{−p k·dt}|·e^{−σ t_K}: the mode's residual amplitude (per unit gain) left by the
+    held samples x_k, relative to the last sample time (closed form of the staircase's response)."""
+    w = 2 * math.pi * frequency_hz
+    p = w * complex(-damping_ratio, math.sqrt(1 - damping_ratio**2))
+    k = np.arange(position.size)
+    steps = np.diff(np.concatenate([[position[0]], position]))
+    return float(abs(np.sum(steps * np.exp(-p * (k - k[-1]) * dt))))

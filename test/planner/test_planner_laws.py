@@ -168,15 +168,15 @@ def test_two_modes_cascade_cancels_both(law):
         assert np.max(np.abs(tr.jerk)) <= tr.metadata["design_jerk"][0] * (1 + 1e-9)
 
 
-def _motion(law, start, target, limits=LIM, mode=MODE, **options):
+def _motion(law, start, target, limits=LIM, mode=MODE, sample_period_s=None, **options):
     s, g, per_joint, _ = validate_move(start, target, limits)
-    return build_motion(law, s, g, per_joint, as_modes(mode), options)
+    return build_motion(law, s, g, per_joint, as_modes(mode), options, sample_period_s=sample_period_s)
 
 
 @pytest.mark.parametrize("law", LAW_NAMES)
 def test_motion_sample_is_plan_and_at_time_its_continuous_form(law):
     dt = 1e-3
-    motion = _motion(law, [0.0, 0.2], [0.9, -0.1])
+    motion = _motion(law, [0.0, 0.2], [0.9, -0.1], sample_period_s=dt)  # plan samples at dt
     tr = motion.sample(dt)
     ref = plan(law, [0.0, 0.2], [0.9, -0.1], LIM, MODE, dt)
     for ours, theirs in zip((tr.position, tr.velocity, tr.acceleration, tr.jerk),

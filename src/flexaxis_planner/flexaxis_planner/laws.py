@@ -19,7 +19,13 @@ Laws (``LAW_NAMES``):
   the imaginary axis, so a damped mode keeps a small residual (V ≈ ζ for k = 1);
 - ``damped_jerk``: the same with the damped box (T_j = k/f_d, zeros on the damped poles);
 - smooth laws ``sine``, ``square_sine``, ``minjerk``: the shortest duration that respects
-  v_max, a_max (and j_max if given).
+  v_max, a_max (and j_max if given);
+- ``optimal``, ``optimal_robust``: the minimum-duration profile with zero residual at every
+  mode (robust: also zero derivative with respect to the frequency) under v_max, a_max
+  (and j_max), from a linear programme on N equal intervals (``bases.optimal``), unfiltered;
+  the held samples at the servo period are corrected to zero residual too. When no profile
+  is found (or planning takes longer than the option ``time_budget_s``) the law falls back
+  to ``zv`` (``zvd`` for the robust law) and says why in ``metadata["fallback"]``.
 
 ``mode`` is a ``Mode`` or a sequence of them; several modes cascade one filter per mode.
 
@@ -44,6 +50,7 @@ from flexaxis_msgs_py.checks import require_choice, require_int, require_known_o
 from flexaxis_planner.bases.bangbang import BangBang, size_bangbang, stretch_bangbang
 from flexaxis_planner.bases.jerk_limited import ruckig_move
 from flexaxis_planner.bases.knots import KnotProfile
+from flexaxis_planner.bases.optimal import plan_zero_vibration
 from flexaxis_planner.bases.smooth import SMOOTH_LAWS, SmoothMove
 from flexaxis_planner.filters import Cascade, Evaluator, Filter, ImpulseShaper, box_for_mode, damped_box_for_mode
 from flexaxis_planner.filters.shapers import SHAPER_NAMES, make_shaper, shaper_options
@@ -51,6 +58,7 @@ from flexaxis_planner.machine import Limits, Mode
 
 __all__ = [
     "LAW_NAMES",
+    "OPTIMAL_LAWS",
     "SHAPER_LAWS",
     "JERK_LAWS",
     "SMOOTH_LAW_NAMES",
@@ -69,13 +77,16 @@ __all__ = [
 SHAPER_LAWS: tuple[str, ...] = SHAPER_NAMES
 JERK_LAWS: tuple[str, ...] = ("jerk", "damped_jerk")
 SMOOTH_LAW_NAMES: tuple[str, ...] = tuple(SMOOTH_LAWS)
+OPTIMAL_LAWS: dict[str, str] = {"optimal": "zv", "optimal_robust": "zvd"}  # law -> its fallback
 LAW_NAMES: tuple[str, ...] = (
     "bangbang", "jerk", "zv", "zvd", "zvdd", "mzv", "ei", "2hump_ei", "3hump_ei", "si", "um_zv",
-    "sine", "square_sine", "minjerk", "damped_jerk",
+    "sine", "square_sine", "minjerk", "damped_jerk", "optimal", "optimal_robust",
 )
+OPTIMAL_INTERVALS = 60
 MAX_SAMPLES = 10_000_000
 NEGLIGIBLE_DISTANCE = 1e-200
 _JERK_OPTIONS = ("jerk_multiple", "jerk_time_s")
+_OPTIMAL_OPTIONS = ("intervals", "time_budget_s")
 
 
 def law_options(law: str) -> tuple[str, ...]:
@@ -85,6 +96,8 @@ def law_options(law: str) -> tuple[str, ...]:
         return shaper_options(law)
     if law in JERK_LAWS:
         return _JERK_OPTIONS
+    if law in OPTIMAL_LAWS:
+        return _OPTIMAL_OPTIONS
     return ()
 
 
@@ -253,7 +266,7 @@ def _jerk_widths(modes: list[Mode], options: dict[str, Any], damped: bool) -> li
 
 def law_filter(law: str, modes: list[Mode], options: dict[str, Any]) -> Filter | None:
     """The filter of ``law`` for ``modes`` (None for unfiltered laws)."""
-    if law == "bangbang" or law in SMOOTH_LAWS:
+    if law == "bangbang" or law in SMOOTH_LAWS or law in OPTIMAL_LAWS:
         return None
     if not modes:
         raise ValueError(f"mode is required for law '{law}' (a Mode(frequency_hz, damping_ratio))")
@@ -276,13 +289,60 @@ def _bangbang_bases(distances: np.ndarray, limits: list[Limits], caps: list[floa
     return sized, base_duration
 
 
+def _optimal_motion(law: str, start: np.ndarray, target: np.ndarray, distances: np.ndarray, limits: list[Limits],
+                    modes: list[Mode], options: dict[str, Any], meta: dict[str, Any],
+                    sample_period_s: float | None) -> Motion:
+    """The ``optimal`` laws: the LP's bases, or the fallback law's motion with the reason."""
+    if not modes:
+        raise ValueError(f"mode is required for law '{law}' (a Mode(frequency_hz, damping_ratio))")
+    intervals = require_int("intervals", options.get("intervals", OPTIMAL_INTERVALS), minimum=8, maximum=2000)
+    budget = options.get("time_budget_s")
+    budget = None if budget is None else require_positive("time_budget_s", budget)
+    jerk_limited = all(lim.max_jerk is not None for lim in limits)
+    if not jerk_limited:  # a jerk limit on some joints only is ignored, as by every other law
+        limits = [Limits(lim.max_velocity, lim.max_acceleration) for lim in limits]
+    move = plan_zero_vibration([float(d) for d in distances], limits,
+                               [(m.frequency_hz, m.damping_ratio) for m in modes],
+                               robust=law == "optimal_robust", intervals=intervals, sample_period_s=sample_period_s)
+    failure = move.failure
+    if failure is None and budget is not None and move.planning_time_s > budget:
+        failure = f"planning took {move.planning_time_s:.3g} s, over time_budget_s = {budget:g} s"
+    if failure is not None:
+        fallback = OPTIMAL_LAWS[law]
+        motion = build_motion(fallback, start, target, limits, modes, {})
+        motion.law = law
+        motion.metadata["fallback"] = {"law": fallback, "reason": failure}
+        return motion
+    bases = [p.profile(float(s)) if p is not None else KnotProfile.build(float(s), [])
+             for p, s in zip(move.profiles, start)]
+    kind = "optimal_jerk_limited" if jerk_limited else "optimal"
+    promises = ("velocity", "acceleration") + (("jerk",) if jerk_limited else ())
+    meta.update(base=kind, base_duration_s=move.duration_s, filter_duration_s=0.0, needs_headroom=False,
+                promises=promises, filter="none", lower_bound_s=move.lower_bound_s, intervals=intervals,
+                planning_time_s=move.planning_time_s, held_period_s=sample_period_s)
+    # a replan mid-move (second order, streamer) keeps to the acceleration this move uses
+    used = [float(np.max(np.abs(b.derivatives(np.asarray(b.times), 3)[2]))) if b.times.size else 0.0 for b in bases]
+    caps = [u if u > 0 else float(lim.max_acceleration) for u, lim in zip(used, limits)]
+    meta["acceleration_used"] = used
+    return Motion(law, start, target, move.duration_s, limits, bases=bases, base_kind=kind,
+                  base_duration_s=move.duration_s, acceleration_caps=caps, metadata=meta)
+
+
 def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[Limits],
-                 modes: list[Mode], options: dict[str, Any]) -> Motion:
-    """The continuous-time law for validated inputs (see ``plan``)."""
+                 modes: list[Mode], options: dict[str, Any], sample_period_s: float | None = None) -> Motion:
+    """The continuous-time law for validated inputs (see ``plan``).
+
+    ``sample_period_s`` is the servo period the law will be sampled at; only the
+    ``optimal`` laws use it (their held samples are corrected to zero residual).
+    """
     require_known_options(f"law '{law}'", options, law_options(law))
     distances = target - start
     # moves below 1e-200 m (sub-normal arithmetic) are null moves: the last sample snaps to the target
     distances = np.where(np.abs(distances) < NEGLIGIBLE_DISTANCE, 0.0, distances)
+    if law in OPTIMAL_LAWS:
+        meta0: dict[str, Any] = {"modes": [(m.frequency_hz, m.damping_ratio) for m in modes],
+                                 "options": dict(options)}
+        return _optimal_motion(law, start, target, distances, limits, modes, options, meta0, sample_period_s)
     filt = law_filter(law, modes, options)
     jerk_limited = all(lim.max_jerk is not None for lim in limits)
     meta: dict[str, Any] = {"modes": [(m.frequency_hz, m.damping_ratio) for m in modes], "options": dict(options)}
@@ -372,5 +432,5 @@ def plan(law: str, start: Any, target: Any, limits: Limits, mode: Mode | Sequenc
     require_choice("law", law, LAW_NAMES)
     step = require_positive("dt", dt)
     s, g, per_joint, scalar = validate_move(start, target, limits)
-    motion = build_motion(law, s, g, per_joint, as_modes(mode), options)
+    motion = build_motion(law, s, g, per_joint, as_modes(mode), options, sample_period_s=step)
     return motion.sample(step, scalar)

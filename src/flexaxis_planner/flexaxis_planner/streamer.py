@@ -192,7 +192,8 @@ class SetpointStreamer:
         return self._preempt(goal)
 
     def _fresh(self, goal: np.ndarray) -> PlanInfo:
-        motion = build_motion(self.law, self._hold.copy(), goal, self._per_joint, self.modes, self.options)
+        motion = build_motion(self.law, self._hold.copy(), goal, self._per_joint, self.modes, self.options,
+                              sample_period_s=self.dt)
         self._goal = goal
         if motion.duration_s == 0.0:
             self._hold = goal.copy()
@@ -230,7 +231,7 @@ class SetpointStreamer:
             self._motion = None
             return self._fresh(goal)
         t_p = k_p * self.dt
-        if old.smooth is not None or old.base_kind == "jerk_limited":
+        if old.smooth is not None or old.base_kind in ("jerk_limited", "optimal_jerk_limited"):
             motion, strategy = self._replan_jerk_limited(old, goal, t_p)
         elif t_p >= old.base_duration_s:
             motion, strategy = self._after_base(old, goal, t_p)
@@ -281,7 +282,8 @@ class SetpointStreamer:
     def _after_base(self, old: Motion, goal: np.ndarray, t_p: float) -> tuple[Motion, str]:
         """The old base has finished: append a fresh base (after the spacing window for box laws)."""
         t_s = max(t_p, old.base_duration_s + old.spacing_s) if old.spacing_s > 0 else t_p
-        fresh = build_motion(self.law, old.target.copy(), goal, old.limits, self.modes, self.options)
+        fresh = build_motion(self.law, old.target.copy(), goal, old.limits, self.modes, self.options,
+                             sample_period_s=self.dt)
         bases = [KnotProfile.concatenate(b.initial, [b, n.delayed(t_s)]) for b, n in zip(old.bases, fresh.bases)]
         return self._successor(old, goal, bases, t_s + fresh.base_duration_s, old.base_kind,
                                {"acceleration_used": fresh.metadata.get("acceleration_used")}), "after_base"

@@ -1,0 +1,452 @@
+"""Time-optimal zero-vibration bases: bisection on the duration over a linear programme.
+
+For a duration T split into N equal intervals (h = T/N) the base's acceleration is
+piecewise constant (order-2 knots), or, with a jerk limit, piecewise linear with a
+constant jerk per interval (order-3 knots). A rest-to-rest move of distance D is
+feasible at T when a profile exists with
+
+- v(0) = v(T) = 0, p(T) − p(0) = D (and a(0) = a(T) = 0 with a jerk limit);
+- |a| ≤ a_max, |v| ≤ v_max (and |j| ≤ j_max) everywhere;
+- zero residual vibration at every mode p_m = −ζω + jω_d: A(p_m) = ∫ a(τ) e^{−p_m τ} dτ = 0
+  (the mode's response to x_ref is X(p)·(…), X(p) = A(p)/p² for a rest-to-rest move);
+  robust: also dA/dp(p_m) = −∫ τ a(τ) e^{−p_m τ} dτ = 0, i.e. zero derivative of the
+  residual with respect to the frequency.
+
+These are linear in the interval values, so feasibility is a linear programme (HiGHS,
+``scipy.optimize.linprog``). Feasibility is monotone in T (resting first keeps A(p) = 0),
+so the minimum duration is found by bisection between the bang-bang duration (a lower
+bound) and a known feasible one. The interval integrals are the moments
+E_m = ∫_0^h τ^m e^{−pτ} dτ = (m·E_{m−1} − h^m e^{−ph})/p.
+
+The LP's bounds are tightened by a relative ``margin`` so that the exact projection of
+its solution onto the equalities (distance, rest, residual) stays within the limits; the
+velocity bound is tightened further by j_max·h²/8 with a jerk limit (v is quadratic
+inside an interval and may overshoot its knot values by at most that).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import ruckig
+from scipy.optimize import linprog
+from scipy.sparse import csr_matrix
+
+from flexaxis_planner.bases.bangbang import size_bangbang
+from flexaxis_planner.bases.jerk_limited import ruckig_move
+from flexaxis_planner.bases.knots import KnotProfile, ramp
+from flexaxis_planner.machine import Limits
+
+__all__ = ["OptimalProfile", "zero_vibration_profile", "peak_scale", "interval_moments", "poles_of", "within_limits", "held_zero_vibration",
+           "ZeroVibrationMove", "plan_zero_vibration"]
+
+MARGIN = 1e-5
+MAX_INTERVALS = 400
+SMOOTHING = 1e-4
+
+
+@dataclass(frozen=True)
+class OptimalProfile:
+    """The interval values of a zero-vibration base: ``levels`` are accelerations (order 2) or jerks (order 3)."""
+
+    duration_s: float
+    order: int
+    levels: np.ndarray
+    distance: float
+
+    @property
+    def intervals(self) -> int:
+        return int(self.levels.size)
+
+    def profile(self, start_position: float) -> KnotProfile:
+        """The base in the knot basis: one jump of the ``order``-th derivative per interval, closed at T."""
+        n = self.levels.size
+        h = self.duration_s / n
+        jumps = np.diff(np.concatenate([[0.0], self.levels, [0.0]]))
+        knots = [(k * h if k < n else self.duration_s, self.order, float(c)) for k, c in enumerate(jumps)]
+        prof = KnotProfile.build(float(start_position), knots)
+        return prof.closed(self.duration_s, float(start_position) + self.distance, max_order=self.order)
+
+
+def interval_moments(pole: complex, h: float, count: int) -> np.ndarray:
+    """E_m = ∫_0^h τ^m e^{−pτ} dτ for m = 0..count−1 (integration by parts)."""
+    e = np.exp(-pole * h)
+    out = np.empty(count, dtype=complex)
+    out[0] = (1.0 - e) / pole
+    for m in range(1, count):
+        out[m] = (m * out[m - 1] - h**m * e) / pole
+    return out
+
+
+def _residual_rows(poles: Sequence[complex], duration_s: float, n: int, order: int, robust: bool) -> np.ndarray:
+    """Rows r with r·x = Re/Im of A(p) (and ∫ τ a e^{−pτ}) for x = interval values (and a at knots, order 3).
+
+    Order 2: x = a_k (N). Order 3: x = [j_k (N), a_k at the knots (N+1)]; a(t_k + τ) = a_k + j_k τ.
+    """
+    h = duration_s / n
+    t = np.arange(n) * h
+    rows = []
+    for p in poles:
+        shift = np.exp(-p * (t - duration_s))  # referred to T: bounded for σ ≥ 0; zeros unchanged
+        e = interval_moments(p, h, 4)
+        if order == 2:
+            blocks = [shift * e[0]]
+            if robust:  # ∫ (t_k + τ) a_k e^{−p(t_k+τ)} dτ
+                blocks.append(shift * (t * e[0] + e[1]))
+        else:
+            a_coef = np.zeros(n + 1, dtype=complex)
+            a_coef[:n] = shift * e[0]
+            blocks = [np.concatenate([shift * e[1], a_coef])]
+            if robust:
+                a_rob = np.zeros(n + 1, dtype=complex)
+                a_rob[:n] = shift * (t * e[0] + e[1])
+                blocks.append(np.concatenate([shift * (t * e[1] + e[2]), a_rob]))
+        for b in blocks:
+            scale = 1.0 / np.max(np.abs(b))
+            rows.append((b * scale).real)
+            rows.append((b * scale).imag)
+    return np.array(rows)
+
+
+def _sampled_rows(poles: Sequence[complex], duration_s: float, n: int, order: int, robust: bool,
+                  sample_period_s: float) -> np.ndarray:
+    """Rows on the levels for Re/Im of the held samples' transform S(p) = Σ_k (x_k − x_{k−1}) e^{−p k·dt}.
+
+    The servo holds x_k = x(k·dt) for one period (ZOH): S(p) is what the mode sees. With
+    x(t) = Σ_i c_i [R_{m}(t − t_i) − R_{m}(t − t_{i+1})] (m = order) and z_k = e^{−p k·dt},
+    S = Σ_{k<K} x_k (z_k − z_{k+1}) + x_K z_K; robust: Σ_k (x_k − x_{k−1}) k·dt·z_k likewise.
+    """
+    h = duration_s / n
+    dt = float(sample_period_s)
+    count = int(math.ceil(duration_s / dt - 1e-9)) + 1
+    tk = np.arange(count) * dt
+    edges = np.arange(n + 1) * h
+    x = ramp(order, tk[:, None] - edges[None, :])  # x_k = Σ_i c_i (x[k, i] − x[k, i+1])
+    rows = []
+    for p in poles:
+        z = np.exp(-p * (tk - tk[-1]))  # referred to the last sample (bounded); zeros unchanged
+        weights = [z]
+        if robust:
+            weights.append(tk * z)
+        for w in weights:
+            u = np.append(w[:-1] - w[1:], w[-1])
+            at_edges = u @ x
+            b = at_edges[:-1] - at_edges[1:]
+            scale = 1.0 / np.max(np.abs(b))
+            rows.append((b * scale).real)
+            rows.append((b * scale).imag)
+    out = np.array(rows)
+    if order == 3:
+        out = np.hstack([out, np.zeros((out.shape[0], n + 1))])
+    return out
+
+
+def peak_scale(distance: float, duration_s: float, max_velocity: float, max_acceleration: float,
+               max_jerk: float | None, poles: Sequence[complex], *, robust: bool = False,
+               intervals: int = 120, margin: float = MARGIN) -> tuple[float, OptimalProfile | None]:
+    """s*(T): the smallest s such that a zero-vibration base of duration T fits in s·(limits).
+
+    One LP (minimise s). The move is feasible at T iff s*(T) ≤ 1; s* is non-increasing in T
+    (resting first keeps the residual zero). Returns s* and, when s* ≤ 1, the base.
+    """
+    n = int(intervals)
+    T = float(duration_s)
+    h = T / n
+    d = float(distance)
+    order = 2 if max_jerk is None else 3
+    vm = max_velocity * (1.0 - margin)
+    am = max_acceleration * (1.0 - margin)
+    res = _residual_rows(poles, T, n, order, robust)
+    if order == 2:
+        # x = [a_0..a_{N−1}, v_0..v_N, s]; v_{k+1} − v_k − h a_k = 0; Σ h(v_k + v_{k+1})/2 = D
+        nv = 2 * n + 2
+        dyn = np.zeros((n, nv))
+        k = np.arange(n)
+        dyn[k, n + k + 1], dyn[k, n + k], dyn[k, k] = 1.0, -1.0, -h
+        pos = np.zeros(nv)
+        pos[n:2 * n + 1] = h
+        pos[n] = pos[2 * n] = h / 2
+        caps = np.concatenate([np.full(n, am), [0.0], np.full(n - 1, vm), [0.0], [0.0]])
+    else:
+        # x = [j_0..j_{N−1}, a_0..a_N, v_0..v_N, s]
+        jm = float(max_jerk) * (1.0 - margin)
+        vm = max(vm - jm * h * h / 8.0, 0.0)
+        nv = n + 2 * (n + 1) + 1
+        ia, iv = n, 2 * n + 1
+        dyn = np.zeros((2 * n, nv))
+        k = np.arange(n)
+        dyn[k, ia + k + 1], dyn[k, ia + k], dyn[k, k] = 1.0, -1.0, -h
+        dyn[n + k, iv + k + 1], dyn[n + k, iv + k], dyn[n + k, ia + k], dyn[n + k, k] = 1.0, -1.0, -h, -h * h / 2
+        pos = np.zeros(nv)
+        pos[:n] = h**3 / 6.0
+        pos[ia:ia + n] = h * h / 2.0
+        pos[iv:iv + n] = h
+        caps = np.concatenate([np.full(n, jm), [0.0], np.full(n - 1, am), [0.0], [0.0], np.full(n - 1, vm), [0.0],
+                               [0.0]])
+    res_full = np.hstack([res, np.zeros((res.shape[0], nv - res.shape[1]))])
+    pos_scale = 1.0 / max(abs(d), 1e-300)
+    a_eq = np.vstack([dyn, pos[None, :] * pos_scale, res_full])
+    b_eq = np.concatenate([np.zeros(dyn.shape[0]), [d * pos_scale], np.zeros(res_full.shape[0])])
+    # |x_i| ≤ cap_i·s for every capped variable; the others are fixed at 0 (rest) or s itself.
+    # A small L1 term on the levels (u_k ≥ |x_k|, weight SMOOTHING/N) picks the calmest of the
+    # many optimal vertices (no chattering levels while coasting); it biases s* by ≤ SMOOTHING.
+    capped = np.flatnonzero(caps > 0)
+    m = capped.size
+    nu = n
+    total = nv + nu
+    rows = np.concatenate([np.arange(m), np.arange(m), m + np.arange(m), m + np.arange(m),
+                           2 * m + np.arange(nu), 2 * m + np.arange(nu), 2 * m + nu + np.arange(nu),
+                           2 * m + nu + np.arange(nu)])
+    cols = np.concatenate([capped, np.full(m, nv - 1), capped, np.full(m, nv - 1),
+                           np.arange(nu), nv + np.arange(nu), np.arange(nu), nv + np.arange(nu)])
+    vals = np.concatenate([np.ones(m), -caps[capped], -np.ones(m), -caps[capped],
+                           np.ones(nu), -np.ones(nu), -np.ones(nu), -np.ones(nu)])
+    a_ub = csr_matrix((vals, (rows, cols)), shape=(2 * m + 2 * nu, total))
+    bounds = np.zeros((total, 2))
+    bounds[capped] = (-np.inf, np.inf)
+    bounds[nv - 1] = (0.0, np.inf)
+    bounds[nv:] = (0.0, np.inf)
+    cost = np.zeros(total)
+    cost[nv - 1] = 1.0
+    cost[nv:] = SMOOTHING / (n * caps[0])
+    if not np.all(np.isfinite(a_eq)):
+        return math.inf, None
+    a_eq = np.hstack([a_eq, np.zeros((a_eq.shape[0], nu))])
+    out = linprog(cost, A_ub=a_ub, b_ub=np.zeros(a_ub.shape[0]), A_eq=csr_matrix(a_eq), b_eq=b_eq, bounds=bounds,
+                  method="highs")
+    if out.status != 0 or out.x is None:
+        return math.inf, None
+    scale = float(out.x[nv - 1])
+    if scale > 1.0:
+        return scale, None
+    return scale, _checked(np.asarray(out.x[:n], dtype=float), d, T, order, res, max_velocity, max_acceleration,
+                           max_jerk)
+
+
+def _checked(levels: np.ndarray, d: float, T: float, order: int, res: np.ndarray, max_velocity: float,
+             max_acceleration: float, max_jerk: float | None) -> OptimalProfile | None:
+    """The levels projected onto the equalities, or None when the projection leaves the limits."""
+    fixed = _project(levels, d, T, levels.size, order, res)
+    if fixed is None:
+        return None
+    candidate = OptimalProfile(T, order, fixed, d)
+    return candidate if within_limits(candidate, max_velocity, max_acceleration, max_jerk) else None
+
+
+def held_zero_vibration(prof: OptimalProfile, poles: Sequence[complex], sample_period_s: float,
+                        max_velocity: float, max_acceleration: float, max_jerk: float | None, *,
+                        robust: bool = False) -> OptimalProfile | None:
+    """``prof`` corrected (minimum norm) so that its held samples at ``sample_period_s`` have zero residual.
+
+    The continuous and the held residual differ by the aliases of A(p + 2πjm/dt) (about
+    1e-6 of bang-bang's at 1 kHz for a 10 Hz mode); the LP's margin leaves room for the
+    correction. None when the corrected profile would break a limit.
+    """
+    rows = _sampled_rows(poles, prof.duration_s, prof.intervals, prof.order, robust, sample_period_s)
+    return _checked(prof.levels, prof.distance, prof.duration_s, prof.order, rows, max_velocity,
+                    max_acceleration, max_jerk)
+
+
+def _project(levels: np.ndarray, d: float, T: float, n: int, order: int, res: np.ndarray) -> np.ndarray | None:
+    """The minimum-norm correction of the levels that meets the equalities exactly (to round-off)."""
+    h = T / n
+    t = np.arange(n) * h
+    if order == 2:
+        # v(T) = Σ a h; p(T) = Σ a h (T − t_k − h/2); residual rows act on a directly
+        m = np.vstack([np.full(n, h), h * (T - t - h / 2.0), res])
+    else:
+        # a_k = h Σ_{i<k} j_i: express every equality in the jerks alone
+        lower = np.tril(np.ones((n + 1, n)), -1) * h  # a at knots 0..N from j
+        a_end = lower[-1]
+        # v(T) = Σ (h a_k + h² j_k/2); p(T) = Σ over intervals of h v_k + h² a_k/2 + h³ j_k/6
+        a_int = lower[:n]
+        v_end = h * a_int.sum(axis=0) + h * h / 2.0
+        v_knots = np.vstack([np.zeros(n), np.cumsum(h * a_int + h * h / 2.0 * np.eye(n), axis=0)[:-1]])
+        p_end = h * v_knots.sum(axis=0) + h * h / 2.0 * a_int.sum(axis=0) + h**3 / 6.0
+        res_j = res[:, :n] + res[:, n:] @ lower
+        m = np.vstack([a_end, v_end, p_end, res_j])
+    target = np.zeros(m.shape[0])
+    target[1 if order == 2 else 2] = d
+    err = m @ levels - target
+    corr, *_ = np.linalg.lstsq(m, err, rcond=None)
+    fixed = levels - corr
+    if not np.all(np.isfinite(fixed)):
+        return None
+    # the equalities must hold to round-off (an over-determined set, e.g. more conditions than intervals, fails)
+    scale = np.abs(m) @ np.abs(fixed) + np.abs(target)
+    return fixed if np.all(np.abs(m @ fixed - target) <= 1e-10 * np.maximum(scale, 1e-300)) else None
+
+
+def within_limits(prof: OptimalProfile, max_velocity: float, max_acceleration: float,
+                  max_jerk: float | None) -> bool:
+    """Every limit held on the knots (and between them for the quadratic velocity of order 3)."""
+    n, h = prof.intervals, prof.duration_s / prof.intervals
+    if prof.order == 2:
+        a = prof.levels
+        v = np.concatenate([[0.0], np.cumsum(a * h)])
+        return bool(np.all(np.abs(a) <= max_acceleration) and np.all(np.abs(v) <= max_velocity))
+    j = prof.levels
+    assert max_jerk is not None
+    a = np.concatenate([[0.0], np.cumsum(j * h)])
+    v = np.concatenate([[0.0], np.cumsum(a[:-1] * h + j * h * h / 2.0)])
+    # inside an interval v peaks where a = 0: v_k − a_k²/(2 j_k)
+    inner = np.where((a[:-1] * a[1:] < 0) & (j != 0), v[:-1] - a[:-1] ** 2 / (2.0 * np.where(j != 0, j, 1.0)), 0.0)
+    return bool(np.all(np.abs(j) <= max_jerk) and np.all(np.abs(a) <= max_acceleration)
+                and np.all(np.abs(v) <= max_velocity) and np.all(np.abs(inner) <= max_velocity)
+                and n > 0)
+
+
+def zero_vibration_profile(distance: float, max_velocity: float, max_acceleration: float, max_jerk: float | None,
+                           poles: Sequence[complex], lower_s: float, upper_s: float, *, robust: bool = False,
+                           intervals: int = 120, relative_tolerance: float = 5e-4,
+                           max_iterations: int = 30) -> OptimalProfile | None:
+    """The shortest feasible base in [``lower_s``, ``upper_s``]: the root of s*(T) = 1 (``peak_scale``).
+
+    ``lower_s`` must be a lower bound (the bang-bang duration is one); ``upper_s`` is grown
+    ×1.25 until feasible. The root stays bracketed; each step is the secant of log s* against
+    log T through the last two points (first slope −2: s* ∝ 1/T² when the acceleration
+    binds), kept inside the bracket. Stops when the bracket is narrower than
+    ``relative_tolerance``·T or the feasible end's s* is within ``relative_tolerance`` of 1
+    (T is then within about half that of the root). None when nothing up to
+    16·``lower_s`` is feasible.
+    """
+    # with a jerk limit the velocity bound is tightened by j·h²/8: keep that under 2 % of v_max
+    widest = math.inf if max_jerk is None else math.sqrt(0.16 * max_velocity / max_jerk)
+
+    def f(T: float) -> tuple[float, OptimalProfile | None]:
+        n = min(max(intervals, math.ceil(T / widest)), MAX_INTERVALS)
+        return peak_scale(distance, T, max_velocity, max_acceleration, max_jerk, poles, robust=robust,
+                          intervals=n)
+
+    lo, hi = float(lower_s), float(upper_s)
+    s_hi, best = f(hi)
+    while best is None:
+        if hi > 16.0 * max(float(lower_s), 1e-9):
+            return None
+        lo, hi = hi, hi * 1.25
+        s_hi, best = f(hi)
+    points = [(math.log(hi), math.log(max(s_hi, 1e-300)))]
+    for _ in range(max_iterations):
+        if hi - lo <= relative_tolerance * hi or s_hi >= 1.0 - relative_tolerance:
+            break
+        if len(points) < 2 or points[-1][0] == points[-2][0]:
+            slope = -2.0
+        else:
+            (x0, y0), (x1, y1) = points[-2], points[-1]
+            slope = (y1 - y0) / (x1 - x0) if y1 != y0 else -2.0
+            slope = slope if slope < 0 else -2.0
+        x, y = points[-1]
+        guess = math.exp(x - y / slope) * (1.0 + 0.25 * relative_tolerance)  # aim just feasible
+        width = hi - lo
+        if not math.isfinite(guess):  # an LP failed (s* = inf): bisect
+            guess = 0.5 * (lo + hi)
+        t = min(max(guess, lo + 0.02 * width), hi - 0.02 * width)
+        s_t, found = f(t)
+        if math.isfinite(s_t):
+            points.append((math.log(t), math.log(max(s_t, 1e-300))))
+        if found is not None:
+            hi, s_hi, best = t, s_t, found
+        else:
+            lo = t
+    return best
+
+
+def poles_of(modes: Sequence[tuple[float, float]]) -> list[complex]:
+    """Upper poles −ζω + jω√(1 − ζ²) of (frequency_hz, damping_ratio) pairs."""
+    return [2.0 * math.pi * f * complex(-z, math.sqrt(1.0 - z * z)) for f, z in modes]
+
+
+@dataclass(frozen=True)
+class ZeroVibrationMove:
+    """Per-joint zero-vibration bases of one common duration, or the reason there are none."""
+
+    profiles: list[OptimalProfile | None]
+    duration_s: float
+    lower_bound_s: float
+    planning_time_s: float
+    failure: str | None = None
+
+
+def _lower_bound_s(distance: float, max_velocity: float, max_acceleration: float, max_jerk: float | None) -> float:
+    """The time-optimal rest-to-rest duration without the vibration constraints (a lower bound)."""
+    unlimited = size_bangbang(distance, max_velocity, max_acceleration).duration_s
+    if max_jerk is None:
+        return unlimited
+    try:
+        lim = Limits(max_velocity, max_acceleration, max_jerk)
+        return ruckig_move([0.0], [0.0], [0.0], [distance], [lim], second_order=False).duration_s
+    except (ruckig.RuckigError, ValueError):  # Ruckig refuses extreme ratios: the jerk-free bound still holds
+        return unlimited
+
+
+@lru_cache(maxsize=512)
+def _shortest(distance: float, max_velocity: float, max_acceleration: float, max_jerk: float | None,
+              poles: tuple[complex, ...], robust: bool, intervals: int, sample_period_s: float | None
+              ) -> tuple[OptimalProfile | None, float]:
+    """One joint's shortest zero-vibration base (held-sample corrected) and its lower bound; cached."""
+    lower = _lower_bound_s(distance, max_velocity, max_acceleration, max_jerk)
+    periods = sum(2.0 * math.pi / p.imag for p in poles)
+    upper = lower + (periods if robust else 0.5 * periods)  # ZV (robust: ZVD) on the same base
+    prof = zero_vibration_profile(distance, max_velocity, max_acceleration, max_jerk, poles, lower, upper,
+                                  robust=robust, intervals=intervals)
+    return _held(prof, poles, sample_period_s, max_velocity, max_acceleration, max_jerk, robust), lower
+
+
+@lru_cache(maxsize=512)
+def _at_duration(distance: float, duration_s: float, max_velocity: float, max_acceleration: float,
+                 max_jerk: float | None, poles: tuple[complex, ...], robust: bool, intervals: int,
+                 sample_period_s: float | None) -> OptimalProfile | None:
+    """One joint's zero-vibration base of exactly ``duration_s`` (a slower joint's duration); cached."""
+    scale, prof = peak_scale(distance, duration_s, max_velocity, max_acceleration, max_jerk, poles, robust=robust,
+                             intervals=intervals)
+    return _held(prof, poles, sample_period_s, max_velocity, max_acceleration, max_jerk, robust)
+
+
+def _held(prof: OptimalProfile | None, poles: Sequence[complex], sample_period_s: float | None,
+          max_velocity: float, max_acceleration: float, max_jerk: float | None, robust: bool
+          ) -> OptimalProfile | None:
+    if prof is None or sample_period_s is None:
+        return prof
+    return held_zero_vibration(prof, poles, sample_period_s, max_velocity, max_acceleration, max_jerk,
+                               robust=robust)
+
+
+def plan_zero_vibration(distances: Sequence[float], limits: Sequence[Limits], modes: Sequence[tuple[float, float]],
+                        *, robust: bool, intervals: int, sample_period_s: float | None) -> ZeroVibrationMove:
+    """Every joint's shortest zero-vibration base, all stretched to the slowest joint's duration.
+
+    A joint that is not the slowest is solved again at the common duration (feasible:
+    resting first keeps its residual zero). ``failure`` names what went wrong, if anything.
+    """
+    start = time.perf_counter()
+    poles = tuple(poles_of(modes))
+    # every joint is solved for a unit distance with its limits divided by |D| (the LP is then well
+    # scaled for any distance), and its levels multiplied by D afterwards
+    unit = [None if d == 0.0 else (float(lim.max_velocity) / abs(d), float(lim.max_acceleration) / abs(d),
+                                   None if lim.max_jerk is None else float(lim.max_jerk) / abs(d))
+            for d, lim in zip(distances, limits)]
+    moving = [j for j, d in enumerate(distances) if d != 0.0]
+    solved = {j: _shortest(1.0, *unit[j], poles, robust, intervals, sample_period_s) for j in moving}  # type: ignore[misc]
+    failed = [j for j in moving if solved[j][0] is None]
+    if failed:
+        return ZeroVibrationMove([], 0.0, 0.0, time.perf_counter() - start,
+                                 f"no zero-vibration profile found for joint(s) {failed} within the limits")
+    duration = max((solved[j][0].duration_s for j in moving), default=0.0)  # type: ignore[union-attr]
+    bound = max((solved[j][1] for j in moving), default=0.0)
+    profiles: list[OptimalProfile | None] = [None] * len(distances)
+    for j in moving:
+        prof = solved[j][0]
+        if prof is not None and prof.duration_s != duration:
+            prof = _at_duration(1.0, duration, *unit[j], poles, robust, intervals, sample_period_s)  # type: ignore[misc]
+            if prof is None:
+                return ZeroVibrationMove([], 0.0, 0.0, time.perf_counter() - start,
+                                         f"joint {j} has no zero-vibration profile at the common duration "
+                                         f"{duration:.6g} s")
+        d = float(distances[j])
+        profiles[j] = OptimalProfile(prof.duration_s, prof.order, prof.levels * d, d)  # type: ignore[union-attr]
+    return ZeroVibrationMove(profiles, duration, bound, time.perf_counter() - start)

@@ -1,0 +1,149 @@
+"""The time-optimal zero-vibration laws (``optimal``, ``optimal_robust``) against independent references.
+
+- the bound: a programme formulated apart (node values of a piecewise-linear velocity or
+  acceleration, Gauss-Legendre residual integrals, plain bisection on feasibility,
+  ``planner_reference.zero_vibration_bound``), and the paper's move numbers of the issue;
+- the residual: eq. (1) simulated with scipy (first-order hold) and fitted after T_f
+  (``law_residual``), and the closed-form staircase residual of the held samples;
+- the limits: sampled and knot values, over random moves and limits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flexaxis_planner.laws import plan
+from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.streamer import SetpointStreamer
+from planner_reference import held_residual, law_residual, zero_vibration_bound
+
+MODE = Mode(9.8, 0.0132)
+PAPER = Limits(2.0, 4.0)
+DT = 1e-3
+
+
+@pytest.fixture(scope="module")
+def bounds() -> dict[tuple[str, float | None], float]:
+    out = {}
+    for law, robust in (("optimal", False), ("optimal_robust", True)):
+        for jerk in (None, 100.0):
+            out[(law, jerk)] = zero_vibration_bound(0.9, 2.0, 4.0, jerk, [(9.8, 0.0132)], robust,
+                                                    lower=0.9, upper=1.2)
+    return out
+
+
+def test_independent_bound_matches_the_issue(bounds):
+    assert bounds[("optimal", None)] == pytest.approx(0.951, abs=1e-3)
+    assert bounds[("optimal_robust", None)] == pytest.approx(0.9755, abs=1e-3)
+
+
+@pytest.mark.parametrize("law", ["optimal", "optimal_robust"])
+@pytest.mark.parametrize("jerk", [None, 100.0])
+def test_duration_within_half_a_percent_of_the_bound(bounds, law, jerk):
+    traj = plan(law, 0.0, 0.9, Limits(2.0, 4.0, jerk), MODE, dt=DT)
+    assert "fallback" not in traj.metadata
+    bound = bounds[(law, jerk)]
+    assert bound * (1 - 1e-3) <= traj.duration_s <= bound * 1.005
+    assert traj.duration_s >= traj.metadata["lower_bound_s"]
+
+
+@pytest.mark.parametrize("law", ["optimal", "optimal_robust"])
+@pytest.mark.parametrize("jerk", [None, 100.0])
+def test_residual_in_simulation_is_zero_at_the_design_mode(law, jerk):
+    lim = Limits(2.0, 4.0, jerk)
+    bang = plan("bangbang", 0.0, 0.9, PAPER, dt=DT)
+    traj = plan(law, 0.0, 0.9, lim, MODE, dt=DT)
+    for kv, kfv in ((None, 0.0), (14.0, 1.0)):
+        ref = law_residual(bang.position, DT, bang.duration_s, 9.8, 0.0132, kv, kfv)
+        ours = law_residual(traj.position, DT, traj.duration_s, 9.8, 0.0132, kv, kfv)
+        assert ours < 1e-6 * ref
+    assert held_residual(traj.position, DT, 9.8, 0.0132) < 1e-6 * held_residual(bang.position, DT, 9.8, 0.0132)
+
+
+def test_robust_law_has_zero_frequency_derivative():
+    """Off the design mode the plain law's residual grows like δ, the robust one's like δ²."""
+    plain = plan("optimal", 0.0, 0.9, PAPER, MODE, dt=DT)
+    robust = plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT)
+    r = {d: (held_residual(plain.position, DT, 9.8 * (1 + d), 0.0132),
+             held_residual(robust.position, DT, 9.8 * (1 + d), 0.0132)) for d in (0.01, 0.02)}
+    assert r[0.02][0] / r[0.01][0] == pytest.approx(2.0, rel=0.1)
+    assert r[0.02][1] / r[0.01][1] == pytest.approx(4.0, rel=0.1)
+    assert r[0.02][1] < 0.2 * r[0.02][0]
+
+
+def test_multi_joint_moves_finish_together_each_without_residual():
+    modes = [MODE, Mode(15.0, 0.02)]
+    traj = plan("optimal", [0.0, 0.2, 0.5], [0.9, -0.1, 0.5], Limits([2.0, 1.0, 1.0], [4.0, 3.0, 3.0]), modes, dt=DT)
+    single = [plan("optimal", s, g, Limits(v, a), modes, dt=DT).duration_s
+              for s, g, v, a in ((0.0, 0.9, 2.0, 4.0), (0.2, -0.1, 1.0, 3.0))]
+    assert traj.duration_s == pytest.approx(max(single), rel=1e-9)
+    np.testing.assert_array_equal(traj.position[-1], [0.9, -0.1, 0.5])
+    np.testing.assert_array_equal(traj.position[:, 2], 0.5)
+    bang = plan("bangbang", 0.0, 0.9, PAPER, dt=DT)
+    for j in range(2):
+        for f, z in ((9.8, 0.0132), (15.0, 0.02)):
+            assert held_residual(traj.position[:, j], DT, f, z) < 1e-6 * held_residual(bang.position, DT, f, z)
+
+
+@settings(max_examples=25, deadline=None)
+@given(distance=st.floats(0.001, 2.0), v=st.floats(0.2, 3.0), a=st.floats(0.5, 10.0),
+       jerk=st.one_of(st.none(), st.floats(5.0, 500.0)), f=st.floats(2.0, 30.0), z=st.floats(0.0, 0.2),
+       robust=st.booleans(), sign=st.sampled_from([-1.0, 1.0]))
+def test_never_breaks_a_limit_and_cancels_the_mode(distance, v, a, jerk, f, z, robust, sign):
+    law = "optimal_robust" if robust else "optimal"
+    lim = Limits(v, a, jerk)
+    traj = plan(law, 0.1, 0.1 + sign * distance, lim, Mode(f, z), dt=DT)
+    assert "fallback" not in traj.metadata
+    assert np.max(np.abs(traj.velocity)) <= v * (1 + 1e-9)
+    assert np.max(np.abs(traj.acceleration)) <= a * (1 + 1e-9)
+    if jerk is not None:
+        assert np.max(np.abs(traj.jerk)) <= jerk * (1 + 1e-9)
+        assert np.max(np.abs(np.diff(traj.acceleration))) <= jerk * DT * (1 + 1e-9)
+    assert traj.position[-1] == 0.1 + sign * distance and traj.velocity[-1] == 0.0
+    bang = plan("bangbang", 0.1, 0.1 + sign * distance, Limits(v, a), dt=DT)
+    assert held_residual(traj.position, DT, f, z) <= 1e-6 * held_residual(bang.position, DT, f, z) + 1e-10 * distance  # round-off floor
+
+
+def test_falls_back_with_a_reason():
+    slow = plan("optimal", 0.0, 0.9, PAPER, MODE, dt=DT, time_budget_s=1e-9)
+    assert slow.metadata["fallback"]["law"] == "zv"
+    assert "time_budget_s" in slow.metadata["fallback"]["reason"]
+    assert slow.duration_s == pytest.approx(plan("zv", 0.0, 0.9, PAPER, MODE, dt=DT).duration_s)
+    # more residual conditions than intervals: no profile at any duration
+    modes = [Mode(f, 0.01) for f in (5.0, 7.0, 11.0, 13.0)]
+    none = plan("optimal_robust", 0.0, 0.9, PAPER, modes, dt=DT, intervals=8)
+    assert none.metadata["fallback"]["law"] == "zvd"
+    assert "no zero-vibration profile" in none.metadata["fallback"]["reason"]
+
+
+def test_bad_options_are_named():
+    with pytest.raises(ValueError, match="intervals"):
+        plan("optimal", 0.0, 0.9, PAPER, MODE, intervals=2)
+    with pytest.raises(ValueError, match="mode is required"):
+        plan("optimal", 0.0, 0.9, PAPER)
+
+
+@pytest.mark.parametrize("jerk", [None, 100.0])
+def test_streams_like_plan_and_preempts_without_jumps(jerk):
+    lim = Limits(2.0, 4.0, jerk)
+    traj = plan("optimal", 0.0, 0.9, lim, MODE, dt=DT)
+    streamer = SetpointStreamer("optimal", 0.0, lim, MODE, DT)
+    streamer.set_goal([0.9])
+    out = np.array([streamer.step() for _ in range(traj.t.size)])[:, :, 0]
+    np.testing.assert_allclose(out[:, 0], traj.position, rtol=0, atol=1e-12)
+    streamer = SetpointStreamer("optimal", 0.0, lim, MODE, DT)
+    streamer.set_goal([0.9])
+    first = [streamer.step() for _ in range(400)]
+    streamer.set_goal([0.1])
+    rest = [streamer.step() for _ in range(3000)]
+    p, v, a = (np.array([s[r][0] for s in first + rest]) for r in range(3))
+    assert p[-1] == 0.1
+    assert np.max(np.abs(v)) <= 2.0 * (1 + 1e-9) and np.max(np.abs(a)) <= 4.0 * (1 + 1e-9)
+    assert np.max(np.abs(np.diff(p))) <= 2.0 * DT * (1 + 1e-9)
+    if jerk is not None:
+        assert np.max(np.abs(np.diff(a))) <= jerk * DT * (1 + 1e-6)
