@@ -75,7 +75,7 @@ def test_never_settled_and_negative_moves() -> None:
     reference = -0.3 * np.minimum(t / 0.5, 1.0)
     position = reference + 1e-3  # stays 1 mm short: outside a 0.2 mm band to the end
     m = move_metrics(t, reference, position, -0.3, frequency_hz=F, damping_ratio=ZETA)
-    assert not m["settled"] and math.isinf(m["cycle_time_s"])
+    assert not m["settled"] and math.isnan(m["cycle_time_s"])
     assert m["overshoot_m"] == 0.0
     beyond = reference - 1e-3 * (t > 0.5)
     assert move_metrics(t, reference, beyond, -0.3, frequency_hz=F)["overshoot_m"] == pytest.approx(1e-3)
@@ -145,3 +145,19 @@ def test_bad_input_raises() -> None:
         move_metrics(t[::-1], x, x, 0.0)
     with pytest.raises(ValueError, match="target"):
         move_metrics(t, x, x, float("inf"))
+
+
+def test_settled_only_when_the_band_holds_for_the_hold_time() -> None:
+    """Inside the band for less than max(one period, 0.2 s) before the record ends: not settled, no cycle time."""
+    dt = 1e-3
+    t = np.arange(3000) * dt
+    reference = 0.9 * np.minimum(t / 0.5, 1.0)
+    entered = 2.9  # 100 ms inside the band before the end (2.999 s): shorter than the 0.2 s hold
+    position = reference - np.where(t < entered, 1e-3, 0.0)
+    m = move_metrics(t, reference, position, 0.9, frequency_hz=F, damping_ratio=ZETA)
+    assert not m["settled"] and math.isnan(m["cycle_time_s"])
+    assert m["hold_s"] == pytest.approx(max(0.2, 1 / F))
+    assert m["settle_window_needed_s"] == pytest.approx(entered + m["hold_s"] - 0.5, abs=2 * dt)
+    early = reference - np.where(t < 2.5, 1e-3, 0.0)  # 0.5 s inside: settled
+    m = move_metrics(t, reference, early, 0.9, frequency_hz=F, damping_ratio=ZETA)
+    assert m["settled"] and m["cycle_time_s"] == pytest.approx(2.5, abs=2 * dt)

@@ -328,6 +328,49 @@ def _optimal_motion(law: str, start: np.ndarray, target: np.ndarray, distances: 
                   base_duration_s=move.duration_s, acceleration_caps=caps, metadata=meta)
 
 
+def _shaped_peak_jerk(bases: list[KnotProfile], filt: Filter | None) -> np.ndarray:
+    """max |jerk| of each joint's base through ``filt`` (piecewise constant: its values on the knots)."""
+    shaped = [filt.shape_knots(b) if filt is not None else b for b in bases]
+    return np.array([float(np.max(np.abs(p.derivative(p.times, 3)))) if p is not None and p.times.size else 0.0
+                     for p in shaped])
+
+
+def _jerk_limited_bases(start: np.ndarray, target: np.ndarray, limits: list[Limits], filt: Filter | None
+                        ) -> tuple[list[KnotProfile], float, list[float]]:
+    """Ruckig's time-optimal jerk-limited bases, planned so that the *filtered* jerk peaks at j_max.
+
+    A positive shaper averages the base's jerk pulses (Σ A_i = 1), so the shaped peak is
+    below the base's; the base's jerk limit is raised by j_max/peak (a few fixed-point
+    steps, keeping the largest that leaves the shaped peak ≤ j_max). Unfiltered or
+    negative filters keep the base at j_max.
+    """
+    j_max = np.array([float(lim.max_jerk) for lim in limits])
+    zeros = np.zeros_like(start)
+
+    def bases_at(jerks: np.ndarray):
+        lims = [Limits(lim.max_velocity, lim.max_acceleration, float(j)) for lim, j in zip(limits, jerks)]
+        return ruckig_move(start, zeros, zeros, target, lims, second_order=False)
+
+    best_jerk = j_max
+    best = bases_at(j_max)
+    if filt is None or not isinstance(filt, ImpulseShaper) or not filt.is_positive:
+        return best.profiles, best.duration_s, best_jerk.tolist()
+    jerk = j_max
+    for _ in range(6):
+        peak = _shaped_peak_jerk(bases_at(jerk).profiles if jerk is not best_jerk else best.profiles, filt)
+        moving = peak > 0
+        if not np.any(moving):
+            break
+        jerk = np.where(moving, jerk * j_max / np.where(moving, peak, 1.0), jerk)
+        candidate = bases_at(jerk)
+        if np.all(_shaped_peak_jerk(candidate.profiles, filt) <= j_max * (1 + 1e-9)):
+            if candidate.duration_s <= best.duration_s:
+                best, best_jerk = candidate, jerk
+        else:
+            jerk = np.sqrt(jerk * best_jerk)  # overshot: step back halfway (geometric)
+    return best.profiles, best.duration_s, best_jerk.tolist()
+
+
 def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[Limits],
                  modes: list[Mode], options: dict[str, Any], sample_period_s: float | None = None) -> Motion:
     """The continuous-time law for validated inputs (see ``plan``).
@@ -359,13 +402,13 @@ def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[L
                       base_duration_s=duration, metadata=meta)
 
     filter_duration = filt.duration_s if filt is not None else 0.0
-    if law in SHAPER_LAWS and jerk_limited:
+    if (law in SHAPER_LAWS or law == "bangbang") and jerk_limited:
         if np.all(distances == 0):
             move_bases = [KnotProfile.build(float(s), []) for s in start]
             base_duration = 0.0
         else:
-            rm = ruckig_move(start, np.zeros_like(start), np.zeros_like(start), target, limits, second_order=False)
-            move_bases, base_duration = rm.profiles, rm.duration_s
+            move_bases, base_duration, base_jerk = _jerk_limited_bases(start, target, limits, filt)
+            meta["base_max_jerk"] = base_jerk
         caps = [float(lim.max_acceleration) for lim in limits]
         base_kind, spacing, used, bangbangs = "jerk_limited", 0.0, caps, None
     else:
@@ -386,7 +429,7 @@ def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[L
     promises: tuple[str, ...] = ("velocity", "acceleration")
     if needs_headroom:
         promises = ()
-    elif law in JERK_LAWS or (law in SHAPER_LAWS and jerk_limited):
+    elif law in JERK_LAWS or ((law in SHAPER_LAWS or law == "bangbang") and jerk_limited):
         promises += ("jerk",)
     meta.update(base=base_kind, base_duration_s=base_duration, filter_duration_s=filter_duration,
                 needs_headroom=needs_headroom, promises=promises, acceleration_used=used,

@@ -24,7 +24,7 @@ PLANNER_PARAMS = (
     Param("joints", ["x"], "Joint names, in the order of every setpoint.", read_only=True),
     Param("max_velocity", [2.0], "Velocity limit, m/s.", low=0.0, low_open=True, high=1e3, per_joint=True),
     Param("max_acceleration", [4.0], "Acceleration limit, m/s^2.", low=0.0, low_open=True, high=1e5, per_joint=True),
-    Param("max_jerk", [100.0], "Jerk limit, m/s^3 (for replanning and the jerk-limited base).", low=0.0, low_open=True, high=1e8, per_joint=True),
+    Param("max_jerk", [100.0], "Jerk limit, m/s^3, held by every law; 0 for no jerk limit (every joint).", low=0.0, high=1e8, per_joint=True),
     Param("min_position", [0.0], "Lower end of the stroke, m.", low=-1e3, high=1e3, per_joint=True),
     Param("max_position", [1.0], "Upper end of the stroke, m.", low=-1e3, high=1e3, per_joint=True),
     Param("initial_position", [0.0], "Position held at start, m.", low=-1e3, high=1e3, per_joint=True, read_only=True),
@@ -58,7 +58,7 @@ def build_streamer(config: Config, start: Sequence[float] | np.ndarray | None = 
     limits = Limits(
         max_velocity=np.array(per_joint(config["max_velocity"], joints, "max_velocity")),
         max_acceleration=np.array(per_joint(config["max_acceleration"], joints, "max_acceleration")),
-        max_jerk=np.array(per_joint(config["max_jerk"], joints, "max_jerk")),
+        max_jerk=jerk_limit(per_joint(config["max_jerk"], joints, "max_jerk")),
     )
     mode = Mode(config["frequency_hz"], config["damping_ratio"])
     return SetpointStreamer(
@@ -69,6 +69,16 @@ def build_streamer(config: Config, start: Sequence[float] | np.ndarray | None = 
         1.0 / config["servo_rate_hz"],
         **law_options(config),
     )
+
+
+def jerk_limit(values: Sequence[float]) -> np.ndarray | None:
+    """The per-joint jerk limit, or None when every value is 0 (no jerk limit); ValueError for a mix."""
+    arr = np.asarray(values, dtype=float)
+    if np.all(arr == 0.0):
+        return None
+    if np.any(arr == 0.0):
+        raise ValueError(f"max_jerk must be 0 (no jerk limit) for every joint or > 0 for every joint, got {arr.tolist()}")
+    return arr
 
 
 def law_options(config: Config) -> dict[str, Any]:

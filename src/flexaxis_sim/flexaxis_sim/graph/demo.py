@@ -2,7 +2,11 @@
 
 A 900 mm X move on the two-mass axis with the paper's parameters, for each law,
 with the axis's true stiffness as the planner assumes it and 30 % lower and higher
-(the paper measured about 30 % over the stroke). The three cases run side by side
+(the paper measured about 30 % over the stroke). Every law runs under the same
+limits: the paper's v_max and a_max and, as in the paper and the study, no jerk limit
+(``max_jerk_m_s3`` None); with a jerk limit every law holds it (bang-bang becomes
+Ruckig's jerk-limited profile, shaped bases are planned so the shaped jerk peaks at it).
+The three cases run side by side
 as three identical, independent X axes of one machine (joints named after the
 cases, each with its own true stiffness), driven by the same time-synchronised
 goal: one graph run per law instead of three. Planner, axis and monitor run as
@@ -33,8 +37,9 @@ class DemoConfig:
     laws: Sequence[str]
     cases: Sequence[str] = tuple(CASES)
     distance_m: float = 0.9
-    settle_s: float = 2.0
+    settle_s: float = 5.0  # bang-bang needs about 3.1 s after T_f to enter the band, plus the 0.2 s hold
     out_dir: Path = Path("runs")
+    max_jerk_m_s3: float | None = None
 
     def __post_init__(self) -> None:
         from flexaxis_planner.laws import LAW_NAMES
@@ -50,6 +55,8 @@ class DemoConfig:
             raise ValueError(f"distance must be in (0, {axis.stroke_max_m - axis.stroke_min_m:g}] m (the stroke), got {self.distance_m}")
         if not (math.isfinite(self.settle_s) and self.settle_s > 0):
             raise ValueError(f"settle must be finite and > 0 s, got {self.settle_s}")
+        if self.max_jerk_m_s3 is not None and not (math.isfinite(self.max_jerk_m_s3) and 0 < self.max_jerk_m_s3 <= 1e8):
+            raise ValueError(f"max_jerk must be in (0, 1e8] m/s^3, got {self.max_jerk_m_s3}")
 
 
 def run_graph_moves(config: DemoConfig, bag_dir: Path, log: Callable[[str], None]) -> list[dict[str, Any]]:
@@ -62,6 +69,7 @@ def run_graph_moves(config: DemoConfig, bag_dir: Path, log: Callable[[str], None
         "-p", f"stiffness_scale:={[CASES[c] for c in cases]}",
         "-p", f"output_dir:={bag_dir.parent}", "-p", f"bag_name:={bag_dir.name}",
         "-p", f"settle_s:={config.settle_s}", "-p", f"lockstep_hold_s:={config.settle_s + 0.5}",
+        "-p", f"max_jerk:=[{0.0 if config.max_jerk_m_s3 is None else float(config.max_jerk_m_s3)}]",  # 0: no limit
     ]
     graph = Graph(params_file=default_params_file(), ros_args=overrides, log_dir=bag_dir.parent / "logs")
     reports: list[dict[str, Any]] = []
@@ -136,6 +144,7 @@ def run_demo(config: DemoConfig, log: Callable[[str], None] = lambda s: print(s,
             "cases": {case: {"stiffness_scale": CASES[case]} for case in config.cases},
             "kv": axis.kv,
             "kfv": axis.kfv,
+            "max_jerk": config.max_jerk_m_s3,
         },
     )
     return run_dir, written

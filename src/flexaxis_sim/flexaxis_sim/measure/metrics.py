@@ -16,8 +16,12 @@ part at T_f. The maximum |e| after T_f is reported beside it, never in its place
 
 **Cycle time** is the first instant after which |x - target| stays within
 ``band`` (0.2 mm), measured from the start of the move (the last sample before
-the reference leaves its initial value). If the recording ends outside the
-band, ``cycle_time_s`` is ``inf`` and ``settled`` is False.
+the reference leaves its initial value). "Stays" must be seen: the move is
+``settled`` only if the record holds the band for ``hold_s`` after that instant
+(at least one mode period and not less than ``MIN_HOLD_S``). Otherwise
+``settled`` is False and ``cycle_time_s`` is NaN (null in JSON);
+``settle_window_needed_s`` says how long after T_f the record must last at least
+(the last exit from the band plus the hold time).
 """
 
 from __future__ import annotations
@@ -37,9 +41,11 @@ from flexaxis_msgs_py.checks import (
 from flexaxis_sim.measure.identification import IdentifiedMode, identify_mode, uniform_sample_period
 
 _MIN_FIT_SAMPLES = 8
+MIN_HOLD_S = 0.2
 
 
-__all__ = ["final_time_index", "move_start_index", "settling", "fit_residual_vibration", "move_metrics"]
+__all__ = ["final_time_index", "move_start_index", "settling", "hold_time_s", "fit_residual_vibration", "move_metrics",
+           "MIN_HOLD_S"]
 
 
 def final_time_index(reference: np.ndarray, tolerance: float | None = None) -> int:
@@ -58,14 +64,28 @@ def move_start_index(reference: np.ndarray, tolerance: float | None = None) -> i
     return 0 if moving.size == 0 else max(int(moving[0]) - 1, 0)
 
 
-def settling(t: np.ndarray, position: np.ndarray, target: float, band: float) -> tuple[float, bool]:
-    """(first instant after which |position - target| <= band, whether that happens in the record)."""
+def hold_time_s(frequency_hz: float | None) -> float:
+    """How long the band must hold to count as settled: one mode period, at least ``MIN_HOLD_S``."""
+    if frequency_hz is None or not math.isfinite(frequency_hz) or frequency_hz <= 0:
+        return MIN_HOLD_S
+    return max(MIN_HOLD_S, 1.0 / frequency_hz)
+
+
+def settling(t: np.ndarray, position: np.ndarray, target: float, band: float,
+             hold_s: float = 0.0) -> tuple[float, bool]:
+    """(first instant after which |position - target| <= band, whether the record holds it for ``hold_s``).
+
+    The instant is returned even when the hold is not seen (inf when the record ends outside the band).
+    """
     outside = np.flatnonzero(np.abs(position - target) > band)
     if outside.size == 0:
-        return float(t[0]), True
-    if outside[-1] == t.size - 1:
+        entered = float(t[0])
+    elif outside[-1] == t.size - 1:
         return math.inf, False
-    return float(t[outside[-1] + 1]), True
+    else:
+        entered = float(t[outside[-1] + 1])
+    step = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    return entered, bool(float(t[-1]) - entered >= hold_s - 0.5 * step)
 
 
 def fit_residual_vibration(
@@ -118,6 +138,7 @@ def move_metrics(
     settle_s: float | None = None,
     t_final: float | None = None,
     identify: bool | None = None,
+    hold_s: float | None = None,
 ) -> dict[str, Any]:
     """Metrics of one move: residual vibration, error after T_f, cycle time, overshoot, following error.
 
@@ -127,7 +148,8 @@ def move_metrics(
     that give the servo-lag pole. settle_s: length of the window after T_f used
     for the fit (default: the whole rest of the record). t_final: T_f, detected
     from the reference when not given. identify: run identification even when
-    the mode is given (default: only when it is not).
+    the mode is given (default: only when it is not). hold_s: how long the band
+    must hold to count as settled (default ``hold_time_s(frequency_hz)``).
 
     Returns residual_vibration_m, max_error_after_m, cycle_time_s, settled,
     settle_time_s, move_start_s, overshoot_m, peak_following_error_m, t_final_s,
@@ -168,7 +190,8 @@ def move_metrics(
 
     after = slice(i_final, None)
     during = slice(i_start, i_final)
-    settle_time, settled = settling(t, position, target, band)
+    hold = hold_time_s(frequency_hz) if hold_s is None else require_nonnegative("hold_s", hold_s)
+    settle_time, settled = settling(t, position, target, band, hold)
     direction = np.sign(reference[-1] - reference[0]) or np.sign(target - position[0]) or 1.0
     result: dict[str, Any] = {
         "t_final_s": t_final_s,
@@ -178,7 +201,10 @@ def move_metrics(
         "overshoot_m": float(max(0.0, np.max((position - target) * direction))),
         "settle_time_s": settle_time,
         "settled": settled,
-        "cycle_time_s": settle_time - float(t[i_start]) if settled else math.inf,
+        "cycle_time_s": settle_time - float(t[i_start]) if settled else math.nan,
+        # entering the band (or, still outside, the record's end) plus the hold, after T_f
+        "settle_window_needed_s": (settle_time if math.isfinite(settle_time) else float(t[-1])) + hold - t_final_s,
+        "hold_s": hold,
     }
 
     tau = t[after] - t_final_s

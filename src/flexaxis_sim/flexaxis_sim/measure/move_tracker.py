@@ -19,7 +19,7 @@ import numpy as np
 
 from flexaxis_msgs_py.convert import EncoderSample, Report, Setpoint
 from flexaxis_msgs_py.moves import MOVE_REPORT_NAME, MoveStart
-from flexaxis_sim.measure.metrics import move_metrics
+from flexaxis_sim.measure.metrics import hold_time_s, move_metrics
 
 NS = 1e-9
 BACKLOG_NS = 30_000_000_000
@@ -193,6 +193,7 @@ def measure_move(
     mode the planner tuned the law to, and no identified mode is reported.
     """
     target = float(move.targets[joint])
+    options = {"hold_s": hold_time_s(move.frequency_hz), **options}  # the planner's mode period, ≥ 0.2 s
     metrics = move_metrics(t, reference, position, target, band=band_m, t_final=move.duration_s, **options)
     identified = metrics.get("mode_source") == "identified" and metrics["identified_damping_ratio"] < MAX_MODE_DAMPING
     if not identified and math.isfinite(move.frequency_hz):
@@ -203,7 +204,7 @@ def measure_move(
         metrics["residual_vibration_m"] = fallback["residual_vibration_m"]
         metrics["identified_frequency_hz"] = metrics["identified_damping_ratio"] = math.nan
     out = {key: float(metrics.get(key, math.nan)) for key in _METRIC_KEYS}
-    out["settled"] = bool(math.isfinite(out["cycle_time_s"]))
+    out["settled"] = bool(metrics.get("settled")) and math.isfinite(out["cycle_time_s"])
     return out
 
 
