@@ -28,7 +28,10 @@ Guarantees across a preemption (checked exactly on the knots, with a fallback):
 - jerk-limited bases (shaper laws with ``max_jerk``, and the smooth laws) are replanned
   third order with Ruckig from (p, v, a); for the smooth laws the replan's jerk limit is
   the law's own largest per-tick jerk (never above ``max_jerk``), so the acceleration
-  steps no more per tick than the law did.
+  steps no more per tick than the law did. A shaped base planned above j_max (so that
+  the shaped jerk peaks at j_max) is replanned only when the shaped result holds j_max
+  (checked on the knots); otherwise the old move runs to its end and the new one follows
+  ('after_end'): Σ A_i = 1 with A_i ≥ 0 keeps each shaped move within j_max.
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ class PlanInfo:
     ``start_tick``: tick whose output is the move's t = 0 sample; ``end_tick``: tick that
     outputs the final (target, at rest) sample; ``duration_s``: T_f from the move origin;
     ``strategy``: 'fresh', 'replan', 'coast_replan', 'after_base' (old base finished, new
-    base appended) or 'unchanged'.
+    base appended), 'after_end' (new move after the old one's end) or 'unchanged'.
     """
 
     law: str
@@ -96,6 +99,18 @@ def _splice(old: KnotProfile, t_p: float, new: KnotProfile, max_order: int = 3) 
     knots += [(t_p + t, int(m), float(c)) for t, m, c in zip(new.times[later], new.orders[later],
                                                              new.coefficients[later])]
     return KnotProfile.build(old.initial, knots)
+
+
+def _within_jerk(motion: Motion, limits: list[Limits]) -> bool:
+    """Every joint's filtered jerk (piecewise constant: its values on the knots) within j_max."""
+    assert motion.filter is not None and motion.bases is not None
+    for base, lim in zip(motion.bases, limits):
+        shaped = motion.filter.shape_knots(base)
+        if shaped is None or lim.max_jerk is None:
+            return False
+        if shaped.times.size and np.max(np.abs(shaped.derivative(shaped.times, 3))) > lim.max_jerk * (1 + 1e-9):
+            return False
+    return True
 
 
 def _coast(position: float, velocity: float, duration_s: float, then: KnotProfile) -> KnotProfile:
@@ -277,7 +292,21 @@ class SetpointStreamer:
             bases = [_splice(b, t_p, p) for b, p in zip(old.bases, rm.profiles)]
         motion = self._successor(old, goal, bases, t_p + rm.duration_s, "jerk_limited",
                                  {"replan_max_jerk": [float(lim.max_jerk) for lim in limits]}, limits)
+        if old.filter is not None and "base_max_jerk" in old.metadata and not _within_jerk(motion, limits):
+            # the old base's jerk was raised above j_max (the shaped fresh move peaks at j_max);
+            # its copies still in the filter may add to the replan's: start the new move only
+            # once the old one is at rest, which holds j_max (module docs)
+            return self._after_end(old, goal), "after_end"
         return motion, "replan"
+
+    def _after_end(self, old: Motion, goal: np.ndarray) -> Motion:
+        """The old move to its end (the filter emptied), then a fresh move to ``goal``."""
+        t_s = old.duration_s
+        fresh = build_motion(self.law, old.target.copy(), goal, old.limits, self.modes, self.options,
+                             sample_period_s=self.dt)
+        bases = [KnotProfile.concatenate(b.initial, [b, n.delayed(t_s)]) for b, n in zip(old.bases, fresh.bases)]
+        return self._successor(old, goal, bases, t_s + fresh.base_duration_s, old.base_kind,
+                               {"base_max_jerk": fresh.metadata.get("base_max_jerk")})
 
     def _after_base(self, old: Motion, goal: np.ndarray, t_p: float) -> tuple[Motion, str]:
         """The old base has finished: append a fresh base (after the spacing window for box laws)."""
