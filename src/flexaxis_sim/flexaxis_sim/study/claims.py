@@ -21,7 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_sim.study.printed import printed_zv_ratio, printed_zvd_ratio
+from flexaxis_sim.study.printed import (paper_impulse_delay_s, printed_zv_cycle_time, printed_zv_ratio,
+                                       printed_zvd_cycle_time, printed_zvd_ratio)
 
 __all__ = ["Claim", "VERDICTS", "CLAIM_EVALUATORS", "evaluate_claims", "COMPARABLE_FRACTION",
            "SAME_RESIDUAL_POINTS", "PAPER_ZV_SAVING"]
@@ -138,6 +139,15 @@ def claim_zv_quicker(numbers: dict[str, Any]) -> Claim:
     saving_load = 1.0 - zv["two_mass_load_cycle_time_s"] / jerk["two_mass_load_cycle_time_s"]
     saving_printed = 1.0 - zv["printed_duration_s"] / jerk["duration_s"]
     tj = 1.0 / f0
+    # the printed formulas read with T₁ = the design (damped) period instead of half of it
+    sc = numbers["scenario"]
+    period = 2.0 * paper_impulse_delay_s(sc["frequency_hz"], sc["damping_ratio"])
+    printed_zv_period = printed_zv_cycle_time(sc["distance_m"], sc["max_acceleration"], sc["frequency_hz"],
+                                              sc["damping_ratio"], impulse_delay_s=period)
+    printed_zvd_period = printed_zvd_cycle_time(sc["distance_m"], sc["max_acceleration"], sc["frequency_hz"],
+                                                sc["damping_ratio"], impulse_delay_s=period)
+    saving_printed_period = 1.0 - printed_zv_period / jerk["duration_s"]
+    bound = laws.get("optimal")
     base_growth = jerk["duration_s"] - tj - bb["duration_s"]
     lag = zv["cycle_time_kfv0_s"] - zv["cycle_time_s"]
     if abs(saving - PAPER_ZV_SAVING) <= SAVING_TOLERANCE:
@@ -158,12 +168,22 @@ def claim_zv_quicker(numbers: dict[str, Any]) -> Claim:
         f" tuned jerk law adds T_j = {_ms(tj)} and its base grows by {_ms(base_growth)} because T1, T2 ≥ T_j, so ZV"
         f" leads by {_ms(jerk['cycle_time_s'] - zv['cycle_time_s'])}, not 13 %. The printed ZV cycle time"
         f" ½(√(16x̄/A) − T₁) gives {zv['printed_duration_s']:.3f} s, {_pct(saving_printed)} under the jerk law's T_f:"
-        " the paper's 13 % agrees with that formula, which subtracts the delay a convolution adds. The feedforward"
+        " the paper's 13 % agrees with that formula, which subtracts the delay a convolution adds. Read with"
+        f" T₁ = the design period ({_ms(period)}) instead, the printed ZV formula gives {printed_zv_period:.3f} s,"
+        f" {_pct(saving_printed_period)} under the jerk law, and the printed \"ZVD\" formula ½(√(16x̄/A) + T₁) gives"
+        f" {printed_zvd_period:.3f} s, the correct ZV duration ({zv['duration_s']:.3f} s). The feedforward"
         f" gain matters too: with k_fv = 0 the servo lag adds about {lag:.2f} s to every law and the saving shrinks"
-        f" to {_pct(saving_kfv0)}.",
+        f" to {_pct(saving_kfv0)}."
+        + ("" if bound is None else
+           f" Both stand {_pct(zv['duration_s'] / bound['duration_s'] - 1.0)} (ZV) and"
+           f" {_pct(jerk['duration_s'] / bound['duration_s'] - 1.0)} (jerk law) above the zero-vibration bound"
+           f" T_f = {bound['duration_s']:.4f} s (law optimal)."),
         {"saving": saving, "saving_duration": saving_tf, "saving_kfv0": saving_kfv0, "saving_vs_jerk_J30": saving_j30,
          "saving_two_mass_load": saving_load, "saving_printed_formula": saving_printed,
-         "zv_cycle_time_s": zv["cycle_time_s"], "jerk_cycle_time_s": jerk["cycle_time_s"]})
+         "saving_printed_formula_design_period": saving_printed_period,
+         "printed_zvd_formula_design_period_s": printed_zvd_period,
+         "zv_cycle_time_s": zv["cycle_time_s"], "jerk_cycle_time_s": jerk["cycle_time_s"],
+         "zero_vibration_bound_s": None if bound is None else bound["duration_s"]})
 
 
 def claim_jerk_more_robust(numbers: dict[str, Any]) -> Claim:

@@ -1,5 +1,9 @@
 """Fig. 12: the cycle time of every law, tuned to the paper's mode, with the 0.2 mm band.
 
+Every law's T_f and cycle time are also given over the zero-vibration bound: the
+``optimal`` law's T_f (the shortest move with zero residual at the mode under the same
+v_max, a_max) and its cycle time.
+
 The cycle time is the first instant after which |x − x_target| stays inside 0.2 mm,
 from the start of the move (``measure.metrics.move_metrics``). It is measured on eq. (1) with
 k_fv = 1 and k_fv = 0 and on the two-mass axis (motor encoder and load). The theory
@@ -98,6 +102,10 @@ def sweep_cycle_times(scenario: Scenario, progress: Progress) -> dict[str, Any]:
             "two_mass_load_residual_m": load[0][j].residual_m,
             "two_mass_motor_residual_m": motor[0][j].residual_m,
         }
+    bound = laws["optimal"]
+    for row in laws.values():  # every law against the zero-vibration bound (the ``optimal`` law)
+        row["duration_over_bound"] = row["duration_s"] / bound["duration_s"]
+        row["cycle_time_over_bound"] = row["cycle_time_s"] / bound["cycle_time_s"]
     step = max(int(round(TRACE_STEP_S / scenario.dt)), 1)
     t = np.arange(positions.shape[2]) * scenario.dt
     traces = {}
@@ -106,4 +114,5 @@ def sweep_cycle_times(scenario: Scenario, progress: Progress) -> dict[str, Any]:
         error = np.abs(positions[0, j] - scenario.distance_m)[::step]
         traces[name] = {"t": t[::step].tolist(), "abs_error_m": error.tolist()}
     return {"laws": laws, "traces": traces, "band_m": scenario.band_m, "paper_jerk": PAPER_JERK,
-            "kfv": scenario.kfv}
+            "kfv": scenario.kfv, "zero_vibration_bound_s": bound["duration_s"],
+            "zero_vibration_bound_cycle_time_s": bound["cycle_time_s"]}

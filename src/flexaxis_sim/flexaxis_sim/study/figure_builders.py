@@ -165,10 +165,16 @@ def figure_12(numbers: dict[str, Any]) -> FigureData:
     zoom = Panel("(c) approach to the target, eq. (1) k_fv = 1", "time, s", "|x − x_target|, mm", trace_series,
                  yscale="log", hlines=[(band_mm, f"{band_mm:.1f} mm band")], ylim=(1e-4, 1e3), xlim=(0.6, 4.5),
                  legend_loc="outside")
+    ratios = Panel("(d) over the zero-vibration bound (law optimal)", "law", "ratio to the bound", [
+        _theory("T_f / bound T_f", idx, [laws[n].get("duration_over_bound", np.nan) for n in names], "theory"),
+        _sim("cycle time / bound's cycle time", idx, [laws[n].get("cycle_time_over_bound", np.nan) for n in names],
+             "kfv1"),
+    ], categories=names, hlines=[(1.0, "bound")], ylim=(0.95, 1.5), legend_loc="outside")
     return FigureData("fig12_cycle_time", "Fig. 12: cycle time of the laws",
                       "Cycle time: first instant after which |x − x_target| stays within 0.2 mm, from the start of the"
-                      " move. Lines/ticks: T_f, when the reference stops (theory); markers: simulation.",
-                      [against_a, bars, zoom])
+                      " move. Lines/ticks: T_f, when the reference stops (theory); markers: simulation. (d): every"
+                      " law over the bound, the shortest move with zero residual at the mode (law optimal).",
+                      [against_a, bars, zoom, ratios])
 
 
 def figure_smooth(numbers: dict[str, Any]) -> FigureData:

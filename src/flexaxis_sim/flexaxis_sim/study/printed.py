@@ -51,14 +51,18 @@ def paper_impulse_delay_s(frequency_hz: float, damping_ratio: float) -> float:
     return math.pi / (2.0 * math.pi * frequency_hz * math.sqrt(1.0 - damping_ratio**2))
 
 
-def printed_zv_cycle_time(distance: float, acceleration: float, frequency_hz: float, damping_ratio: float) -> float:
-    """T_f = ½(√(16x̄/A) − T₁) as printed for ZV."""
-    return 0.5 * (math.sqrt(16.0 * distance / acceleration) - paper_impulse_delay_s(frequency_hz, damping_ratio))
+def printed_zv_cycle_time(distance: float, acceleration: float, frequency_hz: float, damping_ratio: float,
+                          impulse_delay_s: float | None = None) -> float:
+    """T_f = ½(√(16x̄/A) − T₁) as printed for ZV (T₁ = half a damped period unless ``impulse_delay_s``)."""
+    t1 = paper_impulse_delay_s(frequency_hz, damping_ratio) if impulse_delay_s is None else impulse_delay_s
+    return 0.5 * (math.sqrt(16.0 * distance / acceleration) - t1)
 
 
-def printed_zvd_cycle_time(distance: float, acceleration: float, frequency_hz: float, damping_ratio: float) -> float:
-    """T_f = ½(√(16x̄/A) + T₁) as printed for ZVD."""
-    return 0.5 * (math.sqrt(16.0 * distance / acceleration) + paper_impulse_delay_s(frequency_hz, damping_ratio))
+def printed_zvd_cycle_time(distance: float, acceleration: float, frequency_hz: float, damping_ratio: float,
+                           impulse_delay_s: float | None = None) -> float:
+    """T_f = ½(√(16x̄/A) + T₁) as printed for ZVD (T₁ = half a damped period unless ``impulse_delay_s``)."""
+    t1 = paper_impulse_delay_s(frequency_hz, damping_ratio) if impulse_delay_s is None else impulse_delay_s
+    return 0.5 * (math.sqrt(16.0 * distance / acceleration) + t1)
 
 
 def printed_optimal_jerk(acceleration: float, frequency_hz: float) -> float:

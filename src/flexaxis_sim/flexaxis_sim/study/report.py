@@ -88,13 +88,20 @@ def parse_claims_table(text: str) -> list[dict[str, str]]:
 
 def _cycle_table(numbers: dict[str, Any]) -> list[str]:
     laws = numbers["cycle_times"]["laws"]
-    lines = ["| law | T_f (s) | cycle time, k_fv = 1 (s) | cycle time, k_fv = 0 (s) | two-mass load (s) | residual (mm) |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| law | T_f (s) | T_f / bound | cycle time, k_fv = 1 (s) | cycle time / bound | cycle time, k_fv = 0 (s) |"
+             " two-mass load (s) | residual (mm) |",
+             "|---|---|---|---|---|---|---|---|"]
     for name, row in laws.items():
-        def fmt(v: float | None) -> str:
-            return "not settled" if v is None or not math.isfinite(v) else f"{v:.3f}"
-        lines.append(f"| {name} | {row['duration_s']:.4f} | {fmt(row['cycle_time_s'])} | {fmt(row['cycle_time_kfv0_s'])} |"
-                     f" {fmt(row['two_mass_load_cycle_time_s'])} | {1e3 * row['residual_m']:.4f} |")
+        def fmt(v: float | None, digits: int = 3) -> str:
+            return "not settled" if v is None or not math.isfinite(v) else f"{v:.{digits}f}"
+        lines.append(f"| {name} | {row['duration_s']:.4f} | {fmt(row.get('duration_over_bound'), 4)} |"
+                     f" {fmt(row['cycle_time_s'])} | {fmt(row.get('cycle_time_over_bound'), 4)} |"
+                     f" {fmt(row['cycle_time_kfv0_s'])} | {fmt(row['two_mass_load_cycle_time_s'])} |"
+                     f" {1e3 * row['residual_m']:.4f} |")
+    bound = numbers["cycle_times"].get("zero_vibration_bound_s")
+    if bound is not None:
+        lines += ["", f"Bound: the `optimal` law, the shortest move with zero residual at the mode under the same"
+                      f" v_max and a_max: T_f = {bound:.4f} s."]
     return lines
 
 

@@ -1,0 +1,118 @@
+"""The time-optimal zero-vibration law ``optimal``: planning time, duration against the bound, residual.
+
+- planning time per move, cold (the LP cache cleared, a distinct distance per move),
+  against ZV planning the same moves in the same run (ratio optimal / ZV), and warm
+  (the same move again: cached);
+- duration on the paper's 900 mm move (2 m/s, 4 m/s², 9.8 Hz, ζ 0.0132), with and without
+  j_max = 100 m/s³, over the independent bound (``test/planner/planner_reference``: a
+  programme formulated apart, finer discretisation, plain bisection);
+- residual after the move on the project's plant simulation (eq. (1), ``ReducedModel``,
+  k_v 14, k_fv 1), fitted by the project's metrics with the mode known, over bang-bang's.
+
+Run: ``.venv/bin/python bench/bench_optimal.py [--moves N]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from flexaxis_planner.bases import optimal as optimal_base
+from flexaxis_planner.laws import plan
+from flexaxis_planner.machine import Limits, Mode
+from flexaxis_sim.measure.metrics import move_metrics
+from flexaxis_sim.plant.reduced import ReducedModel
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test" / "planner"))
+from planner_reference import zero_vibration_bound  # noqa: E402
+
+DISTANCE = 0.9
+DT = 1e-3
+MODE = Mode(9.8, 0.0132)
+
+
+def _clear() -> None:
+    optimal_base._shortest.cache_clear()
+    optimal_base._at_duration.cache_clear()
+
+
+def planning_times(moves: int) -> dict[str, float]:
+    """Median cold planning time (ms) of optimal, optimal_robust and ZV on the same distinct moves."""
+    out: dict[str, list[float]] = {"optimal": [], "optimal_robust": [], "zv": []}
+    distances = np.linspace(0.3, 0.95, moves)
+    for law in out:
+        plan(law, 0.0, 0.5, Limits(2.0, 4.0), MODE, DT)  # imports, first call
+    for d in distances:
+        for law in out:
+            _clear()
+            start = time.perf_counter()
+            plan(law, 0.0, float(d), Limits(2.0, 4.0), MODE, DT)
+            out[law].append(time.perf_counter() - start)
+    res = {f"cold_ms[{law}]": statistics.median(v) * 1e3 for law, v in out.items()}
+    res["cold_max_ms[optimal]"] = max(out["optimal"]) * 1e3
+    samples = []
+    for _ in range(moves):
+        start = time.perf_counter()
+        plan("optimal", 0.0, DISTANCE, Limits(2.0, 4.0), MODE, DT)
+        samples.append(time.perf_counter() - start)
+    res["warm_ms[optimal]"] = statistics.median(samples) * 1e3
+    return res
+
+
+def _residual(position: np.ndarray, t_f: float) -> float:
+    model = ReducedModel(9.8, 0.0132, kv=14.0, kfv=1.0)
+    tail = np.full(int(3.0 / DT), position[-1])
+    ref = np.concatenate([position, tail])
+    x = model.simulate(ref, DT)
+    t = np.arange(ref.size) * DT
+    m = move_metrics(t, ref, x, float(position[-1]), frequency_hz=9.8, damping_ratio=0.0132, kv=14.0, kfv=1.0,
+                     t_final=t_f)
+    return float(m["residual_vibration_m"])
+
+
+def bound_and_residual() -> list[dict[str, float | str | None]]:
+    rows: list[dict[str, float | str | None]] = []
+    bang = plan("bangbang", 0.0, DISTANCE, Limits(2.0, 4.0), dt=DT)
+    bang_residual = _residual(bang.position, bang.duration_s)
+    for law, robust in (("optimal", False), ("optimal_robust", True)):
+        for jerk in (None, 100.0):
+            traj = plan(law, 0.0, DISTANCE, Limits(2.0, 4.0, jerk), MODE, DT)
+            bound = zero_vibration_bound(DISTANCE, 2.0, 4.0, jerk, [(9.8, 0.0132)], robust, lower=0.9, upper=1.2)
+            rows.append({"law": law, "max_jerk": jerk, "duration_s": traj.duration_s, "bound_s": bound,
+                         "ratio": traj.duration_s / bound,
+                         "residual_over_bangbang": _residual(traj.position, traj.duration_s) / bang_residual})
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--moves", type=int, default=12)
+    args = parser.parse_args()
+    times = planning_times(args.moves)
+    print(f"optimal law: {args.moves} distinct moves 0.3..0.95 m, median cold planning time "
+          f"(load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores)")
+    for law in ("optimal", "optimal_robust", "zv"):
+        print(f"  {law:<15} {times[f'cold_ms[{law}]']:8.2f} ms")
+    print(f"  optimal / zv = {times['cold_ms[optimal]'] / times['cold_ms[zv]']:.1f}, "
+          f"optimal_robust / zv = {times['cold_ms[optimal_robust]'] / times['cold_ms[zv]']:.1f}; "
+          f"slowest optimal move {times['cold_max_ms[optimal]']:.1f} ms; cached (same move again) "
+          f"{times['warm_ms[optimal]']:.3f} ms")
+    print(f"{DISTANCE * 1e3:.0f} mm move: duration over the independent bound, residual (eq. (1) simulated, "
+          f"fitted) over bang-bang's")
+    for row in bound_and_residual():
+        jerk = "none" if row["max_jerk"] is None else f"{row['max_jerk']:g}"
+        print(f"  {row['law']:<15} j_max {jerk:>5}: T {row['duration_s']:.4f} s, bound {row['bound_s']:.4f} s, "
+              f"ratio {row['ratio']:.4f}, residual / bang-bang {row['residual_over_bangbang']:.2e}")
+    if not math.isfinite(times["cold_ms[optimal]"]):
+        raise SystemExit(1)
+
+
+if __name__ == "__main__":
+    main()
