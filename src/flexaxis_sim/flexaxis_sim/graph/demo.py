@@ -96,15 +96,32 @@ def _set(client: GraphClient, node: str, values: dict[str, Any]) -> None:
             raise RuntimeError(f"{node} refused {name}={values[name]!r}: {reason}")
 
 
+def zero_vibration_bound_s(move: dict[str, Any]) -> float:
+    """T_f of the ``optimal`` law (the shortest zero-vibration move) for a reported move's distance, limits and mode."""
+    from flexaxis_planner.laws import plan
+    from flexaxis_planner.machine import Limits, Mode
+
+    jerk = move.get("max_jerk")
+    jerk = None if jerk is None or not math.isfinite(float(jerk)) or float(jerk) <= 0 else float(jerk)
+    limits = Limits(float(move["max_velocity"]), float(move["max_acceleration"]), jerk)
+    mode = Mode(float(move["frequency_hz"]), float(move["damping_ratio"]))
+    return plan("optimal", 0.0, abs(float(move["distance_m"])), limits, mode).duration_s
+
+
 def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> str:
-    """One row per law, one column group per case: T_f, residual, cycle time, lost samples."""
+    """One row per law, one column group per case: T_f, residual, cycle time, lost samples; T_f over the bound."""
     laws = list(dict.fromkeys(m["law"] for m in moves))
     by_key = {(m["law"], m["case"]): m for m in moves}
-    head1 = f"{'law':<12}" + "".join(f"| {case:^37} " for case in cases)
-    head2 = f"{'':<12}" + "".join(f"| {'T_f s':>7} {'resid mm':>9} {'cycle s':>8} {'lost':>5}   " for _ in cases)
+    try:
+        bound: float | None = zero_vibration_bound_s(moves[0]) if moves else None
+    except (KeyError, TypeError, ValueError):  # a move without its limits or mode: no ratio column
+        bound = None
+    head1 = f"{'law':<15}" + "".join(f"| {case:^37} " for case in cases) + "| bound"
+    head2 = f"{'':<15}" + "".join(f"| {'T_f s':>7} {'resid mm':>9} {'cycle s':>8} {'lost':>5}   " for _ in cases)
+    head2 += "| T_f/bound"
     lines = [head1, head2, "-" * len(head2)]
     for law in laws:
-        row = f"{law:<12}"
+        row = f"{law:<15}"
         for case in cases:
             m = by_key.get((law, case))
             if m is None:
@@ -112,7 +129,13 @@ def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> 
                 continue
             row += (f"| {_num(m['duration_s'], 3, 7)} {_num(m['residual_vibration_m'], 4, 9, 1e3)} "
                     f"{_num(m['cycle_time_s'], 3, 8)} {int(m.get('lost_setpoints') or 0):>5}   ")
+        durations = [by_key[(law, c)]["duration_s"] for c in cases if (law, c) in by_key]
+        ratio = None if bound is None or not durations else float(durations[0]) / bound
+        row += f"| {_num(ratio, 4, 9)}"
         lines.append(row)
+    if bound is not None:
+        lines.append(f"bound: the shortest move with zero residual at the planner's mode under the same limits "
+                     f"(law optimal), T_f = {bound:.4f} s")
     return "\n".join(lines)
 
 
