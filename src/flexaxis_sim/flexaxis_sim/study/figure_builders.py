@@ -165,7 +165,7 @@ def figure_12(numbers: dict[str, Any]) -> FigureData:
     zoom = Panel("(c) approach to the target, eq. (1) k_fv = 1", "time, s", "|x − x_target|, mm", trace_series,
                  yscale="log", hlines=[(band_mm, f"{band_mm:.1f} mm band")], ylim=(1e-4, 1e3), xlim=(0.6, 4.5),
                  legend_loc="outside")
-    ratios = Panel("(d) over the zero-vibration bound (law optimal)", "law", "ratio to the bound", [
+    ratios = Panel("(d) over the zero-vibration bound (law optimal)", "law", "time over the bound's, s/s", [
         _theory("T_f / bound T_f", idx, [laws[n].get("duration_over_bound", np.nan) for n in names], "theory"),
         _sim("cycle time / bound's cycle time", idx, [laws[n].get("cycle_time_over_bound", np.nan) for n in names],
              "kfv1"),
