@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from planner_reference import eq1_transfer, residual_amplitude, simulate
 
-from flexaxis_planner.filters import ImpulseShaper, identity_filter, residual_ratio
+from flexaxis_planner.filters import ImpulseShaper, identity_filter, residual_ratio, standard_residual
 from flexaxis_planner.filters.shaper_design import ei_family, ei_family_undamped
 from flexaxis_planner.filters.shapers import SHAPER_NAMES, make_shaper
 
@@ -20,6 +20,10 @@ ZETAS = [0.0, 0.0132, 0.1, 0.3]
 @pytest.mark.parametrize("name", SHAPER_NAMES)
 @pytest.mark.parametrize("zeta", ZETAS)
 def test_structure(name, zeta):
+    if name == "3hump_ei" and zeta > 0.25:  # in the standard residual the 3-hump EI ends near ζ = 0.27
+        with pytest.raises(ValueError, match="3hump_ei: no design found for damping_ratio"):  # (Klipper: ζ ≤ 0.2)
+            make_shaper(name, 9.8, zeta)
+        return
     s = make_shaper(name, 9.8, zeta)
     assert isinstance(s.amplitudes, np.ndarray) and isinstance(s.times, np.ndarray)
     assert s.times[0] == 0.0
@@ -62,13 +66,16 @@ def test_ei_gives_the_tolerance_at_design_undamped(tolerance):
 
 @pytest.mark.parametrize("zeta", [0.0132, 0.1, 0.3])
 def test_damped_ei_design_conditions(zeta):
-    """Damped EI (solved numerically): V = tolerance at design, a local maximum there, zeros on both sides."""
+    """Damped EI (solved numerically): V = tolerance at design, a local maximum there, zeros on both sides.
+
+    V is the literature's e^{−ζω t_N}|F(p)|/F(0) (Singhose; Klipper), residual relative to the shaper's end.
+    """
     s = make_shaper("ei", 9.8, zeta, tolerance=0.05)
-    assert residual_ratio(s, 9.8, zeta) == pytest.approx(0.05, abs=1e-10)
+    assert standard_residual(s, 9.8, zeta) == pytest.approx(0.05, abs=1e-10)
     f = np.linspace(9.8 * 0.99, 9.8 * 1.01, 2001)
-    assert np.max(s.residual_ratio(f, zeta)) <= 0.05 + 1e-10
+    assert np.max(s.standard_residual(f, zeta)) <= 0.05 + 1e-10
     wide = np.linspace(9.8 * 0.5, 9.8 * 1.5, 20001)
-    v = wide_v = s.residual_ratio(wide, zeta)
+    v = wide_v = s.standard_residual(wide, zeta)
     lows = np.nonzero((v[1:-1] < v[:-2]) & (v[1:-1] < v[2:]))[0]
     assert np.sum(wide_v[lows + 1] < 1e-3) >= 2
 
@@ -106,7 +113,7 @@ def test_um_zv_is_negative_unity_magnitude():
 def test_si_holds_tolerance_over_band(zeta, band):
     s = make_shaper("si", 9.8, zeta, tolerance=0.05, band_hz=band)
     f = np.linspace(band[0], band[1], 40001)
-    assert np.max(s.residual_ratio(f, zeta)) <= 0.05
+    assert np.max(s.standard_residual(f, zeta)) <= 0.05
     assert np.all(s.amplitudes > 0)
 
 
@@ -147,3 +154,53 @@ def test_residual_ratio_matches_simulation(name, ratio, zeta):
         err = u - simulate(num, den, t, u)
         amps.append(residual_amplitude(t, err, 0.3 + s.duration_s, true, zeta, reference_time=0.0))
     assert amps[1] / amps[0] == pytest.approx(residual_ratio(shaper, true, zeta), abs=2e-4, rel=2e-3)
+
+
+# Klipper's shaper_defs.py (D. Butyugin), curve fits of Singhose's damped EI family at V = 5 %, in the
+# literature's residual V = e^{−ζω t_N}|F(p)|/F(0): amplitudes and times (units of the undamped period 1/f)
+# as polynomials in ζ, lowest order first.
+_KLIPPER_2HUMP = ([[0, 0, 0, 0], [0.49890, 0.16270, -0.54262, 6.16180], [0.99748, 0.18382, -1.58270, 8.17120],
+                   [1.49920, -0.09297, -0.28338, 1.85710]],
+                  [[0.16054, 0.76699, 2.26560, -1.22750], [0.33911, 0.45081, -2.58080, 1.73650],
+                   [0.34089, -0.61533, -0.68765, 0.42261], [0.15997, -0.60246, 1.00280, -0.93145]])
+_KLIPPER_3HUMP = ([[0, 0, 0, 0], [0.49974, 0.23834, 0.44559, 12.4720], [0.99849, 0.29808, -2.36460, 23.3990],
+                   [1.49870, 0.10306, -2.01390, 17.0320], [1.99960, -0.28231, 0.61536, 5.40450]],
+                  [[0.11275, 0.76632, 3.29160, -1.44380], [0.23698, 0.61164, -2.57850, 4.85220],
+                   [0.30008, -0.19062, -2.14560, 0.13744], [0.23775, -0.73297, 0.46885, -2.08650],
+                   [0.11244, -0.45439, 0.96382, -1.46000]])
+
+
+def _klipper_ei(z: float, v: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+    a1 = (0.24968 + 0.24961 * v) + ((0.80008 + 1.23328 * v) + (0.49599 + 3.17316 * v) * z) * z
+    a3 = (0.25149 + 0.21474 * v) + ((-0.83249 + 1.41498 * v) + (0.85181 - 4.90094 * v) * z) * z
+    t2 = 0.4999 + (((0.46159 + 8.57843 * v) * v) + (((4.26169 - 108.644 * v) * v)
+                                                    + ((1.75601 + 336.989 * v) * v) * z) * z) * z
+    damped_period = 1.0 / math.sqrt(1.0 - z * z)
+    return np.array([a1, 1.0 - a1 - a3, a3]), np.array([0.0, t2, 1.0]) * damped_period
+
+
+def _klipper_poly(z: float, table) -> tuple[np.ndarray, np.ndarray]:
+    t, a = table
+    amps = np.array([sum(c * z**k for k, c in enumerate(row)) for row in a])
+    times = np.array([sum(c * z**k for k, c in enumerate(row)) for row in t])
+    return amps / amps.sum(), times
+
+
+@pytest.mark.parametrize("zeta", [0.0132, 0.05, 0.1])
+@pytest.mark.parametrize("name", ["ei", "2hump_ei", "3hump_ei"])
+def test_damped_ei_family_matches_the_published_fits_in_the_standard_residual(name, zeta):
+    shaper = make_shaper(name, 1.0, zeta, tolerance=0.05)
+    if name == "ei":
+        amps, times = _klipper_ei(zeta)
+    else:
+        amps, times = _klipper_poly(zeta, _KLIPPER_2HUMP if name == "2hump_ei" else _KLIPPER_3HUMP)
+    np.testing.assert_allclose(shaper.amplitudes, amps, atol=3e-3)
+    np.testing.assert_allclose(shaper.times, times, atol=0.015)  # periods (f = 1 Hz); the fits' own accuracy
+    # the humps meet the tolerance in V = e^{−ζω t_N}|F(p)|/F(0), computed here from the impulses directly
+    lam = np.linspace(0.5, 1.5, 20001)
+    w = 2 * math.pi * lam
+    p = w * complex(-zeta, math.sqrt(1 - zeta * zeta))
+    v = np.abs(np.exp(-np.multiply.outer(p, shaper.times - shaper.times[-1])) @ shaper.amplitudes)
+    humps = v[1:-1][(v[1:-1] > v[:-2]) & (v[1:-1] > v[2:])]  # local maxima: the humps, not the band's edges
+    assert humps.size >= {"ei": 1, "2hump_ei": 2, "3hump_ei": 3}[name]
+    np.testing.assert_allclose(np.sort(humps)[-{"ei": 1, "2hump_ei": 2, "3hump_ei": 3}[name]:], 0.05, atol=1e-8)

@@ -35,8 +35,8 @@ def test_band_edges_sit_on_the_tolerance(name, zeta):
     lo, hi = insensitivity_band(s, F0, zeta, 0.05)
     assert lo < F0 < hi
     inside = np.linspace(lo, hi, 20001)[1:-1]
-    assert np.max(s.residual_ratio(inside, zeta)) <= 0.05 * (1 + 1e-9)
-    assert s.residual_ratio(lo * (1 - 1e-6), zeta) > 0.05 and s.residual_ratio(hi * (1 + 1e-6), zeta) > 0.05
+    assert np.max(s.standard_residual(inside, zeta)) <= 0.05 * (1 + 1e-9)
+    assert s.standard_residual(lo * (1 - 1e-6), zeta) > 0.05 and s.standard_residual(hi * (1 + 1e-6), zeta) > 0.05
 
 
 def test_no_band_when_mistuned():
@@ -67,7 +67,7 @@ def test_selection_meets_tolerance_with_the_shortest_added_time(uncertainty, zet
     if sel.law in SHAPER_NAMES:
         shaper = make_shaper(sel.law, F0, zeta, **sel.options)
         grid = np.linspace(*band, 50001)
-        assert np.max(shaper.residual_ratio(grid, zeta)) <= 0.05 * (1 + 1e-6)
+        assert np.max(shaper.standard_residual(grid, zeta)) <= 0.05 * (1 + 1e-6)
     assert all(not c.needs_headroom for c in sel.candidates)
 
 

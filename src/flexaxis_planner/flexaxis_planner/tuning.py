@@ -1,7 +1,8 @@
 """Robustness and tuning: each filter's duration and insensitivity band, and law selection.
 
 The insensitivity band of a filter tuned to f is the contiguous frequency range around f
-where V(f', ζ) ≤ tolerance (V = |F(−ζω' + jω'_d)|/F(0)). Selection: given a nominal
+where V(f', ζ) ≤ tolerance (the literature's V = e^{−ζω'T_F}|F(−ζω' + jω'_d)|/F(0), relative
+to an unshaped move ending with the filter, ``Filter.standard_residual``). Selection: given a nominal
 frequency, an uncertainty band and a tolerance, keep the laws whose worst residual over
 the band meets the tolerance and choose the one that adds the least time to a move (its
 filter duration).
@@ -39,16 +40,16 @@ def insensitivity_band(filt: Filter, frequency_hz: float, damping_ratio: float =
     z = require_damping("damping_ratio", damping_ratio)
     tol = require_tolerance("tolerance", tolerance)
     limit = tol * (1.0 + _SLACK)
-    if filt.residual_ratio(f, z) > limit:
+    if filt.standard_residual(f, z) > limit:
         return None
 
     def excess(x: float) -> float:
-        return float(filt.residual_ratio(x, z)) - limit
+        return float(filt.standard_residual(x, z)) - limit
 
     def edge(direction: int) -> float:
         end = f * (search[1] if direction > 0 else search[0])
         grid = np.geomspace(f, end, int(abs(math.log(end / f)) / 5e-4) + 2)
-        over = np.nonzero(filt.residual_ratio(grid, z) > limit)[0]
+        over = np.nonzero(filt.standard_residual(grid, z) > limit)[0]
         if over.size == 0:
             return float(end)
         i = over[0]
@@ -61,10 +62,10 @@ def worst_residual(filt: Filter, band_hz: tuple[float, float], damping_ratio: fl
     """max V over the band: a 2001-point grid, refined around its maximum."""
     lo, hi = band_hz
     grid = np.linspace(lo, hi, 2001)
-    v = filt.residual_ratio(grid, damping_ratio)
+    v = filt.standard_residual(grid, damping_ratio)
     i = int(np.argmax(v))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    res = minimize_scalar(lambda x: -float(filt.residual_ratio(x, damping_ratio)), bounds=(a, b), method="bounded",
+    res = minimize_scalar(lambda x: -float(filt.standard_residual(x, damping_ratio)), bounds=(a, b), method="bounded",
                           options={"xatol": 1e-10 * hi})
     return max(float(v[i]), -float(res.fun))
 

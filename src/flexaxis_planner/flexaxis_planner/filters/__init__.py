@@ -12,7 +12,7 @@
 
 from flexaxis_planner.filters.box import Box, DampedBox, box_for_mode, damped_box_for_mode
 from flexaxis_planner.filters.cascade import Cascade
-from flexaxis_planner.filters.filter import Evaluator, Filter, mode_pole, residual_ratio
+from flexaxis_planner.filters.filter import Evaluator, Filter, mode_pole, residual_ratio, standard_residual
 from flexaxis_planner.filters.impulse import ImpulseShaper, identity_filter
 from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE, SHAPER_NAMES, make_shaper
 from flexaxis_planner.filters.stream import StreamingFilter, filter_taps
@@ -29,6 +29,7 @@ __all__ = [
     "identity_filter",
     "mode_pole",
     "residual_ratio",
+    "standard_residual",
     "DEFAULT_TOLERANCE",
     "SHAPER_NAMES",
     "make_shaper",

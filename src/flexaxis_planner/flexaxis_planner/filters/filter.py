@@ -14,8 +14,15 @@ Derivatives are taken almost everywhere: the Dirac parts of h', h'' (and of h fo
 impulse train) are dropped, i.e. the jerk of a shaped bang-bang profile is reported as
 the one-sided value 0 between its acceleration steps.
 
-The residual ratio of a filter at a true mode (ω, ζ) is V = |F(−ζω + jω_d)| / F(0)
-(``Filter.residual_ratio``, and ``residual_ratio`` for a validated scalar).
+Two residuals of a filter at a true mode (ω, ζ), p = −ζω + jω_d:
+
+- the literature's residual vibration (Singer and Seering; Singhose; Klipper),
+  V = e^{−ζω·T_F}|F(p)|/F(0), relative to an unshaped move ending at the filter's end
+  T_F (the last impulse): what "each law's residual after its own end" measures; shaper
+  designs meet their tolerance in it (``Filter.standard_residual``, ``standard_residual``);
+- the filter ratio |F(p)|/F(0), relative to an unshaped move starting at t = 0: the shaped
+  move's residual over the unshaped move's with the same base, both measured at the same
+  instant (``Filter.residual_ratio``, ``residual_ratio``). The two differ by e^{−ζω·T_F}.
 """
 
 from __future__ import annotations
@@ -29,7 +36,7 @@ import numpy as np
 from flexaxis_msgs_py.checks import require_damping, require_frequency
 from flexaxis_planner.bases.knots import KnotProfile
 
-__all__ = ["Evaluator", "Filter", "mode_pole", "residual_ratio"]
+__all__ = ["Evaluator", "Filter", "mode_pole", "residual_ratio", "standard_residual"]
 
 
 def mode_pole(frequency_hz: float | np.ndarray, damping_ratio: float) -> np.ndarray | complex:
@@ -96,8 +103,13 @@ class Filter(ABC):
         return self.evaluate(unit, np.asarray(tau, dtype=float), max(0, 1 - n))
 
     def residual_ratio(self, frequency_hz: float | np.ndarray, damping_ratio: float = 0.0) -> np.ndarray:
-        """V = |F(−ζω + jω_d)| / F(0) at the true mode(s) (no input checks; arrays in, arrays out)."""
+        """The filter ratio |F(−ζω + jω_d)| / F(0) at the true mode(s) (no input checks; arrays in, arrays out)."""
         return np.abs(self.transfer(mode_pole(frequency_hz, damping_ratio))) / abs(self.transfer(0.0))
+
+    def standard_residual(self, frequency_hz: float | np.ndarray, damping_ratio: float = 0.0) -> np.ndarray:
+        """The literature's V = e^{−ζω·T_F}|F(p)| / F(0) at the true mode(s), T_F = ``duration_s``."""
+        decay = np.exp(-damping_ratio * 2.0 * np.pi * np.asarray(frequency_hz, dtype=float) * self.duration_s)
+        return decay * self.residual_ratio(frequency_hz, damping_ratio)
 
 
 def residual_ratio(filt: Filter | None, frequency_hz: float, damping_ratio: float = 0.0) -> float:
@@ -107,3 +119,12 @@ def residual_ratio(filt: Filter | None, frequency_hz: float, damping_ratio: floa
     if filt is None:
         return 1.0
     return float(filt.residual_ratio(f, z))
+
+
+def standard_residual(filt: Filter | None, frequency_hz: float, damping_ratio: float = 0.0) -> float:
+    """V = e^{−ζω·T_F}|F(p)| / F(0) of ``filt`` at one true mode, inputs checked (1.0 for ``None``: unshaped)."""
+    f = require_frequency("frequency_hz", frequency_hz)
+    z = require_damping("damping_ratio", damping_ratio)
+    if filt is None:
+        return 1.0
+    return float(filt.standard_residual(f, z))

@@ -3,8 +3,11 @@
 All designs work in normalised time (design natural frequency ω = 1 rad/s) and are
 cached; ``shapers`` scales the times by 1/ω.
 
-The residual at the true mode λω (same ζ) is V(λ) = |F(p(λ))| with
-p(λ) = λ(−ζ + j√(1 − ζ²)) and F(s) = Σ A_i e^{−s t_i} (the filter ratio of ARCHITECTURE.md, "Measuring residual vibration").
+The residual at the true mode λω (same ζ) is the literature's (Singer and Seering;
+Singhose; Klipper) V(λ) = e^{−ζλ t_N}·|F(p(λ))| with p(λ) = λ(−ζ + j√(1 − ζ²)),
+F(s) = Σ A_i e^{−s t_i} and t_N the last impulse: the residual relative to an unshaped
+impulse at t_N, i.e. after the shaper's own end. (``Filter.residual_ratio`` is the other
+ratio, |F(p)|/F(0), relative to an impulse at t = 0.)
 """
 
 from __future__ import annotations
@@ -23,9 +26,10 @@ def _pole(lam: np.ndarray | float, zeta: float) -> np.ndarray:
 
 
 def residual_curve(amplitudes: np.ndarray, times: np.ndarray, lam: np.ndarray, zeta: float) -> np.ndarray:
-    """V(λ) for impulses given in normalised time."""
+    """V(λ) = e^{−ζλ t_N}|F(p(λ))| for impulses given in normalised time (t_N = the last time)."""
     p = _pole(lam, zeta)
-    return np.abs(np.exp(-np.multiply.outer(p, times)) @ amplitudes)
+    t_last = float(np.max(times)) if np.size(times) else 0.0
+    return np.abs(np.exp(-np.multiply.outer(p, np.asarray(times) - t_last)) @ amplitudes)
 
 
 def ei_family_undamped(humps: int, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
@@ -80,10 +84,10 @@ def _ei_equations(x: np.ndarray, m: int, humps: int, tolerance: float, zeta: flo
     for lam in zeros:
         f = np.exp(-_pole(lam, zeta) * t) @ a
         eqs += [f.real, f.imag]
-    for lam in hump_freqs:
-        e = np.exp(-_pole(lam, zeta) * t)
+    for lam in hump_freqs:  # V = |Σ A_i e^{−p(t_i − t_N)}| equal to the tolerance, dV/dλ = 0
+        e = np.exp(-_pole(lam, zeta) * (t - t[-1]))
         f = e @ a
-        df = (e * (-dp * t)) @ a
+        df = (e * (-dp * (t - t[-1]))) @ a
         eqs += [abs(f) ** 2 - tolerance**2, 2.0 * (np.conj(f) * df).real]
     return np.array(eqs)
 
@@ -186,7 +190,7 @@ def um_zv_times(zeta: float) -> tuple[float, float, float]:
 def _lp_shaper(times: np.ndarray, lam: np.ndarray, zeta: float, directions: int) -> tuple[float, np.ndarray]:
     """min_A max_{λ, θ} Re(F(p(λ)) e^{−jθ}) over A ≥ 0, ΣA = 1 (polygonal bound on |F|)."""
     p = _pole(lam, zeta)
-    e = np.exp(-np.multiply.outer(p, times))  # (L, M)
+    e = np.exp(-np.multiply.outer(p, times - times[-1]))  # (L, M), V relative to the last grid time
     theta = np.arange(directions) * (2.0 * math.pi / directions)
     rot = np.exp(-1j * theta)
     rows = (e[:, None, :] * rot[None, :, None]).real.reshape(-1, times.size)
