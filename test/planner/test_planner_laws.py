@@ -62,14 +62,19 @@ def test_shaped_residual_over_bangbang_is_the_filter_ratio(law):
 
 @pytest.mark.parametrize("law", list(SHAPER_LAWS) + ["damped_jerk"])
 def test_law_cancels_the_design_mode(law):
-    """At the design mode: zero for the zero-vibration laws, at most the tolerance for EI, 3-hump EI and SI."""
+    """At the design mode: zero for the zero-vibration laws, at most the tolerance for EI, 3-hump EI and SI.
+
+    The tolerance holds in the literature's V: each move's residual at its own end, over the unshaped one's.
+    """
     dt = 1e-4
     tr = plan(law, 0.0, 0.9, LIM, MODE, dt)
     base = plan("bangbang", 0.0, 0.9, LIM, None, dt)
     ratio = (law_residual(tr.position, dt, tr.duration_s, 9.8, 0.0132, reference_time=0.0)
              / law_residual(base.position, dt, base.duration_s, 9.8, 0.0132, reference_time=0.0))
+    own_end = (law_residual(tr.position, dt, tr.duration_s, 9.8, 0.0132)
+               / law_residual(base.position, dt, base.duration_s, 9.8, 0.0132))
     if law in ("ei", "3hump_ei", "si"):
-        assert 0.03 < ratio <= 0.05 * (1 + 2e-3)
+        assert 0.03 < own_end <= 0.05 * (1 + 2e-3)
     else:
         assert ratio < 2e-5
 

@@ -58,14 +58,16 @@ def insensitivity_band(filt: Filter, frequency_hz: float, damping_ratio: float =
     return edge(-1), edge(+1)
 
 
-def worst_residual(filt: Filter, band_hz: tuple[float, float], damping_ratio: float = 0.0) -> float:
-    """max V over the band: a 2001-point grid, refined around its maximum."""
+def worst_residual(filt: Filter, band_hz: tuple[float, float], damping_ratio: float = 0.0, *,
+                   filter_ratio: bool = False) -> float:
+    """max V over the band: a 2001-point grid, refined around its maximum (``filter_ratio``: max |F(p)|/F(0))."""
     lo, hi = band_hz
+    measure = filt.residual_ratio if filter_ratio else filt.standard_residual
     grid = np.linspace(lo, hi, 2001)
-    v = filt.standard_residual(grid, damping_ratio)
+    v = measure(grid, damping_ratio)
     i = int(np.argmax(v))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    res = minimize_scalar(lambda x: -float(filt.standard_residual(x, damping_ratio)), bounds=(a, b), method="bounded",
+    res = minimize_scalar(lambda x: -float(measure(x, damping_ratio)), bounds=(a, b), method="bounded",
                           options={"xatol": 1e-10 * hi})
     return max(float(v[i]), -float(res.fun))
 

@@ -97,7 +97,7 @@ def _band_theory(scenario: Scenario, spec: LawSpec, half_width: float, points: i
     filt = spec.filter(scenario)
     fs = np.linspace(*band, points)
     amplitude = law_residual_amplitude(spec.base_profile(scenario), filt, fs, z, scenario.kv, scenario.kfv)
-    return {"worst_filter_ratio_percent": 100.0 * worst_residual(filt, band, z),
+    return {"worst_filter_ratio_percent": 100.0 * worst_residual(filt, band, z, filter_ratio=True),
             "worst_residual_m": float(np.max(amplitude))}
 
 
