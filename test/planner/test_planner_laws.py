@@ -62,14 +62,19 @@ def test_shaped_residual_over_bangbang_is_the_filter_ratio(law):
 
 @pytest.mark.parametrize("law", list(SHAPER_LAWS) + ["damped_jerk"])
 def test_law_cancels_the_design_mode(law):
-    """At the design mode: zero for the zero-vibration laws, at most the tolerance for EI, 3-hump EI and SI."""
+    """At the design mode: zero for the zero-vibration laws, at most the tolerance for EI, 3-hump EI and SI.
+
+    The tolerance holds in the literature's V: each move's residual at its own end, over the unshaped one's.
+    """
     dt = 1e-4
     tr = plan(law, 0.0, 0.9, LIM, MODE, dt)
     base = plan("bangbang", 0.0, 0.9, LIM, None, dt)
     ratio = (law_residual(tr.position, dt, tr.duration_s, 9.8, 0.0132, reference_time=0.0)
              / law_residual(base.position, dt, base.duration_s, 9.8, 0.0132, reference_time=0.0))
+    own_end = (law_residual(tr.position, dt, tr.duration_s, 9.8, 0.0132)
+               / law_residual(base.position, dt, base.duration_s, 9.8, 0.0132))
     if law in ("ei", "3hump_ei", "si"):
-        assert 0.03 < ratio <= 0.05 * (1 + 2e-3)
+        assert 0.03 < own_end <= 0.05 * (1 + 2e-3)
     else:
         assert ratio < 2e-5
 
@@ -168,15 +173,15 @@ def test_two_modes_cascade_cancels_both(law):
         assert np.max(np.abs(tr.jerk)) <= tr.metadata["design_jerk"][0] * (1 + 1e-9)
 
 
-def _motion(law, start, target, limits=LIM, mode=MODE, **options):
+def _motion(law, start, target, limits=LIM, mode=MODE, sample_period_s=None, **options):
     s, g, per_joint, _ = validate_move(start, target, limits)
-    return build_motion(law, s, g, per_joint, as_modes(mode), options)
+    return build_motion(law, s, g, per_joint, as_modes(mode), options, sample_period_s=sample_period_s)
 
 
 @pytest.mark.parametrize("law", LAW_NAMES)
 def test_motion_sample_is_plan_and_at_time_its_continuous_form(law):
     dt = 1e-3
-    motion = _motion(law, [0.0, 0.2], [0.9, -0.1])
+    motion = _motion(law, [0.0, 0.2], [0.9, -0.1], sample_period_s=dt)  # plan samples at dt
     tr = motion.sample(dt)
     ref = plan(law, [0.0, 0.2], [0.9, -0.1], LIM, MODE, dt)
     for ours, theirs in zip((tr.position, tr.velocity, tr.acceleration, tr.jerk),
