@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -96,49 +97,34 @@ def _block_average(signal: np.ndarray, t: np.ndarray, max_samples: int) -> tuple
     return signal[:n].reshape(-1, q).mean(axis=1), dt * q
 
 
-def _select(poles: np.ndarray, amplitudes: np.ndarray, low: float, high: float) -> int | None:
+def _candidates(poles: np.ndarray, amplitudes: np.ndarray, low: float, high: float) -> np.ndarray:
+    """Indices of the oscillatory poles in the range, largest amplitude first."""
     natural = np.abs(poles) / (2 * math.pi)
     zeta = -poles.real / np.maximum(np.abs(poles), 1e-300)
     ok = (poles.imag > 0) & (natural >= low) & (natural <= high) & (zeta > -0.05) & (zeta < 1.0)
-    if not np.any(ok):
-        return None
     candidates = np.flatnonzero(ok)
-    return int(candidates[np.argmax(np.abs(amplitudes[candidates]))])
+    return candidates[np.argsort(-np.abs(amplitudes[candidates]), kind="stable")]
 
 
 def _estimate(t: np.ndarray, signal: np.ndarray, order: int, max_samples: int, low: float,
-              high: float) -> tuple[complex, complex, np.ndarray, float] | None:
+              high: float) -> tuple[list[tuple[complex, complex]], np.ndarray, float] | None:
+    """([(pole, amplitude)] of the modes that stand out, largest first; every pole; fit rms)."""
     reduced, dt_reduced = _block_average(signal, t, max_samples)
     if reduced.size < max(_MIN_SAMPLES, 3 * order):
         return None
     poles = esprit_poles(reduced, dt_reduced, order)
     amplitudes, rms = _fit_amplitudes(t, signal, poles)
-    index = _select(poles, amplitudes, low, min(high, 0.45 / dt_reduced))
-    if index is None:
-        return None
     # A mode must stand out of the fit residual and of the rounding level of the signal.
-    size = 2 * abs(amplitudes[index])
-    if size <= rms or size <= 1e-9 * float(np.max(np.abs(signal - np.mean(signal)))):
+    floor = max(rms, 1e-9 * float(np.max(np.abs(signal - np.mean(signal)))))
+    modes = [(poles[i], amplitudes[i]) for i in _candidates(poles, amplitudes, low, min(high, 0.45 / dt_reduced))
+             if 2 * abs(amplitudes[i]) > floor]
+    if not modes:
         return None
-    return poles[index], amplitudes[index], poles, rms
+    return modes, poles, rms
 
 
-def identify_mode(
-    t: np.ndarray,
-    signal: np.ndarray,
-    *,
-    order: int = 8,
-    frequency_range_hz: tuple[float, float] = (0.1, math.inf),
-    max_samples: int = 600,
-    windows: int = 5,
-) -> IdentifiedMode:
-    """Frequency, damping, amplitude and their uncertainty of the dominant mode in ``signal``.
-
-    ``t`` must be evenly spaced. Pass the part of the response where the mode
-    rings freely (e.g. the error after the reference has stopped); a constant
-    and decaying exponentials (servo lag) may be present and are modelled.
-    Raises ValueError when no oscillatory pole is found in the range.
-    """
+def _check_inputs(t: Any, signal: Any, order: int, frequency_range_hz: tuple[float, float], max_samples: int,
+                  windows: int) -> tuple[np.ndarray, np.ndarray, float, float]:
     t = require_finite_array("t", t)
     signal = require_finite_array("signal", signal)
     if t.shape != signal.shape:
@@ -157,39 +143,107 @@ def identify_mode(
         raise ValueError(f"frequency_range_hz must be (low, high) with 0 <= low < high, got {frequency_range_hz!r}")
     if signal.size < _MIN_SAMPLES:
         raise ValueError(f"signal must have at least {_MIN_SAMPLES} samples, got {signal.size}")
+    return t, signal, low, high
 
+
+def _natural(pole: complex) -> tuple[float, float]:
+    return abs(pole) / (2 * math.pi), -pole.real / abs(pole)
+
+
+def identify_modes(
+    t: Any,
+    signal: Any,
+    *,
+    order: int = 8,
+    frequency_range_hz: tuple[float, float] = (0.1, math.inf),
+    max_samples: int = 600,
+    windows: int = 5,
+    max_modes: int = 1,
+) -> list[IdentifiedMode]:
+    """Up to ``max_modes`` modes that stand out of the fit residual, largest amplitude first.
+
+    ``t`` must be evenly spaced. Pass the part of the response where the mode
+    rings freely (e.g. the error after the reference has stopped); a constant
+    and decaying exponentials (servo lag) may be present and are modelled.
+    Each mode's uncertainty is the spread over the sub-windows of the pole
+    nearest to it (within 10 % in frequency). Raises ValueError when no
+    oscillatory pole is found in the range.
+    """
+    t, signal, low, high = _check_inputs(t, signal, order, frequency_range_hz, max_samples, windows)
+    if not isinstance(max_modes, (int, np.integer)) or max_modes < 1:
+        raise ValueError(f"max_modes must be an integer >= 1, got {max_modes!r}")
     result = _estimate(t, signal, order, max_samples, low, high)
     if result is None:
         raise ValueError(
             f"no oscillatory mode between {low:g} and {high:g} Hz was found in the signal "
             "(is it long enough to hold a few periods?)"
         )
-    pole, amplitude, poles, rms = result
+    modes, poles, rms = result
+    modes = modes[:max_modes]
 
-    estimates = []
+    sub_modes: list[list[tuple[float, float]]] = []
     length = (3 * signal.size) // 4
     if windows >= 2 and length >= _MIN_SAMPLES:
         for start in np.linspace(0, signal.size - length, windows).astype(int):
             sub = _estimate(t[start:start + length], signal[start:start + length], order, max_samples, low, high)
             if sub is not None:
-                estimates.append((abs(sub[0]) / (2 * math.pi), -sub[0].real / abs(sub[0])))
-    if len(estimates) >= 2:
-        spread = np.std(np.array(estimates), axis=0, ddof=1)
-        frequency_std, damping_std = float(spread[0]), float(spread[1])
-    else:
-        frequency_std = damping_std = math.nan
+                sub_modes.append([_natural(pole) for pole, _ in sub[0]])
 
-    return IdentifiedMode(
-        frequency_hz=float(abs(pole) / (2 * math.pi)),
-        damping_ratio=float(-pole.real / abs(pole)),
-        frequency_std_hz=frequency_std,
-        damping_std=damping_std,
-        amplitude=float(2 * abs(amplitude)),
-        phase_rad=float(np.angle(amplitude)),
-        damped_frequency_hz=float(pole.imag / (2 * math.pi)),
-        decay_rate=float(-pole.real),
-        residual_rms=rms,
-        order=int(order),
-        windows_used=len(estimates),
-        poles=poles,
-    )
+    out = []
+    for pole, amplitude in modes:
+        f, zeta = _natural(pole)
+        estimates = []
+        for found in sub_modes:
+            nearest = min(found, key=lambda m: abs(m[0] - f))
+            if abs(nearest[0] - f) <= 0.1 * f:
+                estimates.append(nearest)
+        if len(estimates) >= 2:
+            spread = np.std(np.array(estimates), axis=0, ddof=1)
+            frequency_std, damping_std = float(spread[0]), float(spread[1])
+        else:
+            frequency_std = damping_std = math.nan
+        out.append(IdentifiedMode(
+            frequency_hz=float(f),
+            damping_ratio=float(zeta),
+            frequency_std_hz=frequency_std,
+            damping_std=damping_std,
+            amplitude=float(2 * abs(amplitude)),
+            phase_rad=float(np.angle(amplitude)),
+            damped_frequency_hz=float(pole.imag / (2 * math.pi)),
+            decay_rate=float(-pole.real),
+            residual_rms=rms,
+            order=int(order),
+            windows_used=len(estimates),
+            poles=poles,
+        ))
+    return out
+
+
+def identify_mode(
+    t: Any,
+    signal: Any,
+    *,
+    order: int = 8,
+    frequency_range_hz: tuple[float, float] = (0.1, math.inf),
+    max_samples: int = 600,
+    windows: int = 5,
+) -> IdentifiedMode:
+    """Frequency, damping, amplitude and their uncertainty of the dominant mode in ``signal``.
+
+    The first of :func:`identify_modes` (the monitor's move metrics and ``flexaxis
+    identify`` use this one implementation). Raises ValueError when no oscillatory
+    pole is found in the range.
+    """
+    return identify_modes(t, signal, order=order, frequency_range_hz=frequency_range_hz,
+                          max_samples=max_samples, windows=windows, max_modes=1)[0]
+
+
+def uniform_samples(t: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The samples themselves when evenly spaced, else linearly resampled at the median period."""
+    try:
+        uniform_sample_period("t", t)
+        return t, values
+    except ValueError:
+        dt = float(np.median(np.diff(t)))
+        grid = t[0] + dt * np.arange(int((t[-1] - t[0]) / dt) + 1)
+        return grid, np.interp(grid, t, values)

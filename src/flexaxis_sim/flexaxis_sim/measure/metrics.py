@@ -34,7 +34,7 @@ from flexaxis_msgs_py.checks import (
     require_nonnegative,
     require_positive,
 )
-from flexaxis_sim.measure.identification import IdentifiedMode, identify_mode, uniform_sample_period
+from flexaxis_sim.measure.identification import IdentifiedMode, identify_mode, uniform_samples
 
 _MIN_FIT_SAMPLES = 8
 
@@ -190,7 +190,7 @@ def move_metrics(
     identified: IdentifiedMode | None = None
     run_identification = identify if identify is not None else frequency_hz is None
     if run_identification and tau.size >= 24:
-        uniform_tau, uniform_error = _uniform(tau, e_after)
+        uniform_tau, uniform_error = uniform_samples(tau, e_after)
         try:
             identified = identify_mode(uniform_tau, uniform_error)
         except ValueError:
@@ -220,13 +220,3 @@ def move_metrics(
     result.update(fit_residual_vibration(tau, e_after, mode[0], mode[1], rates))
     return result
 
-
-def _uniform(tau: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The samples themselves when evenly spaced, else linearly resampled at the median period."""
-    try:
-        uniform_sample_period("t", tau)
-        return tau, values
-    except ValueError:
-        dt = float(np.median(np.diff(tau)))
-        grid = tau[0] + dt * np.arange(int((tau[-1] - tau[0]) / dt) + 1)
-        return grid, np.interp(grid, tau, values)
