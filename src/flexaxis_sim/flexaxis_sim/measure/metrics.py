@@ -39,7 +39,7 @@ from flexaxis_sim.measure.identification import IdentifiedMode, identify_mode, u
 _MIN_FIT_SAMPLES = 8
 
 
-__all__ = ["final_time_index", "move_start_index", "settling", "fit_residual_vibration", "move_metrics"]
+__all__ = ["final_time_index", "move_start_index", "settling", "fit_residual_vibration", "free_error", "move_metrics"]
 
 
 def final_time_index(reference: np.ndarray, tolerance: float | None = None) -> int:
@@ -104,6 +104,26 @@ def _lag_rates(kv: float | None, kfv: float | None, identified: IdentifiedMode |
     return rates
 
 
+def free_error(t: np.ndarray, reference: np.ndarray, position: np.ndarray, t_final: float | None = None,
+               settle_s: float | None = None) -> tuple[np.ndarray, np.ndarray, int, float]:
+    """(tau = t - T_f, error x_ref - x after T_f up to ``settle_s``, index of T_f, T_f): the free response.
+
+    T_f is ``t_final`` (the first sample at or after it), else detected from the reference.
+    """
+    if t_final is None:
+        i_final = final_time_index(reference)
+    else:
+        t_final = require_finite("t_final", t_final)
+        i_final = int(np.searchsorted(t, t_final, side="left"))
+    t_final_s = float(t[i_final]) if i_final < t.size else float(t_final)
+    tau = t[i_final:] - t_final_s
+    error = reference[i_final:] - position[i_final:]
+    if settle_s is not None:
+        keep = tau <= settle_s
+        tau, error = tau[keep], error[keep]
+    return tau, error, i_final, t_final_s
+
+
 def move_metrics(
     t: Any,
     reference: Any,
@@ -157,12 +177,7 @@ def move_metrics(
     if settle_s is not None:
         settle_s = require_positive("settle_s", settle_s)
 
-    if t_final is None:
-        i_final = final_time_index(reference)
-    else:
-        t_final = require_finite("t_final", t_final)
-        i_final = int(np.searchsorted(t, t_final, side="left"))
-    t_final_s = float(t[i_final]) if i_final < t.size else float(t_final)
+    tau, e_after, i_final, t_final_s = free_error(t, reference, position, t_final, settle_s)
     i_start = move_start_index(reference)
     error = reference - position
 
@@ -180,12 +195,6 @@ def move_metrics(
         "settled": settled,
         "cycle_time_s": settle_time - float(t[i_start]) if settled else math.inf,
     }
-
-    tau = t[after] - t_final_s
-    e_after = error[after]
-    if settle_s is not None:
-        keep = tau <= settle_s
-        tau, e_after = tau[keep], e_after[keep]
 
     identified: IdentifiedMode | None = None
     run_identification = identify if identify is not None else frequency_hz is None

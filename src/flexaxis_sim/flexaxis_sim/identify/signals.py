@@ -1,0 +1,137 @@
+"""The signals to identify, read from a recording: a JointState field per joint, or one Imu axis.
+
+Times are the messages' header stamps when they increase, else the recorder's log times. Samples whose value is not finite are skipped
+and counted. Joints are matched by name, in whatever order each message lists them.
+"""
+
+from __future__ import annotations
+
+import math
+from array import array
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flexaxis_sim.bag.foreign import Recording, decode
+from flexaxis_sim.bag.reader import BagError
+
+__all__ = ["JOINT_STATE", "IMU", "FIELDS", "AXES", "Signals", "pick_topic", "read_joint_states", "read_imu"]
+
+JOINT_STATE = "sensor_msgs/msg/JointState"
+IMU = "sensor_msgs/msg/Imu"
+FIELDS = ("position", "velocity", "effort")
+AXES = ("x", "y", "z")
+
+
+@dataclass
+class Signals:
+    """Per name (a joint, or ``imu_<axis>``): stamps (ns) and values, sorted by stamp, one per stamp."""
+
+    topic: str
+    quantity: str  # "position", "velocity", "effort" or "acceleration"
+    series: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    messages: int = 0
+    skipped: int = 0
+
+
+def _normalise(name: str) -> str:
+    return name if name.startswith("/") else "/" + name
+
+
+def pick_topic(recording: Recording, topic: str | None, type_name: str, option: str) -> str:
+    """The recorded topic to read: ``topic`` (checked), else the first of ``type_name`` in sorted order."""
+    if topic is not None:
+        for name in (topic, _normalise(topic)):
+            if name in recording.topics:
+                if recording.topics[name] != type_name:
+                    raise ValueError(f"{option} {topic} is a {recording.topics[name]} topic, not {type_name}")
+                return name
+        raise ValueError(f"{option} {topic}: no such topic in the recording (topics: {sorted(recording.topics) or 'none'})")
+    found = sorted(name for name, kind in recording.topics.items() if kind == type_name)
+    if not found:
+        raise ValueError(f"the recording holds no {type_name} topic (topics: {sorted(recording.topics) or 'none'})")
+    return found[0]
+
+
+def _stamp_ns(header: object) -> int:
+    stamp = header.stamp  # type: ignore[attr-defined]
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+class _Collector:
+    def __init__(self) -> None:
+        self.stamps: dict[str, array] = {}
+        self.logs: dict[str, array] = {}
+        self.values: dict[str, array] = {}
+
+    def add(self, name: str, stamp_ns: int, log_ns: int, value: float) -> None:
+        if name not in self.values:
+            self.stamps[name], self.logs[name], self.values[name] = array("q"), array("q"), array("d")
+        self.stamps[name].append(stamp_ns)
+        self.logs[name].append(log_ns)
+        self.values[name].append(value)
+
+    def finish(self, signals: Signals) -> Signals:
+        for name in self.values:
+            stamps = np.frombuffer(self.stamps[name], dtype=np.int64)
+            logs = np.frombuffer(self.logs[name], dtype=np.int64)
+            values = np.frombuffer(self.values[name], dtype=float)
+            use = stamps if stamps.size > 1 and np.all(stamps > 0) and np.all(np.diff(stamps) > 0) else logs
+            order = np.argsort(use, kind="stable")
+            unique, first = np.unique(use[order], return_index=True)
+            signals.series[name] = (unique, values[order][first])
+        return signals
+
+
+def read_joint_states(recording: Recording, topic: str, quantity: str = "position",
+                      joints: list[str] | None = None) -> Signals:
+    """One series per joint of ``quantity`` (a JointState field) on ``topic``."""
+    if quantity not in FIELDS:
+        raise ValueError(f"--field must be one of {', '.join(FIELDS)}, got {quantity!r}")
+    signals = Signals(topic, quantity)
+    collector = _Collector()
+    wanted = None if not joints else set(joints)
+    for _, log_ns, data in recording.messages([topic]):
+        signals.messages += 1
+        try:
+            message = decode(data, JOINT_STATE)
+        except BagError:
+            signals.skipped += 1
+            continue
+        values = getattr(message, quantity)
+        stamp = _stamp_ns(message.header)
+        for name, value in zip(message.name, np.asarray(values, dtype=float).tolist()):
+            if wanted is not None and name not in wanted:
+                continue
+            if math.isfinite(value):
+                collector.add(name, stamp, log_ns, value)
+            else:
+                signals.skipped += 1
+    collector.finish(signals)
+    if wanted is not None:
+        missing = sorted(wanted - set(signals.series))
+        if missing:
+            raise ValueError(f"--joint {', '.join(missing)}: not in {topic} "
+                             f"(joints with {quantity}: {sorted(signals.series) or 'none'})")
+    return signals
+
+
+def read_imu(recording: Recording, topic: str, axis: str) -> Signals:
+    """The linear acceleration along ``axis`` of an Imu topic, as the series ``imu_<axis>``."""
+    if axis not in AXES:
+        raise ValueError(f"--axis must be one of {', '.join(AXES)}, got {axis!r}")
+    signals = Signals(topic, "acceleration")
+    collector = _Collector()
+    for _, log_ns, data in recording.messages([topic]):
+        signals.messages += 1
+        try:
+            message = decode(data, IMU)
+        except BagError:
+            signals.skipped += 1
+            continue
+        value = float(getattr(message.linear_acceleration, axis))
+        if math.isfinite(value):
+            collector.add(f"imu_{axis}", _stamp_ns(message.header), log_ns, value)
+        else:
+            signals.skipped += 1
+    return collector.finish(signals)
