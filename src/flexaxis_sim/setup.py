@@ -34,6 +34,8 @@ setup(
             "replay = flexaxis_sim.verbs.replay",
             "study = flexaxis_sim.verbs.study",
             "demo = flexaxis_sim.verbs.demo",
+            "identify = flexaxis_sim.verbs.identify",
+            "recommend = flexaxis_sim.verbs.recommend",
         ],
     },
 )

@@ -247,3 +247,9 @@ def uniform_samples(t: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.n
         dt = float(np.median(np.diff(t)))
         grid = t[0] + dt * np.arange(int((t[-1] - t[0]) / dt) + 1)
         return grid, np.interp(grid, t, values)
+
+
+def fitted_response(t: np.ndarray, signal: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    """The least-squares sum of damped exponentials with ``poles`` (rad/s) fitted to ``signal``: what was identified."""
+    amplitudes, _ = _fit_amplitudes(t, signal, poles)
+    return (np.exp(np.outer(t - t[0], poles)) @ amplitudes).real

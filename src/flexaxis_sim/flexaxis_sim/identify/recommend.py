@@ -1,0 +1,160 @@
+"""The law to use for an identified mode, and the planner parameter file that sets it.
+
+The candidates and their worst residual over the band come from
+:func:`flexaxis_planner.tuning.select_law` (every positive shaper, the EI family and SI
+designed with ``tolerance``, SI for the band, the jerk and damped-jerk boxes T_j = k/f,
+k = 1..3); V is the filter ratio |F(-zeta w + j w_d)| / F(0) (the shaped move's residual
+over the unshaped move's with the same base). The planner node designs SI for the
+symmetric band f (1 +- insensitivity), so the band evaluated is the symmetric hull of the
+given one, which contains it. Each candidate's duration cost is the time its planned
+reference move (``plan``, 0 to ``distance_m`` under the limits) takes beyond the
+bang-bang move's. The recommendation is the fastest candidate whose worst residual over
+the band meets the tolerance.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from flexaxis_msgs_py.checks import require_positive, require_tolerance
+from flexaxis_planner.laws import law_filter, plan
+from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.tuning import select_law
+
+__all__ = ["LawRow", "Recommendation", "recommend", "planner_parameters", "planner_yaml", "write_planner_yaml",
+           "MIN_INSENSITIVITY", "MAX_INSENSITIVITY"]
+
+MIN_INSENSITIVITY = 1e-3
+"""The narrowest band half-width used (the planner's ``insensitivity`` must be > 0)."""
+MAX_INSENSITIVITY = 0.9
+"""The planner's upper limit of ``insensitivity``."""
+
+
+@dataclass(frozen=True)
+class LawRow:
+    """One candidate law on the reference move."""
+
+    law: str
+    options: dict[str, Any]
+    duration_s: float
+    cost_s: float
+    worst_residual: float
+    meets_tolerance: bool
+    needs_headroom: bool
+    verdict: str
+
+
+@dataclass
+class Recommendation:
+    """The table of candidates on the reference move and the one recommended (None if none meets)."""
+
+    joint: str
+    frequency_hz: float
+    damping_ratio: float
+    band_hz: tuple[float, float]
+    insensitivity: float
+    tolerance: float
+    distance_m: float
+    limits: dict[str, float]
+    rows: list[LawRow] = field(default_factory=list)
+    recommended: LawRow | None = None
+    reason: str = ""
+
+    def filter_of(self, row: LawRow) -> Any:
+        """The filter of a candidate (None for the unshaped bang-bang)."""
+        return law_filter(row.law, [Mode(self.frequency_hz, self.damping_ratio)], dict(row.options))
+
+
+def recommend(joint: str, frequency_hz: float, damping_ratio: float, band_hz: tuple[float, float], *,
+              tolerance: float = 0.05, distance_m: float = 0.5, max_velocity: float = 1.0,
+              max_acceleration: float = 4.0, max_jerk: float = 100.0, dt: float = 1e-3) -> Recommendation:
+    """Every candidate's cost and worst residual over the band, and the fastest that meets ``tolerance``."""
+    f = require_positive("frequency_hz", frequency_hz)
+    z = min(max(float(damping_ratio), 0.0), 0.999) if math.isfinite(damping_ratio) else 0.0
+    tol = require_tolerance("--tolerance", tolerance)
+    distance = require_positive("--distance", distance_m)
+    low, high = (float(band_hz[0]), float(band_hz[1]))
+    if not (math.isfinite(low) and math.isfinite(high) and 0 < low <= f <= high):
+        raise ValueError(f"--band must contain the mode's {f:g} Hz with 0 < low <= high, got {low:g}..{high:g} Hz")
+    x = min(max((f - low) / f, (high - f) / f, MIN_INSENSITIVITY), MAX_INSENSITIVITY)
+    band = (f * (1 - x), f * (1 + x))
+    limits = Limits(require_positive("--max-velocity", max_velocity), require_positive("--max-acceleration", max_acceleration),
+                    require_positive("--max-jerk", max_jerk))
+    mode = Mode(f, z)
+    out = Recommendation(joint, f, z, band, x, tol, distance,
+                         {"max_velocity": float(max_velocity), "max_acceleration": float(max_acceleration),
+                          "max_jerk": float(max_jerk)})
+    base = plan("bangbang", 0.0, distance, limits, mode, dt).duration_s
+    out.rows.append(LawRow("bangbang", {}, base, 0.0, 1.0, False, False, "unshaped reference"))
+    try:
+        selection = select_law(f, tol, band_hz=band, damping_ratio=z)
+    except ValueError as exc:
+        out.reason = str(exc)
+        return out
+    for candidate in selection.candidates:
+        duration = plan(candidate.law, 0.0, distance, limits, mode, dt, **candidate.options).duration_s
+        verdict = "meets" if candidate.meets_tolerance else "fails"
+        out.rows.append(LawRow(candidate.law, dict(candidate.options), duration, duration - base,
+                               candidate.worst_residual, candidate.meets_tolerance, candidate.needs_headroom, verdict))
+    feasible = [row for row in out.rows if row.meets_tolerance]
+    best = min(feasible, key=lambda row: (row.duration_s, row.worst_residual))
+    out.rows = [LawRow(r.law, r.options, r.duration_s, r.cost_s, r.worst_residual, r.meets_tolerance,
+                       r.needs_headroom, "recommended" if r is best else r.verdict) for r in out.rows]
+    out.recommended = next(r for r in out.rows if r.verdict == "recommended")
+    return out
+
+
+def _yaml_value(value: Any) -> str:
+    """A YAML scalar or flow list: strings double-quoted (rcl reads a bare ``y`` as a boolean)."""
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list):
+        return "[" + ", ".join(_yaml_value(v) for v in value) + "]"
+    if isinstance(value, float):
+        return repr(float(value))
+    return str(value)
+
+
+def planner_parameters(rec: Recommendation) -> dict[str, Any]:
+    """The planner node's parameters that select the recommended law for this joint."""
+    assert rec.recommended is not None
+    row = rec.recommended
+    return {
+        "law": row.law,
+        "frequency_hz": float(rec.frequency_hz),
+        "damping_ratio": float(rec.damping_ratio),
+        "jerk_multiple": int(row.options.get("jerk_multiple", 1)),
+        "tolerance": float(rec.tolerance),
+        "insensitivity": float(rec.insensitivity),
+        "max_velocity": [rec.limits["max_velocity"]],
+        "max_acceleration": [rec.limits["max_acceleration"]],
+        "max_jerk": [rec.limits["max_jerk"]],
+    }
+
+
+def planner_yaml(rec: Recommendation) -> str:
+    """A ROS 2 parameter file (``--params-file``, ``flexaxis launch --params``) for a planner of this joint."""
+    lines = [
+        f"# flexaxis recommend: joint {rec.joint!r}, mode {rec.frequency_hz:.4f} Hz, damping {rec.damping_ratio:.5f},",
+        f"# band {rec.band_hz[0]:.4f}..{rec.band_hz[1]:.4f} Hz, tolerance {rec.tolerance:g}: "
+        f"{rec.recommended.law if rec.recommended else 'none'} (worst residual "
+        f"{rec.recommended.worst_residual if rec.recommended else math.nan:.4f}).",
+        "/**:",
+        "  ros__parameters:",
+        f"    joints: {_yaml_value([rec.joint])}",
+        "planner:",
+        "  ros__parameters:",
+    ]
+    lines += [f"    {name}: {_yaml_value(value)}" for name, value in planner_parameters(rec).items()]
+    return "\n".join(lines) + "\n"
+
+
+def write_planner_yaml(rec: Recommendation, path: Path) -> Path:
+    path.write_text(planner_yaml(rec), encoding="utf-8")
+    return path
