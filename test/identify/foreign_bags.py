@@ -36,6 +36,7 @@ class JointTruth:
     frequency_hz: float
     damping_ratio: float
     moves: bool = True
+    stiffness_variation: float = 0.0
 
 
 @dataclass
@@ -44,6 +45,7 @@ class Recorded:
     positions: dict[str, np.ndarray]
     accelerations: dict[str, np.ndarray] = field(default_factory=dict)
     truths: dict[str, tuple[float, float]] = field(default_factory=dict)
+    parameters: dict[str, object] = field(default_factory=dict)
 
 
 def trapezoid_sequence(targets: list[float], v_max: float, a_max: float, rest_s: float, start_rest_s: float = 0.5,
@@ -70,6 +72,12 @@ def trapezoid_sequence(targets: list[float], v_max: float, a_max: float, rest_s:
     return Reference(position, velocity, acceleration)
 
 
+def stroke_mode(parameters: object, variation: float, position: float) -> tuple[float, float]:
+    """The closed-loop mode at rest at ``position`` of an axis whose stiffness varies linearly over the
+    stroke [0, 1] m by ``variation`` from end to end, nominal at mid-stroke (the plant's documented law)."""
+    return closed_loop_mode(parameters, stiffness_scale=1.0 + variation * (position - 0.5))
+
+
 def simulate(joints: list[JointTruth], targets: dict[str, list[float]], *, rest_s: float = 2.0,
              output: str = "load", noise_m: float = 0.0, quantum_m: float = 0.0, seed: int = 1,
              end_cut_s: float = 0.0) -> Recorded:
@@ -83,8 +91,10 @@ def simulate(joints: list[JointTruth], targets: dict[str, list[float]], *, rest_
     n -= int(round(end_cut_s / DT))
     out = Recorded(np.arange(n) * DT, {})
     for joint in joints:
-        axis = TwoMassAxis(tune_transmission(joint.frequency_hz, joint.damping_ratio), encoder_counts_per_rev=0)
+        parameters = tune_transmission(joint.frequency_hz, joint.damping_ratio)
+        axis = TwoMassAxis(parameters, encoder_counts_per_rev=0, stiffness_variation=joint.stiffness_variation)
         out.truths[joint.name] = closed_loop_mode(axis)
+        out.parameters[joint.name] = parameters
         if joint.moves:
             ref = references[joint.name]
             pad = n - ref.position.size
@@ -108,7 +118,8 @@ def simulate(joints: list[JointTruth], targets: dict[str, list[float]], *, rest_
 
 def write_bag(path: Path, recorded: Recorded, *, storage: str = "mcap", topic: str = "/robot/joint_states",
               imu_topic: str | None = None, imu_joint: str | None = None, imu_noise: float = 0.0,
-              order_seed: int = 0, extra_topics: dict[str, str] | None = None, seed: int = 3) -> Path:
+              order_seed: int = 0, extra_topics: dict[str, str] | None = None, seed: int = 3,
+              with_velocity: bool = False, messages: bool = True) -> Path:
     """A rosbag2 bag written with rosbags' Writer; JointState joints in a shuffled order per message."""
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     rng = np.random.default_rng(seed)
@@ -120,6 +131,7 @@ def write_bag(path: Path, recorded: Recorded, *, storage: str = "mcap", topic: s
     Vector3 = TYPESTORE.types["geometry_msgs/msg/Vector3"]
     Quaternion = TYPESTORE.types["geometry_msgs/msg/Quaternion"]
     names = list(recorded.positions)
+    velocities = {n: np.gradient(x, DT) for n, x in recorded.positions.items()} if with_velocity else None
     t0 = 1_700_000_000_000_000_000
     with Writer(path, version=9, storage_plugin=plugin) as writer:
         connection = writer.add_connection(topic, "sensor_msgs/msg/JointState", typestore=TYPESTORE) if topic else None
@@ -127,7 +139,7 @@ def write_bag(path: Path, recorded: Recorded, *, storage: str = "mcap", topic: s
         for name, kind in (extra_topics or {}).items():
             writer.add_connection(name, kind, typestore=TYPESTORE)
         zero9 = np.zeros(9)
-        for k, t in enumerate(recorded.t):
+        for k, t in enumerate(recorded.t if messages else []):
             stamp_ns = t0 + k * 1_000_000
             header = Header(stamp=Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000), frame_id="")
             if connection is not None:
@@ -136,7 +148,8 @@ def write_bag(path: Path, recorded: Recorded, *, storage: str = "mcap", topic: s
                     header=header,
                     name=[names[i] for i in order],
                     position=np.array([recorded.positions[names[i]][k] for i in order]),
-                    velocity=np.array([], dtype=np.float64),
+                    velocity=np.array([velocities[names[i]][k] for i in order]) if velocities
+                    else np.array([], dtype=np.float64),
                     effort=np.array([], dtype=np.float64),
                 )
                 writer.write(connection, stamp_ns + 200_000, TYPESTORE.serialize_cdr(message, JointState.__msgtype__))

@@ -5,7 +5,7 @@ the implementation the monitor's move metrics use. Modes whose damping ratio rea
 ``MAX_MODE_DAMPING`` (the monitor's limit) are the servo lag or noise, not structure.
 
 Combining: the estimates of all moves, sorted by frequency, form one mode while
-consecutive frequencies are within 5 %; each mode keeps at most one estimate per move
+consecutive frequencies are within 15 % (a mode that moves over the stroke stays one); each mode keeps at most one estimate per move
 (its largest). The mode's frequency and damping are the medians over the moves; their
 uncertainty is the spread over the moves (ddof = 1), or the one move's own sub-window
 spread; min and max give the spread over the stroke, and ``positions_m`` where each
@@ -26,12 +26,16 @@ from flexaxis_sim.identify.moves import MoveWindow
 
 __all__ = ["MoveModes", "JointMode", "identify_window", "combine_moves"]
 
-_SAME_MODE = 0.05
+_SAME_MODE = 0.15
 
 
 @dataclass
 class MoveModes:
-    """One move: its window, the free response identified (t in s, values) and the modes found."""
+    """One move: its window, the free response identified and the modes found.
+
+    ``t`` (s) is the signal's time, or tau = t - T_f for the monitor's windows: identified as is,
+    since the rounding of a shifted time base would change the last digits.
+    """
 
     window: MoveWindow
     t: np.ndarray

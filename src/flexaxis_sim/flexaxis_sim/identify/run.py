@@ -148,14 +148,15 @@ def _from_monitor_windows(recording: Recording, options: IdentifyOptions) -> Ide
         if moved.samples is None or not _in_range(start_s, options):
             continue
         s = moved.samples
-        tau, error, _, t_final_s = free_error(s.t, s.reference, s.position, moved.move.duration_s, settle_s)
+        # The window ends at T_f + settle_s already: cut nothing more, as the monitor does.
+        tau, error, _, t_final_s = free_error(s.t, s.reference, s.position, moved.move.duration_s)
         window = MoveWindow(start_s, start_s + t_final_s, start_s + t_final_s, start_s + t_final_s + settle_s,
                             "planner", f"move {moved.move.move_id} ({moved.move.law})")
         if tau.size < 2:
             result.cut_short += 1
             continue
         ut, ue = uniform_samples(tau, error)
-        move = MoveModes(window, ut + window.free_start_s, ue, float(moved.move.targets[moved.move.joint_names.index(moved.joint)]))
+        move = MoveModes(window, ut, ue, float(moved.move.targets[moved.move.joint_names.index(moved.joint)]))
         result.moves.append(identify_window(move, order=options.order, max_modes=options.max_modes,
                                             frequency_range_hz=options.frequency_range_hz))
     topic = analysis.topics.measured or ""

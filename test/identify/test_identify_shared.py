@@ -1,0 +1,40 @@
+"""The monitor's identification and `identify` are one implementation: a flexaxis bag gives the same numbers.
+
+The recording is written as the monitor writes it (``analysis_bags``): every message
+recorded, then handed to the monitor's MoveTracker, whose reports are recorded. With the
+planner's events in the bag, ``identify`` cuts the monitor's windows and identifies the
+same free response (the error after T_f); its dominant mode per move must be the
+monitor's identified mode, to the last bit.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "analysis"))
+
+from analysis_bags import Move, write_recording  # noqa: E402
+
+from flexaxis_sim.identify.run import identify_recording  # noqa: E402
+
+
+@pytest.mark.parametrize("joints", [("x",), ("x", "y")])
+def test_flexaxis_bag_gives_the_monitors_numbers(tmp_path: Path, joints: tuple[str, ...]) -> None:
+    moves = [Move("bangbang", 0.4, frequency_hz=9.8, damping_ratio=0.03),
+             Move("zv", 0.8, frequency_hz=10.5, damping_ratio=0.02),
+             Move("jerk", 0.2, frequency_hz=9.2, damping_ratio=0.04)]
+    recording = write_recording(tmp_path / "bag", moves, joints=joints)
+    ident = identify_recording(recording.path)
+    assert ident.moves_from == "planner events"
+    assert ident.topic == "/flexaxis/load_states"
+    for joint in joints:
+        monitor = [r.values for r in recording.results if r.joint == joint]
+        found = ident.joints[joint].moves
+        assert len(found) == len(monitor) == len(moves)
+        for move, values, truth in zip(found, monitor, moves):
+            assert move.modes[0].frequency_hz == values["identified_frequency_hz"]
+            assert move.modes[0].damping_ratio == values["identified_damping_ratio"]
+            assert move.modes[0].frequency_hz == pytest.approx(truth.frequency_hz, rel=1e-3)
