@@ -55,6 +55,13 @@ def split_overrides(ros_args: Sequence[str]) -> tuple[dict[str, Any], list[str]]
     return overrides, rest
 
 
+class _QuotingDumper(yaml.SafeDumper):
+    """Every string double-quoted: rcl reads a bare ``y`` or ``on`` as a boolean."""
+
+
+_QuotingDumper.add_representer(str, lambda dumper, text: dumper.represent_scalar("tag:yaml.org,2002:str", text, style='"'))
+
+
 def merged_params_file(base: Path | None, common: dict[str, Any], per_node: dict[str, dict[str, Any]]) -> Path:
     """A parameter file: ``base`` with overrides for all nodes and for single nodes.
 
@@ -72,7 +79,7 @@ def merged_params_file(base: Path | None, common: dict[str, Any], per_node: dict
         data.setdefault(node, {}).setdefault("ros__parameters", {}).update(values)
     handle = tempfile.NamedTemporaryFile("w", prefix="flexaxis_params_", suffix=".yaml", delete=False)
     with handle:
-        yaml.safe_dump(data, handle)
+        yaml.dump(data, handle, Dumper=_QuotingDumper)
     return Path(handle.name)
 
 
