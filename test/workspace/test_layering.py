@@ -27,9 +27,10 @@ FORBIDDEN = {
     "flexaxis_planner": ("flexaxis_sim",),
     "flexaxis_sim": (),
 }
-PLANNER_USERS = ("flexaxis_sim.study", "flexaxis_sim.graph.demo", "flexaxis_sim.verbs.demo")
+PLANNER_USERS = ("flexaxis_sim.study", "flexaxis_sim.graph.demo", "flexaxis_sim.verbs.demo",
+                 "flexaxis_sim.identify.recommend")
 """The flexaxis_sim modules (or sub-packages) that may import flexaxis_planner: the study,
-and the demo's list of law names."""
+the demo's list of law names, and identify's recommendation (law selection and planning)."""
 
 CYCLE_BREAKERS: frozenset[tuple[str, str]] = frozenset()
 """(importer, imported) pairs imported inside a function because a module-level import would close a cycle."""
@@ -41,7 +42,7 @@ def within(module: str, prefixes: Iterable[str]) -> bool:
 RCLPY_FREE = (
     [m for m in modules("flexaxis_planner") if not m.startswith("flexaxis_planner.ros")]
     + ["flexaxis_planner.ros", "flexaxis_planner.ros.planner_params", "flexaxis_planner.ros.pacing"]
-    + [m for m in modules("flexaxis_sim") if within(m, [f"flexaxis_sim.{s}" for s in ("plant", "measure", "study", "analysis", "bag")])]
+    + [m for m in modules("flexaxis_sim") if within(m, [f"flexaxis_sim.{s}" for s in ("plant", "measure", "study", "analysis", "bag", "identify")])]
     + [f"flexaxis_msgs_py.{m}" for m in ("checks", "topics", "pacing", "stamps", "moves", "cdr", "convert", "runtime.parameters")]
 )
 MUST_USE_RCLPY: frozenset[str] = frozenset()

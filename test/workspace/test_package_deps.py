@@ -32,6 +32,7 @@ THIRD_PARTY = {
     "matplotlib": "python3-matplotlib",
     "ruckig": "ruckig",
     "mcap": "mcap",
+    "rosbags": "rosbags",  # foreign bags: MCAP and sqlite3 rosbag2 (flexaxis identify)
     "zstandard": "python3-zstandard",  # compressed MCAP chunks
     "lz4": "python3-lz4",
 }

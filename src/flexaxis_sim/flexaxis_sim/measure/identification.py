@@ -12,13 +12,17 @@ the error after the move or any free response.
    discrete poles are the eigenvalues of Phi = U_1^+ U_2 (U without its last /
    first row). Continuous poles are s = ln(z) / dt.
 3. All poles' complex amplitudes are fitted by linear least squares to the
-   full-rate signal; the mode is the oscillatory pole pair (inside
-   ``frequency_range_hz``) with the largest amplitude; it must exceed the rms of
-   the fit residual (and the rounding level) to count. Its natural frequency is
-   |s| / 2 pi and its damping ratio -Re(s) / |s|.
+   full-rate signal; the modes are the oscillatory pole pairs (inside
+   ``frequency_range_hz``) whose amplitude exceeds the rms of the fit residual
+   (and the rounding level), largest first: :func:`identify_modes` gives up to
+   ``max_modes`` of them, :func:`identify_mode` the first. A natural frequency is
+   |s| / 2 pi and a damping ratio -Re(s) / |s|.
 4. Uncertainty: the same estimate on ``windows`` overlapping sub-windows (each
-   three quarters of the record); the reported standard deviations are the
-   spread (ddof = 1) of those estimates.
+   three quarters of the record); each mode's standard deviations are the
+   spread (ddof = 1) of the sub-window poles nearest to it.
+
+The monitor's move metrics (:mod:`.metrics`, through the move tracker) and ``flexaxis
+identify`` both call this module: one implementation, the same numbers.
 """
 
 from __future__ import annotations
