@@ -12,8 +12,8 @@ Peers, each in a fresh child process of this run (so each has its own peak memor
 - identify: :func:`identify_recording` (reading, finding the moves, identifying each one,
   combining) plus ``identify.json`` (no figures).
 
-Wall seconds and peak resident memory (ru_maxrss); the ratios identify / floor are the figures
-that matter. Run: ``.venv/bin/python bench/bench_identify.py [--minutes M]``
+Wall seconds and peak resident memory (ru_maxrss; the bag is built in a child too, since a
+child starts from its parent's peak); the ratios identify / floor are the figures that matter. Run: ``.venv/bin/python bench/bench_identify.py [--minutes M]``
 """
 
 from __future__ import annotations
@@ -37,6 +37,11 @@ JOINTS = (("j1", 9.8, 0.0132), ("j2", 16.0, 0.03), ("j3", 5.5, 0.04), ("j4", 12.
 
 
 def _child(mode: str, bag: str, out: str) -> None:
+    if mode == "build":  # in a child too: the parent stays small, and a child inherits its peak
+        started = time.perf_counter()
+        info = build(Path(bag), float(out))
+        print(json.dumps({**info, "build_s": time.perf_counter() - started}))
+        return
     started = time.perf_counter()
     from flexaxis_sim.bag.foreign import open_recording
     from flexaxis_sim.identify.report import write_outputs
@@ -68,8 +73,7 @@ def build(path: Path, minutes: float) -> dict:
     from foreign_bags import JointTruth, simulate, write_bag
 
     seconds = 60.0 * minutes
-    per_move = 4.0
-    moves = int(seconds / per_move) + 2  # more than fit: the record is cut at ``minutes``
+    moves = int(seconds / 3.0) + 2  # more than fit (a move and its rest take 3.6 to 3.9 s): cut at ``minutes``
     targets = {name: [0.1 + 0.8 * ((k * 0.37 + i * 0.11) % 1.0) for k in range(moves)] for i, (name, _, _) in enumerate(JOINTS)}
     recorded = simulate([JointTruth(n, f, z) for n, f, z in JOINTS], targets, rest_s=3.0, noise_m=5e-6, quantum_m=1e-6)
     keep = int(round(seconds / 1e-3))
@@ -82,9 +86,7 @@ def build(path: Path, minutes: float) -> dict:
 def run(minutes: float = 10.0) -> dict:
     root = Path(tempfile.mkdtemp(prefix="bench_identify_"))
     try:
-        started = time.perf_counter()
-        info = build(root / "bag", minutes)
-        info["build_s"] = time.perf_counter() - started
+        info = _measure("build", root / "bag", Path(str(minutes)))
         info["bag_mb"] = sum(p.stat().st_size for p in (root / "bag").iterdir()) / 1e6
         results = {mode: _measure(mode, root / "bag", root / "out") for mode in ("import", "floor", "identify")}
     finally:

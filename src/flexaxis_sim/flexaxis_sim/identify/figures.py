@@ -40,11 +40,11 @@ def joint_figure(result: JointResult, unit: str, path: Path) -> Path:
     """The free responses with their fits, and their spectra with the modes (module docstring)."""
     fig = Figure(figsize=(9, 7), dpi=DPI)
     FigureCanvasAgg(fig)
-    top, bottom = fig.add_axes((0.1, 0.56, 0.86, 0.38)), fig.add_axes((0.1, 0.08, 0.86, 0.38))
+    top, bottom = fig.add_axes((0.1, 0.59, 0.6, 0.35)), fig.add_axes((0.1, 0.08, 0.6, 0.36))
     shown = [m for m in result.moves if m.modes][:_MAX_MOVES] or result.moves[:_MAX_MOVES]
     spans = [float(np.ptp(m.signal)) for m in shown] or [1.0]
     offset = 1.2 * max(spans)
-    top_f = 0.0
+    top_f = peak = 0.0
     for k, move in enumerate(shown):
         tau = move.t - move.t[0]
         centre = float(np.mean(move.signal))
@@ -59,21 +59,25 @@ def joint_figure(result: JointResult, unit: str, path: Path) -> Path:
         freqs = np.fft.rfftfreq(n, float(move.t[1] - move.t[0]))
         bottom.semilogy(freqs[1:], np.maximum(spectrum[1:], 1e-300), color=f"C{k}", lw=0.9, label=move.window.label)
         top_f = max(top_f, freqs[-1])
+        peak = max(peak, float(np.max(spectrum[1:])))
     top.set_xlabel("time since the free response starts [s]")
     top.set_ylabel(f"{unit} (offset per move)")
     top.set_title(f"{result.name}: free response after each move and the fitted modes")
-    top.legend(loc="upper right", fontsize=8)
+    top.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     top.grid(alpha=0.3)
     high = max([3.0 * m.frequency_max_hz for m in result.modes] + [1.0])
     for i, mode in enumerate(result.modes):
         bottom.axvspan(mode.band_hz[0], mode.band_hz[1], color="C3", alpha=0.15)
         bottom.axvline(mode.frequency_hz, color="C3", ls="--", lw=1.0)
-        bottom.text(mode.frequency_hz, 1.0, f" {mode.frequency_hz:.3f} Hz", color="C3", rotation=90, va="top",
-                    ha="right", fontsize=8, transform=bottom.get_xaxis_transform())
+        bottom.text(mode.frequency_hz, 0.98, f" {mode.frequency_hz:.3f} Hz", color="C3", va="top",
+                    ha="left", fontsize=8, transform=bottom.get_xaxis_transform())
     bottom.set_xlim(0.0, min(high, top_f) if top_f else high)
+    if peak > 0:
+        bottom.set_ylim(peak * 1e-5, peak * 3.0)
+    bottom.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     bottom.set_xlabel("frequency [Hz]")
     bottom.set_ylabel(f"amplitude [{unit}]")
-    bottom.set_title("spectrum of each free response (Hann); identified modes dashed, uncertainty band shaded")
+    bottom.set_title("spectrum of each free response (Hann); modes dashed, their band shaded", fontsize=10)
     bottom.grid(alpha=0.3, which="both")
     fig.savefig(path)
     return path
