@@ -38,3 +38,24 @@ def test_flexaxis_bag_gives_the_monitors_numbers(tmp_path: Path, joints: tuple[s
             assert move.modes[0].frequency_hz == values["identified_frequency_hz"]
             assert move.modes[0].damping_ratio == values["identified_damping_ratio"]
             assert move.modes[0].frequency_hz == pytest.approx(truth.frequency_hz, rel=1e-3)
+
+
+def test_a_cut_off_flexaxis_bag_is_read_by_the_tolerant_reader(tmp_path: Path, capsys) -> None:
+    from flexaxis_planner.cli import main
+
+    moves = [Move("bangbang", 0.4), Move("zv", 0.8), Move("jerk", 0.2), Move("zvd", 0.6)]
+    recording = write_recording(tmp_path / "bag", moves)
+    whole = identify_recording(recording.path).joints["x"].moves
+    file = next(recording.path.glob("*.mcap"))
+    data = file.read_bytes()
+    file.write_bytes(data[: int(0.7 * len(data))])  # the monitor was killed: no summary, no footer
+    ident = identify_recording(recording.path)
+    assert ident.reader == "tolerant" and ident.moves_from == "planner events"
+    assert any("cut off" in p for p in ident.problems)
+    kept = ident.joints["x"].moves
+    assert 1 <= len(kept) < len(moves)
+    for move, before in zip(kept[:-1], whole):  # the moves read whole give the same numbers as before
+        assert move.modes[0].frequency_hz == before.modes[0].frequency_hz
+    assert kept[-1].modes[0].frequency_hz == pytest.approx(9.8, rel=1e-6)  # the last one may be cut
+    assert main(["identify", str(recording.path), "--no-figures", "--out", str(tmp_path / "out")]) == 1
+    assert "is damaged" in capsys.readouterr().err

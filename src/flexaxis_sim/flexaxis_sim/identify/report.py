@@ -122,8 +122,6 @@ def format_table(ident: Identification) -> str:
             lines.append(_mode_line(name, len(result.moves), None, result.note))
         for k, mode in enumerate(result.modes):
             lines.append(_mode_line(name if k == 0 else "", len(result.moves), mode, ""))
-    for problem in ident.problems:
-        lines.append(f"problem: {problem}")
     for note in ident.notes:
         lines.append(f"note: {note}")
     return "\n".join(lines)
