@@ -26,7 +26,7 @@ import numpy as np
 from flexaxis_sim.bag.foreign import Recording, open_recording
 from flexaxis_sim.bag.topics import NoFlexaxisTopicsError, find_topics
 from flexaxis_sim.identify.modes import JointMode, MoveModes, combine_moves, identify_window
-from flexaxis_sim.identify.moves import MoveWindow, find_moves
+from flexaxis_sim.identify.moves import Detection, MoveWindow, find_moves
 from flexaxis_sim.identify.signals import IMU, JOINT_STATE, Signals, pick_topic, read_imu, read_joint_states
 from flexaxis_sim.measure.identification import uniform_samples
 from flexaxis_sim.measure.metrics import free_error
@@ -188,71 +188,60 @@ def _from_signals(recording: Recording, options: IdentifyOptions, events: list |
     topic = None
     if options.imu is None or options.topic is not None or JOINT_STATE in recording.topics.values():
         topic = pick_topic(recording, options.topic, JOINT_STATE, "--topic")
-    joint_signals: Signals | None = None
-    if topic is not None:
-        wanted = list(options.joints) if options.imu is None else []
-        joint_signals = read_joint_states(recording, topic, options.quantity if options.imu is None else "position",
-                                          wanted or None)
+    positions: Signals | None = None  # where the moves are found
     if options.imu is not None:
-        imu_topic = pick_topic(recording, options.imu, IMU, "--imu")
-        signals = read_imu(recording, imu_topic, options.axis)
+        signals = read_imu(recording, pick_topic(recording, options.imu, IMU, "--imu"), options.axis)
+        if topic is not None:
+            positions = read_joint_states(recording, topic, "position")
     else:
-        assert joint_signals is not None
-        signals = joint_signals
+        assert topic is not None
+        signals = read_joint_states(recording, topic, options.quantity, list(options.joints) or None)
+        positions = signals if options.quantity == "position" else \
+            read_joint_states(recording, topic, "position", list(signals.series) or None)
     if not signals.series:
         raise ValueError(f"{signals.topic}: no message with {signals.quantity} values was recorded")
-    everything = [signals] + ([joint_signals] if joint_signals is not None and joint_signals is not signals else [])
-    origin = min(int(s[0][0]) for sig in everything for s in sig.series.values() if s[0].size)
+    streams = [signals] + ([positions] if positions is not None and positions is not signals else [])
+    origin = min(int(s[0][0]) for sig in streams for s in sig.series.values() if s[0].size)
     notes = []
     if signals.skipped:
         notes.append(f"{signals.skipped} samples of {signals.topic} were not finite or did not decode and were skipped")
 
-    windows_by_name: dict[str, list[MoveWindow]] = {}
-    cut: dict[str, int] = {}
-    moved: dict[str, bool] = {}
+    detections: dict[str, Detection] = {}
     if events is not None:
         moves_from = "planner events"
-        windows = [MoveWindow((e.start_ns - origin) * NS, (e.start_ns - origin) * NS + e.duration_s,
-                              (e.start_ns - origin) * NS + e.duration_s,
-                              (e.start_ns - origin) * NS + e.duration_s + options.window_s, "planner",
-                              f"move {e.move_id} ({e.law})") for e in events]
+        windows = []
+        for e in events:
+            start = (e.start_ns - origin) * NS
+            stop = start + e.duration_s
+            windows.append(MoveWindow(start, stop, stop, stop + options.window_s, "planner", f"move {e.move_id} ({e.law})"))
         windows = [w for w in windows if _in_range(w.start_s, options)]
-        for name in signals.series:
-            windows_by_name[name], cut[name], moved[name] = windows, 0, bool(windows)
+        detections = {name: Detection(windows, 0, bool(windows)) for name in signals.series}
     else:
         moves_from = "data"
-        detections = {}
-        if joint_signals is not None:
-            for name, (stamps, values) in joint_signals.series.items():
-                t, x = _uniform_series(stamps, values, origin, options)
-                detections[name] = find_moves(t, x, window_s=options.window_s) if options.quantity == "position" \
-                    or options.imu is not None else None
+        found = {}
+        for name, (stamps, values) in (positions.series.items() if positions is not None else ()):
+            found[name] = find_moves(*_uniform_series(stamps, values, origin, options), window_s=options.window_s)
         if options.imu is not None:
-            if joint_signals is None:
+            if positions is None:
                 raise ValueError(f"--imu {options.imu}: the recording holds no JointState topic whose moves would "
                                  "cut the acceleration, and no planner events")
-            union = _union([d for d in detections.values() if d is not None], options.window_s)
-            windows_by_name[f"imu_{options.axis}"] = union
-            cut[f"imu_{options.axis}"] = sum(d.cut_short for d in detections.values() if d is not None)
-            moved[f"imu_{options.axis}"] = bool(union)
+            union = _union(list(found.values()), options.window_s)
+            detections[f"imu_{options.axis}"] = Detection(union, sum(d.cut_short for d in found.values()), bool(union))
         else:
-            for name, detection in detections.items():
-                if detection is None:  # velocity / effort: the moves come from the positions
-                    detection = _positions_detection(recording, topic, name, origin, options)
-                windows_by_name[name] = detection.moves
-                cut[name] = detection.cut_short
-                moved[name] = detection.moved
+            detections = found
 
     joints: dict[str, JointResult] = {}
     for name, (stamps, values) in signals.series.items():
-        result = JointResult(name, moved=moved.get(name, False), cut_short=cut.get(name, 0))
+        detection = detections.get(name, Detection([], 0, False))
+        result = JointResult(name, moved=detection.moved, cut_short=detection.cut_short)
         t, x = _uniform_series(stamps, values, origin, options)
-        for window in windows_by_name.get(name, []):
+        at = _uniform_series(*positions.series[name], origin, options) if positions and name in positions.series else None
+        for window in detection.moves:
             wt, wx = _series_window(t, x, window)
             if wt.size < 24:
                 result.cut_short += 1
                 continue
-            position = float(np.median(wx)) if signals.quantity == "position" else math.nan
+            position = float(np.median(_series_window(*at, window)[1])) if at is not None else math.nan
             move = MoveModes(window, wt, wx, position)
             result.moves.append(identify_window(move, order=options.order, max_modes=options.max_modes,
                                                 frequency_range_hz=options.frequency_range_hz))
@@ -262,14 +251,7 @@ def _from_signals(recording: Recording, options: IdentifyOptions, events: list |
     return _finish(ident, options)
 
 
-def _positions_detection(recording: Recording, topic: str | None, joint: str, origin: int, options: IdentifyOptions):
-    assert topic is not None
-    positions = read_joint_states(recording, topic, "position", [joint])
-    t, x = _uniform_series(*positions.series[joint], origin, options)
-    return find_moves(t, x, window_s=options.window_s)
-
-
-def _union(detections: list, window_s: float) -> list[MoveWindow]:
+def _union(detections: list[Detection], window_s: float) -> list[MoveWindow]:
     """The moves of several joints as one axis sees them: a motion of any joint, then rest of all."""
     spans = sorted((w.start_s, w.free_start_s) for d in detections for w in d.moves)
     merged: list[list[float]] = []
