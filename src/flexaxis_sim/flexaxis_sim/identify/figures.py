@@ -38,9 +38,9 @@ def file_label(name: str) -> str:
 
 def joint_figure(result: JointResult, unit: str, path: Path) -> Path:
     """The free responses with their fits, and their spectra with the modes (module docstring)."""
-    fig = Figure(figsize=(9, 7), dpi=DPI)
+    fig = Figure(figsize=(10.5, 7), dpi=DPI)
     FigureCanvasAgg(fig)
-    top, bottom = fig.add_axes((0.1, 0.59, 0.6, 0.35)), fig.add_axes((0.1, 0.08, 0.6, 0.36))
+    top, bottom = fig.add_axes((0.08, 0.59, 0.58, 0.35)), fig.add_axes((0.08, 0.08, 0.58, 0.36))
     shown = [m for m in result.moves if m.modes][:_MAX_MOVES] or result.moves[:_MAX_MOVES]
     spans = [float(np.ptp(m.signal)) for m in shown] or [1.0]
     offset = 1.2 * max(spans)
