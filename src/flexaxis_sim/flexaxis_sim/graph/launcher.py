@@ -8,6 +8,7 @@ file; extra ``--ros-args`` go to all three.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -55,11 +56,19 @@ def split_overrides(ros_args: Sequence[str]) -> tuple[dict[str, Any], list[str]]
     return overrides, rest
 
 
+_RCL_NOT_STRINGS = re.compile(r"^(y|Y|yes|Yes|YES|n|N|no|No|NO|true|True|TRUE|false|False|FALSE|on|On|ON|off|Off|OFF"
+                              r"|[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN))$")
+
+
 class _QuotingDumper(yaml.SafeDumper):
-    """Every string double-quoted: rcl reads a bare ``y`` or ``on`` as a boolean."""
+    """Strings rcl would read as something else (a bare ``y`` is a boolean to rcl) double-quoted."""
 
 
-_QuotingDumper.add_representer(str, lambda dumper, text: dumper.represent_scalar("tag:yaml.org,2002:str", text, style='"'))
+def _string(dumper: yaml.SafeDumper, text: str) -> yaml.ScalarNode:
+    return dumper.represent_scalar("tag:yaml.org,2002:str", text, style='"' if _RCL_NOT_STRINGS.match(text) else None)
+
+
+_QuotingDumper.add_representer(str, _string)
 
 
 def merged_params_file(base: Path | None, common: dict[str, Any], per_node: dict[str, dict[str, Any]]) -> Path:
