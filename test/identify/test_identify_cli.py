@@ -10,7 +10,6 @@ import pytest
 import yaml
 
 from flexaxis_planner.cli import main
-from flexaxis_planner.filters.filter import residual_ratio
 from flexaxis_planner.laws import law_filter, plan
 from flexaxis_planner.machine import Limits, Mode
 from foreign_bags import JointTruth, simulate, write_bag
@@ -72,7 +71,8 @@ def test_table_and_recommendation_files(bag: Path, tmp_path: Path, capsys) -> No
     options = {k: v for k, v in rec["recommended_options"].items()}
     filt = law_filter(planner["law"], [Mode(f, z)], options)
     grid = np.linspace(band[0], band[1], 401)
-    assert max(residual_ratio(filt, g, z) for g in grid) <= planner["tolerance"] * (1 + 1e-6)
+    # the literature's V (relative to an impulse at the filter's end), as shapers are designed and selected
+    assert max(filt.standard_residual(g, z) for g in grid) <= planner["tolerance"] * (1 + 1e-6)
     limits = Limits(1.5, 5.0, 100.0)
     best = plan(planner["law"], 0.0, 0.4, limits, Mode(f, z), 1e-3, **options).duration_s
     for row in rec["laws"]:
