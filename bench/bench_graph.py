@@ -162,12 +162,13 @@ def demo_runs(runs: int, laws: str, out: Path) -> dict:
 def preemption_ticks(repeats: int = 30, law: str = "jerk") -> dict:
     """Extra time a preempting goal adds to the servo ticks, inline vs off the tick path.
 
-    A 1 kHz loop (streamer step + CDR encoding, as the node's tick) runs in this thread; at
-    tick 300 a goal preempts. Inline: ``set_goal`` runs on that tick. Off the path: the plan
-    runs in a worker thread (the interpreter switch interval set as the node sets it) and is
-    installed PREEMPT_LEAD_TICKS later. Added time: the longest tick (its own work, waiting
-    for the interpreter included) of ticks 300 … 300 + 2·lead, minus the median tick before;
-    lateness likewise (the tick's end past its due time), which also holds the scheduler's noise.
+    A 1 kHz loop (streamer step + CDR encoding, as the node's tick) runs in this thread; after
+    tick 299 a goal arrives (a callback between ticks, as in the node). Inline: ``set_goal``
+    runs there (the node before). Off the path: the plan runs in a worker thread (the
+    interpreter switch interval set as the node sets it) and is installed PREEMPT_LEAD_TICKS
+    later. Added tick time: the longest tick (its own work, waiting for the interpreter
+    included) of ticks 300 … 300 + 2·lead, minus the median tick before; added lateness
+    likewise (a tick's end past its due time: a late start counts), with the scheduler's noise.
     """
     limits, mode, dt_ns = Limits(2.0, 4.0, 100.0), Mode(9.8, 0.0132), 1_000_000
     pool = ThreadPoolExecutor(max_workers=1)
@@ -184,12 +185,6 @@ def preemption_ticks(repeats: int = 30, law: str = "jerk") -> dict:
             while time.perf_counter_ns() < due:
                 pass
             begin = time.perf_counter_ns()
-            if k == 300:
-                if off_path:
-                    request = streamer.preemption(0.2, streamer.tick + PREEMPT_LEAD_TICKS)
-                    at, future = request.at_tick, pool.submit(request.plan)
-                else:
-                    streamer.set_goal(0.2)
             if future is not None and streamer.tick == at:
                 streamer.install(future.result())
                 future = None
@@ -198,6 +193,12 @@ def preemption_ticks(repeats: int = 30, law: str = "jerk") -> dict:
             end = time.perf_counter_ns()
             work.append(end - begin)
             late.append(end - due)
+            if k == 299:  # the goal's callback, between two ticks as in the node
+                if off_path:
+                    request = streamer.preemption(0.2, streamer.tick + PREEMPT_LEAD_TICKS)
+                    at, future = request.at_tick, pool.submit(request.plan)
+                else:
+                    streamer.set_goal(0.2)
         return ((max(work[300:]) - statistics.median(work[200:300])) / 1e6,
                 (max(late[300:]) - statistics.median(late[200:300])) / 1e6)
 
