@@ -36,6 +36,7 @@ def test_realtime_streaming_under_cpu_load_counts_every_lost_sample(start_graph,
         axis_status = [r for r in client.axis_statuses if "lost" in r.values][-1]
         codes = graph.stop(signal.SIGTERM)
     assert codes == {"planner": 0, "axis": 0, "monitor": 0}
+    assert not graph.merged_params.exists()  # the merged parameter file goes with the graph
     assert len(reports) >= 5
     # The monitor's loss counts equal what its recording shows missing, stream by stream.
     custom = yaml.safe_load((bag_path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["custom_data"]

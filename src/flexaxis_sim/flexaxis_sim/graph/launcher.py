@@ -112,7 +112,7 @@ class Graph:
     log_dir: Path | None = None
     processes: dict[str, subprocess.Popen] = field(default_factory=dict)
     _rest: list[str] = field(default_factory=list)
-    _params: Path | None = None
+    merged_params: Path | None = None  # the parameter file the nodes read (removed by stop)
 
     def command(self, name: str, params_file: Path) -> list[str]:
         return [sys.executable, "-m", NODES[name], "--ros-args", "--params-file", str(params_file), *self._rest]
@@ -120,7 +120,7 @@ class Graph:
     def start(self) -> Graph:
         common, self._rest = split_overrides(self.ros_args)
         per_node = {name: split_overrides(self.node_args.get(name, ()))[0] for name in self.nodes}
-        self._params = merged_params_file(self.params_file, common, per_node)
+        self.merged_params = merged_params_file(self.params_file, common, per_node)
         for name in self.nodes:
             self.start_node(name)
         return self
@@ -135,7 +135,7 @@ class Graph:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             out = open(self.log_dir / f"{name}.log", "a")
         self.processes[name] = subprocess.Popen(
-            self.command(name, self._params), env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
+            self.command(name, self.merged_params), env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
             start_new_session=True, preexec_fn=lambda: _die_with_parent(parent),
         )
         return self.processes[name]
@@ -172,6 +172,8 @@ class Graph:
                 proc.kill()
                 proc.wait()
             codes[name] = proc.returncode
+        if self.merged_params is not None:  # the merged parameter file lives as long as the graph
+            self.merged_params.unlink(missing_ok=True)
         return codes
 
     def __enter__(self) -> Graph:
