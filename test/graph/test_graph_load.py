@@ -52,8 +52,12 @@ def test_realtime_streaming_under_cpu_load_counts_every_lost_sample(start_graph,
         assert int(report.values["lost_setpoints"]) == window - len({s for s in setpoints if start <= s <= end})
         lost = int(report.values["lost_setpoints"]) + int(report.values["lost_encoder"])
         assert ("measurement incomplete" in report.message) == (lost > 0)
-    # The axis (reliable setpoints) reports its gaps: counted, and none on a reliable stream.
-    assert int(axis_status.values["lost"]) == 0 and int(axis_status.values["received"]) > STREAM_S * 900
+    # The axis reports its gaps (a starved axis finds the oldest of its 1000-deep queue overwritten):
+    # every tick of the stream is either received or counted lost. Its count starts before the
+    # monitor's recording and ends at its last status, so the two spans agree within 10 %.
+    span = (max(setpoints) - min(setpoints)) // PERIOD_NS + 1
+    accounted = int(axis_status.values["received"]) + int(axis_status.values["lost"])
+    assert abs(accounted - span) <= 0.1 * span, (accounted, span, axis_status.values)
 
 
 def test_axis_killed_mid_move_is_reported_within_a_second_and_a_restarted_axis_is_picked_up(start_graph):
