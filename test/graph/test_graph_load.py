@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import signal
 import time
 
@@ -31,8 +32,12 @@ def test_realtime_streaming_under_cpu_load_counts_every_lost_sample(start_graph,
         while time.monotonic() - started < STREAM_S:
             move = client.send_goal(["x"], [targets[len(reports) % 2]])
             reports += client.wait_report(move, timeout_s=15)
-        client.spin_until(lambda: False, 0.5)
         assert hogs.running() == hogs.count
+        client.watch = None  # the planner stops first, so that the axis's counts are final
+        graph.processes["planner"].send_signal(signal.SIGTERM)
+        graph.processes["planner"].wait(timeout=15)
+        seen = len(client.axis_statuses)
+        client.spin_until(lambda: len(client.axis_statuses) > seen + 1, 10.0)
         axis_status = [r for r in client.axis_statuses if "lost" in r.values][-1]
         codes = graph.stop(signal.SIGTERM)
     assert codes == {"planner": 0, "axis": 0, "monitor": 0}
@@ -53,11 +58,11 @@ def test_realtime_streaming_under_cpu_load_counts_every_lost_sample(start_graph,
         lost = int(report.values["lost_setpoints"]) + int(report.values["lost_encoder"])
         assert ("measurement incomplete" in report.message) == (lost > 0)
     # The axis reports its gaps (a starved axis finds the oldest of its 1000-deep queue overwritten):
-    # every tick of the stream is either received or counted lost. Its count starts before the
-    # monitor's recording and ends at its last status, so the two spans agree within 10 %.
+    # every tick the recording spans is received or counted lost by it, except a tail lost after
+    # the last tick it received, which no later stamp reveals (at most its queue depth and the stop).
     span = (max(setpoints) - min(setpoints)) // PERIOD_NS + 1
     accounted = int(axis_status.values["received"]) + int(axis_status.values["lost"])
-    assert abs(accounted - span) <= 0.1 * span, (accounted, span, axis_status.values)
+    assert accounted >= span - 2000, (accounted, span, axis_status.values)
 
 
 def test_axis_killed_mid_move_is_reported_within_a_second_and_a_restarted_axis_is_picked_up(start_graph):
@@ -69,21 +74,26 @@ def test_axis_killed_mid_move_is_reported_within_a_second_and_a_restarted_axis_i
     killed = time.monotonic()
 
     def silent():
-        return any(r.values.get("event") == "axis_silent" for r in client.statuses)
+        return [r for r in client.statuses if r.values.get("event") == "axis_silent"]
 
     def reported():
         return [r for r in client.reports if r.values.get("move_id") == str(move.move_id)]
 
-    assert client.spin_until(silent, 5.0)
+    (event, *_) = client.spin_until(silent, 5.0)
     planner_s = time.monotonic() - killed
     (report,) = client.spin_until(reported, 5.0)
     monitor_s = time.monotonic() - killed
-    assert planner_s < 1.0 and monitor_s < 1.0, (planner_s, monitor_s)
+    # The planner noticed within a second of the axis's last answer (its own clock, in its message) …
+    noticed_after_s = float(re.search(r"no encoder answer for ([0-9.]+) s", event.message).group(1))
+    assert noticed_after_s < 1.0, event.message
+    # … and both reports reached this client soon after (its own delays included on a loaded machine).
+    assert planner_s < 2.0 and monitor_s < 2.0, (planner_s, monitor_s)
     assert int(report.values["lost_encoder"]) > 500 and "measurement incomplete" in report.message
     assert graph.processes["planner"].poll() is None and graph.processes["monitor"].poll() is None
 
     graph.start_node("axis")
     assert client.spin_until(lambda: any(r.values.get("event") == "axis_back" for r in client.statuses), 30.0)
+    client.wait_for_nodes(timeout_s=30.0)  # the new axis's streams reach the monitor too
     again = client.send_goal(["x"], [0.2])
     (after,) = client.wait_report(again, timeout_s=30)
     client.watch = graph.check_alive
