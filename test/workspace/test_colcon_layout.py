@@ -111,16 +111,32 @@ def test_ros2_run_help(colcon_install, pkg, exe):
     assert "usage:" in result.stdout and "--ros-args" in result.stdout
 
 
+def wait_for_node(name: str, proc: subprocess.Popen, context, timeout_s: float = 60.0) -> None:
+    """Until ``name`` is on the graph (a loaded machine may take seconds to import), or the process ended."""
+    from rclpy.node import Node
+
+    probe = Node("layout_watcher", context=context)
+    try:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and proc.poll() is None:
+            if name in probe.get_node_names():
+                return
+            time.sleep(0.1)
+    finally:
+        probe.destroy_node()
+    assert proc.poll() is None, proc.communicate()[1]
+    pytest.fail(f"{name} did not appear on the graph within {timeout_s:g} s")
+
+
 @pytest.mark.parametrize(("pkg", "exe"), EXECUTABLES)
-def test_ros2_run_starts_and_stops_cleanly(colcon_install, pkg, exe, tmp_path):
+def test_ros2_run_starts_and_stops_cleanly(colcon_install, pkg, exe, tmp_path, ros_context):
     env = sourced_env(colcon_install)
     path = ros2_run_path(pkg, exe, env)
     args = [str(path), "--ros-args", "-r", f"__node:=layout_probe_{exe}"]
     if exe == "monitor":
         args += ["-p", f"output_dir:={tmp_path}"]
     proc = subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
-    time.sleep(2.0)
-    assert proc.poll() is None, proc.communicate()[1]
+    wait_for_node(f"layout_probe_{exe}", proc, ros_context)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=20)
     assert proc.returncode == 0, err
