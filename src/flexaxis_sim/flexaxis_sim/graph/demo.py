@@ -2,7 +2,11 @@
 
 A 900 mm X move on the two-mass axis with the paper's parameters, for each law,
 with the axis's true stiffness as the planner assumes it and 30 % lower and higher
-(the paper measured about 30 % over the stroke). The three cases run side by side
+(the paper measured about 30 % over the stroke). Every law runs under the same
+limits: the paper's v_max and a_max and, as in the paper and the study, no jerk limit
+(``max_jerk_m_s3`` None); with a jerk limit every law holds it (bang-bang becomes
+Ruckig's jerk-limited profile, shaped bases are planned so the shaped jerk peaks at it).
+The three cases run side by side
 as three identical, independent X axes of one machine (joints named after the
 cases, each with its own true stiffness), driven by the same time-synchronised
 goal: one graph run per law instead of three. Planner, axis and monitor run as
@@ -33,8 +37,9 @@ class DemoConfig:
     laws: Sequence[str]
     cases: Sequence[str] = tuple(CASES)
     distance_m: float = 0.9
-    settle_s: float = 2.0
+    settle_s: float = 5.0  # bang-bang needs about 3.1 s after T_f to enter the band, plus the 0.2 s hold
     out_dir: Path = Path("runs")
+    max_jerk_m_s3: float | None = None
 
     def __post_init__(self) -> None:
         from flexaxis_planner.laws import LAW_NAMES
@@ -50,6 +55,8 @@ class DemoConfig:
             raise ValueError(f"distance must be in (0, {axis.stroke_max_m - axis.stroke_min_m:g}] m (the stroke), got {self.distance_m}")
         if not (math.isfinite(self.settle_s) and self.settle_s > 0):
             raise ValueError(f"settle must be finite and > 0 s, got {self.settle_s}")
+        if self.max_jerk_m_s3 is not None and not (math.isfinite(self.max_jerk_m_s3) and 0 < self.max_jerk_m_s3 <= 1e8):
+            raise ValueError(f"max_jerk must be in (0, 1e8] m/s^3, got {self.max_jerk_m_s3}")
 
 
 def run_graph_moves(config: DemoConfig, bag_dir: Path, log: Callable[[str], None]) -> list[dict[str, Any]]:
@@ -62,6 +69,7 @@ def run_graph_moves(config: DemoConfig, bag_dir: Path, log: Callable[[str], None
         "-p", f"stiffness_scale:={[CASES[c] for c in cases]}",
         "-p", f"output_dir:={bag_dir.parent}", "-p", f"bag_name:={bag_dir.name}",
         "-p", f"settle_s:={config.settle_s}", "-p", f"lockstep_hold_s:={config.settle_s + 0.5}",
+        "-p", f"max_jerk:=[{0.0 if config.max_jerk_m_s3 is None else float(config.max_jerk_m_s3)}]",  # 0: no limit
     ]
     graph = Graph(params_file=default_params_file(), ros_args=overrides, log_dir=bag_dir.parent / "logs")
     reports: list[dict[str, Any]] = []
@@ -88,17 +96,33 @@ def _set(client: GraphClient, node: str, values: dict[str, Any]) -> None:
             raise RuntimeError(f"{node} refused {name}={values[name]!r}: {reason}")
 
 
+def zero_vibration_bound_s(move: dict[str, Any]) -> float:
+    """T_f of the ``optimal`` law (the shortest zero-vibration move) for a reported move's distance, limits and mode."""
+    from flexaxis_planner.laws import plan
+    from flexaxis_planner.machine import Limits, Mode
+
+    jerk = move.get("max_jerk")
+    jerk = None if jerk is None or not math.isfinite(float(jerk)) or float(jerk) <= 0 else float(jerk)
+    limits = Limits(float(move["max_velocity"]), float(move["max_acceleration"]), jerk)
+    mode = Mode(float(move["frequency_hz"]), float(move["damping_ratio"]))
+    return plan("optimal", 0.0, abs(float(move["distance_m"])), limits, mode).duration_s
+
+
 def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> str:
-    """One row per law, one column group per case: T_f, residual, cycle time, lost samples."""
+    """One row per law, one column group per case: T_f, residual, cycle time, lost samples; T_f over the bound."""
     laws = list(dict.fromkeys(m["law"] for m in moves))
     by_key = {(m["law"], m["case"]): m for m in moves}
+    try:
+        bound: float | None = zero_vibration_bound_s(moves[0]) if moves else None
+    except (KeyError, TypeError, ValueError):  # a move without its limits or mode: no ratio column
+        bound = None
     cell = f"{'T_f s':>7} {'resid mm':>9} {'cycle s':>8} {'lost':>5}"
     width = len(cell)  # every group (case name, column names, values) is exactly this wide
-    head1 = f"{'law':<12}" + "".join(f" | {case:^{width}}" for case in cases)
-    head2 = f"{'':<12}" + "".join(f" | {cell}" for _ in cases)
+    head1 = f"{'law':<15}" + "".join(f" | {case:^{width}}" for case in cases) + f" | {'bound':>9}"
+    head2 = f"{'':<15}" + "".join(f" | {cell}" for _ in cases) + f" | {'T_f/bound':>9}"
     lines = [head1, head2, "-" * len(head2)]
     for law in laws:
-        row = f"{law:<12}"
+        row = f"{law:<15}"
         for case in cases:
             m = by_key.get((law, case))
             if m is None:
@@ -106,7 +130,13 @@ def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> 
                 continue
             row += (f" | {_num(m['duration_s'], 3, 7)} {_num(m['residual_vibration_m'], 4, 9, 1e3)} "
                     f"{_num(m['cycle_time_s'], 3, 8)} {int(m.get('lost_setpoints') or 0):>5}")
+        durations = [by_key[(law, c)]["duration_s"] for c in cases if (law, c) in by_key]
+        ratio = None if bound is None or not durations else float(durations[0]) / bound
+        row += f" | {_num(ratio, 4, 9)}"
         lines.append(row)
+    if bound is not None:
+        lines.append(f"bound: the shortest move with zero residual at the planner's mode under the same limits "
+                     f"(law optimal), T_f = {bound:.4f} s")
     return "\n".join(lines)
 
 
@@ -138,6 +168,7 @@ def run_demo(config: DemoConfig, log: Callable[[str], None] = lambda s: print(s,
             "cases": {case: {"stiffness_scale": CASES[case]} for case in config.cases},
             "kv": axis.kv,
             "kfv": axis.kfv,
+            "max_jerk": config.max_jerk_m_s3,
         },
     )
     return run_dir, written
