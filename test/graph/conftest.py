@@ -27,14 +27,15 @@ def params_file(tmp_path: Path, overrides: Mapping[str, Mapping[str, Any]]) -> P
 
 @pytest.fixture
 def start_graph(tmp_path: Path) -> Iterator[Any]:
-    """start_graph(overrides, nodes=...) -> (Graph, GraphClient); stopped at teardown."""
+    """start_graph(overrides, nodes=..., graph_class=Graph) -> (Graph, GraphClient); stopped at teardown."""
     started: list[tuple[Graph, GraphClient]] = []
 
-    def start(overrides: Mapping[str, Mapping[str, Any]] | None = None, nodes=("axis", "planner", "monitor")):
+    def start(overrides: Mapping[str, Mapping[str, Any]] | None = None, nodes=("axis", "planner", "monitor"),
+              graph_class: type[Graph] = Graph):
         overrides = {"monitor": {"output_dir": str(tmp_path / "runs"), "bag_name": "bag"}, **(overrides or {})}
         if "monitor" in overrides and "output_dir" not in overrides["monitor"]:
             overrides["monitor"] = {"output_dir": str(tmp_path / "runs"), "bag_name": "bag", **overrides["monitor"]}
-        graph = Graph(params_file=params_file(tmp_path, overrides), nodes=nodes, log_dir=tmp_path / "logs").start()
+        graph = graph_class(params_file=params_file(tmp_path, overrides), nodes=nodes, log_dir=tmp_path / "logs").start()
         client = GraphClient("test_client", watch=graph.check_alive)  # a node that dies fails the wait at once
         started.append((graph, client))
         try:

@@ -23,6 +23,11 @@ from flexaxis_msgs_py.convert import Report
 PLANNER_STATUS_NAME = "flexaxis/planner"
 MOVE_REPORT_NAME = "flexaxis/move"
 MOVE_STARTED = "move_started"
+MOVE_FINISHED = "move_finished"
+"""Planner status event when a move's last tick went out (or a later goal preempted it), with :data:`OVERRUN_KEYS`."""
+OVERRUN_KEYS = ("late_ticks", "stalled_ticks", "worst_lateness_s")
+"""Realtime pacing's late ticks (by more than a period; by more than 5 ms) and the worst lateness, in s:
+per move in ``move_finished`` and in the move report, over the node's life in every heartbeat."""
 
 REPORT_KEYS = (
     "move_id",

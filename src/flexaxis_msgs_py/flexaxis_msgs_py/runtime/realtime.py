@@ -39,6 +39,7 @@ __all__ = [
     "GcControl",
     "RealtimeOptions",
     "RealtimeReport",
+    "RealtimeSetup",
     "apply_realtime",
     "parse_cpu_list",
 ]
@@ -259,3 +260,25 @@ class GcControl:
         if self.mode != "default":
             gc.unfreeze()
             gc.enable()
+
+
+class RealtimeSetup:
+    """A node's real-time set-up: the options applied at once, the refusals logged once, the collector.
+
+    ``logger`` is the node's (``node.get_logger()``); :meth:`values` are the status key-values
+    (``realtime_applied``, ``realtime_warnings``) every status of the node carries.
+    """
+
+    def __init__(self, config: Mapping[str, Any], logger: Any) -> None:
+        self.options = RealtimeOptions.from_config(config)
+        self.report = apply_realtime(self.options)
+        self.gc = GcControl(self.options.gc)
+        for line in self.report.applied:
+            logger.info(f"real-time: {line}")
+        for line in self.report.warnings:
+            logger.warning(f"real-time: {line}")
+
+    def values(self) -> dict[str, str | int]:
+        return {"realtime_applied": "; ".join(self.report.applied),
+                "realtime_warnings": "; ".join(self.report.warnings),
+                "realtime_refused": len(self.report.warnings)}

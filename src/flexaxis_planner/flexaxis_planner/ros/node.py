@@ -45,13 +45,15 @@ from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_to_msg
-from flexaxis_msgs_py.moves import PLANNER_STATUS_NAME, MoveStart
+from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
+from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
-from flexaxis_planner.ros.pacing import ServoClock, make_pacing
+from flexaxis_planner.ros.overruns import TickLateness
+from flexaxis_planner.ros.pacing import RealtimePacing, ServoClock, make_pacing
 from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer, stroke_of
 from flexaxis_planner.streamer import PlanInfo, PlannedPreemption, Preemption
 
@@ -82,6 +84,7 @@ class PlannerNode(Node):
         self.params.on_accepted = self._on_params_accepted
         self.params.on_rejected = lambda reason: self._status("error", f"parameter change rejected: {reason}", event="parameter_rejected", reason=reason)
         self.config = self.params.declare(self)
+        self.realtime = RealtimeSetup(self.config, self.get_logger())
         self.joints = tuple(self.config["joints"])
         self.lockstep = self.config["pacing"] == "lockstep"
         self.streamer = build_streamer(self.config)
@@ -96,6 +99,8 @@ class PlannerNode(Node):
         sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
         self.servo_clock = ServoClock.at_rate(self.get_clock().now().nanoseconds, self.config["servo_rate_hz"])
         self.pacer = make_pacing(self.config["pacing"], self.servo_clock, int(self.config["lockstep_window"]), time.monotonic_ns())
+        self.lateness = TickLateness(self.servo_clock.period_ns)  # counted against the realtime grid only
+        self._counted_move: int | None = None  # move whose late ticks are being counted
 
         servo_qos = qos.servo_qos(self.config["pacing"])
         self.setpoint_pub = GuardedPublisher(self.create_publisher(JointTrajectory, topics.SETPOINT, servo_qos), "setpoint")
@@ -114,18 +119,42 @@ class PlannerNode(Node):
         self.create_timer(self.servo_clock.period_ns / NS_PER_S, self._on_timer)
         self.create_timer(0.25, self._heartbeat)
         self.create_timer(0.05, self._check_axis)
-        self._status("ok", f"streaming {self.config['law']} at {self.config['servo_rate_hz']:g} Hz ({self.config['pacing']})", event="started")
+        self._status("warn" if self.realtime.report.warnings else "ok",
+                     f"streaming {self.config['law']} at {self.config['servo_rate_hz']:g} Hz ({self.config['pacing']})",
+                     event="started", **self.realtime.values())
+        self.realtime.gc.started()
 
     # --- servo ticks --------------------------------------------------------------------
     def _emit(self, count: int) -> None:
-        """Send the next ``count`` ticks, each stamped t0 + k·dt."""
+        """Send the next ``count`` ticks, each stamped t0 + k·dt; in realtime pacing each tick's lateness is counted."""
         for _ in range(count):
             if self._preemption is not None and self.streamer.tick == self._preemption.at_tick:
                 self._take_preemption()
             position, velocity, acceleration = self.streamer.step()
             stamp = self.servo_clock.stamp_ns(self.tick)
             self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
+            if isinstance(self.pacer, RealtimePacing):
+                self.lateness.sent(self.tick, time.monotonic_ns(), self.pacer.wall0_ns)
             self.tick += 1
+            if self._counted_move is not None and not self.streamer.is_moving:
+                self._move_finished()
+        if count:
+            self.realtime.gc.after_tick()
+
+    def _move_begins(self, move_id: int) -> None:
+        """Late ticks count for ``move_id`` from now; a move still counting was preempted: it is finished."""
+        if self._counted_move is not None:
+            self._move_finished()
+        self.lateness.new_move()
+        self._counted_move = move_id
+
+    def _move_finished(self) -> None:
+        """The ``move_finished`` event with the move's late ticks (:data:`~flexaxis_msgs_py.moves.OVERRUN_KEYS`)."""
+        move_id, self._counted_move = self._counted_move, None
+        counts = self.lateness.move
+        level = "warn" if counts.overruns else "ok"
+        self._status(level, f"move {move_id} finished, {counts.overruns} late tick(s)", event=MOVE_FINISHED,
+                     finished_move_id=move_id, **counts.as_values())
 
     def _on_timer(self) -> None:
         self._emit(self.pacer.on_timer(self.tick, time.monotonic_ns()))
@@ -170,8 +199,11 @@ class PlannerNode(Node):
     def _heartbeat(self) -> None:
         if self._progress_sub is not None and self.count_publishers(topics.MONITOR_PROGRESS) == 0:
             self.pacer.forget("monitor")  # the monitor left: it holds nothing back
+        if not self.streamer.is_moving:
+            self.realtime.gc.between_moves()
         level = "error" if self.axis_watch.silent else "warn" if self.setpoint_pub.dropped else "ok"
-        values = {**publish_values([self.setpoint_pub, self.status_pub]), "axis_silent": self.axis_watch.silent}
+        values = {**publish_values([self.setpoint_pub, self.status_pub]), "axis_silent": self.axis_watch.silent,
+                  **self.lateness.total.as_values(), **self.realtime.values()}
         if self.lockstep:
             values["waited_on_consumers"] = self.pacer.waited_on_consumers
         self._status(level, "moving" if self.streamer.is_moving else "idle", event="heartbeat", **values)
@@ -210,6 +242,7 @@ class PlannerNode(Node):
             return 0
         info = self.streamer.set_goal(targets)
         self.move_id += 1
+        self._move_begins(self.move_id)
         self._announce(self.move_id, info, targets, goal_stamp, max(info.start_tick, self.streamer.tick))
         end_tick = self._streamer_origin + info.end_tick
         return self.pacer.on_move(end_tick, self.config["lockstep_hold_s"], self.tick, time.monotonic_ns())
@@ -267,6 +300,7 @@ class PlannerNode(Node):
         except ValueError as exc:
             self._reject_goal(str(exc), pending.goal_stamp)
         else:
+            self._move_begins(pending.move_id)
             self.pacer.on_move(self._streamer_origin + info.end_tick, self.config["lockstep_hold_s"], self.tick,
                                time.monotonic_ns())
         if self._queued is not None:
@@ -284,6 +318,7 @@ class PlannerNode(Node):
     def close(self) -> None:
         """Stop the preemption worker (run_node calls this on shutdown)."""
         self._planner_pool.shutdown(wait=False, cancel_futures=True)
+        self.realtime.gc.stop()
 
     # --- parameters and status ---------------------------------------------------------------
     def _on_params_accepted(self, candidate: Config) -> None:

@@ -9,6 +9,7 @@ import numpy as np
 
 from flexaxis_msgs_py.pacing import PACINGS
 from flexaxis_msgs_py.runtime.parameters import Config, Param, per_joint
+from flexaxis_msgs_py.runtime.realtime import REALTIME_PARAMS
 from flexaxis_planner.laws import LAW_NAMES
 from flexaxis_planner.laws import law_options as options_of_law
 from flexaxis_planner.machine import Limits, Mode
@@ -33,6 +34,7 @@ PLANNER_PARAMS = (
     Param("lockstep_window", 32, "Lockstep: setpoints sent ahead of the encoder's answers.", low=1, high=1000, read_only=True),
     Param("lockstep_hold_s", 2.0, "Lockstep: free-running time after the reference stops, s.", low=0.0, high=600.0),
     Param("case", "", "Label of the moves that follow (e.g. a test case), copied into the move events."),
+    *REALTIME_PARAMS,
 )
 
 

@@ -5,7 +5,10 @@ per setpoint (the setpoint is held for one servo period, ZOH, as a drive does on
 each fieldbus cycle) and publishes ``flexaxis/joint_states`` with the setpoint's
 stamp (and ``flexaxis/load_states``). A gap in the stamps is bridged by holding
 the last setpoint for the missing cycles; a duplicate is answered with the last
-sample without stepping. Both are counted and reported on ``flexaxis/axis_status``.
+sample without stepping. Both are counted and reported on ``flexaxis/axis_status``, the
+setpoints bridged also per move: when the planner reports a move finished
+(``move_finished`` on ``flexaxis/planner_status``), the axis reports the setpoints it
+bridged since that move started (event ``move_bridged``).
 Before the first setpoint the axis holds still at ``initial_position``.
 
 ``~/reset`` puts the plant at rest exactly at the last setpoint's position. A linear
@@ -29,9 +32,11 @@ from trajectory_msgs.msg import JointTrajectory
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import decode_setpoint, encode_joint_state
 from flexaxis_msgs_py.checks import ContractError
-from flexaxis_msgs_py.convert import Report, reports_to_msg
+from flexaxis_msgs_py.convert import Report, reports_from_msg, reports_to_msg
+from flexaxis_msgs_py.moves import MOVE_FINISHED, MOVE_STARTED, PLANNER_STATUS_NAME
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
+from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.measure.stream_check import Arrival, StreamCheck
 from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model
@@ -46,10 +51,12 @@ class AxisNode(Node):
         self.params.on_accepted = self._on_accepted
         self.params.on_rejected = lambda reason: self._publish_status("error", f"rejected: {reason}")
         config = self.params.declare(self)
+        self.realtime = RealtimeSetup(config, self.get_logger())
         self.joints = tuple(config["joints"])
         self.dt = 1.0 / config["servo_rate_hz"]
         self.check = StreamCheck(period_ns=round(1e9 / config["servo_rate_hz"]))
         self.rejected = 0
+        self._move_lost: dict[int, int] = {}  # open move id -> setpoints bridged before it started
         self._last_setpoint: tuple[list[float], list[float], list[float]] | None = None
         self._last_reply: tuple[bytes, bytes] | None = None
         positions = per_joint(config["initial_position"], self.joints, "initial_position")
@@ -60,9 +67,11 @@ class AxisNode(Node):
         self.load_pub = GuardedPublisher(self.create_publisher(JointState, topics.LOAD_STATES, servo_qos), "load")
         self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.AXIS_STATUS, qos.STATUS_QOS), "status")
         self.create_subscription(JointTrajectory, topics.SETPOINT, self._on_setpoint, servo_qos, raw=True)
+        self.create_subscription(DiagnosticArray, topics.PLANNER_STATUS, self._on_planner_status, qos.STATUS_QOS)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(1.0, lambda: self._publish_status("warn" if self.rejected else "ok", "running"))
-        self._publish_status("ok", "holding still until the first setpoint")
+        self._publish_status("warn" if self.realtime.report.warnings else "ok", "holding still until the first setpoint")
+        self.realtime.gc.started()
 
     # --- configuration ----------------------------------------------------------------
     def _check(self, config: Config) -> None:
@@ -122,6 +131,27 @@ class AxisNode(Node):
         self.encoder_pub.publish(reply[0])
         if self.config["publish_load"]:
             self.load_pub.publish(reply[1])
+        self.realtime.gc.after_tick()
+
+    def _on_planner_status(self, msg: DiagnosticArray) -> None:
+        """Moves begin and end on the planner's events: setpoints bridged per move, the collector between moves."""
+        try:
+            reports = [r for r in reports_from_msg(msg) if r.name == PLANNER_STATUS_NAME]
+        except ContractError:
+            return
+        for report in reports:
+            event = report.values.get("event")
+            try:
+                move_id = int(report.values.get("move_id" if event == MOVE_STARTED else "finished_move_id", -1))
+            except ValueError:
+                continue
+            if event == MOVE_STARTED:
+                self._move_lost = {**dict(list(self._move_lost.items())[-8:]), move_id: self.check.lost}
+            elif event == MOVE_FINISHED and move_id in self._move_lost:
+                bridged = self.check.lost - self._move_lost.pop(move_id)
+                self._publish_status("warn" if bridged else "ok", f"move {move_id}: {bridged} setpoint(s) bridged",
+                                     event="move_bridged", bridged_move_id=move_id, bridged_setpoints=bridged)
+                self.realtime.gc.between_moves()
 
     def _reject(self, reason: str) -> None:
         """Count a refused setpoint; log and report at most once a second (a bad stream is 1 kHz)."""
@@ -135,9 +165,11 @@ class AxisNode(Node):
             self.motor[i] = sample.motor_position + self.origin[i]
             self.load[i] = sample.load_position + self.origin[i]
 
-    def _publish_status(self, level: str, message: str) -> None:
+    def _publish_status(self, level: str, message: str, **extra: Any) -> None:
         values = {
             **self.check.as_values(),
+            **self.realtime.values(),
+            **extra,
             **publish_values([self.encoder_pub, self.load_pub, self.status_pub] if hasattr(self, "status_pub") else []),
             "rejected": self.rejected,
             "last_rejection": getattr(self, "last_rejection", ""),

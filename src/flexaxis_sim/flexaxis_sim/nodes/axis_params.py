@@ -7,6 +7,7 @@ from typing import Any
 
 from flexaxis_msgs_py.pacing import PACINGS
 from flexaxis_msgs_py.runtime.parameters import Param, per_joint
+from flexaxis_msgs_py.runtime.realtime import REALTIME_PARAMS
 from flexaxis_sim.plant.nominal import AxisParameters
 
 NOMINAL = AxisParameters()
@@ -27,6 +28,7 @@ AXIS_PARAMS = (
     Param("stiffness_variation", 0.0, "Relative change of stiffness over the stroke (0.3 = 30 %).", low=0.0, high=0.9),
     Param("coulomb_friction_n", 0.0, "Coulomb (dry) friction force on the load, N.", low=0.0, high=1e5),
     Param("publish_load", True, "Also publish the load position on flexaxis/load_states."),
+    *REALTIME_PARAMS,
 )
 
 

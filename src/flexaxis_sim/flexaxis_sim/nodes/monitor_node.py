@@ -15,11 +15,18 @@ instead of a writer's history filling up. Report publishes are guarded
 (:mod:`flexaxis_msgs_py.runtime.publish`). When the measurements stop while setpoints
 still arrive (the axis died), the open move is reported at once with what arrived,
 its lost samples named, instead of waiting for a window that will never fill.
+
+Each move report also carries the planner's late ticks of that move
+(:data:`~flexaxis_msgs_py.moves.OVERRUN_KEYS`, from its ``move_finished`` event) and the
+setpoints the axis bridged (``bridged_setpoints``, from its ``move_bridged`` event) when
+those came before the report. The monitor takes the ``realtime.*`` options like the
+other nodes; run it below their priority (or SCHED_OTHER): it must never hold them back.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -34,9 +41,10 @@ from flexaxis_msgs_py import message_cdr, qos, topics
 from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint, encode_joint_state, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import reports_from_msg, reports_to_msg
-from flexaxis_msgs_py.moves import move_start_from_report
+from flexaxis_msgs_py.moves import MOVE_FINISHED, OVERRUN_KEYS, move_start_from_report
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher
+from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.bag.messages import message_class
@@ -63,6 +71,8 @@ class MonitorNode(Node):
         self.params = ParameterSet(MONITOR_PARAMS)
         self.params.on_accepted = self._configure_tracker
         config = self.params.declare(self)
+        self.realtime = RealtimeSetup(config, self.get_logger())
+        self._move_facts: dict[int, dict[str, str]] = {}  # move id -> late ticks, bridged setpoints
         period_ns = round(1e9 / config["servo_rate_hz"])
         self.setpoint_check = StreamCheck(period_ns)
         self.encoder_check = StreamCheck(period_ns)
@@ -97,6 +107,7 @@ class MonitorNode(Node):
             topics.SETPOINT: self._on_setpoint,
             measured: self._on_measured,
             topics.PLANNER_STATUS: self._on_planner_status,
+            topics.AXIS_STATUS: self._on_axis_status,
         }
         for topic, type_name in topics.TYPES.items():
             if topic == topics.MOVE_REPORT:
@@ -108,6 +119,7 @@ class MonitorNode(Node):
         self.measure_watch = SilenceWatch(round(MEASURE_SILENCE_S[config["pacing"]] * 1e9))
         self._last_setpoint_ns: int | None = None
         self.create_timer(0.05, self._check_measurements)
+        self.realtime.gc.started()
 
     @staticmethod
     def _contract_qos(topic: str) -> QoSProfile:
@@ -136,6 +148,7 @@ class MonitorNode(Node):
                 handler(data)
             if servo and self.progress_pub is not None:
                 self._progress(topic, data)
+            self.realtime.gc.after_tick()
 
         self._recorders.append(self.create_subscription(message_class(type_name), topic, on_message, profile, raw=True))
 
@@ -157,7 +170,9 @@ class MonitorNode(Node):
             self.progress_pub.publish(encode_joint_state(min(self._servo_last.values()), (), []))
 
     def _discover(self) -> None:
-        """Subscribe to topics that appeared on the graph since the last look."""
+        """Subscribe to topics that appeared on the graph since the last look (and collect between moves)."""
+        if self.tracker.open_move is None:
+            self.realtime.gc.between_moves()
         for topic, types in self.get_topic_names_and_types():
             if topic in self._recorded or topic in NOT_RECORDED or topic in (self.report_topic, self.progress_topic) or len(types) != 1:
                 continue
@@ -214,8 +229,28 @@ class MonitorNode(Node):
                 move = move_start_from_report(report)
                 if move is not None:
                     self._publish(self.tracker.start(move))
+                elif report.values.get("event") == MOVE_FINISHED:
+                    self._remember(report.values.get("finished_move_id"), {k: report.values[k] for k in OVERRUN_KEYS if k in report.values})
         except ContractError as exc:
             self._reject("planner_status", exc)
+
+    def _on_axis_status(self, data: bytes) -> None:
+        try:
+            for report in reports_from_msg(deserialize_message(data, DiagnosticArray)):
+                if report.values.get("event") == "move_bridged":
+                    self._remember(report.values.get("bridged_move_id"), {"bridged_setpoints": report.values["bridged_setpoints"]})
+        except (ContractError, KeyError) as exc:
+            self._reject("axis_status", exc)
+
+    def _remember(self, move_id: Any, facts: dict[str, Any]) -> None:
+        """Facts of a move from the other nodes, added to its report (the last 16 moves kept)."""
+        try:
+            key = int(move_id)
+        except (TypeError, ValueError):
+            return
+        self._move_facts[key] = {**self._move_facts.get(key, {}), **{k: str(v) for k, v in facts.items()}}
+        while len(self._move_facts) > 16:
+            self._move_facts.pop(next(iter(self._move_facts)))
 
     def _reject(self, what: str, exc: Exception) -> None:
         self.rejected += 1
@@ -224,7 +259,9 @@ class MonitorNode(Node):
     def _publish(self, results: list[MoveResult]) -> None:
         if not results:
             return
-        msg = reports_to_msg([r.to_report() for r in results], time.time_ns())
+        reports = [r.to_report() for r in results]
+        reports = [replace(r, values={**r.values, **self._move_facts.get(int(r.values.get("move_id", -1)), {})}) for r in reports]
+        msg = reports_to_msg(reports, time.time_ns())
         self.report_pub.publish(msg)
         self.bag.write(self.report_topic, message_cdr.serialize(msg), time.time_ns())
         self.reports_sent += 1
@@ -241,6 +278,7 @@ class MonitorNode(Node):
                 self.bag.set_custom_data(f"{name}_{key}", str(value))
         self.bag.close()
         self.get_logger().info(f"bag closed: {self.bag.path}")
+        self.realtime.gc.stop()
 
 
 def main(argv: list[str] | None = None) -> int:

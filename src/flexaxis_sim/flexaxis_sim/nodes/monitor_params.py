@@ -10,6 +10,7 @@ from typing import Any
 
 from flexaxis_msgs_py.pacing import PACINGS
 from flexaxis_msgs_py.runtime.parameters import Param
+from flexaxis_msgs_py.runtime.realtime import REALTIME_PARAMS
 
 __all__ = ["MONITOR_PARAMS", "RECORDED_SETTINGS", "monitor_defaults"]
 
@@ -25,6 +26,7 @@ MONITOR_PARAMS = (
     Param("measure", "load", "Signal measured against the reference: the load position (flexaxis/load_states, the tool) or the motor encoder (flexaxis/joint_states).", choices=("load", "encoder"), read_only=True),
     Param("kv", 14.0, "Position-loop gain the lag fit assumes, 1/s.", low=0.0, low_open=True, high=1e4),
     Param("kfv", 1.0, "Velocity feedforward fraction the lag fit assumes.", low=0.0, high=2.0),
+    *REALTIME_PARAMS,
 )
 
 RECORDED_SETTINGS = ("kv", "kfv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz")
