@@ -1,8 +1,12 @@
 """Graph benchmark: the three nodes over real DDS.
 
 - realtime pacing, ``--seconds`` (default 60) at 1 kHz: lost setpoints, the setpoint
-  period as received (p50 / p99 / max), each node's CPU share, and the latency from a
-  setpoint to the encoder sample that answers it (both received by this process);
+  period as received (p50 / p99 / max), each node's CPU share, the latency from a
+  setpoint to the encoder sample that answers it (both received by this process), and the
+  planner's own late ticks (by more than a period, by more than 5 ms, the worst); with the
+  default options and with the real-time options (:data:`REALTIME_NODE_OPTIONS`: planner and
+  axis SCHED_FIFO 50, memory locked, collector manual; the monitor SCHED_FIFO 40, below them;
+  this measuring process at the nodes' priority), quiet and beside the CPU hogs, in one run;
 - lockstep pacing: setpoints per second during moves (the ratio to the servo rate is
   the speed-up over real time), and the monitor's MCAP write rate;
 - under load (one CPU hog per core, :mod:`flexaxis_sim.graph.load`), each beside its quiet
@@ -12,12 +16,13 @@
 - preemption: time a preempting goal adds to the servo ticks, planned inline on the tick
   (as before) and off the tick path (the planner node's way), median and p99.
 
-Run: .venv/bin/python bench/bench_graph.py [--seconds 60] [--demo-runs 5] [--demo-laws all]
+Run: .venv/bin/python bench/bench_graph.py [--seconds 60] [--demo-runs 5] [--demo-laws all] [--realtime-only]
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import statistics
@@ -34,6 +39,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import header_stamp_ns
+from flexaxis_msgs_py.runtime.realtime import RealtimeOptions, apply_realtime
 from flexaxis_sim.bag.reader import open_bag
 from flexaxis_msgs_py.cdr import encode_setpoint
 from flexaxis_planner.machine import Limits, Mode
@@ -50,21 +56,65 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def realtime(seconds: float, out: Path) -> dict:
-    graph = Graph(params_file=default_params_file(), ros_args=["-p", "pacing:=realtime", "-p", f"output_dir:={out}", "-p", "bag_name:=realtime"])
+SERVO_OPTIONS = {"realtime.scheduling_policy": "fifo", "realtime.priority": 50, "realtime.lock_memory": True,
+                 "realtime.gc": "manual"}
+REALTIME_NODE_OPTIONS = {"planner": SERVO_OPTIONS, "axis": SERVO_OPTIONS,
+                         "monitor": {"realtime.scheduling_policy": "fifo", "realtime.priority": 40}}
+"""The real-time options the benchmark compares with the defaults; the monitor runs below the servo loop."""
+
+
+def _node_args(options: dict[str, dict]) -> dict[str, list[str]]:
+    return {node: [arg for name, value in values.items() for arg in ("-p", f"{name}:={str(value).lower() if isinstance(value, bool) else value}")]
+            for node, values in options.items()}
+
+
+def _this_process_at(policy: int, priority: int) -> None:
+    """Every thread of this (measuring) process at a policy and priority."""
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setscheduler(int(tid), policy, os.sched_param(priority))
+        except ProcessLookupError:
+            pass
+
+
+def _late(client: GraphClient) -> dict[str, float]:
+    beats = [r for r in client.statuses if r.values.get("event") == "heartbeat" and "late_ticks" in r.values]
+    return {k: float(beats[-1].values[k]) for k in ("late_ticks", "stalled_ticks", "worst_lateness_s")} if beats else {}
+
+
+def realtime(seconds: float, out: Path, options: dict[str, dict] | None = None) -> dict:
+    """Realtime pacing for ``seconds``; ``options``: per-node real-time parameters (this process then at the servo priority)."""
+    graph = Graph(params_file=default_params_file(), ros_args=["-p", "pacing:=realtime", "-p", f"output_dir:={out}", "-p", "bag_name:=realtime"],
+                  node_args=_node_args(options or {}))
     with graph, GraphClient("bench_graph", watch=graph.check_alive) as client:
+        if options:
+            planner = options["planner"]
+            report = apply_realtime(RealtimeOptions(planner["realtime.scheduling_policy"], planner["realtime.priority"]))
+            if report.warnings:
+                print("  measuring client: " + "; ".join(report.warnings), flush=True)
         client.wait_for_nodes(timeout_s=60)
         setpoints: list[tuple[int, int]] = []
         encoder: list[tuple[int, int]] = []
         client.node.create_subscription(JointTrajectory, topics.SETPOINT, lambda d: setpoints.append((header_stamp_ns(d), time.monotonic_ns())), qos.SETPOINT_QOS, raw=True)
         client.node.create_subscription(JointState, topics.JOINT_STATES, lambda d: encoder.append((header_stamp_ns(d), time.monotonic_ns())), qos.ENCODER_QOS, raw=True)
         client.spin_until(lambda: len(setpoints) > 500, 10)
+        client.spin_until(lambda: False, 0.3)  # a heartbeat with the start-up's late ticks
         cpu0 = {name: cpu_seconds(p.pid) for name, p in graph.processes.items()}
-        start, wall0 = len(setpoints), time.monotonic()
-        client.spin_until(lambda: False, seconds)
+        start, wall0, late0 = len(setpoints), time.monotonic(), _late(client)
+        gc.collect()
+        gc.freeze()
+        gc.disable()  # the measuring process's own collections (its lists grow by 2000 tuples/s) would show as gaps
+        try:
+            client.spin_until(lambda: False, seconds)
+        finally:
+            gc.enable()
+            gc.unfreeze()
         wall = time.monotonic() - wall0
         cpu = {name: (cpu_seconds(p.pid) - cpu0[name]) / wall for name, p in graph.processes.items()}
         axis_lost = int(client.axis_statuses[-1].values["lost"]) if client.axis_statuses else -1
+        late1 = _late(client)
+    if options:
+        _this_process_at(os.SCHED_OTHER, 0)
     monitor_lost = _monitor_lost(out / "realtime")
     stamps = np.array([s for s, _ in setpoints[start:]], dtype=np.int64)
     arrivals = np.array([a for _, a in setpoints[start:]], dtype=np.int64)
@@ -82,6 +132,9 @@ def realtime(seconds: float, out: Path) -> dict:
         "period_ms_max": float(period_ms.max()),
         "latency_ms_p50": float(np.percentile(latency_ms, 50)),
         "latency_ms_p99": float(np.percentile(latency_ms, 99)),
+        "late_ticks": int(late1.get("late_ticks", -1) - late0.get("late_ticks", 0)),
+        "stalled_ticks": int(late1.get("stalled_ticks", -1) - late0.get("stalled_ticks", 0)),
+        "worst_lateness_ms": 1e3 * late1.get("worst_lateness_s", float("nan")),
         "cpu_share": {k: round(v, 3) for k, v in cpu.items()},
     }
 
@@ -216,15 +269,29 @@ def preemption_ticks(repeats: int = 30, law: str = "jerk") -> dict:
     return out
 
 
-def run(seconds: float = 60.0, demo_runs_count: int = 5, demo_laws: str = "all") -> dict:
+REALTIME_RUNS = (("realtime", False, None), ("realtime_options", False, REALTIME_NODE_OPTIONS),
+                 ("realtime_loaded", True, None), ("realtime_options_loaded", True, REALTIME_NODE_OPTIONS))
+"""(result key, beside the hogs, node options): the default and the real-time options, quiet then loaded."""
+
+
+def realtime_table(seconds: float, tmp: Path) -> dict:
+    """The four realtime runs of :data:`REALTIME_RUNS`, the loaded ones beside one CPU hog per core."""
+    result = {key: realtime(seconds, tmp / key, options) for key, loaded, options in REALTIME_RUNS if not loaded}
+    with CpuHogs(max_s=2 * seconds + 300) as hogs:
+        result.update({key: realtime(seconds, tmp / key, options) for key, loaded, options in REALTIME_RUNS if loaded})
+        result["hogs"] = hogs.count
+    return result
+
+
+def run(seconds: float = 60.0, demo_runs_count: int = 5, demo_laws: str = "all", realtime_only: bool = False) -> dict:
     from flexaxis_planner.laws import LAW_NAMES
 
     laws = ",".join(LAW_NAMES) if demo_laws == "all" else demo_laws
     with tempfile.TemporaryDirectory() as tmp:
-        result = {"realtime": realtime(seconds, Path(tmp) / "quiet"), "lockstep": lockstep(Path(tmp)), "lockstep_loop": lockstep_loop()}
-        with CpuHogs() as hogs:
-            result["realtime_loaded"] = realtime(seconds, Path(tmp) / "loaded")
-            result["hogs"] = hogs.count
+        result = realtime_table(seconds, Path(tmp))
+        if realtime_only:
+            return result
+        result.update({"lockstep": lockstep(Path(tmp)), "lockstep_loop": lockstep_loop()})
         result["preemption"] = preemption_ticks()
         if demo_runs_count:
             result["demo"] = demo_runs(demo_runs_count, laws, Path(tmp))
@@ -236,7 +303,22 @@ def print_realtime(title: str, rt: dict) -> None:
           f"lost at the monitor {rt['lost_at_monitor']}, stamp gaps {rt['stamp_gaps']}")
     print(f"  setpoint period received: p50 {rt['period_ms_p50']:.3f} ms, p99 {rt['period_ms_p99']:.3f} ms, max {rt['period_ms_max']:.3f} ms")
     print(f"  setpoint -> encoder latency: p50 {rt['latency_ms_p50']:.3f} ms, p99 {rt['latency_ms_p99']:.3f} ms")
+    print(f"  planner's late ticks: {rt['late_ticks']} by more than a period, {rt['stalled_ticks']} by more than 5 ms; "
+          f"worst lateness {rt['worst_lateness_ms']:.2f} ms (node's life)")
     print("  CPU share: " + ", ".join(f"{k} {v * 100:.1f} %" for k, v in rt["cpu_share"].items()))
+
+
+def print_table(result: dict) -> None:
+    """The README's table: one column per run of :data:`REALTIME_RUNS`."""
+    heads = [f"{'real-time options' if options else 'default'}, {'two CPU hogs' if loaded else 'quiet'}" for _, loaded, options in REALTIME_RUNS]
+    runs = [result[key] for key, _, _ in REALTIME_RUNS]
+    print("| | " + " | ".join(heads) + " |")
+    print("|---" * (len(heads) + 1) + "|")
+    print("| setpoint period p50 / p99 / max, ms | " + " | ".join(
+        f"{r['period_ms_p50']:.3f} / {r['period_ms_p99']:.2f} / {r['period_ms_max']:.1f}" for r in runs) + " |")
+    print("| setpoint -> encoder latency p99, ms | " + " | ".join(f"{r['latency_ms_p99']:.2f}" for r in runs) + " |")
+    print("| late ticks (> 1 ms) / (> 5 ms) | " + " | ".join(f"{r['late_ticks']} / {r['stalled_ticks']}" for r in runs) + " |")
+    print("| setpoints bridged by the axis | " + " | ".join(str(r["lost_setpoints_axis"]) for r in runs) + " |")
 
 
 if __name__ == "__main__":
@@ -244,12 +326,21 @@ if __name__ == "__main__":
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--demo-runs", type=int, default=5, help="loaded demo runs (0: none)")
     parser.add_argument("--demo-laws", default="all", help="laws of the demo runs, comma separated (default all)")
+    parser.add_argument("--realtime-only", action="store_true", help="only the realtime table (default and real-time options, quiet and loaded)")
+    parser.add_argument("--json", type=Path, help="also write the results to this JSON file")
     args = parser.parse_args()
     print(f"(load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores before the run)")
-    result = run(args.seconds, args.demo_runs, args.demo_laws)
+    result = run(args.seconds, args.demo_runs, args.demo_laws, args.realtime_only)
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=2))
+    hogs_text = f"beside {result['hogs']} CPU hogs"
+    for key, loaded, options in REALTIME_RUNS:
+        print_realtime(f"realtime, {'real-time options' if options else 'default options'}, "
+                       f"{hogs_text if loaded else 'quiet'}:", result[key])
+    print_table(result)
+    if args.realtime_only:
+        sys.exit(0)
     ls = result["lockstep"]
-    print_realtime("realtime, quiet:", result["realtime"])
-    print_realtime(f"realtime beside {result['hogs']} CPU hogs:", result["realtime_loaded"])
     print(f"lockstep, three nodes (the monitor lossless, keep-all): {ls['setpoints_per_s']:.0f} setpoints/s = {ls['x_real_time']:.2f}x real time; monitor MCAP {ls['mcap_messages_per_s']:.0f} msg/s")
     loop = result["lockstep_loop"]
     print(f"lockstep, planner and axis alone: {loop['setpoints_per_s']:.0f} setpoints/s = {loop['x_real_time']:.2f}x real time")

@@ -31,7 +31,7 @@ def test_help_lists_every_parameter_with_default_and_range(module):
     assert result.returncode == 0, result.stderr
     text = result.stdout
     assert "usage:" in text and "--ros-args" in text
-    listed = re.findall(r"^  (\w+) \((\w+), default (.*?)(, read-only)?\)$", text, re.MULTILINE)
+    listed = re.findall(r"^  ([\w.]+) \((\w+), default (.*?)(, read-only)?\)$", text, re.MULTILINE)
     assert [name for name, *_ in listed] == [p.name for p in NODES[module]]
     folded = " ".join(text.split())
     for spec, (name, kind, default, read_only) in zip(NODES[module], listed, strict=True):

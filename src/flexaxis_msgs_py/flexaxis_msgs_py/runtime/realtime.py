@@ -225,10 +225,11 @@ class GcControl:
     ``started()`` once start-up is done; ``between_moves()`` when no move is streaming (a full
     collection there costs no tick); ``after_tick()`` at the end of each tick: in ``manual`` mode
     it collects the young generation once more than ``young_budget`` objects were allocated since
-    the last collection, so that a long move's garbage stays bounded.
+    the last collection, so that a long move's garbage stays bounded (2 000 young objects: about
+    30 µs a collection; 50 000: 2 ms, a tick's whole budget twice over).
     """
 
-    def __init__(self, mode: str = "default", young_budget: int = 50_000) -> None:
+    def __init__(self, mode: str = "default", young_budget: int = 2_000) -> None:
         if mode not in GC_MODES:
             raise ValueError(f"realtime.gc must be one of {list(GC_MODES)}, got {mode!r}")
         if young_budget < 1:

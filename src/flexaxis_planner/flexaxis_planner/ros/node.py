@@ -64,6 +64,8 @@ PREEMPT_LEAD_TICKS = 20
 """A preempting goal takes effect this many ticks after it arrives, planned meanwhile off the tick path."""
 GIL_SWITCH_INTERVAL_S = 0.0002
 """The worker planning a preemption hands the interpreter back to the tick path this often."""
+TIMER_MARGIN_NS = 50_000
+"""Realtime pacing: the first timer call is this much after its tick's due time (a call a little early still sends it)."""
 
 
 @dataclass
@@ -101,6 +103,7 @@ class PlannerNode(Node):
         self.pacer = make_pacing(self.config["pacing"], self.servo_clock, int(self.config["lockstep_window"]), time.monotonic_ns())
         self.lateness = TickLateness(self.servo_clock.period_ns)  # counted against the realtime grid only
         self._counted_move: int | None = None  # move whose late ticks are being counted
+        self._timer_started = False  # the realtime grid is anchored at the first timer call (below)
 
         servo_qos = qos.servo_qos(self.config["pacing"])
         self.setpoint_pub = GuardedPublisher(self.create_publisher(JointTrajectory, topics.SETPOINT, servo_qos), "setpoint")
@@ -133,7 +136,7 @@ class PlannerNode(Node):
             position, velocity, acceleration = self.streamer.step()
             stamp = self.servo_clock.stamp_ns(self.tick)
             self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
-            if isinstance(self.pacer, RealtimePacing):
+            if self._timer_started and isinstance(self.pacer, RealtimePacing):
                 self.lateness.sent(self.tick, time.monotonic_ns(), self.pacer.wall0_ns)
             self.tick += 1
             if self._counted_move is not None and not self.streamer.is_moving:
@@ -157,7 +160,13 @@ class PlannerNode(Node):
                      finished_move_id=move_id, **counts.as_values())
 
     def _on_timer(self) -> None:
-        self._emit(self.pacer.on_timer(self.tick, time.monotonic_ns()))
+        now = time.monotonic_ns()
+        if not self._timer_started and isinstance(self.pacer, RealtimePacing):
+            # The grid in phase with the timer: the next tick due now (less a margin for a call a little
+            # early), so a tick is late by how late its timer call is, and start-up's delay is no overrun.
+            self.pacer.wall0_ns = now - TIMER_MARGIN_NS - self.tick * self.servo_clock.period_ns
+        self._timer_started = True
+        self._emit(self.pacer.on_timer(self.tick, now))
 
     def _on_encoder(self, data: bytes) -> None:
         try:
