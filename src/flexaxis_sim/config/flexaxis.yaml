@@ -9,6 +9,11 @@
     pacing: realtime  # or lockstep: faster than real time, deterministic, nothing lost
     kv: 14.0
     kfv: 1.0
+    # On a real machine (README, "Deploying on a real machine"), for planner and axis:
+    # realtime.scheduling_policy: "fifo"
+    # realtime.priority: 50
+    # realtime.lock_memory: true
+    # realtime.gc: "freeze"
 
 planner:
   ros__parameters:
