@@ -20,7 +20,9 @@ Each move report also carries the planner's late ticks of that move
 (:data:`~flexaxis_msgs_py.moves.OVERRUN_KEYS`, from its ``move_finished`` event) and the
 setpoints the axis bridged (``bridged_setpoints``, from its ``move_bridged`` event) when
 those came before the report. The monitor takes the ``realtime.*`` options like the
-other nodes; run it below their priority (or SCHED_OTHER): it must never hold them back.
+other nodes; run it at a real-time priority below theirs (fifo 40 under 50), so it never
+preempts them: left at SCHED_OTHER beside busy processes it starves and, measured, holds the
+planner back (ticks 24 ms late).
 """
 
 from __future__ import annotations
