@@ -16,10 +16,11 @@ instead of a writer's history filling up. Report publishes are guarded
 still arrive (the axis died), the open move is reported at once with what arrived,
 its lost samples named, instead of waiting for a window that will never fill.
 
-Each move report also carries the planner's late ticks of that move
+In realtime pacing each move report also carries the planner's late ticks of that move
 (:data:`~flexaxis_msgs_py.moves.OVERRUN_KEYS`, from its ``move_finished`` event) and the
 setpoints the axis bridged (``bridged_setpoints``, from its ``move_bridged`` event) when
-those came before the report. The monitor takes the ``realtime.*`` options like the
+those came before the report (lockstep has no tick grid to be late against and loses
+nothing, and its reports stay the same from run to run). The monitor takes the ``realtime.*`` options like the
 other nodes; run it at a real-time priority below theirs (fifo 40 under 50), so it never
 preempts them: left at SCHED_OTHER beside busy processes it starves and, measured, holds the
 planner back (ticks 24 ms late).
@@ -74,7 +75,8 @@ class MonitorNode(Node):
         self.params.on_accepted = self._configure_tracker
         config = self.params.declare(self)
         self.realtime = RealtimeSetup(config, self.get_logger())
-        self._move_facts: dict[int, dict[str, str]] = {}  # move id -> late ticks, bridged setpoints
+        self._move_facts: dict[int, dict[str, str]] = {}  # move id -> late ticks, bridged setpoints (realtime pacing)
+        self._with_facts = config["pacing"] == "realtime"
         period_ns = round(1e9 / config["servo_rate_hz"])
         self.setpoint_check = StreamCheck(period_ns)
         self.encoder_check = StreamCheck(period_ns)
@@ -262,7 +264,8 @@ class MonitorNode(Node):
         if not results:
             return
         reports = [r.to_report() for r in results]
-        reports = [replace(r, values={**r.values, **self._move_facts.get(int(r.values.get("move_id", -1)), {})}) for r in reports]
+        if self._with_facts:
+            reports = [replace(r, values={**r.values, **self._move_facts.get(int(r.values.get("move_id", -1)), {})}) for r in reports]
         msg = reports_to_msg(reports, time.time_ns())
         self.report_pub.publish(msg)
         self.bag.write(self.report_topic, message_cdr.serialize(msg), time.time_ns())
