@@ -51,7 +51,7 @@ def _strings(value: object, path: str):
         yield path, value
 
 
-CASES = {"analyze", "shaper", "move"}
+CASES = {"analyze", "shaper", "move", "identify", "recommend"}
 
 
 def test_every_json_verb_has_a_case():
@@ -101,3 +101,21 @@ def test_move_json(tmp_path):
     assert isinstance(report["lost_setpoints"], int) and isinstance(report["max_error_after_m"], float)
     assert report["residual_vibration_m"] is None or isinstance(report["residual_vibration_m"], float)
     assert f"move {data['move_id']}:" in result.stderr  # the progress line, on stderr
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    return write_recording(tmp_path_factory.mktemp("json") / "bag", [Move("zvd", 0.9), Move("jerk", 0.1)]).path
+
+
+def test_identify_json(recording, tmp_path):
+    data = typed_json(flexaxis("identify", recording, "--out", tmp_path / "out", "--json"))
+    assert data == json.loads((tmp_path / "out" / "identify.json").read_text())
+    mode = data["joints"]["x"]["modes"][0]  # analysis_bags rings at 9.8 Hz, zeta 0.05
+    assert mode["frequency_hz"] == pytest.approx(9.8, rel=1e-6) and mode["damping_ratio"] == pytest.approx(0.05, rel=1e-3)
+    assert isinstance(mode["varies_over_stroke"], bool) and isinstance(mode["moves"], int)
+
+
+def test_recommend_json(recording, tmp_path):
+    data = typed_json(flexaxis("recommend", recording, "--out", tmp_path / "out", "--json"))
+    assert isinstance(data, dict) and data
