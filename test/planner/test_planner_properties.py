@@ -48,7 +48,16 @@ def check_end(tr, target) -> None:
 def test_every_law_holds_its_limits_and_ends_at_rest(law, start, distance, lim, mode, dt):
     target = start + distance
     assume(abs(distance) / lim.max_velocity < 20.0)  # keep the sample count modest
-    tr = plan(law, start, target, lim, mode, dt)
+    if law == "3hump_ei" and mode.damping_ratio > 0.25:
+        # in the literature's residual the 3-hump EI design ends near zeta = 0.27 (Klipper fits it up to 0.2):
+        # above 0.25 it may refuse, with the reason, but never plan a move that breaks a limit
+        try:
+            tr = plan(law, start, target, lim, mode, dt)
+        except ValueError as exc:
+            assert "no design found for damping_ratio" in str(exc)
+            return
+    else:
+        tr = plan(law, start, target, lim, mode, dt)
     check_end(tr, target)
     check_limits(tr, lim, law)
 
