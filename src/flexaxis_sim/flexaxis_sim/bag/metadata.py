@@ -11,7 +11,8 @@ from typing import Any
 
 import yaml
 
-from flexaxis_sim.bag.reader import BagReader
+from flexaxis_sim.bag.bounded_yaml import load_bounded_yaml
+from flexaxis_sim.bag.reader import BagError, BagReader, ReadLimits, read_metadata_yaml
 
 __all__ = ["bag_custom_data", "declared_topics"]
 
@@ -36,13 +37,13 @@ def declared_topics(bag: BagReader) -> dict[str, str]:
     return names
 
 
-def _sibling_metadata(file: Path) -> dict[str, Any] | None:
+def _sibling_metadata(file: Path, limits: ReadLimits) -> dict[str, Any] | None:
     """The bag information of the metadata.yaml beside ``file`` if it lists that file."""
     try:
-        loaded = yaml.safe_load((file.parent / "metadata.yaml").read_text(encoding="utf-8"))
+        loaded = read_metadata_yaml(file.parent / "metadata.yaml", limits)
         info = loaded["rosbag2_bagfile_information"]
         listed = [Path(str(p)).name for p in info["relative_file_paths"]]
-    except (OSError, yaml.YAMLError, KeyError, TypeError):
+    except (OSError, BagError, yaml.YAMLError, KeyError, TypeError):
         return None
     return info if isinstance(info, dict) and file.name in listed else None
 
@@ -50,14 +51,14 @@ def _sibling_metadata(file: Path) -> dict[str, Any] | None:
 def bag_custom_data(bag: BagReader) -> dict[str, str]:
     """custom_data of metadata.yaml (the bag's, or the one beside a single .mcap of a bag directory),
     else of the last rosbag2 metadata record (written when a file is finished)."""
-    metadata = bag.metadata if bag.metadata is not None or bag.path.is_dir() else _sibling_metadata(bag.path)
+    metadata = bag.metadata if bag.metadata is not None or bag.path.is_dir() else _sibling_metadata(bag.path, bag.limits)
     if metadata is not None and isinstance(metadata.get("custom_data"), dict):
         return {str(k): str(v) for k, v in metadata["custom_data"].items()}
     for name, record in reversed(bag.metadata_records):
         if name != "rosbag2" or "serialized_metadata" not in record:
             continue
         try:
-            info = yaml.safe_load(record["serialized_metadata"])
+            info = load_bounded_yaml(record["serialized_metadata"])
         except yaml.YAMLError:
             continue
         if isinstance(info, dict):

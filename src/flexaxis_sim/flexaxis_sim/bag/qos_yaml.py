@@ -22,6 +22,7 @@ from typing import Any
 import yaml
 
 from flexaxis_msgs_py.stamps import NS_PER_S
+from flexaxis_sim.bag.bounded_yaml import load_bounded_yaml
 
 QOS_KEYS = (
     "history",
@@ -134,7 +135,7 @@ def qos_profile_dicts(qos: Any) -> list[dict[str, Any]]:
         return []
     if isinstance(qos, str):
         try:
-            loaded = yaml.safe_load(qos) if qos.strip() else []
+            loaded = load_bounded_yaml(qos) if qos.strip() else []
         except yaml.YAMLError as err:
             raise ValueError(f"qos YAML text does not parse: {err}") from None
         if loaded is None:

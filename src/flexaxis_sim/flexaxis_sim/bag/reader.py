@@ -9,6 +9,13 @@ were cut off) yields every message up to its last complete chunk; what went wron
 listed in ``BagReader.problems`` instead of raised. A file that is not a ros2 MCAP at all
 gives a :class:`BagError` with the reason. The message bytes are never decoded here
 (:mod:`.messages` does that, with rclpy).
+
+Nothing in a file is trusted before it is checked: a record's declared length against the
+bytes left in the file and :class:`ReadLimits`, a chunk's declared uncompressed size against
+the limits before decompressing, and decompression itself stops at the declared size, so a
+few kilobytes cannot make the reader allocate gigabytes. metadata.yaml is loaded with bounded
+aliases (:mod:`.bounded_yaml`). A problem list longer than ``ReadLimits.max_problems`` keeps
+its first entries and counts the rest.
 """
 
 from __future__ import annotations
@@ -30,12 +37,14 @@ from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Header, Metadata, Schema
 from mcap.well_known import Profile
 
+from flexaxis_sim.bag.bounded_yaml import MAX_YAML_BYTES, load_bounded_yaml
+
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 _RECORD_HEAD = struct.Struct("<BQ")
 _MESSAGE_HEAD = struct.Struct("<HIQQ")
 _FILE_INDEX = re.compile(r"_(\d+)\.mcap$")
 _PARSE_ERRORS = (McapError, struct.error, UnicodeDecodeError, ValueError, KeyError, IndexError)
-_MAX_CHUNK_BYTES = 1 << 32
+_MIB = 1024 * 1024
 _READ_OPCODES = frozenset(
     (Opcode.CHUNK, Opcode.MESSAGE, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.METADATA, Opcode.FOOTER)
 )
@@ -43,6 +52,28 @@ _READ_OPCODES = frozenset(
 
 class BagError(ValueError):
     """The path is not a readable rosbag2 MCAP recording; the message says why."""
+
+
+@dataclass(frozen=True)
+class ReadLimits:
+    """Ceilings a recording must stay under; rosbag2's MCAP chunks are about 1 MiB.
+
+    max_record_bytes: one top-level record (a chunk as stored, a message, a schema).
+    max_chunk_bytes: one chunk's records after decompression.
+    max_metadata_bytes: metadata.yaml.
+    max_problems: problems listed before the rest are only counted.
+    """
+
+    max_record_bytes: int = 64 * _MIB
+    max_chunk_bytes: int = 64 * _MIB
+    max_metadata_bytes: int = MAX_YAML_BYTES
+    max_problems: int = 100
+
+    def __post_init__(self) -> None:
+        for name in ("max_record_bytes", "max_chunk_bytes", "max_metadata_bytes", "max_problems"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 1 << 40:
+                raise ValueError(f"{name} must be an integer in [1, 2**40], got {value!r}")
 
 
 class BagMessage(NamedTuple):
@@ -91,6 +122,8 @@ class BagReader:
     problems: list[str] = field(default_factory=list)
     topics: dict[str, TopicInfo] = field(default_factory=dict)
     metadata_records: list[tuple[str, dict[str, str]]] = field(default_factory=list)
+    limits: ReadLimits = field(default_factory=ReadLimits)
+    problems_not_listed: int = 0
     _open_problems: list[str] = field(default_factory=list, repr=False, init=False)
     _cut_at_start: set[Path] = field(default_factory=set, repr=False, init=False)
 
@@ -106,6 +139,7 @@ class BagReader:
         """Like :meth:`messages`, each message with its publish time too."""
         wanted = None if topics is None else set(topics)
         self.problems = list(self._open_problems)
+        self.problems_not_listed = 0
         self.metadata_records = []
         for path in self.files:
             if path not in self._cut_at_start:
@@ -116,20 +150,33 @@ class BagReader:
         """True if the last pass found no problem."""
         return not self.problems
 
+    def add_problem(self, text: str) -> None:
+        """List a problem, or count it once ``limits.max_problems`` are listed."""
+        if len(self.problems) < self.limits.max_problems:
+            self.problems.append(text)
+            return
+        self.problems_not_listed += 1
+        note = f"... and {self.problems_not_listed} more problems not listed"
+        if self.problems_not_listed == 1:
+            self.problems.append(note)
+        else:
+            self.problems[-1] = note
 
-def open_bag(path: str | Path) -> BagReader:
+
+def open_bag(path: str | Path, limits: ReadLimits | None = None) -> BagReader:
     """Open a rosbag2 directory (metadata.yaml + .mcap files) or one ``.mcap`` file.
 
     Raises BagError if the path does not exist, holds no MCAP file, or a file is not a
     ros2 MCAP (bad magic, no Header record, another profile).
     """
     root = Path(path)
+    limits = limits if limits is not None else ReadLimits()
     if not root.exists():
         raise BagError(f"{str(root)!r} does not exist")
     if root.is_dir():
-        bag = _open_directory(root)
+        bag = _open_directory(root, limits)
     else:
-        bag = BagReader(path=root, files=[root])
+        bag = BagReader(path=root, files=[root], limits=limits)
     for file in bag.files:
         problem = _check_start(file, single=not root.is_dir())
         if problem:
@@ -139,7 +186,15 @@ def open_bag(path: str | Path) -> BagReader:
     return bag
 
 
-def _open_directory(root: Path) -> BagReader:
+def read_metadata_yaml(path: Path, limits: ReadLimits) -> Any:
+    """The parsed metadata.yaml, its size checked before reading and its aliases bounded."""
+    size = path.stat().st_size
+    if size > limits.max_metadata_bytes:
+        raise BagError(f"metadata.yaml is {size} bytes, over the limit of {limits.max_metadata_bytes} bytes")
+    return load_bounded_yaml(path.read_bytes(), max_bytes=limits.max_metadata_bytes)
+
+
+def _open_directory(root: Path, limits: ReadLimits) -> BagReader:
     problems: list[str] = []
     on_disk = sorted(root.glob("*.mcap"), key=_file_order)
     metadata: dict[str, Any] | None = None
@@ -147,14 +202,15 @@ def _open_directory(root: Path) -> BagReader:
     meta_path = root / "metadata.yaml"
     if meta_path.exists():
         try:
-            loaded = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
+            loaded = read_metadata_yaml(meta_path, limits)
             metadata = loaded["rosbag2_bagfile_information"]
             if not isinstance(metadata, dict) or not isinstance(metadata["relative_file_paths"], list):
                 raise TypeError("rosbag2_bagfile_information.relative_file_paths is not a list")
             listed = [root / Path(str(p)).name for p in metadata["relative_file_paths"]]
-        except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
+        except (OSError, BagError, yaml.YAMLError, KeyError, TypeError) as err:
             problems.append(
-                f"metadata.yaml is unreadable ({type(err).__name__}: {err}); using the .mcap files found"
+                f"metadata.yaml is unreadable ({type(err).__name__}: {_shorten(str(err))}); "
+                "using the .mcap files found"
             )
             metadata = None
     else:
@@ -162,7 +218,7 @@ def _open_directory(root: Path) -> BagReader:
     if metadata is not None:
         if metadata.get("storage_identifier") not in (None, "mcap"):
             raise BagError(
-                f"{str(root)!r}: storage_identifier is {metadata.get('storage_identifier')!r}, "
+                f"{str(root)!r}: storage_identifier is {_shorten(repr(metadata.get('storage_identifier')))}, "
                 "only 'mcap' is read"
             )
         missing = [p for p in listed if not p.exists()]
@@ -176,9 +232,14 @@ def _open_directory(root: Path) -> BagReader:
         files = on_disk
     if not files:
         raise BagError(f"{str(root)!r} holds no .mcap file")
-    bag = BagReader(path=root, files=files, metadata=metadata)
+    bag = BagReader(path=root, files=files, metadata=metadata, limits=limits)
     bag._open_problems.extend(problems)
     return bag
+
+
+def _shorten(text: str, limit: int = 200) -> str:
+    """``text`` cut to ``limit`` characters: messages never repeat a whole hostile input."""
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
 def _file_order(path: Path) -> tuple[int, str]:
@@ -201,7 +262,7 @@ def _check_start(path: Path, *, single: bool) -> str | None:
                     raise BagError(f"{str(path)!r} is not an MCAP file ({len(start)} bytes, no MCAP magic)")
                 return f"{path.name}: only {len(start)} bytes, cut off before the MCAP header"
             if start[: len(MCAP_MAGIC)] != MCAP_MAGIC:
-                raise BagError(f"{str(path)!r} is not an MCAP file (bad magic {start[:8]!r})")
+                raise BagError(f"{str(path)!r} is not an MCAP file (it does not start with the MCAP magic)")
             if len(start) < head_size:
                 return f"{path.name}: cut off inside the MCAP header"
             opcode, length = _RECORD_HEAD.unpack_from(start, len(MCAP_MAGIC))
@@ -234,7 +295,7 @@ class _FileScan:
         self.unknown_channels: set[int] = set()
 
     def problem(self, text: str) -> None:
-        self.bag.problems.append(f"{self.path.name}: {text}")
+        self.bag.add_problem(f"{self.path.name}: {text}")
 
     def records(self, wanted: set[str] | None) -> Iterator[BagRecord]:
         try:
@@ -272,6 +333,13 @@ class _FileScan:
             if opcode not in _READ_OPCODES:
                 handle.seek(length, os.SEEK_CUR)  # indexes, statistics, attachments, unknown
                 continue
+            if length > self.bag.limits.max_record_bytes:
+                self.problem(
+                    f"record at offset {record_offset} (opcode {opcode:#x}) declares {length} bytes, over the "
+                    f"limit of {self.bag.limits.max_record_bytes}; skipped"
+                )
+                handle.seek(length, os.SEEK_CUR)
+                continue
             body = memoryview(handle.read(length))
             if opcode == Opcode.CHUNK:
                 yield from self._chunk(body, record_offset, wanted)
@@ -291,7 +359,7 @@ class _FileScan:
     def _chunk(self, body: memoryview, offset: int, wanted: set[str] | None) -> Iterator[BagRecord]:
         try:
             chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
-            records = _decompress(chunk)
+            records = _decompress(chunk, self.bag.limits.max_chunk_bytes)
         except _PARSE_ERRORS as err:
             self.problem(f"chunk at offset {offset} skipped: {err}")
             return
@@ -375,29 +443,40 @@ class _FileScan:
         self.bag.metadata_records.append((record.name, dict(record.metadata)))
 
 
-def _decompress(chunk: Chunk) -> bytes:
-    if chunk.uncompressed_size > _MAX_CHUNK_BYTES:
-        raise ValueError(f"implausible uncompressed chunk size {chunk.uncompressed_size}")
+def _decompress(chunk: Chunk, max_bytes: int) -> bytes:
+    """The chunk's records; never more than its declared size (itself at most ``max_bytes``) is produced."""
+    if chunk.uncompressed_size > max_bytes:
+        raise ValueError(f"declares {chunk.uncompressed_size} uncompressed bytes, over the limit of {max_bytes}")
+    # One byte past the declared size tells "more than declared" without producing the rest.
+    bound = chunk.uncompressed_size + 1
     if chunk.compression == "":
         records = chunk.data
     elif chunk.compression == "zstd":
         import zstandard
 
         try:
-            records = zstandard.ZstdDecompressor().decompress(
-                chunk.data, max_output_size=chunk.uncompressed_size
-            )
+            # stream_reader, not decompress(): the frame's own content size is not trusted either.
+            with zstandard.ZstdDecompressor().stream_reader(bytes(chunk.data)) as reader:
+                parts: list[bytes] = []
+                produced = 0
+                while produced < bound:
+                    part = reader.read(bound - produced)
+                    if not part:
+                        break
+                    parts.append(part)
+                    produced += len(part)
+            records = b"".join(parts)
         except (zstandard.ZstdError, MemoryError) as err:
             raise ValueError(f"zstd: {err}") from None
     elif chunk.compression == "lz4":
         import lz4.frame
 
         try:
-            records = lz4.frame.decompress(chunk.data)
+            records = lz4.frame.LZ4FrameDecompressor().decompress(bytes(chunk.data), max_length=bound)
         except (RuntimeError, ValueError, MemoryError) as err:
             raise ValueError(f"lz4: {err}") from None
     else:
-        raise ValueError(f"unsupported chunk compression {chunk.compression!r}")
+        raise ValueError(f"unsupported chunk compression {_shorten(repr(chunk.compression))}")
     if len(records) != chunk.uncompressed_size:
         raise ValueError(f"chunk holds {len(records)} bytes, its header says {chunk.uncompressed_size}")
     return records
