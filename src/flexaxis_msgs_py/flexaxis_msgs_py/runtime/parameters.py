@@ -24,6 +24,7 @@ if TYPE_CHECKING:  # rclpy only where a node is at hand: the tables import witho
     from rclpy.parameter import Parameter
 
 Config = dict[str, Any]
+MAX_REASON = 400  # a rejection reason never repeats a whole hostile input
 
 
 @dataclass(frozen=True)
@@ -128,10 +129,17 @@ class ParameterSet:
         return config
 
     def reason(self, changes: Mapping[str, Any], candidate: Config) -> str | None:
+        """Why ``changes`` (leading to ``candidate``) are refused, at most MAX_REASON characters, or None."""
+        reason = self._reason(changes, candidate)
+        if reason is not None and len(reason) > MAX_REASON:
+            reason = f"{reason[:MAX_REASON]}... ({len(reason)} characters)"
+        return reason
+
+    def _reason(self, changes: Mapping[str, Any], candidate: Config) -> str | None:
         for name, value in changes.items():
             spec = self.specs.get(name)
             if spec is None:
-                return f"unknown parameter {name!r}"
+                return f"unknown parameter {name[:100]!r}"
             reason = spec.check(value)
             if reason:
                 return reason
@@ -140,6 +148,8 @@ class ParameterSet:
                 self._check(candidate)
             except ValueError as exc:
                 return str(exc)
+            except Exception as exc:  # a combination the core cannot build is refused, never a crash
+                return f"this combination of parameters cannot be used ({type(exc).__name__}: {exc})"
         return None
 
     def _on_set(self, node: Node, params: list[Parameter]) -> SetParametersResult:

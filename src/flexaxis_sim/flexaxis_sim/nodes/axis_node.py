@@ -26,7 +26,7 @@ from flexaxis_msgs_py.convert import Report, reports_to_msg
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.measure.stream_check import Arrival, StreamCheck
-from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model
+from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model, check_axis_config
 
 
 class AxisNode(Node):
@@ -58,7 +58,7 @@ class AxisNode(Node):
 
     # --- configuration ----------------------------------------------------------------
     def _check(self, config: Config) -> None:
-        build_axis_model(config, config["joints"])
+        check_axis_config(config)
 
     def _build(self, config: Config, positions: list[float]) -> None:
         self.config = config

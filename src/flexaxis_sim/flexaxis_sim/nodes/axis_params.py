@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from flexaxis_msgs_py.pacing import PACINGS
 from flexaxis_msgs_py.runtime.parameters import Param, per_joint
 from flexaxis_sim.plant.nominal import AxisParameters
@@ -46,3 +48,30 @@ def build_axis_model(config: dict[str, Any], joints: Sequence[str]) -> list[Any]
         )
 
     return [make(scale) for scale in per_joint(config["stiffness_scale"], joints, "stiffness_scale")]
+
+
+def check_axis_config(config: dict[str, Any]) -> None:
+    """What a configuration implies, checked before it is used: ValueError names the parameters.
+
+    Every joint's closed loop must be stable (all poles of its continuous model in the left half
+    plane) and the servo period must resolve its mode (at least ten samples per period, the
+    stepper's own rule), so that a combination inside every declared range cannot fail later in a
+    reset or a plant change.
+    """
+    joints = config["joints"]
+    rate = config["servo_rate_hz"]
+    for joint, model in zip(joints, build_axis_model(config, joints)):
+        poles = np.linalg.eigvals(model.continuous_model()[0])
+        worst = poles[int(np.argmax(poles.real))]
+        if not worst.real < 0:
+            raise ValueError(
+                f"the closed loop of joint {joint!r} is unstable with model {config['model']}, kv {config['kv']:g}, "
+                f"kfv {config['kfv']:g} (pole at {worst.real:.4g}{worst.imag:+.4g}j rad/s): lower kv"
+            )
+        frequency = model.mode_frequency_hz
+        if 10.0 * frequency > rate:
+            raise ValueError(
+                f"servo_rate_hz {rate:g} is too slow for joint {joint!r}: its mode at {frequency:.4g} Hz needs at "
+                f"least {10.0 * frequency:.4g} Hz (ten samples per period); lower stiffness_scale, frequency_hz "
+                "or kv, or raise servo_rate_hz"
+            )
