@@ -1,7 +1,9 @@
 """A small client of the flexaxis graph: set parameters, send goals, wait for reports.
 
 Used by ``flexaxis move``, ``flexaxis demo`` and the graph tests. It talks to the
-nodes only through their topics and parameter services.
+nodes only through their topics and parameter services. Given ``watch`` (e.g.
+:meth:`~flexaxis_sim.graph.launcher.Graph.check_alive`), every wait calls it between
+spins, so a node that died ends the wait at once with its own error, not a time-out.
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ class GoalRejected(ValueError):
 class GraphClient:
     """Owns one node in its own context; call :meth:`close` (or use ``with``)."""
 
-    def __init__(self, name: str = "flexaxis_client", namespace: str = "") -> None:
+    def __init__(self, name: str = "flexaxis_client", namespace: str = "", watch: Callable[[], None] | None = None) -> None:
+        self.watch = watch
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = Node(name, namespace=namespace, context=self.context)
@@ -43,14 +46,29 @@ class GraphClient:
         self.reports: list[Report] = []
         self.axis_statuses: list[Report] = []
         self.goal_pub = self.node.create_publisher(JointTrajectory, topics.GOAL, qos.GOAL_QOS)
+        self.last_heartbeat: float | None = None  # monotonic time the planner's last heartbeat arrived
         for topic, store in (
             (topics.PLANNER_STATUS, self.statuses),
             (topics.MOVE_REPORT, self.reports),
             (topics.AXIS_STATUS, self.axis_statuses),
         ):
             self.node.create_subscription(
-                DiagnosticArray, topic, lambda msg, store=store: store.extend(reports_from_msg(msg)), qos.STATUS_QOS
+                DiagnosticArray, topic, lambda msg, store=store: self._store(store, msg), qos.STATUS_QOS
             )
+
+    def _store(self, store: list[Report], msg: DiagnosticArray) -> None:
+        reports = reports_from_msg(msg)
+        store.extend(reports)
+        if store is self.statuses and any(r.values.get("event") == "heartbeat" for r in reports):
+            self.last_heartbeat = time.monotonic()
+
+    def heartbeat_watch(self, max_gap_s: float = 2.0) -> Callable[[], None]:
+        """A watch for a graph this client did not start: fails once the planner's heartbeat (4 Hz) stops."""
+        def watch() -> None:
+            if self.last_heartbeat is not None and time.monotonic() - self.last_heartbeat > max_gap_s:
+                raise RuntimeError(f"the planner's heartbeat stopped {time.monotonic() - self.last_heartbeat:.1f} s ago: "
+                                   "it is gone or stalled")
+        return watch
 
     def spin_until(self, condition: Callable[[], Any], timeout_s: float) -> Any:
         """Spin until ``condition()`` is truthy (returns it) or the timeout (returns None)."""
@@ -59,7 +77,11 @@ class GraphClient:
             value = condition()
             if value:
                 return value
+            if self.watch is not None:
+                self.watch()
             self.executor.spin_once(timeout_sec=0.02)
+        if self.watch is not None:
+            self.watch()
         return condition() or None
 
     def wait_for_nodes(self, names: Sequence[str] = ("planner", "axis", "monitor"), timeout_s: float = 20.0) -> None:
@@ -89,13 +111,13 @@ class GraphClient:
             return bool(beats) and int(beats[-1].values["setpoint_subscribers"]) >= consumers and self.goal_pub.get_subscription_count() > 0
 
         if not self.spin_until(ready, timeout_s):
-            raise TimeoutError(f"nodes {list(names)} not ready after {timeout_s} s; seen {self.node.get_node_names()}")
+            raise TimeoutError(f"nodes {list(names)} not ready after {timeout_s:.1f} s; seen {self.node.get_node_names()}")
 
     def set_parameters(self, node_name: str, values: Mapping[str, Any], timeout_s: float = 5.0) -> list[tuple[bool, str]]:
         """Set parameters of a node; returns (successful, reason) per parameter."""
         client = self.node.create_client(SetParameters, f"/{node_name}/set_parameters")
         try:
-            if not client.wait_for_service(timeout_sec=timeout_s):
+            if not self._wait_for_service(client, timeout_s):
                 raise TimeoutError(f"/{node_name}/set_parameters not available")
             request = SetParameters.Request()
             request.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
@@ -110,12 +132,17 @@ class GraphClient:
     def reset_axis(self, timeout_s: float = 5.0) -> None:
         client = self.node.create_client(Trigger, "/axis/reset")
         try:
-            if not client.wait_for_service(timeout_sec=timeout_s):
+            if not self._wait_for_service(client, timeout_s):
                 raise TimeoutError("/axis/reset not available")
             future = client.call_async(Trigger.Request())
-            self.spin_until(future.done, timeout_s)
+            if not self.spin_until(future.done, timeout_s) or not future.result().success:
+                raise TimeoutError(f"/axis/reset did not answer within {timeout_s} s")
         finally:
             self.node.destroy_client(client)
+
+    def _wait_for_service(self, client: Any, timeout_s: float) -> bool:
+        """wait_for_service in short slices, watching the nodes between them."""
+        return bool(self.spin_until(lambda: client.wait_for_service(timeout_sec=0.05), timeout_s))
 
     def send_goal(self, joints: Sequence[str], targets: Sequence[float], timeout_s: float = 10.0) -> MoveStart:
         """Publish a goal; returns the move the planner started, or raises GoalRejected."""
@@ -135,7 +162,7 @@ class GraphClient:
 
         result = self.spin_until(answer, timeout_s)
         if result is None:
-            raise TimeoutError(f"the planner did not answer the goal within {timeout_s} s")
+            raise TimeoutError(f"the planner did not answer the goal within {timeout_s:.1f} s")
         if isinstance(result, Report):
             raise GoalRejected(str(result.values.get("reason", result.message)))
         return result
@@ -149,7 +176,7 @@ class GraphClient:
 
         result = self.spin_until(found, timeout_s)
         if not result:
-            raise TimeoutError(f"no move report for move {move.move_id} within {timeout_s} s")
+            raise TimeoutError(f"no move report for move {move.move_id} within {timeout_s:.1f} s")
         return result
 
     def close(self) -> None:
