@@ -38,14 +38,14 @@ from flexaxis_msgs_py.checks import (
     require_nonnegative,
     require_positive,
 )
-from flexaxis_sim.measure.identification import IdentifiedMode, identify_mode, uniform_sample_period
+from flexaxis_sim.measure.identification import IdentifiedMode, identify_mode, uniform_samples
 
 _MIN_FIT_SAMPLES = 8
 MIN_HOLD_S = 0.2
 
 
-__all__ = ["final_time_index", "move_start_index", "settling", "hold_time_s", "fit_residual_vibration", "move_metrics",
-           "MIN_HOLD_S"]
+__all__ = ["final_time_index", "move_start_index", "settling", "hold_time_s", "fit_residual_vibration", "free_error",
+           "move_metrics", "MIN_HOLD_S"]
 
 
 def final_time_index(reference: np.ndarray, tolerance: float | None = None) -> int:
@@ -124,6 +124,26 @@ def _lag_rates(kv: float | None, kfv: float | None, identified: IdentifiedMode |
     return rates
 
 
+def free_error(t: np.ndarray, reference: np.ndarray, position: np.ndarray, t_final: float | None = None,
+               settle_s: float | None = None) -> tuple[np.ndarray, np.ndarray, int, float]:
+    """(tau = t - T_f, error x_ref - x after T_f up to ``settle_s``, index of T_f, T_f): the free response.
+
+    T_f is ``t_final`` (the first sample at or after it), else detected from the reference.
+    """
+    if t_final is None:
+        i_final = final_time_index(reference)
+    else:
+        t_final = require_finite("t_final", t_final)
+        i_final = int(np.searchsorted(t, t_final, side="left"))
+    t_final_s = float(t[i_final]) if i_final < t.size else float(t_final)
+    tau = t[i_final:] - t_final_s
+    error = reference[i_final:] - position[i_final:]
+    if settle_s is not None:
+        keep = tau <= settle_s
+        tau, error = tau[keep], error[keep]
+    return tau, error, i_final, t_final_s
+
+
 def move_metrics(
     t: Any,
     reference: Any,
@@ -179,12 +199,7 @@ def move_metrics(
     if settle_s is not None:
         settle_s = require_positive("settle_s", settle_s)
 
-    if t_final is None:
-        i_final = final_time_index(reference)
-    else:
-        t_final = require_finite("t_final", t_final)
-        i_final = int(np.searchsorted(t, t_final, side="left"))
-    t_final_s = float(t[i_final]) if i_final < t.size else float(t_final)
+    tau, e_after, i_final, t_final_s = free_error(t, reference, position, t_final, settle_s)
     i_start = move_start_index(reference)
     error = reference - position
 
@@ -207,16 +222,10 @@ def move_metrics(
         "hold_s": hold,
     }
 
-    tau = t[after] - t_final_s
-    e_after = error[after]
-    if settle_s is not None:
-        keep = tau <= settle_s
-        tau, e_after = tau[keep], e_after[keep]
-
     identified: IdentifiedMode | None = None
     run_identification = identify if identify is not None else frequency_hz is None
     if run_identification and tau.size >= 24:
-        uniform_tau, uniform_error = _uniform(tau, e_after)
+        uniform_tau, uniform_error = uniform_samples(tau, e_after)
         try:
             identified = identify_mode(uniform_tau, uniform_error)
         except ValueError:
@@ -246,13 +255,3 @@ def move_metrics(
     result.update(fit_residual_vibration(tau, e_after, mode[0], mode[1], rates))
     return result
 
-
-def _uniform(tau: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The samples themselves when evenly spaced, else linearly resampled at the median period."""
-    try:
-        uniform_sample_period("t", tau)
-        return tau, values
-    except ValueError:
-        dt = float(np.median(np.diff(tau)))
-        grid = tau[0] + dt * np.arange(int((tau[-1] - tau[0]) / dt) + 1)
-        return grid, np.interp(grid, tau, values)
