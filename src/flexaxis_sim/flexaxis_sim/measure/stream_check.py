@@ -57,6 +57,11 @@ class StreamCheck:
         self.last_ns = stamp_ns
         return Arrival.GAP if missing else Arrival.IN_ORDER
 
+    def restart(self, stamp_ns: int) -> None:
+        """Take ``stamp_ns`` as the stream's new start (a confirmed jump): nothing counted as lost."""
+        self.last_ns = stamp_ns
+        self.received += 1
+
     def as_values(self) -> dict[str, int]:
         return {
             "received": self.received,

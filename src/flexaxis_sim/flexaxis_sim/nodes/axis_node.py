@@ -18,6 +18,7 @@ counted and reported on the status topic (:mod:`flexaxis_msgs_py.runtime.publish
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -34,7 +35,8 @@ from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.measure.stream_check import Arrival, StreamCheck
-from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model, check_axis_config
+from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model, check_axis_config, physical_bounds
+from flexaxis_sim.nodes.setpoint_guard import HORIZON_S, StampGate, StampVerdict
 
 
 class AxisNode(Node):
@@ -49,6 +51,8 @@ class AxisNode(Node):
         self.joints = tuple(config["joints"])
         self.dt = 1.0 / config["servo_rate_hz"]
         self.check = StreamCheck(period_ns=round(1e9 / config["servo_rate_hz"]))
+        self.stamp_gate = StampGate(self.check.period_ns, round(HORIZON_S * 1e9))
+        self.out_of_bounds = 0
         self.rejected = 0
         self._last_setpoint: tuple[list[float], list[float], list[float]] | None = None
         self._last_reply: tuple[bytes, bytes] | None = None
@@ -70,6 +74,7 @@ class AxisNode(Node):
 
     def _build(self, config: Config, positions: list[float]) -> None:
         self.config = config
+        self.bounds = physical_bounds(config, self.joints)
         models = build_axis_model(config, self.joints)
         # Linear plants run relative to the origin (exact rest at zero); others in absolute positions.
         self.origin = [p if _is_linear(m) else 0.0 for m, p in zip(models, positions)]
@@ -84,7 +89,13 @@ class AxisNode(Node):
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         held = list(self._last_setpoint[0]) if self._last_setpoint is not None else list(self.motor)
-        self._build(self.config, held)
+        if not all(math.isfinite(p) for p in held):  # never: setpoints are checked; a last resort
+            held = per_joint(self.config["initial_position"], self.joints, "initial_position")
+        try:
+            self._build(self.config, held)
+        except ValueError as exc:
+            response.success, response.message = False, f"reset refused: {exc}"
+            return response
         response.success = True
         response.message = f"plant at rest at {self.motor}"
         return response
@@ -99,8 +110,16 @@ class AxisNode(Node):
         if sp.joint_names != self.joints:
             self._reject(f"setpoint joint_names {list(sp.joint_names)} must be {list(self.joints)}")
             return
-        missing = self.check.missing_before(sp.stamp_ns)
-        arrival = self.check.observe(sp.stamp_ns)
+        verdict = self.stamp_gate.admit(self.check.last_ns, sp.stamp_ns)
+        if verdict is StampVerdict.REFUSED:
+            self._reject(self.stamp_gate.reason(self.check.last_ns, sp.stamp_ns))
+            return
+        if verdict is StampVerdict.RESTART:
+            self.check.restart(sp.stamp_ns)
+            arrival, missing = Arrival.FIRST, 0
+        else:
+            missing = self.check.missing_before(sp.stamp_ns)
+            arrival = self.check.observe(sp.stamp_ns)
         if arrival is Arrival.DUPLICATE and self._last_reply is not None:
             self.encoder_pub.publish(self._last_reply[0])
             self.load_pub.publish(self._last_reply[1])
@@ -112,8 +131,17 @@ class AxisNode(Node):
             for _ in range(missing):  # the drive holds the last setpoint through lost cycles
                 self._step(*self._last_setpoint)
             self.get_logger().warning(f"{missing} setpoint(s) lost before {sp.stamp_ns} ns", throttle_duration_sec=1.0)
-        self._last_setpoint = (list(sp.position), list(sp.velocity), list(sp.acceleration))
-        self._step(*self._last_setpoint)
+        violation = self.bounds.violation(sp.position, sp.velocity, sp.acceleration)
+        if violation is not None:  # answered, holding the last setpoint: the tick is not lost
+            self.out_of_bounds += 1
+            self._reject(violation)
+            held = self._last_setpoint or (list(self.motor), [0.0] * len(self.joints), [0.0] * len(self.joints))
+            self._step(*held)
+        else:
+            if arrival is Arrival.FIRST:  # a (re)started stream: the plant starts at rest where the stream is
+                self._build(self.config, list(sp.position))
+            self._last_setpoint = (list(sp.position), list(sp.velocity), list(sp.acceleration))
+            self._step(*self._last_setpoint)
         reply = (
             encode_joint_state(sp.stamp_ns, self.joints, self.motor),
             encode_joint_state(sp.stamp_ns, self.joints, self.load),
@@ -140,6 +168,8 @@ class AxisNode(Node):
             **self.check.as_values(),
             **publish_values([self.encoder_pub, self.load_pub, self.status_pub] if hasattr(self, "status_pub") else []),
             "rejected": self.rejected,
+            "out_of_bounds": getattr(self, "out_of_bounds", 0),
+            "stamp_jumps": self.stamp_gate.jumps if hasattr(self, "stamp_gate") else 0,
             "last_rejection": getattr(self, "last_rejection", ""),
             "model": self.params_model(),
             "encoder_subscribers": self.encoder_pub.get_subscription_count() if hasattr(self, "encoder_pub") else 0,

@@ -9,6 +9,7 @@ import numpy as np
 
 from flexaxis_msgs_py.pacing import PACINGS
 from flexaxis_msgs_py.runtime.parameters import Param, per_joint
+from flexaxis_sim.nodes.setpoint_guard import PhysicalBounds
 from flexaxis_sim.plant.nominal import AxisParameters
 
 NOMINAL = AxisParameters()
@@ -29,7 +30,17 @@ AXIS_PARAMS = (
     Param("stiffness_variation", 0.0, "Relative change of stiffness over the stroke (0.3 = 30 %).", low=0.0, high=0.9),
     Param("coulomb_friction_n", 0.0, "Coulomb (dry) friction force on the load, N.", low=0.0, high=1e5),
     Param("publish_load", True, "Also publish the load position on flexaxis/load_states."),
+    Param("min_position", [NOMINAL.stroke_min_m], "Lower end of the stroke, m (setpoints beyond it by 10 % of the stroke are refused).", low=-1e3, high=1e3, per_joint=True),
+    Param("max_position", [NOMINAL.stroke_max_m], "Upper end of the stroke, m.", low=-1e3, high=1e3, per_joint=True),
+    Param("max_velocity", [NOMINAL.max_velocity], "Velocity limit, m/s (setpoints over twice it are refused).", low=0.0, low_open=True, high=1e3, per_joint=True),
+    Param("max_acceleration", [NOMINAL.max_acceleration], "Acceleration limit, m/s^2 (setpoints over twice it are refused).", low=0.0, low_open=True, high=1e5, per_joint=True),
 )
+
+
+def physical_bounds(config: dict[str, Any], joints: Sequence[str]) -> PhysicalBounds:
+    """The stroke and limits every setpoint is checked against; ValueError names a bad parameter."""
+    values = [per_joint(config[name], joints, name) for name in ("min_position", "max_position", "max_velocity", "max_acceleration")]
+    return PhysicalBounds.of(joints, *values)
 
 
 def build_axis_model(config: dict[str, Any], joints: Sequence[str]) -> list[Any]:
@@ -60,6 +71,8 @@ def check_axis_config(config: dict[str, Any]) -> None:
     """
     joints = config["joints"]
     rate = config["servo_rate_hz"]
+    per_joint(config["initial_position"], joints, "initial_position")
+    physical_bounds(config, joints)
     for joint, model in zip(joints, build_axis_model(config, joints)):
         poles = np.linalg.eigvals(model.continuous_model()[0])
         worst = poles[int(np.argmax(poles.real))]
