@@ -78,9 +78,9 @@ def test_lost_samples_are_counted_and_preemption_is_flagged():
     second = MoveStart(2, "zv", T0 + 300 * PERIOD_NS, 0.5, ("x",), np.array([0.0]))
     (preempted,) = tracker.start(second)
     assert preempted.values["preempted"] is True
-    expected = round((move.duration_s + 0.8) / 1e-3) + 1
-    assert preempted.values["lost_setpoints"] == expected - 297
-    assert preempted.values["lost_encoder"] == expected - 300
+    # Expected up to the preemption, not over the whole window: only the three dropped are lost.
+    assert preempted.values["lost_setpoints"] == 3
+    assert preempted.values["lost_encoder"] == 0
     assert tracker.open_move == second
     (last,) = tracker.finish()
     assert last.move.move_id == 2 and last.values["settled"] is False

@@ -33,6 +33,10 @@ axis:
     stiffness_variation: 0.0
     coulomb_friction_n: 0.0
     publish_load: true
+    min_position: [0.0]  # the machine's bounds: setpoints beyond the stroke by 10 % of it,
+    max_position: [1.0]  # or over twice the limits, are refused
+    max_velocity: [2.0]
+    max_acceleration: [4.0]
 
 monitor:
   ros__parameters:

@@ -106,7 +106,7 @@ class MoveTracker:
 
     def start(self, move: MoveStart) -> list[MoveResult]:
         """Open ``move``; a move still open is closed as preempted and returned."""
-        results = self._close(preempted=True) if self._open is not None else []
+        results = self._close(preempted=True, cut_ns=move.start_ns - self.period_ns) if self._open is not None else []
         end_ns = move.start_ns + round((move.duration_s + self.settle_s) / (self.period_ns * NS)) * self.period_ns
         self._open = _OpenMove(move, end_ns)
         for stream, store in ((self._setpoints, self._open.setpoints), (self._measured, self._open.encoder)):
@@ -148,11 +148,23 @@ class MoveTracker:
         """Close the open move with what has arrived (end of a recording)."""
         return self._close(preempted=False) if self._open is not None else []
 
-    def _close(self, preempted: bool) -> list[MoveResult]:
+    def _expected(self, move: MoveStart, last_ns: int) -> int:
+        """Grid stamps from the move's start to ``last_ns`` (none before the start)."""
+        return max(0, (last_ns - move.start_ns) // self.period_ns + 1)
+
+    def _close(self, preempted: bool, cut_ns: int | None = None) -> list[MoveResult]:
+        """Measure the open move. A preempted move expects, per stream, only the samples up to
+        the next move's start and up to the last sample of that stream that arrived: the rest
+        of its window was never sent for it, or has not had the time to arrive."""
         open_move, self._open = self._open, None
         assert open_move is not None
         move = open_move.move
-        expected = (open_move.end_ns - move.start_ns) // self.period_ns + 1
+        if cut_ns is None:
+            expected_setpoints = expected_encoder = self._expected(move, open_move.end_ns)
+        else:
+            end = min(open_move.end_ns, cut_ns)
+            expected_setpoints = self._expected(move, min(end, self._setpoints.last_ns))
+            expected_encoder = self._expected(move, min(end, self._measured.last_ns))
         stamps = np.array(sorted(set(open_move.setpoints) & set(open_move.encoder)), dtype=np.int64)
         results = []
         for j, joint in enumerate(move.joint_names):
@@ -164,8 +176,8 @@ class MoveTracker:
                 "target_m": float(move.targets[j]),
                 "start_stamp_ns": move.start_ns,
                 "duration_s": move.duration_s,
-                "lost_setpoints": int(expected - len(open_move.setpoints)),
-                "lost_encoder": int(expected - len(open_move.encoder)),
+                "lost_setpoints": max(0, int(expected_setpoints - len(open_move.setpoints))),
+                "lost_encoder": max(0, int(expected_encoder - len(open_move.encoder))),
                 "preempted": preempted,
             }
             values.update(self._measure(move, stamps, open_move, j))
