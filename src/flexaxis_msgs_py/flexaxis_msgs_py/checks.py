@@ -34,6 +34,7 @@ __all__ = [
     "require_finite_array",
     "require_sample_period",
     "ContractError",
+    "brief",
     "finite_vector",
     "joint_names",
 ]
@@ -213,6 +214,15 @@ def require_sample_period(name: str, dt: Any, frequency_hz: float) -> float:
 
 class ContractError(ValueError):
     """A message that breaks the flexaxis topic contract; the text names the field."""
+
+
+MAX_REASON = 400
+"""Longest rejection reason logged or published: a reason never repeats a whole hostile input."""
+
+
+def brief(reason: str, limit: int = MAX_REASON) -> str:
+    """``reason`` cut to ``limit`` characters, saying how long it was."""
+    return reason if len(reason) <= limit else f"{reason[:limit]}... ({len(reason)} characters)"
 
 
 def finite_vector(field: str, values: Sequence[float] | np.ndarray, length: int | None = None) -> np.ndarray:

@@ -17,12 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_msgs_py.checks import ContractError, finite_vector, joint_names
+from flexaxis_msgs_py.checks import ContractError, brief, finite_vector, joint_names
 from flexaxis_msgs_py.convert import Report
 
 PLANNER_STATUS_NAME = "flexaxis/planner"
 MOVE_REPORT_NAME = "flexaxis/move"
 MOVE_STARTED = "move_started"
+MAX_MOVE_DURATION_S = 600.0
+"""Longest move a move_started event may announce, s (its window is held in memory by a monitor)."""
 
 REPORT_KEYS = (
     "move_id",
@@ -94,8 +96,8 @@ def move_start_from_report(report: Report) -> MoveStart | None:
         names = joint_names("joints", str(report.values["joints"]).split(","))
         targets = finite_vector("targets_m", [float(x) for x in str(report.values["targets_m"]).split(",")], len(names))
         duration = float(report.values["duration_s"])
-        if not np.isfinite(duration) or duration < 0:
-            raise ContractError(f"duration_s must be finite and >= 0, got {duration}")
+        if not 0 <= duration <= MAX_MOVE_DURATION_S:  # a monitor keeps a move's samples for its whole window
+            raise ContractError(f"duration_s must be in [0, {MAX_MOVE_DURATION_S:g}] s, got {duration:g}")
         return MoveStart(
             move_id=int(report.values["move_id"]),
             law=str(report.values["law"]),
@@ -109,7 +111,11 @@ def move_start_from_report(report: Report) -> MoveStart | None:
             extra={k[6:]: v for k, v in report.values.items() if k.startswith("extra.")},
         )
     except KeyError as exc:
-        raise ContractError(f"move_started status lacks value {exc.args[0]!r}") from None
+        raise ContractError(brief(f"move_started status lacks value {exc.args[0]!r}")) from None
+    except ContractError:
+        raise
+    except (ValueError, TypeError, OverflowError) as exc:  # float("abc"), int("1.5"), a wrong count...
+        raise ContractError(f"move_started status has a malformed value: {brief(str(exc), 120)}") from None
 
 
 def parse_report_values(values: Mapping[str, Any]) -> dict[str, Any]:

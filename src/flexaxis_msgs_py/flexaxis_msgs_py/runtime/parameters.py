@@ -18,13 +18,14 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from flexaxis_msgs_py.checks import MAX_REASON, brief
+
 if TYPE_CHECKING:  # rclpy only where a node is at hand: the tables import without it
     from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
 Config = dict[str, Any]
-MAX_REASON = 400  # a rejection reason never repeats a whole hostile input
 
 
 @dataclass(frozen=True)
@@ -152,9 +153,7 @@ class ParameterSet:
     def reason(self, changes: Mapping[str, Any], candidate: Config) -> str | None:
         """Why ``changes`` (leading to ``candidate``) are refused, at most MAX_REASON characters, or None."""
         reason = self._reason(changes, candidate)
-        if reason is not None and len(reason) > MAX_REASON:
-            reason = f"{reason[:MAX_REASON]}... ({len(reason)} characters)"
-        return reason
+        return None if reason is None else brief(reason, MAX_REASON)
 
     def _reason(self, changes: Mapping[str, Any], candidate: Config) -> str | None:
         for name, value in changes.items():

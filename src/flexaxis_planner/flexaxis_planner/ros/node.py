@@ -43,7 +43,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
-from flexaxis_msgs_py.checks import ContractError
+from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import PLANNER_STATUS_NAME, MoveStart
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
@@ -215,6 +215,7 @@ class PlannerNode(Node):
         return self.pacer.on_move(end_tick, self.config["lockstep_hold_s"], self.tick, time.monotonic_ns())
 
     def _reject_goal(self, reason: str, goal_stamp: int) -> None:
+        reason = brief(reason)
         self.get_logger().warning(f"goal rejected: {reason}")
         self._status("error", f"goal rejected: {reason}", event="goal_rejected", reason=reason, goal_stamp_ns=goal_stamp)
 

@@ -29,7 +29,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.cdr import decode_setpoint, encode_joint_state
-from flexaxis_msgs_py.checks import ContractError
+from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, reports_to_msg
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
@@ -154,7 +154,7 @@ class AxisNode(Node):
     def _reject(self, reason: str) -> None:
         """Count a refused setpoint; log and report at most once a second (a bad stream is 1 kHz)."""
         self.rejected += 1
-        self.last_rejection = reason
+        self.last_rejection = reason = brief(reason)
         self.get_logger().warning(reason, throttle_duration_sec=1.0)
 
     def _step(self, position: list[float], velocity: list[float], acceleration: list[float]) -> None:

@@ -32,7 +32,7 @@ from sensor_msgs.msg import JointState
 
 from flexaxis_msgs_py import message_cdr, qos, topics
 from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint, encode_joint_state, header_stamp_ns
-from flexaxis_msgs_py.checks import ContractError
+from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import move_start_from_report
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
@@ -131,11 +131,14 @@ class MonitorNode(Node):
         servo = topic in {self.resolve_topic_name(t) for t in SERVO_TOPICS}
 
         def on_message(data: bytes) -> None:
-            self._record(topic, type_name, data)
-            if handler is not None:
-                handler(data)
-            if servo and self.progress_pub is not None:
-                self._progress(topic, data)
+            try:
+                self._record(topic, type_name, data)
+                if handler is not None:
+                    handler(data)
+                if servo and self.progress_pub is not None:
+                    self._progress(topic, data)
+            except Exception as exc:  # noqa: BLE001 - any failure on one message is reported, never fatal
+                self._reject(topic, exc)
 
         self._recorders.append(self.create_subscription(message_class(type_name), topic, on_message, profile, raw=True))
 
@@ -219,7 +222,8 @@ class MonitorNode(Node):
 
     def _reject(self, what: str, exc: Exception) -> None:
         self.rejected += 1
-        self.get_logger().warning(f"{what} message ignored: {exc}", throttle_duration_sec=1.0)
+        self.last_rejection = brief(f"{what} message ignored: {type(exc).__name__}: {exc}")
+        self.get_logger().warning(self.last_rejection, throttle_duration_sec=1.0)
 
     def _publish(self, results: list[MoveResult]) -> None:
         if not results:
@@ -239,6 +243,7 @@ class MonitorNode(Node):
         for name, check in (("setpoint", self.setpoint_check), ("measured", self.encoder_check)):
             for key, value in check.as_values().items():
                 self.bag.set_custom_data(f"{name}_{key}", str(value))
+        self.bag.set_custom_data("monitor_rejected", str(self.rejected))
         self.bag.close()
         self.get_logger().info(f"bag closed: {self.bag.path}")
 
