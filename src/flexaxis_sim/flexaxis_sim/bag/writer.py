@@ -20,6 +20,14 @@ metadata.yaml lists it). ``metadata.yaml`` is replaced atomically at the start, 
 new topic, on every split, at most once a second while recording, and on close: after a
 crash it is valid YAML that lists every file, with counts as of its last rewrite.
 
+Disk full. A write, flush, split or metadata rewrite that fails with ``OSError`` (ENOSPC,
+EIO, EFBIG ...) never raises to the caller: the writer suspends recording (:attr:`BagWriter.fault`
+says why), abandons the current file (its closed chunks stay readable; the messages of its
+open chunk are counted as dropped, not as written), counts every message given meanwhile in
+:attr:`BagWriter.dropped`, and once a second tries to start the next file; when that works,
+recording resumes there. After a suspension, ``custom_data`` gets ``recording_dropped`` and
+``recording_suspensions``.
+
 Splitting (rosbag2's ``max_bagfile_size`` / ``max_bagfile_duration``): before a message
 would take the current file past ``max_bytes`` (bytes on disk plus the uncompressed size
 of the open chunk and its index), or when its log time is ``max_duration_s`` or more after
@@ -61,6 +69,8 @@ MESSAGE_RECORD_OVERHEAD = 31 + 16
 """Bytes a message adds to a file besides its data: the Message record (opcode, length,
 channel, sequence, two times) and its MessageIndex entry (time, offset)."""
 METADATA_REWRITE_INTERVAL_S = 1.0
+RESUME_INTERVAL_S = 1.0
+"""How often a suspended writer (disk full) tries to start its next file."""
 
 _U64_END = 2**64
 _NO_INTERNAL_CHUNKING = 2**62  # chunks are closed by BagWriter, never by the mcap Writer itself
@@ -178,6 +188,11 @@ class BagWriter:
         self._file_bytes = 0
         self._last_flush = time.monotonic()
         self._last_metadata = float("-inf")
+        self._pending_counts: dict[str, int] = {}
+        self._fault: str | None = None
+        self._dropped = 0
+        self._suspensions = 0
+        self._resume_at = 0.0
         self._file = self._open_file(0)
         self._write_metadata_yaml()
 
@@ -203,7 +218,7 @@ class BagWriter:
     def files(self) -> list[Path]:
         """The MCAP files of the bag so far, in order."""
         with self._lock:
-            stats = [*self._finished, *([] if self._closed else [self._file.stats])]
+            stats = [*self._finished, *([] if self._closed or self._fault else [self._file.stats])]
             return [self._path / s.name for s in stats]
 
     @property
@@ -221,6 +236,21 @@ class BagWriter:
     @property
     def closed(self) -> bool:
         return self._closed
+
+    @property
+    def fault(self) -> str | None:
+        """Why recording is suspended (the OSError), or None while it records."""
+        return self._fault
+
+    @property
+    def dropped(self) -> int:
+        """Messages given to :meth:`write` that are not in the bag (recording suspended)."""
+        return self._dropped
+
+    @property
+    def suspensions(self) -> int:
+        """How many times recording was suspended by a failing file operation."""
+        return self._suspensions
 
     def add_topic(self, topic: str, type_name: str, qos: Any = None) -> None:
         """Declare a topic: its type (``pkg/msg/Type``) and offered QoS.
@@ -251,8 +281,12 @@ class BagWriter:
                 type_hash=msgdefs.type_description_hash(type_name),
             )
             self._topics[topic] = state
-            self._register(self._file, state)
-            self._write_metadata_yaml()
+            if self._fault is None:
+                try:
+                    self._register(self._file, state)
+                    self._write_metadata_yaml()
+                except OSError as exc:
+                    self._suspend(exc)
 
     def write(
         self,
@@ -276,48 +310,71 @@ class BagWriter:
             if state is None or self._closed:
                 self._check_open()
                 raise ValueError(f"topic {topic!r} was not added; known topics: {sorted(self._topics)}")
-            stats = self._file.stats
-            if stats.message_count and self._split_due(size, log_time_ns - stats.start_ns):
-                self._split()
-                stats = self._file.stats
-            open_file = self._file
-            open_file.mcap.add_message(
-                open_file.channel_ids[topic],
-                log_time_ns,
-                data,
-                publish_time_ns,
-                state.message_count & 0xFFFFFFFF,  # MCAP sequence: per-topic counter
-            )
-            state.message_count += 1
-            if stats.message_count == 0:
-                stats.start_ns = stats.end_ns = log_time_ns
-            elif log_time_ns > stats.end_ns:
-                stats.end_ns = log_time_ns
-            elif log_time_ns < stats.start_ns:
-                stats.start_ns = log_time_ns
-            stats.message_count += 1
-            self._pending_bytes += size
+            if self._fault is not None and not self._try_resume():
+                self._dropped += 1
+                return
+            try:
+                self._append(state, data, size, log_time_ns, publish_time_ns)
+            except OSError as exc:  # a split failed: this message is not in the bag
+                self._suspend(exc)
+                self._dropped += 1
+                return
             if (
                 self._pending_bytes >= self._chunk_size
                 or time.monotonic() - self._last_flush >= self._chunk_interval_s
             ):
-                self._flush_chunk()
+                self._guarded_flush()
+
+    def _append(self, state: _Topic, data: bytes | bytearray | memoryview, size: int, log_time_ns: int,
+                publish_time_ns: int) -> None:
+        """One message into the open file (the lock held); OSError from the file goes up."""
+        stats = self._file.stats
+        if stats.message_count and self._split_due(size, log_time_ns - stats.start_ns):
+            self._split()
+            stats = self._file.stats
+        open_file = self._file
+        open_file.mcap.add_message(
+            open_file.channel_ids[state.name],
+            log_time_ns,
+            data,
+            publish_time_ns,
+            state.message_count & 0xFFFFFFFF,  # MCAP sequence: per-topic counter
+        )
+        state.message_count += 1
+        self._pending_counts[state.name] = self._pending_counts.get(state.name, 0) + 1
+        if stats.message_count == 0:
+            stats.start_ns = stats.end_ns = log_time_ns
+        elif log_time_ns > stats.end_ns:
+            stats.end_ns = log_time_ns
+        elif log_time_ns < stats.start_ns:
+            stats.start_ns = log_time_ns
+        stats.message_count += 1
+        self._pending_bytes += size
 
     def flush(self) -> None:
         """Close the open chunk now and hand it to the OS (fsync too if enabled)."""
         with self._lock:
             self._check_open()
-            self._flush_chunk()
+            self._guarded_flush()
 
     def flush_if_due(self) -> bool:
         """Close the open chunk if ``chunk_interval_s`` has passed; True if it did."""
         with self._lock:
-            if self._closed or self._pending_bytes == 0:
+            if self._closed or self._fault is not None or self._pending_bytes == 0:
                 return False
             if time.monotonic() - self._last_flush < self._chunk_interval_s:
                 return False
+            return self._guarded_flush()
+
+    def _guarded_flush(self) -> bool:
+        if self._fault is not None:
+            return False
+        try:
             self._flush_chunk()
-            return True
+        except OSError as exc:
+            self._suspend(exc)
+            return False
+        return True
 
     def set_custom_data(self, key: str, value: str) -> None:
         """Set one ``custom_data`` entry of metadata.yaml (e.g. counts of dropped samples)."""
@@ -334,10 +391,19 @@ class BagWriter:
                 return
             self._stop.set()
             try:
-                self._finish_file(self._file)
+                if self._fault is None:
+                    self._finish_file(self._file)
+            except OSError as exc:
+                self._suspend(exc)
             finally:
                 self._closed = True
-                self._write_metadata_yaml()
+                if self._suspensions:
+                    self._custom_data["recording_dropped"] = str(self._dropped)
+                    self._custom_data["recording_suspensions"] = str(self._suspensions)
+                try:
+                    self._write_metadata_yaml()
+                except OSError as exc:
+                    self._fault = f"{exc.strerror or exc} (metadata.yaml not finished)"
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=5.0)
 
@@ -386,6 +452,7 @@ class BagWriter:
 
     def _finish_file(self, open_file: _OpenFile) -> None:
         open_file.mcap.flush()
+        self._pending_counts = {}
         self._finished.append(open_file.stats)
         info = self._bag_information(include_open=False)
         serialized = yaml.dump(info, Dumper=_YAML_DUMPER, sort_keys=False, default_flow_style=False)
@@ -397,6 +464,43 @@ class BagWriter:
         if self._fsync:
             os.fsync(open_file.stream.fileno())
         open_file.stream.close()
+
+    def _suspend(self, exc: OSError) -> None:
+        """A file operation failed: abandon the current file, count its open chunk as dropped."""
+        self._fault = f"{exc.strerror or exc}" + (f" ({exc.filename})" if getattr(exc, "filename", None) else "")
+        self._suspensions += 1
+        lost = sum(self._pending_counts.values())
+        for name, count in self._pending_counts.items():
+            self._topics[name].message_count -= count
+        self._file.stats.message_count -= lost
+        self._dropped += lost
+        self._pending_counts = {}
+        self._pending_bytes = 0
+        _close_quietly(self._file.stream)  # the buffered tail is lost with the open chunk
+        if self._file.stats not in self._finished:
+            self._finished.append(self._file.stats)
+        self._resume_at = time.monotonic() + RESUME_INTERVAL_S
+
+    def _try_resume(self) -> bool:
+        """At most once a second: start the next file; True when recording goes on."""
+        if time.monotonic() < self._resume_at:
+            return False
+        self._resume_at = time.monotonic() + RESUME_INTERVAL_S
+        index, abandoned = len(self._finished), self._file
+        try:
+            self._file = self._open_file(index)
+            self._fault = None
+            self._write_metadata_yaml()
+        except OSError as exc:
+            if self._file is not abandoned:
+                _close_quietly(self._file.stream)
+            self._file, self._fault = abandoned, f"{exc.strerror or exc}"
+            try:
+                (self._path / f"{self._path.name}_{index}.mcap").unlink(missing_ok=True)
+            except OSError:
+                pass
+            return False
+        return True
 
     def _split_due(self, size: int, since_file_start_ns: int) -> bool:
         if self._max_bytes is not None and self._file_bytes + self._pending_bytes + size > self._max_bytes:
@@ -411,6 +515,7 @@ class BagWriter:
 
     def _flush_chunk(self) -> None:
         self._file.mcap.flush()
+        self._pending_counts = {}
         if self._fsync:
             os.fsync(self._file.stream.fileno())
         self._file_bytes = self._file.stream.tell()
@@ -490,6 +595,13 @@ class BagWriter:
     def _check_custom(key: object, value: object) -> None:
         if not isinstance(key, str) or not key or not isinstance(value, str):
             raise ValueError(f"custom_data needs a non-empty str key and a str value, got {key!r}: {value!r}")
+
+
+def _close_quietly(stream: IO[bytes]) -> None:
+    try:
+        stream.close()
+    except OSError:
+        pass  # a full disk refuses the buffered tail too
 
 
 def _flush_periodically(ref: weakref.ref[BagWriter], stop: threading.Event, period_s: float) -> None:

@@ -105,6 +105,8 @@ class MonitorNode(Node):
             profile = servo_qos if topic in SERVO_TOPICS else self._contract_qos(topic)
             self._subscribe(self.resolve_topic_name(topic), type_name, profile, handlers.get(topic))
         self.create_timer(1.0, self._discover)
+        self._recording_fault: str | None = None
+        self.create_timer(1.0, self._watch_recording)
         self.measure_watch = SilenceWatch(round(MEASURE_SILENCE_S[config["pacing"]] * 1e9))
         self._last_setpoint_ns: int | None = None
         self.create_timer(0.05, self._check_measurements)
@@ -177,6 +179,17 @@ class MonitorNode(Node):
             except (ImportError, AttributeError, ValueError) as exc:
                 self._recorded[topic] = types[0]
                 self.get_logger().warning(f"not recording {topic} ({types[0]}): {exc}")
+
+    def _watch_recording(self) -> None:
+        """Say when recording stops (disk full) and when it goes on; measuring never stops."""
+        fault = self.bag.fault
+        if fault != self._recording_fault:
+            if fault is not None:
+                self.get_logger().error(f"recording suspended: {fault}; moves are still measured and reported, "
+                                        "recording resumes when space returns")
+            else:
+                self.get_logger().warning(f"recording resumed; {self.bag.dropped} message(s) not recorded so far")
+            self._recording_fault = fault
 
     # --- measuring ----------------------------------------------------------------------
     def _check_measurements(self) -> None:
