@@ -42,7 +42,7 @@ Guarantees across a preemption (checked exactly on the knots, with a fallback):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -76,15 +76,18 @@ class PlanInfo:
     metadata: dict[str, Any] = field(default_factory=dict)
 
 
-def max_window_variation(profile: KnotProfile, width_s: float) -> float:
-    """max |a(t) − a(t − τ)| over t and 0 ≤ τ ≤ W for a piecewise-constant acceleration (order-2 knots).
+def max_window_variation(profile: KnotProfile, width_s: float, since_s: float = -np.inf) -> float:
+    """max |a(t) − a(t − τ)| over t ≥ ``since_s`` and 0 ≤ τ ≤ W for a piecewise-constant acceleration (order-2 knots).
 
-    A window (t − W, t] holds the steps s_i..s_j exactly when s_j − s_i < W.
+    A window (t − W, t] holds the steps s_i..s_j exactly when s_j − s_i < W; it ends at or after
+    ``since_s`` only if s_i > since_s − W.
     """
     sel = profile.orders == 2
     times, jumps = profile.times[sel], profile.coefficients[sel]
     worst = 0.0
     for i in range(times.size):
+        if times[i] <= since_s - width_s:
+            continue
         total = 0.0
         for j in range(i, times.size):
             if times[j] - times[i] >= width_s * (1.0 - 1e-12):
@@ -107,16 +110,38 @@ def _splice(old: KnotProfile, t_p: float, new: KnotProfile, max_order: int = 3) 
     return KnotProfile.build(old.initial, knots)
 
 
-def _within_jerk(motion: Motion, limits: list[Limits]) -> bool:
-    """Every joint's filtered jerk (piecewise constant: its values on the knots) within j_max."""
+def _within_jerk(motion: Motion, limits: list[Limits], since_s: float = -np.inf) -> bool:
+    """Every joint's filtered jerk from ``since_s`` on (piecewise constant: its values on the knots) within j_max."""
     assert motion.filter is not None and motion.bases is not None
     for base, lim in zip(motion.bases, limits):
         shaped = motion.filter.shape_knots(base)
         if shaped is None or lim.max_jerk is None:
             return False
-        if shaped.times.size and np.max(np.abs(shaped.derivative(shaped.times, 3))) > lim.max_jerk * (1 + 1e-9):
+        times = shaped.times[shaped.times >= since_s]
+        times = np.append(times, since_s) if np.isfinite(since_s) else times
+        if times.size and np.max(np.abs(shaped.derivative(times, 3))) > lim.max_jerk * (1 + 1e-9):
             return False
     return True
+
+
+def compacted_history(old: Motion, t_p: float, dt: float) -> Motion:
+    """``old`` with each base's knots before t_p − T_F − spacing − 2·dt folded (KnotProfile.compacted).
+
+    From t_p on, the output reads the base back over the filter's length T_F at most and the
+    checks read windows of the spacing at most: both see the same profile, so the successor
+    is the same, while the knot count stays bounded whatever the preemption history.
+    """
+    if old.bases is None:
+        return old
+    filter_s = old.filter.duration_s if old.filter is not None else 0.0
+    t_c = t_p - filter_s - old.spacing_s - 2.0 * dt
+    if not COMPACT_HISTORY or t_c <= 0.0:
+        return old
+    return replace(old, bases=[b.compacted(t_c) for b in old.bases])
+
+
+COMPACT_HISTORY = True
+"""Fold a preempted move's base history (a test compares with it off)."""
 
 
 def _coast(position: float, velocity: float, duration_s: float, then: KnotProfile) -> KnotProfile:
@@ -158,6 +183,7 @@ class Preemption:
         """Replan the base from its state at the preemption tick and sample the successor (see module docs)."""
         s, old, k_p = self.streamer, self.old, self.at_tick - self.origin
         t_p = k_p * s.dt
+        old = compacted_history(old, t_p, s.dt)
         if old.smooth is not None or old.base_kind in ("jerk_limited", "optimal_jerk_limited"):
             motion, strategy = s._replan_jerk_limited(old, self.goal, t_p, self.old_samples)
         elif t_p >= old.base_duration_s:
@@ -365,7 +391,7 @@ class SetpointStreamer:
             bases = [_splice(b, t_p, p) for b, p in zip(old.bases, rm.profiles)]
         motion = self._successor(old, goal, bases, t_p + rm.duration_s, "jerk_limited",
                                  {"replan_max_jerk": [float(lim.max_jerk) for lim in limits]}, limits)
-        if old.filter is not None and "base_max_jerk" in old.metadata and not _within_jerk(motion, limits):
+        if old.filter is not None and "base_max_jerk" in old.metadata and not _within_jerk(motion, limits, t_p):
             # the old base's jerk was raised above j_max (the shaped fresh move peaks at j_max);
             # its copies still in the filter may add to the replan's: start the new move only
             # once the old one is at rest, which holds j_max (module docs)
@@ -415,7 +441,7 @@ class SetpointStreamer:
         for base, cap in zip(bases, old.acceleration_caps):
             limit = cap * (1.0 + 1e-9)
             if old.spacing_s > 0:
-                if max_window_variation(base, old.spacing_s) > limit:
+                if max_window_variation(base, old.spacing_s, t_p) > limit:
                     return False
             else:
                 at = (base.times == t_p) & (base.orders == 2)

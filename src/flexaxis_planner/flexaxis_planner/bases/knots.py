@@ -227,6 +227,21 @@ class KnotProfile:
         keep = self.times < t_cut
         return KnotProfile(self.initial, self.times[keep], self.orders[keep], self.coefficients[keep])
 
+    def compacted(self, t_c: float) -> "KnotProfile":
+        """Equal to this profile from ``t_c`` on, its knots before ``t_c`` folded into one jump per
+        order at ``t_c`` (the Taylor state there): the knot count stays bounded under preemptions.
+
+        Before ``t_c`` it holds ``initial``; use it where nothing reads the profile before ``t_c``.
+        """
+        early = self.times < t_c
+        top = int(self.orders[early].max()) if early.any() else 0
+        if int(early.sum()) <= top + 1:
+            return self
+        state = self.truncated(t_c).values_at(float(t_c), top + 1)
+        folded = [(float(t_c), 0, state[0] - self.initial)] + [(float(t_c), r, state[r]) for r in range(1, top + 1)]
+        later = list(zip(self.times[~early].tolist(), self.orders[~early].tolist(), self.coefficients[~early].tolist()))
+        return KnotProfile.build(self.initial, folded + later)
+
     @staticmethod
     def concatenate(initial: float, parts: list["KnotProfile"]) -> "KnotProfile":
         """initial + the knots of every part (their ``initial`` values are ignored)."""
