@@ -24,7 +24,10 @@ retried, counted and reported in the heartbeat; the node goes on.
 A goal during a move preempts it: the streamer replans the base profile from its
 current state with Ruckig and keeps shaping, so position, velocity and acceleration
 stay continuous. Bad goals and parameter changes are refused with a reason that is
-logged and published on ``flexaxis/planner_status``; streaming goes on.
+logged and published on ``flexaxis/planner_status``; streaming goes on. Goals are
+coalesced: the subscription only keeps the latest, the servo timer takes it (one goal per
+servo period at most, latest wins), and superseded goals are counted in the heartbeat
+(``goals_superseded``), so that no goal rate can starve the ticks.
 """
 
 from __future__ import annotations
@@ -91,6 +94,8 @@ class PlannerNode(Node):
         self.tick = 0  # setpoints sent so far
         self._preemption: _PendingPreemption | None = None
         self._queued: tuple[np.ndarray, int] | None = None
+        self._latest_goal: JointTrajectory | None = None
+        self.goals_superseded = 0  # goals replaced by a later one before a servo tick took them
         self.preemptions_late = 0  # preemptions whose plan was not ready at its tick
         self._planner_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="preempt")
         sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
@@ -128,6 +133,9 @@ class PlannerNode(Node):
             self.tick += 1
 
     def _on_timer(self) -> None:
+        if self._latest_goal is not None:  # at most one goal per servo period: no goal rate starves the ticks
+            msg, self._latest_goal = self._latest_goal, None
+            self._handle_goal(msg)
         self._emit(self.pacer.on_timer(self.tick, time.monotonic_ns()))
 
     def _on_encoder(self, data: bytes) -> None:
@@ -171,13 +179,22 @@ class PlannerNode(Node):
         if self._progress_sub is not None and self.count_publishers(topics.MONITOR_PROGRESS) == 0:
             self.pacer.forget("monitor")  # the monitor left: it holds nothing back
         level = "error" if self.axis_watch.silent else "warn" if self.setpoint_pub.dropped else "ok"
-        values = {**publish_values([self.setpoint_pub, self.status_pub]), "axis_silent": self.axis_watch.silent}
+        values = {**publish_values([self.setpoint_pub, self.status_pub]), "axis_silent": self.axis_watch.silent,
+                  "goals_superseded": self.goals_superseded}
         if self.lockstep:
             values["waited_on_consumers"] = self.pacer.waited_on_consumers
         self._status(level, "moving" if self.streamer.is_moving else "idle", event="heartbeat", **values)
 
     # --- goals ----------------------------------------------------------------------------
     def _on_goal(self, msg: JointTrajectory) -> None:
+        """Keep the latest goal for the next servo tick; one not taken yet is superseded (counted)."""
+        if self._latest_goal is not None:
+            self.goals_superseded += 1
+            self.get_logger().warning(f"{self.goals_superseded} goal(s) superseded by later ones before they were taken",
+                                      throttle_duration_sec=1.0)
+        self._latest_goal = msg
+
+    def _handle_goal(self, msg: JointTrajectory) -> None:
         goal_stamp = to_ns(msg.header.stamp)  # echoed in the answer so a client can match it
         try:
             goal = goal_from_msg(msg, expected_joints=self.joints)

@@ -1,0 +1,131 @@
+"""Hostile traffic into a live graph (issue 16): a goal flood, and a fuzz of random goals and
+setpoints. Afterwards every node is alive and streaming, and no setpoint of the planner or
+encoder value of the axis is non-finite or outside the stroke (the axis's with its margin)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from flexaxis_msgs_py import qos, topics
+from flexaxis_sim.nodes.setpoint_guard import POSITION_MARGIN
+
+pytestmark = pytest.mark.graph
+FUZZ_FRAME = "fuzz"
+
+
+class Streams:
+    """The planner's setpoints (not ours: their frame is not FUZZ_FRAME) and the axis's encoder values."""
+
+    def __init__(self, client):
+        self.setpoints: list[tuple[int, float, float, float, int]] = []  # stamp, p, v, a, arrival
+        self.encoder: list[float] = []
+        node = client.node
+        node.create_subscription(JointTrajectory, topics.SETPOINT, self._on_setpoint, qos.SETPOINT_QOS, raw=True)
+        node.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, qos.monitoring_qos("realtime"), raw=True)
+
+    def _on_setpoint(self, data: bytes) -> None:
+        msg = deserialize_message(data, JointTrajectory)
+        if msg.header.frame_id == FUZZ_FRAME:
+            return
+        point = msg.points[0]
+        stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        self.setpoints.append((stamp, point.positions[0], point.velocities[0], point.accelerations[0], time.monotonic_ns()))
+
+    def _on_encoder(self, data: bytes) -> None:
+        self.encoder.extend(deserialize_message(data, JointState).position)
+
+
+def goal(names, targets, stamp_ns=0) -> JointTrajectory:
+    msg = JointTrajectory()
+    msg.header.stamp = Time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
+    msg.joint_names = list(names)
+    msg.points = [JointTrajectoryPoint(positions=[float(t) for t in targets])]
+    return msg
+
+
+def test_a_goal_flood_neither_starves_the_servo_stream_nor_loses_the_latest_goal(start_graph):
+    _, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zv"}}, nodes=("axis", "planner"))
+    streams = Streams(client)
+    client.spin_until(lambda: len(streams.setpoints) > 200, 10.0)
+    sent, end = 0, time.monotonic() + 3.0
+    while time.monotonic() < end:  # ~2 kHz of goals, alternating targets; this client keeps receiving
+        for _ in range(10):
+            client.goal_pub.publish(goal(["x"], [0.2 + 0.6 * (sent % 2)]))
+            sent += 1
+        batch_end = time.monotonic() + 0.005
+        while time.monotonic() < batch_end:
+            client.executor.spin_once(timeout_sec=0.001)
+    last = client.send_goal(["x"], [0.77])  # the latest wins, answered in time
+    client.spin_until(lambda: False, 1.0)
+    stamps = np.array([s[0] for s in streams.setpoints], dtype=np.int64)
+    arrivals = np.array([s[4] for s in streams.setpoints], dtype=np.int64)
+    lag_s = ((arrivals - arrivals[0]) - (stamps - stamps[0])) / 1e9
+    # before: no setpoint for 8.8 s of a 10 s flood at 1 kHz, 2 s late afterwards
+    assert lag_s.max() - np.median(lag_s[:200]) < 0.5, f"setpoints up to {lag_s.max():.2f} s late during {sent} goals"
+    assert np.all(np.diff(stamps) == 1_000_000)
+    assert last.targets[0] == pytest.approx(0.77)
+    client.spin_until(lambda: any(int(r.values.get("goals_superseded", 0)) > 0 for r in client.statuses), 2.0)
+    assert sent > 1000 and any(int(r.values.get("goals_superseded", 0)) > 0 for r in client.statuses)
+
+
+names = st.one_of(st.just(["x"]), st.lists(st.text(max_size=8), max_size=3), st.just(["x" * 100_000]))
+values = st.one_of(
+    st.floats(min_value=0.0, max_value=1.0),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([5e-324, -5e-324, 2.2250738585072014e-308, 1.7e308, -1.7e308, 1.0 + 1e-12, -1e-300]),
+)
+stamp_offsets = st.one_of(st.integers(-2 * 10**9, 2 * 10**9), st.integers(-(2**62), 2**62), st.just(0))
+message = st.tuples(st.booleans(), names, st.lists(values, max_size=3), st.lists(values, max_size=3), stamp_offsets,
+                    st.integers(1, 3))
+
+
+def test_fuzz_random_goals_and_setpoints_into_a_live_graph(start_graph):
+    graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}})
+    streams = Streams(client)
+    setpoint_pub = client.node.create_publisher(JointTrajectory, topics.SETPOINT, qos.SETPOINT_QOS)
+    client.spin_until(lambda: len(streams.setpoints) > 100, 10.0)
+
+    @settings(max_examples=150, deadline=None, database=None, derandomize=True,
+              suppress_health_check=list(HealthCheck))
+    @given(st.lists(message, min_size=1, max_size=8))
+    def publish(batch):
+        for is_goal, joint_names, positions, rates, offset, points in batch:
+            if is_goal:
+                client.goal_pub.publish(goal(joint_names, positions, max(0, time.time_ns() + offset)))
+                continue
+            last = streams.setpoints[-1][0] if streams.setpoints else time.time_ns()
+            stamp = min(max(0, last + offset), 2**63 - 1)
+            msg = goal(joint_names, positions, stamp)
+            msg.header.frame_id = FUZZ_FRAME
+            msg.points = [JointTrajectoryPoint(positions=positions, velocities=rates, accelerations=rates[::-1])] * points
+            setpoint_pub.publish(msg)
+        client.executor.spin_once(timeout_sec=0.001)
+
+    publish()
+    graph.check_alive()
+    before = len(streams.setpoints), len(streams.encoder)
+    client.spin_until(lambda: False, 1.5)
+    graph.check_alive()  # every node alive ...
+    assert len(streams.setpoints) - before[0] > 100 and len(streams.encoder) - before[1] > 100  # ... and streaming
+    p = np.array([s[1] for s in streams.setpoints])
+    v = np.array([s[2] for s in streams.setpoints])
+    a = np.array([s[3] for s in streams.setpoints])
+    assert np.all(np.isfinite(p) & np.isfinite(v) & np.isfinite(a))
+    assert p.min() >= 0.0 and p.max() <= 1.0  # the planner's stroke
+    assert np.all(np.abs(v) <= 2.0 * (1 + 1e-9)) and np.all(np.abs(a) <= 4.0 * (1 + 1e-9))
+    encoder = np.array(streams.encoder)
+    assert np.all(np.isfinite(encoder))
+    assert encoder.min() >= -POSITION_MARGIN and encoder.max() <= 1.0 + POSITION_MARGIN  # the axis's bounds
+    assert math.isfinite(float(client.axis_statuses[-1].values["rejected"]))
+    rejected = max(int(r.values["rejected"]) for r in client.axis_statuses)
+    assert rejected > 0, [(r.message, r.values.get("last_rejection")) for r in client.axis_statuses[-3:]]
