@@ -28,6 +28,9 @@ from typing import Any
 
 import yaml
 
+from flexaxis_msgs_py.checks import brief
+from flexaxis_sim.bag.bounded_yaml import load_bounded_yaml
+
 NODES = {
     "axis": "flexaxis_sim.nodes.axis_node",
     "planner": "flexaxis_planner.ros.node",
@@ -95,13 +98,31 @@ def _string(dumper: yaml.SafeDumper, text: str) -> yaml.ScalarNode:
 _QuotingDumper.add_representer(str, _string)
 
 
+def read_params_file(path: Path) -> dict[str, Any]:
+    """A ROS parameter file: a mapping of node names to ``{ros__parameters: {...}}``; ValueError says what is wrong."""
+    try:
+        data = load_bounded_yaml(path.read_bytes())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ValueError(f"--params {path.name} is not a safe YAML parameter file{where}: {brief(str(problem), 200)}") from None
+    data = data or {}
+    if not isinstance(data, dict):
+        raise ValueError(f"--params {path.name} must map node names to parameters, got a YAML {type(data).__name__}")
+    for node, section in data.items():
+        if not isinstance(section, dict) or not isinstance(section.get("ros__parameters", {}), dict):
+            raise ValueError(f"--params {path.name}: section {brief(str(node), 80)!r} must be a mapping with a "
+                             "'ros__parameters' mapping")
+    return data
+
+
 def merged_params_file(base: Path | None, common: dict[str, Any], per_node: dict[str, dict[str, Any]]) -> Path:
     """A parameter file: ``base`` with overrides for all nodes and for single nodes.
 
     rcl lets a --params-file win over ``-p``, so overrides are written into the file.
     """
-    data = yaml.safe_load(base.read_text()) if base is not None else {}
-    data = data or {}
+    data = read_params_file(base) if base is not None else {}
     if common:
         data.setdefault("/**", {}).setdefault("ros__parameters", {}).update(common)
         for node, section in data.items():
@@ -188,6 +209,9 @@ class Graph:
                 proc.kill()
                 proc.wait()
             codes[name] = proc.returncode
+        merged = getattr(self, "_params", None)
+        if merged is not None:  # the merged file is ours: leave nothing behind in the temporary directory
+            merged.unlink(missing_ok=True)
         return codes
 
     def __enter__(self) -> Graph:
