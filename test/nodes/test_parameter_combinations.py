@@ -77,3 +77,14 @@ def test_planner_law_the_core_cannot_design_is_refused():
     candidate = {**PLANNER_DEFAULTS, "law": "ei", "tolerance": 1e-9}
     reason = params.reason({"tolerance": 1e-9}, candidate)
     assert reason is not None and ("tolerance" in reason or "cannot be used" in reason), reason
+
+
+def test_an_ei_tolerance_too_small_to_design_is_refused_with_its_reason():
+    from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer
+
+    params = ParameterSet(PLANNER_PARAMS, check=lambda c: build_streamer(c))
+    config = {p.name: p.default for p in PLANNER_PARAMS} | {"law": "ei"}
+    reason = params.reason({"tolerance": 1e-9}, config | {"tolerance": 1e-9})
+    # before: "IndexError: index 0 is out of bounds" through the generic catch
+    assert reason is not None and "tolerance" in reason and "must be in [1e-07, 1)" in reason and "IndexError" not in reason
+    assert params.reason({"tolerance": 1e-6}, config | {"tolerance": 1e-6}) is None

@@ -55,6 +55,10 @@ def ei_family_undamped(humps: int, tolerance: float) -> tuple[np.ndarray, np.nda
     return a, 0.5 * np.arange(a.size)
 
 
+EI_MIN_TOLERANCE = 1e-7
+"""Smallest EI tolerance whose damped design this module resolves (its residual's zeros merge below)."""
+
+
 def _extrema(a: np.ndarray, t: np.ndarray, zeta: float, humps: int) -> tuple[np.ndarray, np.ndarray]:
     """Zero and hump frequencies (λ) of a shaper's residual curve near λ = 1."""
     lam = np.linspace(0.05, 1.95, 20001)
@@ -122,6 +126,12 @@ def ei_family(humps: int, tolerance: float, zeta: float) -> tuple[tuple[float, .
         return tuple(a0.tolist()), tuple(t0.tolist())
     m = a0.size
     zeros, hump_freqs = _extrema(a0, t0, 0.0, humps)
+    if zeros.size != humps + 1 or hump_freqs.size != humps:  # the zeros around λ = 1 merge as V -> 0 (EI -> ZVD)
+        raise ValueError(
+            f"tolerance {tolerance:g} is too small for the {humps}-hump EI design at damping {zeta:g}: the zeros of "
+            f"its residual curve merge at the design frequency (resolved down to about {EI_MIN_TOLERANCE:g}); "
+            f"tolerance must be in [{EI_MIN_TOLERANCE:g}, 1), or use zvd"
+        )
     if humps % 2 == 0:
         zeros = np.delete(zeros, humps // 2)
     else:
