@@ -91,6 +91,23 @@ def test_wrong_length_initial_position_is_refused_at_set_time(axis):
     assert not result[0].successful and "initial_position" in result[0].reason
 
 
+def test_a_second_publisher_interleaving_its_setpoints_is_refused(axis):
+    hold(axis, 1, 100, 0.0)
+    for k in range(101, 400):  # another stream 0.4 ms off the grid, each of its setpoints between two of ours
+        feed(axis, k * PERIOD, 0.0)
+        feed(axis, k * PERIOD + 400_000, 0.05)
+    assert axis.motor[0] == pytest.approx(0.0, abs=1e-12)  # before: the axis moved (7 mm in the probe)
+    assert axis.check.lost == 0 and axis.rejected == 299 and "servo grid" in axis.last_rejection
+
+
+def test_a_planner_restarted_off_the_grid_is_followed_after_one_setpoint(axis):
+    hold(axis, 1, 100, 0.3)
+    restart = 100 * PERIOD + 123_456  # inside the horizon, another grid
+    for k in range(50):
+        feed(axis, restart + k * PERIOD, 0.3)
+    assert axis.stamp_gate.jumps == 1 and axis.rejected == 1 and axis.check.last_ns == restart + 49 * PERIOD
+
+
 def test_bounds_margins():
     bounds = PhysicalBounds.of(("x",), [0.0], [1.0], [2.0], [4.0])
     assert bounds.violation([1.0 + POSITION_MARGIN * 0.99], [0.0], [0.0]) is None
@@ -108,6 +125,8 @@ def test_stamp_gate_needs_a_continuation_to_jump():
     assert gate.admit(0, 1000 * PERIOD) is StampVerdict.CONTINUES
     assert gate.admit(0, -1001 * PERIOD) is StampVerdict.REFUSED
     assert gate.admit(0, 2 * PERIOD) is StampVerdict.CONTINUES  # an in-order one clears the candidate
+    assert gate.admit(0, 2 * PERIOD + 1) is StampVerdict.REFUSED  # off the grid
+    assert gate.admit(0, 2 * PERIOD) is StampVerdict.CONTINUES
     assert gate.admit(0, -5000 * PERIOD - 2) is StampVerdict.REFUSED
     assert gate.admit(0, -5000 * PERIOD - 2 + PERIOD) is StampVerdict.RESTART
     assert gate.jumps == 1

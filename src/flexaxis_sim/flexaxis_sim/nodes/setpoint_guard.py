@@ -1,10 +1,12 @@
 """What the axis accepts of a setpoint stream (pure, no ROS).
 
-Stamps. A stamp continues the stream when it lies at most ``HORIZON_S`` after the last
-accepted one: the gap is bridged by holding the last setpoint, at most horizon / dt steps.
-A stamp beyond the horizon, ahead or behind, is a jump: refused once, and taken as the
-stream's new start only when the next setpoint continues it by one period (a planner
-restarted with another clock). A single forged stamp is refused and never stalls the axis.
+Stamps. A stamp continues the stream when it lies on the servo grid of the last accepted
+one (a whole number of periods away) and at most ``HORIZON_S`` from it: a gap is bridged by
+holding the last setpoint, at most horizon / dt steps. Any other stamp (beyond the horizon,
+or off the grid) is refused, and taken as the stream's new start only when the next
+setpoint continues it by one period (a planner restarted with another clock). A single
+forged stamp is refused and never stalls the axis; a second publisher interleaving its
+setpoints with the stream's never continues its own, and is refused throughout.
 
 Values. Positions must lie in the stroke widened by ``POSITION_MARGIN`` of its length on
 each side, |velocity| and |acceleration| within ``LIMIT_MARGIN`` times the machine's limits:
@@ -43,7 +45,8 @@ class StampGate:
     _candidate_ns: int | None = field(default=None, repr=False)
 
     def admit(self, last_ns: int | None, stamp_ns: int) -> StampVerdict:
-        if last_ns is None or -self.horizon_ns <= stamp_ns - last_ns <= self.horizon_ns:
+        step = 0 if last_ns is None else stamp_ns - last_ns
+        if -self.horizon_ns <= step <= self.horizon_ns and step % self.period_ns == 0:
             self._candidate_ns = None
             return StampVerdict.CONTINUES
         candidate, self._candidate_ns = self._candidate_ns, stamp_ns
@@ -54,10 +57,11 @@ class StampGate:
         return StampVerdict.REFUSED
 
     def reason(self, last_ns: int, stamp_ns: int) -> str:
-        return (
-            f"setpoint stamp {(stamp_ns - last_ns) / 1e9:+.6g} s from the stream is beyond the "
-            f"{self.horizon_ns / 1e9:g} s horizon; refused (a new start is taken when the next one continues it)"
-        )
+        step = stamp_ns - last_ns
+        what = (f"beyond the {self.horizon_ns / 1e9:g} s horizon" if abs(step) > self.horizon_ns
+                else f"off the stream's {self.period_ns} ns servo grid (another publisher?)")
+        return (f"setpoint stamp {step / 1e9:+.6g} s from the stream is {what}; refused (a new start is "
+                "taken when the next one continues it)")
 
 
 @dataclass(frozen=True)
