@@ -129,3 +129,33 @@ def test_fuzz_random_goals_and_setpoints_into_a_live_graph(start_graph):
     assert math.isfinite(float(client.axis_statuses[-1].values["rejected"]))
     rejected = max(int(r.values["rejected"]) for r in client.axis_statuses)
     assert rejected > 0, [(r.message, r.values.get("last_rejection")) for r in client.axis_statuses[-3:]]
+
+
+def test_loss_counts_of_a_preempting_soak_match_the_bag(start_graph, bag_path):
+    """Issue 16, item 9: 20 moves each preempted after 250 ms. Before: each preempted move claimed
+    its whole unsent window as lost (about 10^3 per move); now the losses the reports name are
+    at most the setpoints missing from the bag's own recording."""
+    from flexaxis_sim.bag.reader import open_bag
+
+    graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}, "monitor": {"settle_s": 0.5}})
+    moves = []
+    for k in range(20):
+        moves.append(client.send_goal(["x"], [0.2 + 0.6 * (k % 2)]))
+        client.spin_until(lambda: False, 0.25)
+    client.wait_report(moves[-1], timeout_s=30)
+    assert graph.stop()["monitor"] == 0
+    reports = [r for r in client.reports if r.values.get("move_id") in {str(m.move_id) for m in moves}]
+    assert len(reports) == 20 and sum(r.values["preempted"] in ("True", "true") for r in reports) == 19
+    bag = open_bag(bag_path)
+    stamps = sorted({_stamp(m.data) for m in bag.messages(['/' + topics.SETPOINT])})
+    first, last = moves[0].start_ns, moves[-1].start_ns
+    recorded = [s for s in stamps if first <= s < last]
+    missing_in_bag = (last - first) // 1_000_000 - len(recorded)
+    reported = sum(int(r.values["lost_setpoints"]) for r in reports[:-1])
+    assert reported <= missing_in_bag, (reported, missing_in_bag)
+
+
+def _stamp(data: bytes) -> int:
+    from flexaxis_msgs_py.cdr import header_stamp_ns
+
+    return header_stamp_ns(data)
