@@ -108,6 +108,11 @@ def test_a_planner_restarted_off_the_grid_is_followed_after_one_setpoint(axis):
     assert axis.stamp_gate.jumps == 1 and axis.rejected == 1 and axis.check.last_ns == restart + 49 * PERIOD
 
 
+def test_a_rejection_reason_never_repeats_a_huge_input(axis):
+    axis._on_setpoint(encode_setpoint(PERIOD, ("x" * 1_000_000,), [0.0], [0.0], [0.0]))
+    assert axis.rejected == 1 and len(axis.last_rejection) < 500  # before: the whole 1 MB name
+
+
 def test_bounds_margins():
     bounds = PhysicalBounds.of(("x",), [0.0], [1.0], [2.0], [4.0])
     assert bounds.violation([1.0 + POSITION_MARGIN * 0.99], [0.0], [0.0]) is None
