@@ -86,8 +86,8 @@ def test_lost_samples_and_preemption_are_counted(analysis):
     jerk, ei = analysis.moves[1], analysis.moves[2]
     assert jerk.values["lost_encoder"] == 4 and jerk.values["lost_setpoints"] == 0
     assert ei.values["preempted"] is True
-    window = round((MOVES[2].duration_s + SETTLE_S) / DT) + 1
-    assert ei.values["lost_setpoints"] == window - round(0.5 / DT)
+    # cut after 0.5 s: only what was sent before the next move is expected of it (issue 16, item 9)
+    assert ei.values["lost_setpoints"] == 0 and ei.values["lost_encoder"] == 0
 
 
 def test_monitor_reports_are_matched_and_a_wrong_one_is_named(analysis):
@@ -134,7 +134,8 @@ def test_config_states_the_run(analysis):
 def test_overridden_settings_change_the_numbers_and_the_check_says_so(recording):
     longer = analyze_bag(recording.path, settle_s=SETTLE_S + 0.5)
     assert longer.settings["settle_s"] == SETTLE_S + 0.5
-    assert all(m.matches_monitor is False for m in longer.moves)
+    # the ei move, preempted in the recording, ends at the next move whatever settle_s is: it alone still matches
+    assert [m.matches_monitor for m in longer.moves] == [False, False, True, False]
     assert all("lost_setpoints" in m.mismatches for m in longer.moves[:2])
     wider = analyze_bag(recording.path, band_m=1e-3)
     assert wider.moves[0].values["cycle_time_s"] < recording.results[0].values["cycle_time_s"]
