@@ -136,7 +136,7 @@ def test_overridden_settings_change_the_numbers_and_the_check_says_so(recording)
     assert longer.settings["settle_s"] == SETTLE_S + 0.5
     # the ei move, preempted in the recording, ends at the next move whatever settle_s is: it alone still matches
     assert [m.matches_monitor for m in longer.moves] == [False, False, True, False]
-    assert all("lost_setpoints" in m.mismatches for m in longer.moves[:2])
+    assert all(m.mismatches for m in longer.moves[:2])  # now cut by the next move: metrics differ, losses not
     wider = analyze_bag(recording.path, band_m=1e-3)
     assert wider.moves[0].values["cycle_time_s"] < recording.results[0].values["cycle_time_s"]
     with pytest.raises(ValueError, match="settle_s must be"):
