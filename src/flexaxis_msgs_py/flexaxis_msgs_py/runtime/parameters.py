@@ -18,6 +18,8 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from flexaxis_msgs_py.checks import MAX_REASON, brief
+
 if TYPE_CHECKING:  # rclpy only where a node is at hand: the tables import without it
     from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
     from rclpy.node import Node
@@ -149,10 +151,15 @@ class ParameterSet:
         return config
 
     def reason(self, changes: Mapping[str, Any], candidate: Config) -> str | None:
+        """Why ``changes`` (leading to ``candidate``) are refused, at most MAX_REASON characters, or None."""
+        reason = self._reason(changes, candidate)
+        return None if reason is None else brief(reason, MAX_REASON)
+
+    def _reason(self, changes: Mapping[str, Any], candidate: Config) -> str | None:
         for name, value in changes.items():
             spec = self.specs.get(name)
             if spec is None:
-                return f"unknown parameter {name!r}"
+                return f"unknown parameter {name[:100]!r}"
             reason = spec.check(value)
             if reason:
                 return reason
@@ -161,6 +168,8 @@ class ParameterSet:
                 self._check(candidate)
             except ValueError as exc:
                 return str(exc)
+            except Exception as exc:  # a combination the core cannot build is refused, never a crash
+                return f"this combination of parameters cannot be used ({type(exc).__name__}: {exc})"
         return None
 
     def _on_set(self, node: Node, params: list[Parameter]) -> SetParametersResult:

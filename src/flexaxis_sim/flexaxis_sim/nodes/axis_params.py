@@ -5,9 +5,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from flexaxis_msgs_py.pacing import PACINGS
 from flexaxis_msgs_py.runtime.parameters import Param, per_joint
 from flexaxis_msgs_py.runtime.realtime import REALTIME_PARAMS
+from flexaxis_sim.nodes.setpoint_guard import PhysicalBounds
 from flexaxis_sim.plant.nominal import AxisParameters
 
 NOMINAL = AxisParameters()
@@ -28,8 +31,18 @@ AXIS_PARAMS = (
     Param("stiffness_variation", 0.0, "Relative change of stiffness over the stroke (0.3 = 30 %).", low=0.0, high=0.9),
     Param("coulomb_friction_n", 0.0, "Coulomb (dry) friction force on the load, N.", low=0.0, high=1e5),
     Param("publish_load", True, "Also publish the load position on flexaxis/load_states."),
+    Param("min_position", [NOMINAL.stroke_min_m], "Lower end of the stroke, m (setpoints beyond it by 10 % of the stroke are refused).", low=-1e3, high=1e3, per_joint=True),
+    Param("max_position", [NOMINAL.stroke_max_m], "Upper end of the stroke, m.", low=-1e3, high=1e3, per_joint=True),
+    Param("max_velocity", [NOMINAL.max_velocity], "Velocity limit, m/s (setpoints over twice it are refused).", low=0.0, low_open=True, high=1e3, per_joint=True),
+    Param("max_acceleration", [NOMINAL.max_acceleration], "Acceleration limit, m/s^2 (setpoints over twice it are refused).", low=0.0, low_open=True, high=1e5, per_joint=True),
     *REALTIME_PARAMS,
 )
+
+
+def physical_bounds(config: dict[str, Any], joints: Sequence[str]) -> PhysicalBounds:
+    """The stroke and limits every setpoint is checked against; ValueError names a bad parameter."""
+    values = [per_joint(config[name], joints, name) for name in ("min_position", "max_position", "max_velocity", "max_acceleration")]
+    return PhysicalBounds.of(joints, *values)
 
 
 def build_axis_model(config: dict[str, Any], joints: Sequence[str]) -> list[Any]:
@@ -48,3 +61,32 @@ def build_axis_model(config: dict[str, Any], joints: Sequence[str]) -> list[Any]
         )
 
     return [make(scale) for scale in per_joint(config["stiffness_scale"], joints, "stiffness_scale")]
+
+
+def check_axis_config(config: dict[str, Any]) -> None:
+    """What a configuration implies, checked before it is used: ValueError names the parameters.
+
+    Every joint's closed loop must be stable (all poles of its continuous model in the left half
+    plane) and the servo period must resolve its mode (at least ten samples per period, the
+    stepper's own rule), so that a combination inside every declared range cannot fail later in a
+    reset or a plant change.
+    """
+    joints = config["joints"]
+    rate = config["servo_rate_hz"]
+    per_joint(config["initial_position"], joints, "initial_position")
+    physical_bounds(config, joints)
+    for joint, model in zip(joints, build_axis_model(config, joints)):
+        poles = np.linalg.eigvals(model.continuous_model()[0])
+        worst = poles[int(np.argmax(poles.real))]
+        if not worst.real < 0:
+            raise ValueError(
+                f"the closed loop of joint {joint!r} is unstable with model {config['model']}, kv {config['kv']:g}, "
+                f"kfv {config['kfv']:g} (pole at {worst.real:.4g}{worst.imag:+.4g}j rad/s): lower kv"
+            )
+        frequency = model.mode_frequency_hz
+        if 10.0 * frequency > rate:
+            raise ValueError(
+                f"servo_rate_hz {rate:g} is too slow for joint {joint!r}: its mode at {frequency:.4g} Hz needs at "
+                f"least {10.0 * frequency:.4g} Hz (ten samples per period); lower stiffness_scale, frequency_hz "
+                "or kv, or raise servo_rate_hz"
+            )

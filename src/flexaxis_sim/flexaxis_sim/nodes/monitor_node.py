@@ -42,7 +42,7 @@ from sensor_msgs.msg import JointState
 
 from flexaxis_msgs_py import message_cdr, qos, topics
 from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint, encode_joint_state, header_stamp_ns
-from flexaxis_msgs_py.checks import ContractError
+from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_FINISHED, OVERRUN_KEYS, move_start_from_report
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
@@ -120,6 +120,8 @@ class MonitorNode(Node):
             profile = servo_qos if topic in SERVO_TOPICS else self._contract_qos(topic)
             self._subscribe(self.resolve_topic_name(topic), type_name, profile, handlers.get(topic))
         self.create_timer(1.0, self._discover)
+        self._recording_fault: str | None = None
+        self.create_timer(1.0, self._watch_recording)
         self.measure_watch = SilenceWatch(round(MEASURE_SILENCE_S[config["pacing"]] * 1e9))
         self._last_setpoint_ns: int | None = None
         self.create_timer(0.05, self._check_measurements)
@@ -147,11 +149,14 @@ class MonitorNode(Node):
         servo = topic in {self.resolve_topic_name(t) for t in SERVO_TOPICS}
 
         def on_message(data: bytes) -> None:
-            self._record(topic, type_name, data)
-            if handler is not None:
-                handler(data)
-            if servo and self.progress_pub is not None:
-                self._progress(topic, data)
+            try:
+                self._record(topic, type_name, data)
+                if handler is not None:
+                    handler(data)
+                if servo and self.progress_pub is not None:
+                    self._progress(topic, data)
+            except Exception as exc:  # noqa: BLE001 - any failure on one message is reported, never fatal
+                self._reject(topic, exc)
             self.realtime.gc.after_tick()
 
         self._recorders.append(self.create_subscription(message_class(type_name), topic, on_message, profile, raw=True))
@@ -193,6 +198,17 @@ class MonitorNode(Node):
             except (ImportError, AttributeError, ValueError) as exc:
                 self._recorded[topic] = types[0]
                 self.get_logger().warning(f"not recording {topic} ({types[0]}): {exc}")
+
+    def _watch_recording(self) -> None:
+        """Say when recording stops (disk full) and when it goes on; measuring never stops."""
+        fault = self.bag.fault
+        if fault != self._recording_fault:
+            if fault is not None:
+                self.get_logger().error(f"recording suspended: {fault}; moves are still measured and reported, "
+                                        "recording resumes when space returns")
+            else:
+                self.get_logger().warning(f"recording resumed; {self.bag.dropped} message(s) not recorded so far")
+            self._recording_fault = fault
 
     # --- measuring ----------------------------------------------------------------------
     def _check_measurements(self) -> None:
@@ -258,7 +274,8 @@ class MonitorNode(Node):
 
     def _reject(self, what: str, exc: Exception) -> None:
         self.rejected += 1
-        self.get_logger().warning(f"{what} message ignored: {exc}", throttle_duration_sec=1.0)
+        self.last_rejection = brief(f"{what} message ignored: {type(exc).__name__}: {exc}")
+        self.get_logger().warning(self.last_rejection, throttle_duration_sec=1.0)
 
     def _publish(self, results: list[MoveResult]) -> None:
         if not results:
@@ -281,6 +298,7 @@ class MonitorNode(Node):
         for name, check in (("setpoint", self.setpoint_check), ("measured", self.encoder_check)):
             for key, value in check.as_values().items():
                 self.bag.set_custom_data(f"{name}_{key}", str(value))
+        self.bag.set_custom_data("monitor_rejected", str(self.rejected))
         self.bag.close()
         self.get_logger().info(f"bag closed: {self.bag.path}")
         self.realtime.gc.stop()
