@@ -38,7 +38,7 @@ def test_the_cli_prints_no_traceback(tmp_path):
 
 def test_the_merged_params_file_is_removed_on_stop(tmp_path):
     graph = Graph(params_file=None, nodes=()).start()
-    merged = graph._params
+    merged = graph.merged_params
     assert merged.is_file()
     graph.stop()
     assert not merged.exists()  # before: one flexaxis_params_*.yaml left behind per launch
