@@ -7,6 +7,14 @@ code ``flexaxis analyze`` runs on a recording), and publishes one
 message it sees is written as received, as raw CDR, to a bag directory under
 ``output_dir`` (see :mod:`flexaxis_sim.bag.writer`); topics that appear later on the
 graph are picked up once a second. SIGINT/SIGTERM finish the file cleanly.
+
+In lockstep pacing it publishes its progress on ``flexaxis/monitor_progress`` (the
+latest stamp processed on every servo topic, each ``PROGRESS_EVERY`` samples), so
+the planner never runs further ahead of it than a bounded window: back-pressure
+instead of a writer's history filling up. Report publishes are guarded
+(:mod:`flexaxis_msgs_py.runtime.publish`). When the measurements stop while setpoints
+still arrive (the axis died), the open move is reported at once with what arrived,
+its lost samples named, instead of waiting for a window that will never fill.
 """
 
 from __future__ import annotations
@@ -19,14 +27,17 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
 
-from flexaxis_msgs_py import qos, topics
-from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint
+from flexaxis_msgs_py import message_cdr, qos, topics
+from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint, encode_joint_state, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import move_start_from_report
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
+from flexaxis_msgs_py.runtime.publish import GuardedPublisher
+from flexaxis_msgs_py.runtime.silence import SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
@@ -36,6 +47,12 @@ from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS, RECORDED_SETTINGS
 
 NOT_RECORDED = {"/rosout", "/parameter_events"}
 SERVO_TOPICS = (topics.SETPOINT, topics.JOINT_STATES, topics.LOAD_STATES)
+PROGRESS_EVERY = 48
+"""Servo messages between two progress reports (16 ticks of three streams; the planner allows 32 × lockstep_window)."""
+MEASURE_SILENCE_S = {"realtime": 0.3, "lockstep": 3.0}
+"""Measurements silent this long while setpoints still flow: the axis is gone, the open move is
+reported. Lockstep waits longer: there a starved axis only slows the loop down (the planner
+nudges a stalled loop every 0.2 s), and a move closed early would differ from run to run."""
 
 
 class MonitorNode(Node):
@@ -64,10 +81,16 @@ class MonitorNode(Node):
         self._record_settings(config)
         self.get_logger().info(f"recording to {self.bag.path}")
         self.report_topic = self.resolve_topic_name(topics.MOVE_REPORT)
-        self.report_pub = self.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.REPORT_QOS)
+        self.report_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.REPORT_QOS), "report")
+        self.progress_topic = self.resolve_topic_name(topics.MONITOR_PROGRESS)
+        self.progress_pub = None
+        if config["pacing"] == "lockstep":
+            self.progress_pub = GuardedPublisher(self.create_publisher(JointState, topics.MONITOR_PROGRESS, qos.PROGRESS_QOS), "progress")
+        self._servo_last: dict[str, int] = {}
+        self._servo_count = 0
         self.bag.add_topic(self.report_topic, topics.TYPES[topics.MOVE_REPORT], qos.REPORT_QOS)
         self._recorded: dict[str, str] = {}
-        self._added: set[str] = {self.report_topic}
+        self._added: set[str] = {self.report_topic, self.progress_topic}
         self._recorders: list[Any] = []
         measured = topics.LOAD_STATES if config["measure"] == "load" else topics.JOINT_STATES
         handlers = {
@@ -82,6 +105,9 @@ class MonitorNode(Node):
             profile = servo_qos if topic in SERVO_TOPICS else self._contract_qos(topic)
             self._subscribe(self.resolve_topic_name(topic), type_name, profile, handlers.get(topic))
         self.create_timer(1.0, self._discover)
+        self.measure_watch = SilenceWatch(round(MEASURE_SILENCE_S[config["pacing"]] * 1e9))
+        self._last_setpoint_ns: int | None = None
+        self.create_timer(0.05, self._check_measurements)
 
     @staticmethod
     def _contract_qos(topic: str) -> QoSProfile:
@@ -102,10 +128,14 @@ class MonitorNode(Node):
     def _subscribe(self, topic: str, type_name: str, profile: QoSProfile, handler: Any = None) -> None:
         self._recorded[topic] = type_name
 
+        servo = topic in {self.resolve_topic_name(t) for t in SERVO_TOPICS}
+
         def on_message(data: bytes) -> None:
             self._record(topic, type_name, data)
             if handler is not None:
                 handler(data)
+            if servo and self.progress_pub is not None:
+                self._progress(topic, data)
 
         self._recorders.append(self.create_subscription(message_class(type_name), topic, on_message, profile, raw=True))
 
@@ -116,10 +146,20 @@ class MonitorNode(Node):
             self._added.add(topic)
         self.bag.write(topic, data, time.time_ns())
 
+    def _progress(self, topic: str, data: bytes) -> None:
+        """Every PROGRESS_EVERY servo samples: the latest stamp seen on every servo topic."""
+        try:
+            self._servo_last[topic] = header_stamp_ns(data)
+        except ContractError:
+            return
+        self._servo_count += 1
+        if self._servo_count % PROGRESS_EVERY == 0:
+            self.progress_pub.publish(encode_joint_state(min(self._servo_last.values()), (), []))
+
     def _discover(self) -> None:
         """Subscribe to topics that appeared on the graph since the last look."""
         for topic, types in self.get_topic_names_and_types():
-            if topic in self._recorded or topic in NOT_RECORDED or topic == self.report_topic or len(types) != 1:
+            if topic in self._recorded or topic in NOT_RECORDED or topic in (self.report_topic, self.progress_topic) or len(types) != 1:
                 continue
             infos = self.get_publishers_info_by_topic(topic)
             reliable = bool(infos) and all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
@@ -136,10 +176,27 @@ class MonitorNode(Node):
                 self.get_logger().warning(f"not recording {topic} ({types[0]}): {exc}")
 
     # --- measuring ----------------------------------------------------------------------
+    def _check_measurements(self) -> None:
+        """The axis is gone when setpoints went on arriving for the whole timeout after the last measurement."""
+        watch, last_setpoint = self.measure_watch, self._last_setpoint_ns
+        if watch.silent or watch.last_ns is None or last_setpoint is None or last_setpoint - watch.last_ns < watch.timeout_ns:
+            return
+        now = time.monotonic_ns()
+        if watch.check(now) != SILENT:
+            return
+        open_move = self.tracker.open_move
+        self.get_logger().error(
+            f"no measurement for {watch.silent_for_s(now):.2f} s while setpoints arrive: the axis is gone"
+            + (f"; reporting move {open_move.move_id} with what arrived" if open_move is not None else "")
+        )
+        self._publish(self.tracker.finish())
+
     def _on_setpoint(self, data: bytes) -> None:
+        self._last_setpoint_ns = time.monotonic_ns()
         self._on_servo(data, decode_setpoint, self.setpoint_check, self.tracker.add_setpoint, "setpoint")
 
     def _on_measured(self, data: bytes) -> None:
+        self.measure_watch.heard(time.monotonic_ns())
         self._on_servo(data, decode_joint_state, self.encoder_check, self.tracker.add_encoder, "measured position")
 
     def _on_servo(self, data: bytes, decode: Any, check: StreamCheck, add: Any, what: str) -> None:
@@ -169,7 +226,7 @@ class MonitorNode(Node):
             return
         msg = reports_to_msg([r.to_report() for r in results], time.time_ns())
         self.report_pub.publish(msg)
-        self.bag.write(self.report_topic, serialize_message(msg), time.time_ns())
+        self.bag.write(self.report_topic, message_cdr.serialize(msg), time.time_ns())
         self.reports_sent += 1
         for result in results:
             self.get_logger().info(result.to_report().message)
@@ -187,7 +244,8 @@ class MonitorNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(MonitorNode, prog="monitor", description="flexaxis monitor: move reports and MCAP recording", argv=argv)
+    return run_node(MonitorNode, prog="monitor", description="flexaxis monitor: move reports and MCAP recording", argv=argv,
+                    parameters=MONITOR_PARAMS)
 
 
 if __name__ == "__main__":
