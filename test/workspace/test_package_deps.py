@@ -34,6 +34,7 @@ THIRD_PARTY = {
     "matplotlib": "python3-matplotlib",
     "ruckig": None,
     "mcap": None,
+    "rosbags": None,  # foreign bags: MCAP and sqlite3 rosbag2 (flexaxis identify), from pip
     "zstandard": "python3-zstandard",  # compressed MCAP chunks
     "lz4": "python3-lz4",
 }

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -79,6 +80,21 @@ def split_overrides(ros_args: Sequence[str]) -> tuple[dict[str, Any], list[str]]
     return overrides, rest
 
 
+_RCL_NOT_STRINGS = re.compile(r"^(y|Y|yes|Yes|YES|n|N|no|No|NO|true|True|TRUE|false|False|FALSE|on|On|ON|off|Off|OFF"
+                              r"|[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN))$")
+
+
+class _QuotingDumper(yaml.SafeDumper):
+    """Strings rcl would read as something else (a bare ``y`` is a boolean to rcl) double-quoted."""
+
+
+def _string(dumper: yaml.SafeDumper, text: str) -> yaml.ScalarNode:
+    return dumper.represent_scalar("tag:yaml.org,2002:str", text, style='"' if _RCL_NOT_STRINGS.match(text) else None)
+
+
+_QuotingDumper.add_representer(str, _string)
+
+
 def merged_params_file(base: Path | None, common: dict[str, Any], per_node: dict[str, dict[str, Any]]) -> Path:
     """A parameter file: ``base`` with overrides for all nodes and for single nodes.
 
@@ -96,7 +112,7 @@ def merged_params_file(base: Path | None, common: dict[str, Any], per_node: dict
         data.setdefault(node, {}).setdefault("ros__parameters", {}).update(values)
     handle = tempfile.NamedTemporaryFile("w", prefix="flexaxis_params_", suffix=".yaml", delete=False)
     with handle:
-        yaml.safe_dump(data, handle)
+        yaml.dump(data, handle, Dumper=_QuotingDumper)
     return Path(handle.name)
 
 
