@@ -8,6 +8,7 @@ import pytest
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
+os.environ.setdefault("FLEXAXIS_TEST_DOMAIN", os.environ["ROS_DOMAIN_ID"])  # the flexaxis_graph fixture's domain
 
 
 @pytest.fixture

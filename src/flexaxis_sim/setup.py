@@ -27,6 +27,7 @@ setup(
             "flexaxis-axis = flexaxis_sim.nodes.axis_node:main",
             "flexaxis-monitor = flexaxis_sim.nodes.monitor_node:main",
         ],
+        "pytest11": ["flexaxis = flexaxis_sim.testing"],
         "flexaxis.verbs": [
             "launch = flexaxis_sim.verbs.launch",
             "move = flexaxis_sim.verbs.move",

@@ -218,6 +218,11 @@ class SetpointStreamer:
         return self._motion is not None
 
     @property
+    def motion(self) -> Motion | None:
+        """The move being streamed (its time 0 is the move's origin tick), None when idle."""
+        return self._motion
+
+    @property
     def goal(self) -> np.ndarray:
         return self._goal.copy()
 

@@ -54,16 +54,19 @@ class TrajectoryPoints:
                 raise ValueError(f"{name} must be finite")
 
 
-def trajectory_points(motion: Motion, rate_hz: float) -> TrajectoryPoints:
-    """The move sampled at ``rate_hz``: t_k = k/rate_hz for t_k < T_f, then T_f itself (the target at rest).
+def trajectory_points(motion: Motion, rate_hz: float, from_s: float = 0.0) -> TrajectoryPoints:
+    """The move from ``from_s`` on, sampled at ``rate_hz``: t_k = k/rate_hz for from_s + t_k < T_f, then T_f.
 
-    Values are the law's exact p, v, a at those times, so JTC's quintic meets the law at every point.
+    Times are from ``from_s`` (the remainder a preempting goal sends starts at its own 0). Values are the
+    law's exact p, v, a at those times, so JTC's quintic meets the law at every point.
     """
     rate = require_positive("trajectory_rate_hz", rate_hz)
-    duration = motion.duration_s
+    duration = motion.duration_s - from_s
+    if not duration > 0.0:
+        raise ValueError(f"from_s must be before T_f = {motion.duration_s:g} s, got {from_s:g}")
     count = max(1, math.ceil(duration * rate - 1e-9))
     times = np.append(np.arange(count) / rate, duration)
-    p, v, a, _ = motion.at_time(times)
+    p, v, a, _ = motion.at_time(times + from_s)
     shape = (times.size, -1)
     return TrajectoryPoints(times, np.reshape(p, shape), np.reshape(v, shape), np.reshape(a, shape))
 

@@ -52,6 +52,8 @@ from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
 from flexaxis_planner.ros.pacing import ServoClock, make_pacing
+from flexaxis_planner.laws import Motion
+from flexaxis_planner.ros.outputs import ControllerOutputs
 from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer, stroke_of
 from flexaxis_planner.streamer import PlanInfo, PlannedPreemption, Preemption
 
@@ -99,6 +101,8 @@ class PlannerNode(Node):
 
         servo_qos = qos.servo_qos(self.config["pacing"])
         self.setpoint_pub = GuardedPublisher(self.create_publisher(JointTrajectory, topics.SETPOINT, servo_qos), "setpoint")
+        self.stream_setpoints = "flexaxis" in self.config["outputs"]
+        self.outputs = ControllerOutputs(self, self.config, self.config["pacing"])
         self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.STATUS_QOS), "status")
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
         self._progress_sub = None
@@ -124,7 +128,9 @@ class PlannerNode(Node):
                 self._take_preemption()
             position, velocity, acceleration = self.streamer.step()
             stamp = self.servo_clock.stamp_ns(self.tick)
-            self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
+            if self.stream_setpoints:
+                self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
+            self.outputs.tick(position)
             self.tick += 1
 
     def _on_timer(self) -> None:
@@ -171,7 +177,7 @@ class PlannerNode(Node):
         if self._progress_sub is not None and self.count_publishers(topics.MONITOR_PROGRESS) == 0:
             self.pacer.forget("monitor")  # the monitor left: it holds nothing back
         level = "error" if self.axis_watch.silent else "warn" if self.setpoint_pub.dropped else "ok"
-        values = {**publish_values([self.setpoint_pub, self.status_pub]), "axis_silent": self.axis_watch.silent}
+        values = {**publish_values([self.setpoint_pub, self.status_pub, *self.outputs.publishers]), "axis_silent": self.axis_watch.silent}
         if self.lockstep:
             values["waited_on_consumers"] = self.pacer.waited_on_consumers
         self._status(level, "moving" if self.streamer.is_moving else "idle", event="heartbeat", **values)
@@ -210,7 +216,7 @@ class PlannerNode(Node):
             return 0
         info = self.streamer.set_goal(targets)
         self.move_id += 1
-        self._announce(self.move_id, info, targets, goal_stamp, max(info.start_tick, self.streamer.tick))
+        self._announce(self.move_id, info, targets, goal_stamp, max(info.start_tick, self.streamer.tick), self.streamer.motion)
         end_tick = self._streamer_origin + info.end_tick
         return self.pacer.on_move(end_tick, self.config["lockstep_hold_s"], self.tick, time.monotonic_ns())
 
@@ -218,10 +224,14 @@ class PlannerNode(Node):
         self.get_logger().warning(f"goal rejected: {reason}")
         self._status("error", f"goal rejected: {reason}", event="goal_rejected", reason=reason, goal_stamp_ns=goal_stamp)
 
-    def _announce(self, move_id: int, info: PlanInfo, targets: np.ndarray, goal_stamp: int, first: int) -> None:
-        """Publish the move_started event of a move whose first new sample is streamer tick ``first``."""
+    def _announce(self, move_id: int, info: PlanInfo, targets: np.ndarray, goal_stamp: int, first: int,
+                  motion: Motion | None = None) -> None:
+        """Publish the move_started event of a move whose first new sample is streamer tick ``first``
+        (and the move, from that tick, to a trajectory controller)."""
         start_ns = self.servo_clock.stamp_ns(self._streamer_origin + first)
         duration = info.duration_s - (first - info.start_tick) * self.servo_clock.period_ns / NS_PER_S
+        if motion is not None:
+            self.outputs.move(motion, info.duration_s - duration, start_ns)
         move = MoveStart(
             move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
             frequency_hz=self.config["frequency_hz"], damping_ratio=self.config["damping_ratio"],
@@ -253,7 +263,7 @@ class PlannerNode(Node):
         planned = request.plan()
         info = PlanInfo(self.streamer.law, planned.goal, request.origin, request.origin + planned.last_index,
                         planned.motion.duration_s, True, planned.strategy, dict(planned.motion.metadata))
-        self._announce(pending.move_id, info, pending.targets, pending.goal_stamp, request.at_tick)
+        self._announce(pending.move_id, info, pending.targets, pending.goal_stamp, request.at_tick, planned.motion)
         return planned
 
     def _take_preemption(self) -> None:

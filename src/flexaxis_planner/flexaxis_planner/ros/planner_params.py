@@ -12,6 +12,7 @@ from flexaxis_msgs_py.runtime.parameters import Config, Param, per_joint
 from flexaxis_planner.laws import LAW_NAMES
 from flexaxis_planner.laws import law_options as options_of_law
 from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.outputs.names import check_outputs
 from flexaxis_planner.streamer import SetpointStreamer
 
 PLANNER_PARAMS = (
@@ -33,6 +34,10 @@ PLANNER_PARAMS = (
     Param("lockstep_window", 32, "Lockstep: setpoints sent ahead of the encoder's answers.", low=1, high=1000, read_only=True),
     Param("lockstep_hold_s", 2.0, "Lockstep: free-running time after the reference stops, s.", low=0.0, high=600.0),
     Param("case", "", "Label of the moves that follow (e.g. a test case), copied into the move events."),
+    Param("outputs", ["flexaxis"], "Where setpoints go: flexaxis (flexaxis/setpoint), forward_command (<command_controller>/commands), joint_trajectory (<trajectory_controller>/joint_trajectory).", read_only=True),
+    Param("command_controller", "forward_position_controller", "forward_command output: the controller whose <name>/commands takes the positions.", read_only=True),
+    Param("trajectory_controller", "joint_trajectory_controller", "joint_trajectory output: the controller whose <name>/joint_trajectory takes each move.", read_only=True),
+    Param("trajectory_rate_hz", 100.0, "joint_trajectory output: points per second of a move (README: what JTC's interpolation costs each law).", low=1.0, high=1e4, read_only=True),
 )
 
 
@@ -53,6 +58,7 @@ def build_streamer(config: Config, start: Sequence[float] | np.ndarray | None = 
     """
     joints = list(config["joints"])
     stroke_of(config, joints)
+    check_outputs(config.get("outputs", ["flexaxis"]))
     if start is None:
         start = per_joint(config["initial_position"], joints, "initial_position")
     limits = Limits(

@@ -84,14 +84,17 @@ class GraphClient:
             self.watch()
         return condition() or None
 
-    def wait_for_nodes(self, names: Sequence[str] = ("planner", "axis", "monitor"), timeout_s: float = 20.0) -> None:
+    def wait_for_nodes(self, names: Sequence[str] = ("planner", "axis", "monitor"), timeout_s: float = 20.0,
+                       setpoint_consumers: int | None = None) -> None:
         """Wait until the nodes are on the graph and their streams reach each other.
 
         The planner's heartbeat says how many subscribers its setpoint publisher has matched,
         the axis's status how many its encoder and load publishers have (the monitor records
         both), so a node still starting or not yet discovered is never taken for one that is up.
+        ``setpoint_consumers``: how many of them read ``flexaxis/setpoint`` (default: all but the planner;
+        fewer when the axis takes a ros2_control input).
         """
-        consumers = len([n for n in names if n != "planner"])
+        consumers = len([n for n in names if n != "planner"]) if setpoint_consumers is None else setpoint_consumers
 
         def axis_ready() -> bool:
             if "axis" not in names:

@@ -34,6 +34,7 @@ from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.measure.stream_check import Arrival, StreamCheck
+from flexaxis_sim.nodes.axis_controller_input import ControllerInput
 from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model
 
 
@@ -59,7 +60,10 @@ class AxisNode(Node):
         self.encoder_pub = GuardedPublisher(self.create_publisher(JointState, topics.JOINT_STATES, servo_qos), "encoder")
         self.load_pub = GuardedPublisher(self.create_publisher(JointState, topics.LOAD_STATES, servo_qos), "load")
         self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.AXIS_STATUS, qos.STATUS_QOS), "status")
-        self.create_subscription(JointTrajectory, topics.SETPOINT, self._on_setpoint, servo_qos, raw=True)
+        if config["input"] == "flexaxis":
+            self.create_subscription(JointTrajectory, topics.SETPOINT, self._on_setpoint, servo_qos, raw=True)
+        else:
+            self.controller_input = ControllerInput(self, config["input"], config)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(1.0, lambda: self._publish_status("warn" if self.rejected else "ok", "running"))
         self._publish_status("ok", "holding still until the first setpoint")

@@ -27,6 +27,9 @@ AXIS_PARAMS = (
     Param("stiffness_variation", 0.0, "Relative change of stiffness over the stroke (0.3 = 30 %).", low=0.0, high=0.9),
     Param("coulomb_friction_n", 0.0, "Coulomb (dry) friction force on the load, N.", low=0.0, high=1e5),
     Param("publish_load", True, "Also publish the load position on flexaxis/load_states."),
+    Param("input", "flexaxis", "Setpoints from flexaxis/setpoint, or as a ros2_control controller: <command_controller>/commands (forward_command) or <trajectory_controller>/joint_trajectory (joint_trajectory); the last two answer on joint_states.", choices=("flexaxis", "forward_command", "joint_trajectory"), read_only=True),
+    Param("command_controller", "forward_position_controller", "input forward_command: the controller name of <name>/commands.", read_only=True),
+    Param("trajectory_controller", "joint_trajectory_controller", "input joint_trajectory: the controller name of <name>/joint_trajectory.", read_only=True),
 )
 
 

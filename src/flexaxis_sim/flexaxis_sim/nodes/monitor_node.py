@@ -41,6 +41,7 @@ from flexaxis_msgs_py.runtime.silence import SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
+from flexaxis_sim.measure.feedback import FeedbackResampler
 from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker
 from flexaxis_sim.measure.stream_check import StreamCheck
 from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS, RECORDED_SETTINGS
@@ -93,11 +94,17 @@ class MonitorNode(Node):
         self._added: set[str] = {self.report_topic, self.progress_topic}
         self._recorders: list[Any] = []
         measured = topics.LOAD_STATES if config["measure"] == "load" else topics.JOINT_STATES
+        self.feedback = None
         handlers = {
             topics.SETPOINT: self._on_setpoint,
             measured: self._on_measured,
             topics.PLANNER_STATUS: self._on_planner_status,
         }
+        if config["feedback_topic"]:  # a robot's JointState instead of the flexaxis streams
+            del handlers[measured]
+            self.feedback = FeedbackResampler(period_ns)
+            feedback_topic = self.resolve_topic_name(config["feedback_topic"])
+            self._subscribe(feedback_topic, "sensor_msgs/msg/JointState", qos.monitoring_qos(config["pacing"]), self._on_feedback)
         for topic, type_name in topics.TYPES.items():
             if topic == topics.MOVE_REPORT:
                 continue
@@ -193,7 +200,25 @@ class MonitorNode(Node):
 
     def _on_setpoint(self, data: bytes) -> None:
         self._last_setpoint_ns = time.monotonic_ns()
+        if self.feedback is not None and self.feedback.phase_ns is None:
+            try:
+                sample = decode_setpoint(data)
+                self.feedback.set_grid(sample.stamp_ns, sample.joint_names)
+            except ContractError:
+                pass
         self._on_servo(data, decode_setpoint, self.setpoint_check, self.tracker.add_setpoint, "setpoint")
+
+    def _on_feedback(self, data: bytes) -> None:
+        """A robot's JointState: joints by name, resampled onto the setpoint grid, then measured."""
+        self.measure_watch.heard(time.monotonic_ns())
+        try:
+            samples = self.feedback.add(decode_joint_state(data))
+        except ValueError as exc:  # ContractError included
+            self._reject("feedback", exc)
+            return
+        for sample in samples:
+            self.encoder_check.observe(sample.stamp_ns)
+            self._publish(self.tracker.add_encoder(sample))
 
     def _on_measured(self, data: bytes) -> None:
         self.measure_watch.heard(time.monotonic_ns())

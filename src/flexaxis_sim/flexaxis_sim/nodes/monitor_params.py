@@ -25,6 +25,7 @@ MONITOR_PARAMS = (
     Param("measure", "load", "Signal measured against the reference: the load position (flexaxis/load_states, the tool) or the motor encoder (flexaxis/joint_states).", choices=("load", "encoder"), read_only=True),
     Param("kv", 14.0, "Position-loop gain the lag fit assumes, 1/s.", low=0.0, low_open=True, high=1e4),
     Param("kfv", 1.0, "Velocity feedforward fraction the lag fit assumes.", low=0.0, high=2.0),
+    Param("feedback_topic", "", "A JointState topic to measure instead of the flexaxis streams (e.g. joint_states from joint_state_broadcaster): joints matched by name, positions resampled onto the setpoint stamps.", read_only=True),
 )
 
 RECORDED_SETTINGS = ("kv", "kfv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz")

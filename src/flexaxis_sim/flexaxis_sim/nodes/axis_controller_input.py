@@ -1,0 +1,105 @@
+"""The axis node's ros2_control side (parameter ``input``): it stands in for a controller and its drive.
+
+- ``forward_command``: ``std_msgs/Float64MultiArray`` on ``<command_controller>/commands``; one plant
+  step per command (:class:`~flexaxis_sim.plant.controller_inputs.ForwardCommandInput`), answered on
+  ``joint_states``. The drive counts its cycles: answer k is stamped t_0 + k·dt with
+  t_0 = min_k (arrival_k − k·dt) on the node's clock (the least-delayed arrival so far; counting starts
+  again when the arrivals fall behind the count by more than ``RESYNC_S``), so the stamps keep the
+  commands' spacing whatever the transport's jitter and bursts.
+- ``joint_trajectory``: ``trajectory_msgs/JointTrajectory`` on ``<trajectory_controller>/joint_trajectory``;
+  a servo-rate timer samples JTC's interpolation (:class:`~flexaxis_sim.plant.controller_inputs.TrajectoryInput`)
+  at t_k = k·dt on the node's clock, steps the plant and answers on ``joint_states`` stamped t_k. Late
+  timer calls catch up on the ticks that are due.
+
+A bad message is refused with its reason (counted and reported by the node), the axis goes on.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+
+from flexaxis_msgs_py import qos
+from flexaxis_msgs_py.cdr import encode_joint_state
+from flexaxis_msgs_py.runtime.publish import GuardedPublisher
+from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
+from flexaxis_sim.plant.controller_inputs import ForwardCommandInput, TrajectoryInput, trajectory_from_fields
+
+INPUTS = ("flexaxis", "forward_command", "joint_trajectory")
+JOINT_STATES = "joint_states"
+"""joint_state_broadcaster's topic (relative: a namespace applies)."""
+RESYNC_S = 0.5
+"""forward_command: arrivals this far behind the cycle count (the commands stopped) start the count again."""
+MAX_CATCH_UP_TICKS = 5000
+"""A timer call later than this many ticks restarts the grid instead of stepping through the backlog."""
+
+
+class ControllerInput:
+    """Subscriptions, timer and ``joint_states`` publisher of one ros2_control input of ``node``."""
+
+    def __init__(self, node: Node, kind: str, config: dict[str, Any]) -> None:
+        self.node = node
+        self.joints = node.joints
+        self.period_ns = round(NS_PER_S / config["servo_rate_hz"])
+        self.state_pub = GuardedPublisher(node.create_publisher(JointState, JOINT_STATES, qos.servo_qos(config["pacing"])), "joint_states")
+        if kind == "forward_command":
+            self.forward = ForwardCommandInput(self.joints, self.period_ns / NS_PER_S)
+            self._origin_ns: int | None = None
+            self._count = 0
+            node.create_subscription(Float64MultiArray, f"{config['command_controller']}/commands", self._on_command,
+                                     qos.servo_qos(config["pacing"]))
+        else:
+            self.trajectory = TrajectoryInput(node.motor)
+            self._next_tick: int | None = None
+            node.create_subscription(JointTrajectory, f"{config['trajectory_controller']}/joint_trajectory",
+                                     self._on_trajectory, qos.GOAL_QOS)
+            node.create_timer(self.period_ns / NS_PER_S, self._on_timer)
+
+    def _now(self) -> int:
+        return self.node.get_clock().now().nanoseconds
+
+    def _answer(self, stamp_ns: int) -> None:
+        self.state_pub.publish(encode_joint_state(stamp_ns, self.joints, self.node.motor))
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        try:
+            p, v, a = self.forward.command(msg.data)
+        except ValueError as exc:
+            self.node._reject(f"command rejected: {exc}")
+            return
+        self.node._step(list(p), list(v), list(a))
+        now = self._now()
+        if self._origin_ns is None or now - (self._origin_ns + self._count * self.period_ns) > RESYNC_S * NS_PER_S:
+            self._origin_ns, self._count = now, 0
+        self._origin_ns = min(self._origin_ns, now - self._count * self.period_ns)
+        self._answer(self._origin_ns + self._count * self.period_ns)
+        self._count += 1
+
+    def _on_trajectory(self, msg: JointTrajectory) -> None:
+        start = to_ns(msg.header.stamp) or self._now()
+        try:
+            trajectory = trajectory_from_fields(
+                self.joints, msg.joint_names,
+                [pt.time_from_start.sec + pt.time_from_start.nanosec * 1e-9 for pt in msg.points],
+                [pt.positions for pt in msg.points], [pt.velocities for pt in msg.points],
+                [pt.accelerations for pt in msg.points], start)
+        except ValueError as exc:
+            self.node._reject(f"trajectory rejected: {exc}")
+            return
+        self.trajectory.receive(trajectory)
+
+    def _on_timer(self) -> None:
+        now = self._now()
+        due = now // self.period_ns
+        if self._next_tick is None or due - self._next_tick > MAX_CATCH_UP_TICKS:
+            self._next_tick = due
+        while self._next_tick <= due:
+            stamp = self._next_tick * self.period_ns
+            p, v, a = self.trajectory.sample(stamp)
+            self.node._step(list(p), list(v), list(a))
+            self._answer(stamp)
+            self._next_tick += 1
