@@ -126,12 +126,14 @@ class Graph:
     nodes: Sequence[str] = tuple(NODES)
     env: dict[str, str] | None = None
     log_dir: Path | None = None
+    command_prefix: Sequence[str] = ()  # e.g. ``ip netns exec NAME``: the nodes run inside it
     processes: dict[str, subprocess.Popen] = field(default_factory=dict)
     _rest: list[str] = field(default_factory=list)
     _params: Path | None = None
 
     def command(self, name: str, params_file: Path) -> list[str]:
-        return [sys.executable, "-m", NODES[name], "--ros-args", "--params-file", str(params_file), *self._rest]
+        return [*self.command_prefix, sys.executable, "-m", NODES[name], "--ros-args", "--params-file", str(params_file),
+                *self._rest]
 
     def start(self) -> Graph:
         common, self._rest = split_overrides(self.ros_args)
