@@ -25,7 +25,7 @@
   <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
 
-  <test_depend>python3-pytest</test_depend>
+  <exec_depend>python3-pytest</exec_depend>  <!-- flexaxis_sim.testing: the pytest plugin for users' integration tests -->
 
   <export>
     <build_type>ament_python</build_type>

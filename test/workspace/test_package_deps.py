@@ -37,6 +37,7 @@ THIRD_PARTY = {
     "rosbags": None,  # foreign bags: MCAP and sqlite3 rosbag2 (flexaxis identify), from pip
     "zstandard": "python3-zstandard",  # compressed MCAP chunks
     "lz4": "python3-lz4",
+    "pytest": "python3-pytest",  # flexaxis_sim.testing, the users' pytest plugin
 }
 """Rosdep key of each third-party module the sources import (None: from pip, see :data:`PIP_ONLY`)."""
 

@@ -113,7 +113,8 @@ def flexaxis_graph(tmp_path: Path, request: pytest.FixtureRequest, monkeypatch: 
         directory = tmp_path / (f"graph{index}" if index else "")
         directory.mkdir(parents=True, exist_ok=True)
         overrides = {name: dict(values) for name, values in (overrides or {}).items()}
-        overrides["monitor"] = {"output_dir": str(directory / "runs"), "bag_name": "bag", **overrides.get("monitor", {})}
+        bag_name = f"bag{index}" if index else "bag"  # every graph's bag under tmp_path/runs
+        overrides["monitor"] = {"output_dir": str(tmp_path / "runs"), "bag_name": bag_name, **overrides.get("monitor", {})}
         monitor = overrides["monitor"]
         graph = Graph(params_file=params_file(directory, overrides), nodes=tuple(nodes), log_dir=directory / "logs")
         from flexaxis_sim.graph.client import GraphClient
