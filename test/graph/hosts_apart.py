@@ -80,13 +80,10 @@ def two_hosts() -> Iterator[tuple[Host, Host]]:
             subprocess.run(["ip", "netns", "del", namespace], capture_output=True)
 
 
-def network_environment(domain_id: int, profiles: str | os.PathLike | None = None) -> dict[str, str]:
-    """The environment of a node on a real network: same domain, discovery beyond LOCALHOST, UDP only
-    (and a Fast DDS profiles file, e.g. the shipped ``config/fastdds_network.xml``)."""
+def network_environment(domain_id: int) -> dict[str, str]:
+    """The environment of a node on a real network: same domain, discovery beyond LOCALHOST, UDP only."""
     env = {k: v for k, v in os.environ.items() if k not in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS",
                                                             "ROS_LOCALHOST_ONLY")}
     env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET",
                FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
-    if profiles is not None:
-        env["FASTDDS_DEFAULT_PROFILES_FILE"] = str(profiles)
     return env

@@ -21,7 +21,7 @@ import pytest
 from flexaxis_msgs_py import topics
 from flexaxis_sim.bag.messages import deserialize_reports
 from flexaxis_sim.bag.reader import open_bag
-from flexaxis_sim.graph.launcher import Graph, default_params_file
+from flexaxis_sim.graph.launcher import Graph
 from flexaxis_sim.testing import params_file, test_domain
 
 from hosts_apart import namespaces_unavailable, network_environment, two_hosts
