@@ -30,6 +30,8 @@ pytestmark = pytest.mark.graph
 
 RUN_S = 10.0
 TARGETS = (0.4, 0.0, 0.3, 0.0)
+DISCOVERY_S = 20.0
+"""How long the planner may take to discover the axis across the pair."""
 
 
 def test_planner_and_drive_on_two_hosts(tmp_path: Path, request: pytest.FixtureRequest) -> None:
@@ -51,12 +53,18 @@ def test_planner_and_drive_on_two_hosts(tmp_path: Path, request: pytest.FixtureR
             before = drive_host.counters()
             started = time.monotonic()
             moves = []
+            discovered_by = time.monotonic() + DISCOVERY_S
             for target in TARGETS:  # the client runs on the drive's host, as an operator panel would
-                out = subprocess.run(drive_host.command([flexaxis, "move", str(target), "--joints", "x", "--json",
-                                                         "--timeout", "30"]),
-                                     env=env, capture_output=True, text=True, timeout=60)
-                drive.check_alive()
-                planner.check_alive()
+                while True:
+                    out = subprocess.run(drive_host.command([flexaxis, "move", str(target), "--joints", "x", "--json",
+                                                             "--timeout", "30"]),
+                                         env=env, capture_output=True, text=True, timeout=60)
+                    drive.check_alive()
+                    planner.check_alive()
+                    # until discovery has crossed the pair the lockstep planner refuses: no axis yet
+                    if "no axis subscribes" not in out.stderr or time.monotonic() > discovered_by:
+                        break
+                    time.sleep(0.5)
                 assert out.returncode == 0, out.stderr[-2000:]
                 moves.append(json.loads(out.stdout))
             time.sleep(max(0.0, RUN_S - (time.monotonic() - started)))  # idle: holding ticks at the servo rate
