@@ -55,6 +55,8 @@ from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
+from flexaxis_planner.laws import Motion
+from flexaxis_planner.ros.outputs import ControllerOutputs
 from flexaxis_planner.ros.overruns import TickLateness
 from flexaxis_planner.ros.pacing import RealtimePacing, ServoClock, make_pacing
 from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer, stroke_of
@@ -112,6 +114,8 @@ class PlannerNode(Node):
 
         servo_qos = qos.servo_qos(self.config["pacing"])
         self.setpoint_pub = GuardedPublisher(self.create_publisher(JointTrajectory, topics.SETPOINT, servo_qos), "setpoint")
+        self.stream_setpoints = "flexaxis" in self.config["outputs"]
+        self.outputs = ControllerOutputs(self, self.config, self.config["pacing"])
         self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.STATUS_QOS), "status")
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
         self._progress_sub = None
@@ -140,7 +144,9 @@ class PlannerNode(Node):
                 self._take_preemption()
             position, velocity, acceleration = self.streamer.step()
             stamp = self.servo_clock.stamp_ns(self.tick)
-            self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
+            if self.stream_setpoints:
+                self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
+            self.outputs.tick(position)
             if self._timer_started and isinstance(self.pacer, RealtimePacing):
                 self.lateness.sent(self.tick, time.monotonic_ns(), self.pacer.wall0_ns)
             self.tick += 1
@@ -219,8 +225,8 @@ class PlannerNode(Node):
         if not self.streamer.is_moving:
             self.realtime.gc.between_moves()
         level = "error" if self.axis_watch.silent else "warn" if self.setpoint_pub.dropped else "ok"
-        values = {**publish_values([self.setpoint_pub, self.status_pub]), "axis_silent": self.axis_watch.silent,
-                  **self.lateness.total.as_values(), **self.realtime.values(),
+        values = {**publish_values([self.setpoint_pub, self.status_pub, *self.outputs.publishers]),
+                  "axis_silent": self.axis_watch.silent, **self.lateness.total.as_values(), **self.realtime.values(),
                   "goals_superseded": self.goals_superseded}
         if self.lockstep:
             values["waited_on_consumers"] = self.pacer.waited_on_consumers
@@ -269,7 +275,7 @@ class PlannerNode(Node):
         info = self.streamer.set_goal(targets)
         self.move_id += 1
         self._move_begins(self.move_id)
-        self._announce(self.move_id, info, targets, goal_stamp, max(info.start_tick, self.streamer.tick))
+        self._announce(self.move_id, info, targets, goal_stamp, max(info.start_tick, self.streamer.tick), self.streamer.motion)
         end_tick = self._streamer_origin + info.end_tick
         return self.pacer.on_move(end_tick, self.config["lockstep_hold_s"], self.tick, time.monotonic_ns())
 
@@ -278,10 +284,14 @@ class PlannerNode(Node):
         self.get_logger().warning(f"goal rejected: {reason}")
         self._status("error", f"goal rejected: {reason}", event="goal_rejected", reason=reason, goal_stamp_ns=goal_stamp)
 
-    def _announce(self, move_id: int, info: PlanInfo, targets: np.ndarray, goal_stamp: int, first: int) -> None:
-        """Publish the move_started event of a move whose first new sample is streamer tick ``first``."""
+    def _announce(self, move_id: int, info: PlanInfo, targets: np.ndarray, goal_stamp: int, first: int,
+                  motion: Motion | None = None) -> None:
+        """Publish the move_started event of a move whose first new sample is streamer tick ``first``
+        (and the move, from that tick, to a trajectory controller)."""
         start_ns = self.servo_clock.stamp_ns(self._streamer_origin + first)
         duration = info.duration_s - (first - info.start_tick) * self.servo_clock.period_ns / NS_PER_S
+        if motion is not None:
+            self.outputs.move(motion, info.duration_s - duration, start_ns)
         move = MoveStart(
             move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
             frequency_hz=self.config["frequency_hz"], damping_ratio=self.config["damping_ratio"],
@@ -313,7 +323,7 @@ class PlannerNode(Node):
         planned = request.plan()
         info = PlanInfo(self.streamer.law, planned.goal, request.origin, request.origin + planned.last_index,
                         planned.motion.duration_s, True, planned.strategy, dict(planned.motion.metadata))
-        self._announce(pending.move_id, info, pending.targets, pending.goal_stamp, request.at_tick)
+        self._announce(pending.move_id, info, pending.targets, pending.goal_stamp, request.at_tick, planned.motion)
         return planned
 
     def _take_preemption(self) -> None:
