@@ -25,7 +25,10 @@ def main(args: argparse.Namespace) -> int:
     ros_args = list(args.ros_args)
     node_args = {"monitor": ["-p", f"output_dir:={args.output_dir}"]} if args.output_dir else {}
     stop = {"now": False}
-    signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
+    # SIGINT and SIGTERM only raise a flag: one arriving while the nodes start (or in a shell whose
+    # background jobs would ignore SIGINT's default) still stops every node through graph.stop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.update(now=True))
     graph = Graph(params_file=params, ros_args=ros_args, node_args=node_args).start()
     pids = ", ".join(f"{name} (pid {proc.pid})" for name, proc in graph.processes.items())
     print(f"flexaxis launch: {pids} running with {params}; Ctrl-C to stop", flush=True)
@@ -33,8 +36,6 @@ def main(args: argparse.Namespace) -> int:
         while not stop["now"]:
             graph.check_alive()
             time.sleep(0.1)
-    except KeyboardInterrupt:
-        pass
     except RuntimeError as exc:  # NodeExited: the node, its exit status (and its log, when kept)
         print(f"flexaxis launch: {exc}; stopping the others", flush=True)
         graph.stop()
