@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from flexaxis_planner.laws import plan
@@ -94,6 +94,10 @@ def test_multi_joint_moves_finish_together_each_without_residual():
 @given(distance=st.floats(0.001, 2.0), v=st.floats(0.2, 3.0), a=st.floats(0.5, 10.0),
        jerk=st.one_of(st.none(), st.floats(5.0, 500.0)), f=st.floats(2.0, 30.0), z=st.floats(0.0, 0.2),
        robust=st.booleans(), sign=st.sampled_from([-1.0, 1.0]))
+@example(distance=1.0, v=1.0, a=0.5, jerk=None, f=18.0, z=0.125, robust=True, sign=-1.0)  # long against the period
+@example(distance=2.0, v=0.2, a=0.5, jerk=None, f=30.0, z=0.0, robust=True, sign=1.0)  # the longest, fastest mode
+@example(distance=2.0, v=0.2, a=10.0, jerk=5.0, f=30.0, z=0.2, robust=True, sign=1.0)
+@example(distance=2.0, v=3.0, a=0.5, jerk=500.0, f=2.0, z=0.0, robust=True, sign=-1.0)
 def test_never_breaks_a_limit_and_cancels_the_mode(distance, v, a, jerk, f, z, robust, sign):
     law = "optimal_robust" if robust else "optimal"
     lim = Limits(v, a, jerk)
@@ -114,9 +118,9 @@ def test_falls_back_with_a_reason():
     assert slow.metadata["fallback"]["law"] == "zv"
     assert "time_budget_s" in slow.metadata["fallback"]["reason"]
     assert slow.duration_s == pytest.approx(plan("zv", 0.0, 0.9, PAPER, MODE, dt=DT).duration_s)
-    # more residual conditions than intervals: no profile at any duration
-    modes = [Mode(f, 0.01) for f in (5.0, 7.0, 11.0, 13.0)]
-    none = plan("optimal_robust", 0.0, 0.9, PAPER, modes, dt=DT, intervals=8)
+    # a mode at the servo rate: every held sample looks the same to it (z = e^{-p·dt} = 1), so the
+    # held residual is the distance itself and no profile cancels it at any duration
+    none = plan("optimal_robust", 0.0, 0.9, PAPER, Mode(1.0 / DT, 0.0), dt=DT)
     assert none.metadata["fallback"]["law"] == "zvd"
     assert "no zero-vibration profile" in none.metadata["fallback"]["reason"]
 

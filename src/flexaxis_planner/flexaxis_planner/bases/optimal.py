@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -42,22 +42,27 @@ from flexaxis_planner.bases.jerk_limited import ruckig_move
 from flexaxis_planner.bases.knots import KnotProfile, ramp
 from flexaxis_planner.machine import Limits
 
-__all__ = ["OptimalProfile", "zero_vibration_profile", "peak_scale", "interval_moments", "poles_of", "within_limits", "held_zero_vibration",
+__all__ = ["OptimalProfile", "zero_vibration_profile", "peak_scale", "interval_moments", "interval_edges", "poles_of", "within_limits",
            "ZeroVibrationMove", "plan_zero_vibration"]
 
 MARGIN = 1e-5
-MAX_INTERVALS = 400
 SMOOTHING = 1e-4
+LP_METHOD = "highs"
+LP_OPTIONS: dict[str, object] = {}
 
 
 @dataclass(frozen=True)
 class OptimalProfile:
     """The interval values of a zero-vibration base: ``levels`` are accelerations (order 2) or jerks (order 3)."""
 
-    duration_s: float
+    edges: np.ndarray
     order: int
     levels: np.ndarray
     distance: float
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.edges[-1])
 
     @property
     def intervals(self) -> int:
@@ -66,30 +71,92 @@ class OptimalProfile:
     def profile(self, start_position: float) -> KnotProfile:
         """The base in the knot basis: one jump of the ``order``-th derivative per interval, closed at T."""
         n = self.levels.size
-        h = self.duration_s / n
         jumps = np.diff(np.concatenate([[0.0], self.levels, [0.0]]))
-        knots = [(k * h if k < n else self.duration_s, self.order, float(c)) for k, c in enumerate(jumps)]
+        knots = [(float(self.edges[k]) if k < n else self.duration_s, self.order, float(c))
+                 for k, c in enumerate(jumps)]
         prof = KnotProfile.build(float(start_position), knots)
         return prof.closed(self.duration_s, float(start_position) + self.distance, max_order=self.order)
 
 
-def interval_moments(pole: complex, h: float, count: int) -> np.ndarray:
-    """E_m = ∫_0^h τ^m e^{−pτ} dτ for m = 0..count−1 (integration by parts)."""
+def interval_moments(pole: complex, h: np.ndarray | float, count: int) -> np.ndarray:
+    """E_m = ∫_0^h τ^m e^{−pτ} dτ for m = 0..count−1 (integration by parts), per interval width h."""
+    h = np.asarray(h, dtype=float)
     e = np.exp(-pole * h)
-    out = np.empty(count, dtype=complex)
+    out = np.empty((count,) + h.shape, dtype=complex)
     out[0] = (1.0 - e) / pole
     for m in range(1, count):
         out[m] = (m * out[m - 1] - h**m * e) / pole
     return out
 
 
-def _residual_rows(poles: Sequence[complex], duration_s: float, n: int, order: int, robust: bool) -> np.ndarray:
+def _switch_times(T: float, distance: float, max_velocity: float, max_acceleration: float,
+                  max_jerk: float | None) -> list[float]:
+    """Where the jerk switches in the move of duration T that ramps (τ = a/j) to a, holds, coasts, mirrors.
+
+    a is the largest acceleration the limits let the move reach: min(a_max, √(v_max·j), ∛(D·j²));
+    τ = 0 without a jerk limit. The acceleration phase x solves a(x − τ)(T − x) = D.
+    """
+    if max_jerk is None:
+        a, tau = max_acceleration, 0.0
+    else:
+        a = min(max_acceleration, math.sqrt(max_velocity * max_jerk), (distance * max_jerk**2) ** (1.0 / 3.0))
+        tau = a / max_jerk
+    disc = (T + tau) ** 2 - 4.0 * (T * tau + distance / a)
+    x = 0.5 * (T + tau - math.sqrt(disc)) if disc > 0.0 else 0.5 * (T + tau)
+    return [0.0, tau, x - tau, x, T - x, T - x + tau, T - tau, T]
+
+
+def interval_edges(duration_s: float, distance: float, max_velocity: float, max_acceleration: float,
+                   max_jerk: float | None,
+                   poles: Sequence[complex], *, robust: bool, intervals: int,
+                   widest_s: float = math.inf) -> np.ndarray:
+    """The LP's interval edges on [0, T]: ``intervals`` equal ones, refined where the mode needs them.
+
+    The intervals are at most T/``intervals`` (and ``widest_s``) wide everywhere and at most
+    a sixth of the shortest mode period in windows of ±(1.5, robust 2.5) longest periods
+    around the places where the acceleration (order 3: the jerk) switches in the
+    limit-holding move of duration T (``_switch_times``). Between the windows
+    the optimum holds a limit, which a coarse interval represents exactly. A short move
+    (or a slow mode) gets the uniform grid; a long one stays at a few hundred intervals.
+    """
+    T = float(duration_s)
+    coarse = min(T / intervals, widest_s)
+    periods = [2.0 * math.pi / p.imag for p in poles]
+    fine = min(min(periods) / 6.0, coarse) if periods else coarse
+    if fine >= coarse * (1.0 - 1e-12):
+        n = max(1, math.ceil(T / coarse - 1e-9))
+        return np.linspace(0.0, T, n + 1)
+    centres = _switch_times(T, abs(distance), max_velocity, max_acceleration, max_jerk)
+    half = (2.5 if robust else 1.5) * max(periods)
+    windows: list[list[float]] = []
+    for lo, hi in sorted((max(c - half, 0.0), min(c + half, T)) for c in centres):
+        if windows and lo <= windows[-1][1]:
+            windows[-1][1] = max(windows[-1][1], hi)
+        else:
+            windows.append([lo, hi])
+    pieces, at = [], 0.0
+    for lo, hi in windows:
+        pieces += [(at, lo, coarse), (lo, hi, fine)]
+        at = hi
+    pieces.append((at, T, coarse))
+    edges = [0.0]
+    for lo, hi, step in pieces:
+        if hi - lo > 1e-12 * T:
+            k = max(1, math.ceil((hi - lo) / step - 1e-9))
+            edges += list(np.linspace(lo, hi, k + 1)[1:])
+    edges[-1] = T
+    return np.asarray(edges)
+
+
+def _residual_rows(poles: Sequence[complex], edges: np.ndarray, order: int, robust: bool) -> np.ndarray:
     """Rows r with r·x = Re/Im of A(p) (and ∫ τ a e^{−pτ}) for x = interval values (and a at knots, order 3).
 
     Order 2: x = a_k (N). Order 3: x = [j_k (N), a_k at the knots (N+1)]; a(t_k + τ) = a_k + j_k τ.
     """
-    h = duration_s / n
-    t = np.arange(n) * h
+    h = np.diff(edges)
+    n = h.size
+    t = edges[:-1]
+    duration_s = float(edges[-1])
     rows = []
     for p in poles:
         shift = np.exp(-p * (t - duration_s))  # referred to T: bounded for σ ≥ 0; zeros unchanged
@@ -113,7 +180,7 @@ def _residual_rows(poles: Sequence[complex], duration_s: float, n: int, order: i
     return np.array(rows)
 
 
-def _sampled_rows(poles: Sequence[complex], duration_s: float, n: int, order: int, robust: bool,
+def _sampled_rows(poles: Sequence[complex], edges: np.ndarray, order: int, robust: bool,
                   sample_period_s: float) -> np.ndarray:
     """Rows on the levels for Re/Im of the held samples' transform S(p) = Σ_k (x_k − x_{k−1}) e^{−p k·dt}.
 
@@ -121,11 +188,11 @@ def _sampled_rows(poles: Sequence[complex], duration_s: float, n: int, order: in
     x(t) = Σ_i c_i [R_{m}(t − t_i) − R_{m}(t − t_{i+1})] (m = order) and z_k = e^{−p k·dt},
     S = Σ_{k<K} x_k (z_k − z_{k+1}) + x_K z_K; robust: Σ_k (x_k − x_{k−1}) k·dt·z_k likewise.
     """
-    h = duration_s / n
+    duration_s = float(edges[-1])
+    n = edges.size - 1
     dt = float(sample_period_s)
     count = int(math.ceil(duration_s / dt - 1e-9)) + 1
     tk = np.arange(count) * dt
-    edges = np.arange(n + 1) * h
     x = ramp(order, tk[:, None] - edges[None, :])  # x_k = Σ_i c_i (x[k, i] − x[k, i+1])
     rows = []
     for p in poles:
@@ -146,54 +213,57 @@ def _sampled_rows(poles: Sequence[complex], duration_s: float, n: int, order: in
     return out
 
 
-def peak_scale(distance: float, duration_s: float, max_velocity: float, max_acceleration: float,
+def peak_scale(distance: float, edges: np.ndarray, max_velocity: float, max_acceleration: float,
                max_jerk: float | None, poles: Sequence[complex], *, robust: bool = False,
-               intervals: int = 120, margin: float = MARGIN) -> tuple[float, OptimalProfile | None]:
-    """s*(T): the smallest s such that a zero-vibration base of duration T fits in s·(limits).
+               sample_period_s: float | None = None, margin: float = MARGIN) -> tuple[float, OptimalProfile | None]:
+    """s*(T): the smallest s such that a zero-vibration base on ``edges`` (0 … T) fits in s·(limits).
 
     One LP (minimise s). The move is feasible at T iff s*(T) ≤ 1; s* is non-increasing in T
-    (resting first keeps the residual zero). Returns s* and, when s* ≤ 1, the base.
+    (resting first keeps the residual zero). Returns s* and, when s* ≤ 1, the base. With
+    ``sample_period_s`` the residual conditions are those of the held samples (``_sampled_rows``),
+    else of the continuous profile (``_residual_rows``).
     """
-    n = int(intervals)
-    T = float(duration_s)
-    h = T / n
+    edges = np.asarray(edges, dtype=float)
+    h = np.diff(edges)
+    n = h.size
+    T = float(edges[-1])
     d = float(distance)
     order = 2 if max_jerk is None else 3
     vm = max_velocity * (1.0 - margin)
     am = max_acceleration * (1.0 - margin)
-    res = _residual_rows(poles, T, n, order, robust)
+    res = (_residual_rows(poles, edges, order, robust) if sample_period_s is None
+           else _sampled_rows(poles, edges, order, robust, sample_period_s))
+    k = np.arange(n)
     if order == 2:
-        # x = [a_0..a_{N−1}, v_0..v_N, s]; v_{k+1} − v_k − h a_k = 0; Σ h(v_k + v_{k+1})/2 = D
+        # x = [a_0..a_{N−1}, v_0..v_N, s]; v_{k+1} − v_k − h_k a_k = 0; Σ h_k(v_k + v_{k+1})/2 = D
         nv = 2 * n + 2
         dyn = np.zeros((n, nv))
-        k = np.arange(n)
         dyn[k, n + k + 1], dyn[k, n + k], dyn[k, k] = 1.0, -1.0, -h
         pos = np.zeros(nv)
-        pos[n:2 * n + 1] = h
-        pos[n] = pos[2 * n] = h / 2
+        pos[n:2 * n] += h / 2.0
+        pos[n + 1:2 * n + 1] += h / 2.0
         caps = np.concatenate([np.full(n, am), [0.0], np.full(n - 1, vm), [0.0], [0.0]])
     else:
         # x = [j_0..j_{N−1}, a_0..a_N, v_0..v_N, s]
         jm = float(max_jerk) * (1.0 - margin)
-        vm = max(vm - jm * h * h / 8.0, 0.0)
+        wider = np.maximum(np.append(h, 0.0), np.append(0.0, h))  # the widest interval at each knot
+        v_caps = np.maximum(vm - jm * wider**2 / 8.0, 0.0)
         nv = n + 2 * (n + 1) + 1
         ia, iv = n, 2 * n + 1
         dyn = np.zeros((2 * n, nv))
-        k = np.arange(n)
         dyn[k, ia + k + 1], dyn[k, ia + k], dyn[k, k] = 1.0, -1.0, -h
         dyn[n + k, iv + k + 1], dyn[n + k, iv + k], dyn[n + k, ia + k], dyn[n + k, k] = 1.0, -1.0, -h, -h * h / 2
         pos = np.zeros(nv)
         pos[:n] = h**3 / 6.0
         pos[ia:ia + n] = h * h / 2.0
         pos[iv:iv + n] = h
-        caps = np.concatenate([np.full(n, jm), [0.0], np.full(n - 1, am), [0.0], [0.0], np.full(n - 1, vm), [0.0],
-                               [0.0]])
+        caps = np.concatenate([np.full(n, jm), [0.0], np.full(n - 1, am), [0.0], [0.0], v_caps[1:n], [0.0], [0.0]])
     res_full = np.hstack([res, np.zeros((res.shape[0], nv - res.shape[1]))])
     pos_scale = 1.0 / max(abs(d), 1e-300)
     a_eq = np.vstack([dyn, pos[None, :] * pos_scale, res_full])
     b_eq = np.concatenate([np.zeros(dyn.shape[0]), [d * pos_scale], np.zeros(res_full.shape[0])])
     # |x_i| ≤ cap_i·s for every capped variable; the others are fixed at 0 (rest) or s itself.
-    # A small L1 term on the levels (u_k ≥ |x_k|, weight SMOOTHING/N) picks the calmest of the
+    # A small L1 term on the levels (u_k ≥ |x_k|, weight SMOOTHING·h_k/T) picks the calmest of the
     # many optimal vertices (no chattering levels while coasting); it biases s* by ≤ SMOOTHING.
     capped = np.flatnonzero(caps > 0)
     m = capped.size
@@ -213,61 +283,50 @@ def peak_scale(distance: float, duration_s: float, max_velocity: float, max_acce
     bounds[nv:] = (0.0, np.inf)
     cost = np.zeros(total)
     cost[nv - 1] = 1.0
-    cost[nv:] = SMOOTHING / (n * caps[0])
+    cost[nv:] = SMOOTHING * h / (T * caps[0])
     if not np.all(np.isfinite(a_eq)):
         return math.inf, None
     a_eq = np.hstack([a_eq, np.zeros((a_eq.shape[0], nu))])
     out = linprog(cost, A_ub=a_ub, b_ub=np.zeros(a_ub.shape[0]), A_eq=csr_matrix(a_eq), b_eq=b_eq, bounds=bounds,
-                  method="highs")
+                  method=LP_METHOD, options=LP_OPTIONS)
     if out.status != 0 or out.x is None:
         return math.inf, None
     scale = float(out.x[nv - 1])
     if scale > 1.0:
         return scale, None
-    return scale, _checked(np.asarray(out.x[:n], dtype=float), d, T, order, res, max_velocity, max_acceleration,
-                           max_jerk)
+    return scale, _checked(np.asarray(out.x[:n], dtype=float), d, edges, order, res, max_velocity,
+                           max_acceleration, max_jerk)
 
 
-def _checked(levels: np.ndarray, d: float, T: float, order: int, res: np.ndarray, max_velocity: float,
+def _checked(levels: np.ndarray, d: float, edges: np.ndarray, order: int, res: np.ndarray, max_velocity: float,
              max_acceleration: float, max_jerk: float | None) -> OptimalProfile | None:
     """The levels projected onto the equalities, or None when the projection leaves the limits."""
-    fixed = _project(levels, d, T, levels.size, order, res)
+    fixed = _project(levels, d, edges, order, res)
     if fixed is None:
         return None
-    candidate = OptimalProfile(T, order, fixed, d)
+    candidate = OptimalProfile(edges, order, fixed, d)
     return candidate if within_limits(candidate, max_velocity, max_acceleration, max_jerk) else None
 
 
-def held_zero_vibration(prof: OptimalProfile, poles: Sequence[complex], sample_period_s: float,
-                        max_velocity: float, max_acceleration: float, max_jerk: float | None, *,
-                        robust: bool = False) -> OptimalProfile | None:
-    """``prof`` corrected (minimum norm) so that its held samples at ``sample_period_s`` have zero residual.
-
-    The continuous and the held residual differ by the aliases of A(p + 2πjm/dt) (about
-    1e-6 of bang-bang's at 1 kHz for a 10 Hz mode); the LP's margin leaves room for the
-    correction. None when the corrected profile would break a limit.
-    """
-    rows = _sampled_rows(poles, prof.duration_s, prof.intervals, prof.order, robust, sample_period_s)
-    return _checked(prof.levels, prof.distance, prof.duration_s, prof.order, rows, max_velocity,
-                    max_acceleration, max_jerk)
-
-
-def _project(levels: np.ndarray, d: float, T: float, n: int, order: int, res: np.ndarray) -> np.ndarray | None:
+def _project(levels: np.ndarray, d: float, edges: np.ndarray, order: int, res: np.ndarray) -> np.ndarray | None:
     """The minimum-norm correction of the levels that meets the equalities exactly (to round-off)."""
-    h = T / n
-    t = np.arange(n) * h
+    h = np.diff(edges)
+    n = h.size
+    t = edges[:-1]
+    T = float(edges[-1])
     if order == 2:
-        # v(T) = Σ a h; p(T) = Σ a h (T − t_k − h/2); residual rows act on a directly
-        m = np.vstack([np.full(n, h), h * (T - t - h / 2.0), res])
+        # v(T) = Σ a_k h_k; p(T) = Σ a_k h_k (T − t_k − h_k/2); residual rows act on a directly
+        m = np.vstack([h, h * (T - t - h / 2.0), res])
     else:
-        # a_k = h Σ_{i<k} j_i: express every equality in the jerks alone
-        lower = np.tril(np.ones((n + 1, n)), -1) * h  # a at knots 0..N from j
+        # a_k = Σ_{i<k} h_i j_i: express every equality in the jerks alone
+        lower = np.tril(np.ones((n + 1, n)), -1) * h[None, :]  # a at knots 0..N from j
         a_end = lower[-1]
-        # v(T) = Σ (h a_k + h² j_k/2); p(T) = Σ over intervals of h v_k + h² a_k/2 + h³ j_k/6
+        # v(T) = Σ (h_k a_k + h_k² j_k/2); p(T) = Σ over intervals of h_k v_k + h_k² a_k/2 + h_k³ j_k/6
         a_int = lower[:n]
-        v_end = h * a_int.sum(axis=0) + h * h / 2.0
-        v_knots = np.vstack([np.zeros(n), np.cumsum(h * a_int + h * h / 2.0 * np.eye(n), axis=0)[:-1]])
-        p_end = h * v_knots.sum(axis=0) + h * h / 2.0 * a_int.sum(axis=0) + h**3 / 6.0
+        step = h[:, None] * a_int + np.diag(h * h / 2.0)
+        v_end = step.sum(axis=0)
+        v_knots = np.vstack([np.zeros(n), np.cumsum(step, axis=0)[:-1]])
+        p_end = h @ v_knots + (h * h / 2.0) @ a_int + h**3 / 6.0
         res_j = res[:, :n] + res[:, n:] @ lower
         m = np.vstack([a_end, v_end, p_end, res_j])
     target = np.zeros(m.shape[0])
@@ -285,7 +344,7 @@ def _project(levels: np.ndarray, d: float, T: float, n: int, order: int, res: np
 def within_limits(prof: OptimalProfile, max_velocity: float, max_acceleration: float,
                   max_jerk: float | None) -> bool:
     """Every limit held on the knots (and between them for the quadratic velocity of order 3)."""
-    n, h = prof.intervals, prof.duration_s / prof.intervals
+    h = np.diff(prof.edges)
     if prof.order == 2:
         a = prof.levels
         v = np.concatenate([[0.0], np.cumsum(a * h)])
@@ -298,13 +357,22 @@ def within_limits(prof: OptimalProfile, max_velocity: float, max_acceleration: f
     inner = np.where((a[:-1] * a[1:] < 0) & (j != 0), v[:-1] - a[:-1] ** 2 / (2.0 * np.where(j != 0, j, 1.0)), 0.0)
     return bool(np.all(np.abs(j) <= max_jerk) and np.all(np.abs(a) <= max_acceleration)
                 and np.all(np.abs(v) <= max_velocity) and np.all(np.abs(inner) <= max_velocity)
-                and n > 0)
+                and h.size > 0)
+
+
+def _grid_for(distance: float, max_velocity: float, max_acceleration: float, max_jerk: float | None,
+              poles: Sequence[complex], robust: bool, intervals: int) -> Callable[[float], np.ndarray]:
+    """T ↦ the LP's edges for this move (``interval_edges``), the velocity tightening kept under 0.5 %."""
+    # with a jerk limit the velocity bound is tightened by j·h²/8: keep that under 0.5 % of v_max
+    widest = math.inf if max_jerk is None else math.sqrt(0.04 * max_velocity / max_jerk)
+    return lambda T: interval_edges(T, distance, max_velocity, max_acceleration, max_jerk, poles, robust=robust,
+                                    intervals=intervals, widest_s=widest)
 
 
 def zero_vibration_profile(distance: float, max_velocity: float, max_acceleration: float, max_jerk: float | None,
                            poles: Sequence[complex], lower_s: float, upper_s: float, *, robust: bool = False,
-                           intervals: int = 120, relative_tolerance: float = 5e-4,
-                           max_iterations: int = 30) -> OptimalProfile | None:
+                           intervals: int = 120, sample_period_s: float | None = None,
+                           relative_tolerance: float = 5e-4, max_iterations: int = 30) -> OptimalProfile | None:
     """The shortest feasible base in [``lower_s``, ``upper_s``]: the root of s*(T) = 1 (``peak_scale``).
 
     ``lower_s`` must be a lower bound (the bang-bang duration is one); ``upper_s`` is grown
@@ -315,13 +383,11 @@ def zero_vibration_profile(distance: float, max_velocity: float, max_acceleratio
     (T is then within about half that of the root). None when nothing up to
     16·``lower_s`` is feasible.
     """
-    # with a jerk limit the velocity bound is tightened by j·h²/8: keep that under 2 % of v_max
-    widest = math.inf if max_jerk is None else math.sqrt(0.16 * max_velocity / max_jerk)
+    grid = _grid_for(distance, max_velocity, max_acceleration, max_jerk, poles, robust, intervals)
 
     def f(T: float) -> tuple[float, OptimalProfile | None]:
-        n = min(max(intervals, math.ceil(T / widest)), MAX_INTERVALS)
-        return peak_scale(distance, T, max_velocity, max_acceleration, max_jerk, poles, robust=robust,
-                          intervals=n)
+        return peak_scale(distance, grid(T), max_velocity, max_acceleration, max_jerk, poles, robust=robust,
+                          sample_period_s=sample_period_s)
 
     lo, hi = float(lower_s), float(upper_s)
     s_hi, best = f(hi)
@@ -388,13 +454,14 @@ def _lower_bound_s(distance: float, max_velocity: float, max_acceleration: float
 def _shortest(distance: float, max_velocity: float, max_acceleration: float, max_jerk: float | None,
               poles: tuple[complex, ...], robust: bool, intervals: int, sample_period_s: float | None
               ) -> tuple[OptimalProfile | None, float]:
-    """One joint's shortest zero-vibration base (held-sample corrected) and its lower bound; cached."""
+    """One joint's shortest zero-vibration base (zero residual of the held samples) and its lower bound; cached."""
     lower = _lower_bound_s(distance, max_velocity, max_acceleration, max_jerk)
     periods = sum(2.0 * math.pi / p.imag for p in poles)
     upper = lower + (periods if robust else 0.5 * periods)  # ZV (robust: ZVD) on the same base
     prof = zero_vibration_profile(distance, max_velocity, max_acceleration, max_jerk, poles, lower, upper,
                                   robust=robust, intervals=intervals)
-    return _held(prof, poles, sample_period_s, max_velocity, max_acceleration, max_jerk, robust), lower
+    return _held(prof, distance, max_velocity, max_acceleration, max_jerk, poles, robust, intervals,
+                 sample_period_s), lower
 
 
 @lru_cache(maxsize=512)
@@ -402,18 +469,34 @@ def _at_duration(distance: float, duration_s: float, max_velocity: float, max_ac
                  max_jerk: float | None, poles: tuple[complex, ...], robust: bool, intervals: int,
                  sample_period_s: float | None) -> OptimalProfile | None:
     """One joint's zero-vibration base of exactly ``duration_s`` (a slower joint's duration); cached."""
-    scale, prof = peak_scale(distance, duration_s, max_velocity, max_acceleration, max_jerk, poles, robust=robust,
-                             intervals=intervals)
-    return _held(prof, poles, sample_period_s, max_velocity, max_acceleration, max_jerk, robust)
+    grid = _grid_for(distance, max_velocity, max_acceleration, max_jerk, poles, robust, intervals)
+    prof = peak_scale(distance, grid(duration_s), max_velocity, max_acceleration, max_jerk, poles, robust=robust)[1]
+    return _held(prof, distance, max_velocity, max_acceleration, max_jerk, poles, robust, intervals, sample_period_s)
 
 
-def _held(prof: OptimalProfile | None, poles: Sequence[complex], sample_period_s: float | None,
-          max_velocity: float, max_acceleration: float, max_jerk: float | None, robust: bool
-          ) -> OptimalProfile | None:
+def _held(prof: OptimalProfile | None, distance: float, max_velocity: float, max_acceleration: float,
+          max_jerk: float | None, poles: Sequence[complex], robust: bool, intervals: int,
+          sample_period_s: float | None) -> OptimalProfile | None:
+    """``prof`` with zero residual of its held samples at ``sample_period_s`` (no period: ``prof`` itself).
+
+    The continuous and the held residual differ by the aliases of A(p + 2πjm/dt) (about
+    1e-6 of bang-bang's at 1 kHz for a 10 Hz mode). First the minimum-norm correction of
+    the levels (the LP's margin leaves room for it); when that would break a limit (a fast
+    mode, a long move at a limit), one LP on the held samples' conditions at the same
+    duration, and at most four more each 0.1 % longer.
+    """
     if prof is None or sample_period_s is None:
         return prof
-    return held_zero_vibration(prof, poles, sample_period_s, max_velocity, max_acceleration, max_jerk,
-                               robust=robust)
+    rows = _sampled_rows(poles, prof.edges, prof.order, robust, sample_period_s)
+    fixed = _checked(prof.levels, prof.distance, prof.edges, prof.order, rows, max_velocity, max_acceleration,
+                     max_jerk)
+    grid = _grid_for(distance, max_velocity, max_acceleration, max_jerk, poles, robust, intervals)
+    for stretch in range(5):
+        if fixed is not None:
+            return fixed
+        fixed = peak_scale(distance, grid(prof.duration_s * (1.0 + 1e-3 * stretch)), max_velocity, max_acceleration,
+                           max_jerk, poles, robust=robust, sample_period_s=sample_period_s)[1]
+    return fixed
 
 
 def plan_zero_vibration(distances: Sequence[float], limits: Sequence[Limits], modes: Sequence[tuple[float, float]],
@@ -448,5 +531,5 @@ def plan_zero_vibration(distances: Sequence[float], limits: Sequence[Limits], mo
                                          f"joint {j} has no zero-vibration profile at the common duration "
                                          f"{duration:.6g} s")
         d = float(distances[j])
-        profiles[j] = OptimalProfile(prof.duration_s, prof.order, prof.levels * d, d)  # type: ignore[union-attr]
+        profiles[j] = OptimalProfile(prof.edges, prof.order, prof.levels * d, d)  # type: ignore[union-attr]
     return ZeroVibrationMove(profiles, duration, bound, time.perf_counter() - start)
