@@ -28,9 +28,10 @@ FORBIDDEN = {
     "flexaxis_sim": (),
 }
 PLANNER_USERS = ("flexaxis_sim.study", "flexaxis_sim.graph.demo", "flexaxis_sim.verbs.demo",
-                 "flexaxis_sim.identify.recommend")
+                 "flexaxis_sim.identify.recommend", "flexaxis_sim.analysis.bound")
 """The flexaxis_sim modules (or sub-packages) that may import flexaxis_planner: the study,
-the demo's list of law names, and identify's recommendation (law selection and planning)."""
+the demo's list of law names, identify's recommendation (law selection and planning) and
+the analysis's zero-vibration bound (law optimal)."""
 
 CYCLE_BREAKERS: frozenset[tuple[str, str]] = frozenset()
 """(importer, imported) pairs imported inside a function because a module-level import would close a cycle."""

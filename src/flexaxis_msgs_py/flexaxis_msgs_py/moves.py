@@ -36,6 +36,7 @@ REPORT_KEYS = (
     "max_error_after_m",
     "cycle_time_s",
     "settled",
+    "settle_window_needed_s",
     "overshoot_m",
     "peak_following_error_m",
     "identified_frequency_hz",

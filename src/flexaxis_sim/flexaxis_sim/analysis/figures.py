@@ -6,7 +6,8 @@ fixed layout (matplotlib's automatic layouts double the drawing time):
 - ``<law>_<case>.png`` (:func:`figure_names`): reference and measured position; the error
   x_ref - x in mm with T_f marked; x - target in mm with the cycle-time band (0.2 mm) and
   the cycle time.
-- ``by_law.png``: residual vibration and cycle time per law, bars grouped by case when
+- ``by_law.png``: residual vibration, cycle time and cycle time over the zero-vibration bound
+  (:mod:`flexaxis_sim.analysis.bound`) per law, bars grouped by case when
   there are several; a bar is the mean over the moves, its whisker spans min to max (drawn
   when there are several). The residual panel draws the band as a line, and a residual
   below the measurement floor (:func:`measurement_floor_m`) as a marker on the floor instead
@@ -17,7 +18,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from flexaxis_sim.analysis.bound import over_bound
 from flexaxis_sim.analysis.results import Analysis, MoveAnalysis
 
 __all__ = ["figure_names", "file_label", "law_figure", "measurement_floor_m", "move_figure", "move_title",
@@ -119,18 +121,20 @@ def move_figure(move: MoveAnalysis, band_m: float, path: Path) -> Path:
     return _save(figure, path)
 
 
-def _grouped(analysis: Analysis, key: str) -> tuple[list[str], list[str], dict[tuple[str, str], list[float]]]:
+def _grouped(analysis: Analysis, key: str | Callable[[MoveAnalysis], float]
+             ) -> tuple[list[str], list[str], dict[tuple[str, str], list[float]]]:
     laws = list(dict.fromkeys(m.law for m in analysis.moves))
     cases = list(dict.fromkeys(m.case for m in analysis.moves))
     values: dict[tuple[str, str], list[float]] = {}
     for m in analysis.moves:
-        value = float(m.values[key])
+        value = float(key(m) if callable(key) else m.values[key])
         if math.isfinite(value):
             values.setdefault((m.law, m.case), []).append(value)
     return laws, cases, values
 
 
-def _bars(axes: Any, analysis: Analysis, key: str, scale: float, label: str, floor: float | None = None) -> None:
+def _bars(axes: Any, analysis: Analysis, key: str | Callable[[MoveAnalysis], float], scale: float, label: str,
+          floor: float | None = None) -> None:
     """Bars of ``key`` per law, grouped by case; with ``floor`` (in mm, the scaled unit), a log axis on
     which a mean below the floor is a marker on it instead of a bar."""
     laws, cases, values = _grouped(analysis, key)
@@ -171,13 +175,16 @@ def law_figure(analysis: Analysis, path: Path) -> Path:
     if not analysis.moves:
         raise ValueError("the analysis has no moves to plot")
     band_mm = analysis.settings["band_m"] * 1e3
-    figure = Figure(figsize=(max(7.5, 3.0 + 0.9 * len({m.law for m in analysis.moves})), 7))
-    figure.subplots_adjust(left=0.1, right=0.72, top=0.92, bottom=0.12, hspace=0.45)
-    top, bottom = figure.subplots(2, 1)
+    figure = Figure(figsize=(max(7.5, 3.0 + 0.9 * len({m.law for m in analysis.moves})), 10))
+    figure.subplots_adjust(left=0.1, right=0.72, top=0.94, bottom=0.09, hspace=0.55)
+    top, bottom, ratio = figure.subplots(3, 1)
     top.axhline(band_mm, color="C3", lw=1.0, ls="--", label=f"band ±{band_mm:g} mm")
     _bars(top, analysis, "residual_vibration_m", 1e3, "residual vibration (mm)",
           floor=measurement_floor_m(analysis.settings["band_m"]) * 1e3)
     _bars(bottom, analysis, "cycle_time_s", 1.0, "cycle time (s)")
+    ratio.axhline(1.0, color="0.3", lw=1.0, ls="--", label="bound (law optimal's T_f)")
+    _bars(ratio, analysis, lambda m: over_bound(m, "cycle_time_s"), 1.0, "cycle time / bound")
+    ratio.set_ylim(bottom=0.0)
     unsettled = sum(1 for m in analysis.moves if not m.values.get("settled"))
     figure.suptitle("Residual vibration and cycle time by law"
                     + (f" ({unsettled} moves not settled, left out of the cycle times)" if unsettled else ""))

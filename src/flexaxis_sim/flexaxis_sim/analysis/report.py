@@ -21,6 +21,7 @@ from urllib.parse import quote
 import numpy as np
 
 from flexaxis_msgs_py.moves import REPORT_KEYS
+from flexaxis_sim.analysis.bound import move_bound_s, over_bound
 from flexaxis_sim.analysis.compare import MATCH_ABS_TOL, MATCH_REL_TOL
 from flexaxis_msgs_py.json_rules import json_safe
 from flexaxis_sim.analysis.results import Analysis, MoveAnalysis
@@ -58,6 +59,9 @@ def move_entry(move: MoveAnalysis) -> dict[str, Any]:
         max_velocity=move.limit("max_velocity"),
         max_acceleration=move.limit("max_acceleration"),
         max_jerk=move.limit("max_jerk"),
+        zero_vibration_bound_s=move_bound_s(move),
+        duration_over_bound=over_bound(move, "duration_s"),
+        cycle_time_over_bound=over_bound(move, "cycle_time_s"),
         monitor=None if move.monitor is None else {k: move.monitor[k] for k in move.monitor},
         matches_monitor=move.matches_monitor,
         mismatches=list(move.mismatches),
@@ -127,6 +131,9 @@ def by_law(analysis: Analysis) -> list[dict[str, Any]]:
             **_group_stats(moves),
             "cycle_time_percent_of_bangbang": percent_of_bangbang(moves, reference, "cycle_time_s"),
             "residual_percent_of_bangbang": percent_of_bangbang(moves, reference, "residual_vibration_m"),
+            # T_f and cycle time over the zero-vibration bound (law optimal), mean over the moves
+            "duration_over_bound": _mean(over_bound(m, "duration_s") for m in moves),
+            "cycle_time_over_bound": _mean(over_bound(m, "cycle_time_s") for m in moves),
         }
         for law, moves in groups.items()
     ]
@@ -210,6 +217,7 @@ TABLE_COLUMNS = (
     ("lost_sp", lambda m: str(m.values["lost_setpoints"])),
     ("lost_meas", lambda m: str(m.values["lost_encoder"])),
     ("settled", lambda m: _num(m.values["settled"])),
+    ("window_s", lambda m: _num(m.values.get("settle_window_needed_s", math.nan))),
     ("monitor", _match),
 )
 """Columns of the move table: name (unit in the suffix) and how to format a move."""
@@ -256,7 +264,7 @@ def _percent(value: Any) -> str:
 
 def _law_table(data: Mapping[str, Any], floor_m: float) -> list[str]:
     header = ["law", "moves", "settled", "cycle mean s", "cycle worst s", "cycle % of bang-bang",
-              "residual mean mm", "residual worst mm", "residual % of bang-bang"]
+              "residual mean mm", "residual worst mm", "residual % of bang-bang", "T_f / bound", "cycle / bound"]
     rows = []
     for row in data["by_law"]:
         res, cyc = row["residual_vibration_m"], row["cycle_time_s"]
@@ -264,6 +272,7 @@ def _law_table(data: Mapping[str, Any], floor_m: float) -> list[str]:
             row["law"], str(row["moves"]), str(row["settled"]), _num(cyc["mean"]), _num(cyc["max"]),
             _percent(row["cycle_time_percent_of_bangbang"]), _residual_mm(res["mean"], floor_m),
             _residual_mm(res["max"], floor_m), _percent(row["residual_percent_of_bangbang"]),
+            _num(row["duration_over_bound"], 1.0, 4), _num(row["cycle_time_over_bound"], 1.0, 4),
         ])
     return _markdown_table(header, rows)
 
@@ -276,7 +285,7 @@ def _moves_of_law(analysis: Analysis, law: str, floor_m: float) -> list[str]:
     with_joint = any(m.joint != m.case for m in analysis.moves)
     header = ["move", *(["case"] if with_case else []), *(["joint"] if with_joint else []), "T_f s", "cycle s",
               "cycle % of bang-bang", "residual mm", "max error after mm", "overshoot mm", "f_id Hz", "zeta_id",
-              "lost setpoints", "lost measured", "settled", "monitor"]
+              "lost setpoints", "lost measured", "settled", "window needed s", "monitor"]
     rows = []
     for m in moves:
         v = m.values
@@ -287,7 +296,7 @@ def _moves_of_law(analysis: Analysis, law: str, floor_m: float) -> list[str]:
             _residual_mm(v["residual_vibration_m"], floor_m), _num(v["max_error_after_m"], 1e3, 3),
             _num(v["overshoot_m"], 1e3, 3), _num(v["identified_frequency_hz"], 1.0, 4),
             _num(v["identified_damping_ratio"], 1.0, 3), str(v["lost_setpoints"]), str(v["lost_encoder"]),
-            _num(v["settled"]), _match(m),
+            _num(v["settled"]), _num(v.get("settle_window_needed_s", math.nan)), _match(m),
         ])
     return _markdown_table(header, rows)
 
@@ -316,7 +325,9 @@ def report_markdown(analysis: Analysis, data: Mapping[str, Any], figures: Mappin
             "Each law over all its moves (every case): the mean and the worst. % of bang-bang: the law's "
             "cycle time (residual) summed over the cases it shares with the bang-bang move, over the "
             f"bang-bang's (the paper's reference); '-' without one. Residuals below the measurement floor "
-            f"({floor_m * 1e3:.3g} mm, 1 % of the {analysis.settings['band_m'] * 1e3:g} mm band) read '< floor'.",
+            f"({floor_m * 1e3:.3g} mm, 1 % of the {analysis.settings['band_m'] * 1e3:g} mm band) read '< floor'. "
+            "/ bound: the mean T_f (cycle time) over the zero-vibration bound, the T_f of law optimal for the "
+            "same distance, limits and planner mode (the shortest move without residual vibration).",
             "",
             *_law_table(data, floor_m),
         ]

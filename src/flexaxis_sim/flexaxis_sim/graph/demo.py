@@ -17,10 +17,11 @@ three processes in lockstep pacing; the monitor's bag is then analysed
 from __future__ import annotations
 
 import math
+import shutil
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -98,14 +99,11 @@ def _set(client: GraphClient, node: str, values: dict[str, Any]) -> None:
 
 def zero_vibration_bound_s(move: dict[str, Any]) -> float:
     """T_f of the ``optimal`` law (the shortest zero-vibration move) for a reported move's distance, limits and mode."""
-    from flexaxis_planner.laws import plan
-    from flexaxis_planner.machine import Limits, Mode
+    from flexaxis_sim.analysis.bound import zero_vibration_bound_s as bound_s
 
     jerk = move.get("max_jerk")
-    jerk = None if jerk is None or not math.isfinite(float(jerk)) or float(jerk) <= 0 else float(jerk)
-    limits = Limits(float(move["max_velocity"]), float(move["max_acceleration"]), jerk)
-    mode = Mode(float(move["frequency_hz"]), float(move["damping_ratio"]))
-    return plan("optimal", 0.0, abs(float(move["distance_m"])), limits, mode).duration_s
+    return bound_s(float(move["distance_m"]), float(move["max_velocity"]), float(move["max_acceleration"]),
+                   None if jerk is None else float(jerk), float(move["frequency_hz"]), float(move["damping_ratio"]))
 
 
 def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> str:
@@ -146,6 +144,26 @@ def _num(value: Any, digits: int, width: int, scale: float = 1.0) -> str:
     return f"{float(value) * scale:>{width}.{digits}f}"
 
 
+MAX_WINDOW_RUNS = 3
+WINDOW_GROWTH = 1.25
+"""A window too short for some move is grown to 1.25 × what it needed (whole seconds), at most twice."""
+
+
+def window_needed_s(reports: Sequence[dict[str, Any]], settle_s: float) -> float | None:
+    """The longest window after T_f a not-settled move needs, when it is longer than ``settle_s``, else None.
+
+    A move that never entered the band needs at least the record's end plus the hold, so it is
+    counted too: its next run, with a longer window, says how long it really needs.
+    """
+    from flexaxis_msgs_py.moves import parse_report_values
+
+    values = [parse_report_values(r) for r in reports]  # on the wire every value is text
+    needed = [float(v.get("settle_window_needed_s", math.nan)) for v in values
+              if v.get("settled") is not True and v.get("preempted") is not True]
+    longest = max((x for x in needed if math.isfinite(x)), default=math.nan)
+    return longest if math.isfinite(longest) and longest > settle_s - 1e-9 else None
+
+
 def run_demo(config: DemoConfig, log: Callable[[str], None] = lambda s: print(s, file=sys.stderr)) -> Path:
     """Run the demo into ``config.out_dir/<timestamp>/``; returns the run directory."""
     from flexaxis_sim.analysis.recompute import analyze_bag
@@ -154,9 +172,19 @@ def run_demo(config: DemoConfig, log: Callable[[str], None] = lambda s: print(s,
     run_dir = config.out_dir / time.strftime("%Y%m%d-%H%M%S")
     run_dir.mkdir(parents=True, exist_ok=False)
     started = time.monotonic()
-    run_graph_moves(config, run_dir / "bag", log)
-    log(f"graph runs done in {time.monotonic() - started:.1f} s; analysing the bag")
-    analysis = analyze_bag(run_dir / "bag")
+    settle_s = config.settle_s
+    for attempt in range(1, MAX_WINDOW_RUNS + 1):
+        bag = run_dir / ("bag" if attempt == 1 else f"bag-window-{settle_s:g}s")
+        reports = run_graph_moves(replace(config, settle_s=settle_s), bag, log)
+        needed = window_needed_s(reports, settle_s)
+        if needed is None or attempt == MAX_WINDOW_RUNS:
+            break
+        log(f"a move needs a {needed:.3f} s window after T_f, more than {settle_s:g} s: running again with "
+            f"{math.ceil(needed * WINDOW_GROWTH):g} s")
+        shutil.rmtree(bag)  # the short window's record would only mislead
+        settle_s = float(math.ceil(needed * WINDOW_GROWTH))
+    log(f"graph runs done in {time.monotonic() - started:.1f} s (window {settle_s:g} s after T_f); analysing the bag")
+    analysis = analyze_bag(bag)
     axis = AxisParameters()
     written = write_outputs(
         analysis,
@@ -169,6 +197,7 @@ def run_demo(config: DemoConfig, log: Callable[[str], None] = lambda s: print(s,
             "kv": axis.kv,
             "kfv": axis.kfv,
             "max_jerk": config.max_jerk_m_s3,
+            "settle_s": settle_s,
         },
     )
     return run_dir, written

@@ -219,6 +219,7 @@ _METRIC_KEYS = (
     "residual_vibration_m",
     "max_error_after_m",
     "cycle_time_s",
+    "settle_window_needed_s",
     "overshoot_m",
     "peak_following_error_m",
     "identified_frequency_hz",

@@ -15,7 +15,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cases", default=None, help="comma-separated cases: nominal, stiffness-30%%, stiffness+30%% (default: all)")
     parser.add_argument("--distance", type=float, default=0.9, help="move length, m (default 0.9, the paper's)")
     parser.add_argument("--settle", type=float, default=5.0,
-                        help="measurement window after T_f, s (default 5.0: long enough for bang-bang to settle)")
+                        help="measurement window after T_f, s (default 5.0: long enough for bang-bang to settle); grown and run again when a move needs more")
     parser.add_argument("--out", type=Path, default=Path("runs"), help="parent directory of the run (default runs/)")
     parser.add_argument("--max-jerk", type=float, default=None,
                         help="jerk limit every law holds, m/s^3 (default: none, as in the paper and the study)")
