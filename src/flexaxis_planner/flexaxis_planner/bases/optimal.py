@@ -47,6 +47,9 @@ __all__ = ["OptimalProfile", "zero_vibration_profile", "peak_scale", "interval_m
 
 MARGIN = 1e-5
 SMOOTHING = 1e-4
+FIRST_GUESS = 0.05
+FIRST_GUESS_ROBUST = 0.3
+"""The root search's first duration: the lower bound plus this many mode periods."""
 LP_METHOD = "highs"
 LP_OPTIONS: dict[str, object] = {}
 
@@ -371,8 +374,8 @@ def _grid_for(distance: float, max_velocity: float, max_acceleration: float, max
 
 def zero_vibration_profile(distance: float, max_velocity: float, max_acceleration: float, max_jerk: float | None,
                            poles: Sequence[complex], lower_s: float, upper_s: float, *, robust: bool = False,
-                           intervals: int = 120, sample_period_s: float | None = None,
-                           relative_tolerance: float = 5e-4, max_iterations: int = 30) -> OptimalProfile | None:
+                           intervals: int = 120, sample_period_s: float | None = None, first_guess_s: float | None = None,
+                           relative_tolerance: float = 1e-3, max_iterations: int = 30) -> OptimalProfile | None:
     """The shortest feasible base in [``lower_s``, ``upper_s``]: the root of s*(T) = 1 (``peak_scale``).
 
     ``lower_s`` must be a lower bound (the bang-bang duration is one); ``upper_s`` is grown
@@ -380,8 +383,8 @@ def zero_vibration_profile(distance: float, max_velocity: float, max_acceleratio
     log T through the last two points (first slope −2: s* ∝ 1/T² when the acceleration
     binds), kept inside the bracket. Stops when the bracket is narrower than
     ``relative_tolerance``·T or the feasible end's s* is within ``relative_tolerance`` of 1
-    (T is then within about half that of the root). None when nothing up to
-    16·``lower_s`` is feasible.
+    (T is then within about half that of the root). ``first_guess_s`` (inside the bracket) is
+    tried first and narrows it from either side. None when nothing up to 16·``lower_s`` is feasible.
     """
     grid = _grid_for(distance, max_velocity, max_acceleration, max_jerk, poles, robust, intervals)
 
@@ -390,13 +393,24 @@ def zero_vibration_profile(distance: float, max_velocity: float, max_acceleratio
                           sample_period_s=sample_period_s)
 
     lo, hi = float(lower_s), float(upper_s)
-    s_hi, best = f(hi)
+    points: list[tuple[float, float]] = []
+    best: OptimalProfile | None = None
+    if first_guess_s is not None and lo < first_guess_s < hi:
+        s_hi, best = f(first_guess_s)
+        if math.isfinite(s_hi):
+            points.append((math.log(first_guess_s), math.log(max(s_hi, 1e-300))))
+        if best is not None:
+            hi = first_guess_s
+        else:
+            lo = first_guess_s
     while best is None:
         if hi > 16.0 * max(float(lower_s), 1e-9):
             return None
-        lo, hi = hi, hi * 1.25
         s_hi, best = f(hi)
-    points = [(math.log(hi), math.log(max(s_hi, 1e-300)))]
+        if math.isfinite(s_hi):
+            points.append((math.log(hi), math.log(max(s_hi, 1e-300))))
+        if best is None:
+            lo, hi = hi, hi * 1.25
     for _ in range(max_iterations):
         if hi - lo <= relative_tolerance * hi or s_hi >= 1.0 - relative_tolerance:
             break
@@ -458,8 +472,10 @@ def _shortest(distance: float, max_velocity: float, max_acceleration: float, max
     lower = _lower_bound_s(distance, max_velocity, max_acceleration, max_jerk)
     periods = sum(2.0 * math.pi / p.imag for p in poles)
     upper = lower + (periods if robust else 0.5 * periods)  # ZV (robust: ZVD) on the same base
+    # the root is typically 0.02-0.05 of a period above the lower bound (robust: 0.15-0.3)
+    guess = lower + (FIRST_GUESS_ROBUST if robust else FIRST_GUESS) * periods
     prof = zero_vibration_profile(distance, max_velocity, max_acceleration, max_jerk, poles, lower, upper,
-                                  robust=robust, intervals=intervals)
+                                  robust=robust, intervals=intervals, first_guess_s=guess)
     return _held(prof, distance, max_velocity, max_acceleration, max_jerk, poles, robust, intervals,
                  sample_period_s), lower
 
