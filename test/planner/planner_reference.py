@@ -151,3 +151,35 @@ def held_residual(position: np.ndarray, dt: float, frequency_hz: float, damping_
     k = np.arange(position.size)
     steps = np.diff(np.concatenate([[position[0]], position]))
     return float(abs(np.sum(steps * np.exp(-p * (k - k[-1]) * dt))))
+
+
+def shortest_band_shaper_s(band_hz: tuple[float, float], tolerance: float, damping_ratio: float, *,
+                           impulses: int = 121, frequencies: int = 161, sides: int = 64,
+                           relative_tolerance: float = 2e-4) -> float:
+    """Duration (s) of the shortest positive shaper with V = e^{−ζω t_N}|Σ A_i e^{−p t_i}| ≤ tolerance on the band.
+
+    Formulated apart from the project's SI design: ``impulses`` free amplitudes on an
+    equal grid over [0, T] (the last at T), the band sampled at ``frequencies`` points in Hz,
+    |·| ≤ tol imposed on the ``sides``-gon inscribed in the circle (Re(V e^{−jθ}) ≤ tol·cos(π/sides)),
+    feasibility LP (HiGHS), plain bisection on T between 0 and 8 periods of the band's low end.
+    """
+    from scipy.optimize import linprog
+
+    f = np.linspace(band_hz[0], band_hz[1], frequencies)
+    w = 2.0 * math.pi * f
+    poles = -damping_ratio * w + 1j * w * math.sqrt(1.0 - damping_ratio**2)
+    theta = 2.0 * math.pi * np.arange(sides) / sides
+
+    def feasible(T: float) -> bool:
+        t = np.linspace(0.0, T, impulses)
+        e = np.exp(-poles[:, None] * (t[None, :] - T))  # V relative to the last impulse at T
+        rows = np.concatenate([(e * np.exp(-1j * th)).real for th in theta])
+        res = linprog(np.zeros(impulses), A_ub=rows, b_ub=np.full(rows.shape[0], tolerance * math.cos(math.pi / sides)),
+                      A_eq=np.ones((1, impulses)), b_eq=[1.0], bounds=[(0.0, None)] * impulses, method="highs")
+        return res.status == 0
+
+    lo, hi = 0.0, 8.0 / band_hz[0]
+    while hi - lo > relative_tolerance * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
+    return hi

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from planner_reference import eq1_transfer, residual_amplitude, simulate
+from planner_reference import eq1_transfer, residual_amplitude, shortest_band_shaper_s, simulate
 
 from flexaxis_planner.filters import ImpulseShaper, identity_filter, residual_ratio, standard_residual
 from flexaxis_planner.filters.shaper_design import ei_family, ei_family_undamped
@@ -204,3 +204,14 @@ def test_damped_ei_family_matches_the_published_fits_in_the_standard_residual(na
     humps = v[1:-1][(v[1:-1] > v[:-2]) & (v[1:-1] > v[2:])]  # local maxima: the humps, not the band's edges
     assert humps.size >= {"ei": 1, "2hump_ei": 2, "3hump_ei": 3}[name]
     np.testing.assert_allclose(np.sort(humps)[-{"ei": 1, "2hump_ei": 2, "3hump_ei": 3}[name]:], 0.05, atol=1e-8)
+
+
+@pytest.mark.parametrize("zeta, band", [(0.0, (6.86, 12.74)), (0.0132, (8.82, 10.78)), (0.05, (8.0, 11.0))])
+def test_si_is_within_half_a_percent_of_the_shortest_shaper_meeting_its_band(zeta, band):
+    """Against an independent LP search (planner_reference): free impulses on a fine grid, bisection on T."""
+    si = make_shaper("si", 9.8, zeta, tolerance=0.05, band_hz=band)
+    shortest = shortest_band_shaper_s(band, 0.05, zeta)
+    assert si.duration_s <= 1.005 * shortest
+    assert si.duration_s >= 0.995 * shortest  # nothing meets the band much sooner: the reference is sound
+    f = np.linspace(band[0], band[1], 20001)
+    assert np.max(si.standard_residual(f, zeta)) <= 0.05

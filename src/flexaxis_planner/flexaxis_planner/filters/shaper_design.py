@@ -214,6 +214,8 @@ def specified_insensitivity(
     resolution: int = 48,
     directions: int = 12,
     max_impulses: int = 400,
+    refinements: int = 7,
+    fine_directions: int = 24,
 ) -> tuple[tuple[float, ...], tuple[float, ...], float]:
     """Shortest positive shaper with V(λ) ≤ tolerance for every λ in ``band`` (normalised to ω = 1).
 
@@ -221,20 +223,36 @@ def specified_insensitivity(
     duration MΔ the amplitudes come from a linear program that bounds |F| by a
     ``directions``-gon (conservative by cos(π/directions)); the shortest feasible M is
     found by bisection (feasibility grows with M). The band is enforced on a frequency
-    grid refined by exchange until a dense check passes. The search stops at 8 periods of
-    the band's low end or ``max_impulses`` grid points. Returns (amplitudes, times, worst
-    V over the band).
+    grid refined by exchange until a dense check passes. The duration is then refined
+    continuously: the M + 1 impulses on a grid of spacing c·Δ, c bisected (``refinements``
+    steps) between (M − 2)/M and 1 with a ``fine_directions``-gon, so that the shaper is
+    not up to one Δ (2 % of a period) too long. The search stops at 8 periods of the band's low end or ``max_impulses`` grid
+    points. Returns (amplitudes, times, worst V over the band).
     """
     lo, hi = band
     step = 2.0 * math.pi / (resolution * hi)
-    bound = tolerance * math.cos(math.pi / directions)
     grid = np.linspace(lo, hi, 48)
     dense = np.linspace(lo, hi, 4001)
     max_m = min(int(math.ceil(16.0 * math.pi / lo / step)), max_impulses - 1)
 
-    def feasible(m: int, lam: np.ndarray):
-        value, a = _lp_shaper(np.arange(m + 1) * step, lam, zeta, directions)
-        return value <= bound, a
+    def feasible(m: int, lam: np.ndarray, scale: float = 1.0, sides: int = directions):
+        value, a = _lp_shaper(np.arange(m + 1) * step * scale, lam, zeta, sides)
+        return value <= tolerance * math.cos(math.pi / sides), a
+
+    def checked(m: int, scale: float) -> np.ndarray | None:
+        """Amplitudes on the grid c·Δ that pass the dense check (exchanging worst frequencies), else None."""
+        nonlocal grid
+        for _ in range(4):
+            ok, a = feasible(m, grid, scale, fine_directions)
+            if not ok:
+                return None
+            a = np.where(a > 1e-10, a, 0.0)
+            a = a / a.sum()
+            v = residual_curve(a, np.arange(m + 1) * step * scale, dense, zeta)
+            if np.max(v) <= tolerance:
+                return a
+            grid = np.unique(np.concatenate([grid, dense[np.argsort(v)[-8:]]]))
+        return None
 
     m_lo = 0
     m_hi = max(1, int(math.ceil(math.pi / hi / step)))
@@ -261,6 +279,14 @@ def specified_insensitivity(
         a = a / a.sum()
         v = residual_curve(a, times, dense, zeta)
         if np.max(v) <= tolerance:
+            c_lo, c_hi = (hi_m - 2) / hi_m, 1.0
+            for _ in range(refinements if hi_m > 2 else 0):
+                c = 0.5 * (c_lo + c_hi)
+                shorter = checked(hi_m, c)
+                if shorter is None:
+                    c_lo = c
+                else:
+                    c_hi, a, times = c, shorter, np.arange(hi_m + 1) * step * c
             keep = a > 0
             a, times = a[keep], times[keep]
             times = times - times[0]
