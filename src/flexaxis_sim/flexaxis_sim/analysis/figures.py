@@ -186,7 +186,7 @@ def law_figure(analysis: Analysis, path: Path) -> Path:
     _bars(ratio, analysis, lambda m: over_bound(m, "cycle_time_s"), 1.0, "cycle time / bound")
     ratio.set_ylim(bottom=0.0)
     unsettled = sum(1 for m in analysis.moves if not m.values.get("settled"))
-    figure.suptitle("Residual vibration and cycle time by law"
+    figure.suptitle("Residual vibration, cycle time and cycle time over the zero-vibration bound by law"
                     + (f" ({unsettled} moves not settled, left out of the cycle times)" if unsettled else ""))
     return _save(figure, path)
 

@@ -132,6 +132,12 @@ def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> 
         ratio = None if bound is None or not durations else float(durations[0]) / bound
         row += f" | {_num(ratio, 4, 9)}"
         lines.append(row)
+    needed = [(float(m["settle_window_needed_s"]), m["law"], m["case"]) for m in moves
+              if m.get("settle_window_needed_s") is not None and math.isfinite(float(m["settle_window_needed_s"]))]
+    if needed:
+        longest = max(needed)
+        lines.append(f"window needed after T_f (settling plus the hold): longest {longest[0]:.3f} s "
+                     f"({longest[1]}, {longest[2] or '-'})")
     if bound is not None:
         lines.append(f"bound: the shortest move with zero residual at the planner's mode under the same limits "
                      f"(law optimal), T_f = {bound:.4f} s")
