@@ -7,6 +7,13 @@ move, |∫ x_ref''(t) e^{jωt} dt| / ω; "ratio" forms divide it by D.
 
 The servo loop of eq. (1), L(s) = (1 + k_fv s/k_v)/(1 + s/k_v), scales that amplitude
 by |L(jω)| (the residue of L·M·X_ref at the mode pole), ``closed_loop_factor``.
+
+Which residual: the closed forms are amplitudes after the law's own end (or those over D),
+on an undamped mode. ``residual_ratio`` (re-exported) is the filter ratio |F(p)|/F(0):
+the law over its own base read at the same instant, the filter alone, as the study's
+simulation measures it. The shapers are designed in the literature's standard
+V = e^{−ζω·T_F}|F(p)|/F(0) (``filters.standard_residual``: read at the filter's end);
+at ζ = 0, where these closed forms live, the two are equal.
 """
 
 from __future__ import annotations

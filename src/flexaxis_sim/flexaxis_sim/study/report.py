@@ -24,7 +24,11 @@ NORMALISATIONS = {
                       "The bang-bang has nulls of its own (sinc²(πτ/2) = 0 at f·T_bb = 2k).",
     "filter ratio": "residual of the law / residual of its own unfiltered base (time-optimal bang-bang for shapers, "
                     "the base with T1, T2 ≥ T_j for the jerk laws), both read at the law's T_f; theory "
-                    "|F(−ζω + jω_d)|/F(0): the shaping literature's normalisation.",
+                    "|F(−ζω + jω_d)|/F(0), the filter alone. The shapers are designed in the literature's "
+                    "standard V = e^(−ζω·T_F)·|F|/F(0) (the residual read at the filter's own end, relative to "
+                    "an impulse there); the study keeps the filter ratio because its simulation compares the law "
+                    "with its base at the same instant, which is what the ratio predicts. V is the ratio times "
+                    "e^(−ζω·T_F): 0.92 to 1 for the paper's ζ = 0.0132 and T_F ≤ 0.1 s.",
     "fraction of x̄_ref": "residual amplitude / distance (eqs. (2), (4)).",
     "cycle-time %": "difference of cycle times / the cycle time of the law named as the reference.",
     "robustness": "worst case over true frequencies f₀(1 ± X), X = 5, 10, 20, 30 %, never one point.",
