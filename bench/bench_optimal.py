@@ -43,19 +43,39 @@ def _clear() -> None:
     optimal_base._at_duration.cache_clear()
 
 
+def _counting_lps() -> list[int]:
+    """Count the LPs (``peak_scale`` calls) the optimal laws solve: a load-free measure of planning work."""
+    count = [0]
+    solve = optimal_base.peak_scale
+
+    def counted(*args, **kwargs):
+        count[0] += 1
+        return solve(*args, **kwargs)
+
+    optimal_base.peak_scale = counted
+    return count
+
+
 def planning_times(moves: int) -> dict[str, float]:
-    """Median cold planning time (ms) of optimal, optimal_robust and ZV on the same distinct moves."""
+    """Median cold planning time (ms) of optimal, optimal_robust and ZV on the same distinct moves; LPs per move."""
     out: dict[str, list[float]] = {"optimal": [], "optimal_robust": [], "zv": []}
+    lps: dict[str, list[int]] = {"optimal": [], "optimal_robust": [], "zv": []}
+    count = _counting_lps()
     distances = np.linspace(0.3, 0.95, moves)
     for law in out:
         plan(law, 0.0, 0.5, Limits(2.0, 4.0), MODE, DT)  # imports, first call
     for d in distances:
         for law in out:
             _clear()
+            count[0] = 0
             start = time.perf_counter()
             plan(law, 0.0, float(d), Limits(2.0, 4.0), MODE, DT)
             out[law].append(time.perf_counter() - start)
+            lps[law].append(count[0])
     res = {f"cold_ms[{law}]": statistics.median(v) * 1e3 for law, v in out.items()}
+    res |= {f"lps[{law}]": statistics.median(v) for law, v in lps.items()}
+    res |= {f"ms_per_lp[{law}]": statistics.median(v) * 1e3 / max(statistics.median(lps[law]), 1)
+            for law, v in out.items() if law != "zv"}
     res["cold_max_ms[optimal]"] = max(out["optimal"]) * 1e3
     samples = []
     for _ in range(moves):
@@ -99,7 +119,9 @@ def main() -> None:
     print(f"optimal law: {args.moves} distinct moves 0.3..0.95 m, median cold planning time "
           f"(load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores)")
     for law in ("optimal", "optimal_robust", "zv"):
-        print(f"  {law:<15} {times[f'cold_ms[{law}]']:8.2f} ms")
+        lp = "" if law == "zv" else (f"  ({times[f'lps[{law}]']:g} LPs per move, "
+                                      f"{times[f'ms_per_lp[{law}]']:.1f} ms per LP with its set-up)")
+        print(f"  {law:<15} {times[f'cold_ms[{law}]']:8.2f} ms{lp}")
     print(f"  optimal / zv = {times['cold_ms[optimal]'] / times['cold_ms[zv]']:.1f}, "
           f"optimal_robust / zv = {times['cold_ms[optimal_robust]'] / times['cold_ms[zv]']:.1f}; "
           f"slowest optimal move {times['cold_max_ms[optimal]']:.1f} ms; cached (same move again) "
