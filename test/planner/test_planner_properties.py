@@ -48,7 +48,14 @@ def check_end(tr, target) -> None:
 def test_every_law_holds_its_limits_and_ends_at_rest(law, start, distance, lim, mode, dt):
     target = start + distance
     assume(abs(distance) / lim.max_velocity < 20.0)  # keep the sample count modest
-    tr = plan(law, start, target, lim, mode, dt)
+    if law == "3hump_ei" and mode.damping_ratio > 0.25:  # in the standard residual its design ends near ζ = 0.27
+        try:
+            tr = plan(law, start, target, lim, mode, dt)
+        except ValueError as err:  # the refusal names the law and the damping ratio
+            assert "3hump_ei: no design found for damping_ratio" in str(err)
+            return
+    else:
+        tr = plan(law, start, target, lim, mode, dt)
     check_end(tr, target)
     check_limits(tr, lim, law)
 
