@@ -199,3 +199,26 @@ def test_json_safe_turns_every_number_into_json():
     safe = json_safe(value)
     assert safe == {"a": None, "b": [3, None, None], "c": [True, "/x"], "d": [1.0, None], "4": "four"}
     json.dumps(safe, allow_nan=False)
+
+
+def test_demo_window_grows_only_for_a_move_that_needed_more():
+    """Reports as on the wire (text): a settled move or a preempted one never asks for a longer window."""
+    from flexaxis_sim.graph.demo import window_needed_s
+
+    settled = {"settled": "True", "settle_window_needed_s": "3.302", "preempted": "False"}
+    truncated = {"settled": "False", "settle_window_needed_s": "5.2", "preempted": "False"}
+    preempted = {"settled": "False", "settle_window_needed_s": "9.0", "preempted": "True"}
+    assert window_needed_s([settled, preempted], 5.0) is None
+    assert window_needed_s([settled, truncated, preempted], 5.0) == pytest.approx(5.2)
+    assert window_needed_s([truncated], 6.0) is None  # it fits a 6 s window: no rerun
+
+
+def test_the_bound_lies_between_bang_bang_and_zv():
+    """The paper's move: no zero-vibration move beats bang-bang (D/v + v/a) and ZV (+ half a period) is one."""
+    from flexaxis_sim.analysis.bound import zero_vibration_bound_s
+
+    bound = zero_vibration_bound_s(0.9, 2.0, 4.0, None, 9.8, 0.0132)
+    bang = 0.9 / 2.0 + 2.0 / 4.0
+    assert bang < bound < bang + 0.5 / (9.8 * math.sqrt(1 - 0.0132**2))
+    assert zero_vibration_bound_s(0.9, 2.0, 4.0, 0.0, 9.8, 0.0132) == bound  # max_jerk 0: no jerk limit
+    assert math.isnan(zero_vibration_bound_s(0.9, 2.0, 4.0, None, math.nan, 0.0132))  # no mode, no bound
