@@ -79,6 +79,7 @@ def test_multi_joint_moves_hold_per_joint_limits_and_finish_together(law, data, 
     a = np.array(data.draw(st.lists(st.floats(0.5, 20.0), min_size=j, max_size=j)))
     jerk = data.draw(st.one_of(st.none(), st.lists(st.floats(5.0, 500.0), min_size=j, max_size=j)))
     lim = Limits(v, a, None if jerk is None else np.array(jerk))
+    assume(not (law == "3hump_ei" and mode.damping_ratio > 0.25))  # its refusal there: the test above
     tr = plan(law, start, target, lim, mode, 1e-3)
     assert tr.position.shape == (tr.t.size, j)
     check_end(tr, target)
@@ -90,6 +91,7 @@ def test_multi_joint_moves_hold_per_joint_limits_and_finish_together(law, data, 
        when=st.floats(0.0, 1.2), mode=modes,
        lim=st.builds(Limits, st.floats(0.2, 3.0), st.floats(1.0, 20.0), st.one_of(st.none(), st.floats(20.0, 500.0))))
 def test_streamer_preemption_holds_limits_and_ends_at_rest(law, first, second, when, mode, lim):
+    assume(not (law == "3hump_ei" and mode.damping_ratio > 0.25))  # its refusal there: the first test
     s = SetpointStreamer(law, 0.0, lim, mode, 1e-3)
     info = s.set_goal(first)
     samples = []
