@@ -38,13 +38,12 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
-from flexaxis_msgs_py.cdr import header_stamp_ns
+from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
 from flexaxis_msgs_py.runtime.realtime import RealtimeOptions, apply_realtime
-from flexaxis_sim.bag.reader import open_bag
-from flexaxis_msgs_py.cdr import encode_setpoint
 from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.ros.node import GIL_SWITCH_INTERVAL_S, PREEMPT_LEAD_TICKS
 from flexaxis_planner.streamer import SetpointStreamer
+from flexaxis_sim.bag.reader import open_bag
 from flexaxis_sim.graph.client import GraphClient
 from flexaxis_sim.graph.compare_runs import differing_moves
 from flexaxis_sim.graph.launcher import Graph, default_params_file

@@ -12,7 +12,6 @@ import io
 import os
 import shutil
 import struct
-
 from pathlib import Path
 
 import lz4.frame

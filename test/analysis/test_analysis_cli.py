@@ -118,8 +118,9 @@ def test_unreadable_inputs_give_one_line(kind, tmp_path, run_verb):
 
 
 def test_an_unrelated_ros2_bag(tmp_path):
-    from flexaxis_msgs_py.message_cdr import serialize
     from std_msgs.msg import String
+
+    from flexaxis_msgs_py.message_cdr import serialize
 
     with BagWriter(tmp_path / "chatter") as writer:
         writer.add_topic("/chatter", "std_msgs/msg/String")

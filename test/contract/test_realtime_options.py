@@ -19,7 +19,6 @@ from flexaxis_msgs_py.runtime.realtime import (
     REALTIME_PARAMS,
     GcControl,
     RealtimeOptions,
-    apply_realtime,
     parse_cpu_list,
 )
 

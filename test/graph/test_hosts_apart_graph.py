@@ -17,14 +17,13 @@ import time
 from pathlib import Path
 
 import pytest
+from hosts_apart import namespaces_unavailable, network_environment, two_hosts
 
 from flexaxis_msgs_py import topics
 from flexaxis_sim.bag.messages import deserialize_reports
 from flexaxis_sim.bag.reader import open_bag
 from flexaxis_sim.graph.launcher import Graph
 from flexaxis_sim.testing import params_file, test_domain
-
-from hosts_apart import namespaces_unavailable, network_environment, two_hosts
 
 pytestmark = pytest.mark.graph
 

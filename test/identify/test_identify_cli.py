@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from foreign_bags import JointTruth, simulate, write_bag
 
 from flexaxis_planner.cli import main
 from flexaxis_planner.laws import law_filter, plan
 from flexaxis_planner.machine import Limits, Mode
-from foreign_bags import JointTruth, simulate, write_bag
 
 NOISE_M, QUANTUM_M = 5e-6, 1e-6
 

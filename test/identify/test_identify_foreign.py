@@ -12,9 +12,9 @@ import shutil
 from pathlib import Path
 
 import pytest
+from foreign_bags import JointTruth, simulate, stroke_mode, write_bag
 
 from flexaxis_sim.identify.run import IdentifyOptions, NoMoveError, identify_recording
-from foreign_bags import JointTruth, simulate, stroke_mode, write_bag
 
 NOISE_M, QUANTUM_M = 5e-6, 1e-6
 JOINTS = [JointTruth("shoulder", 9.8, 0.0132), JointTruth("elbow", 16.0, 0.03), JointTruth("wrist", 5.5, 0.04),

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import pytest
 import yaml
+from foreign_bags import JointTruth, simulate, write_bag
 
 from flexaxis_planner.cli import main
-from foreign_bags import JointTruth, simulate, write_bag
 
 pytestmark = pytest.mark.graph
 

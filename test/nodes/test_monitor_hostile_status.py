@@ -9,9 +9,9 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 
 from flexaxis_msgs_py import qos, topics
+from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import Report, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_STARTED, PLANNER_STATUS_NAME, move_start_from_report
-from flexaxis_msgs_py.checks import ContractError
 
 GOOD = {"event": MOVE_STARTED, "joints": "x", "targets_m": "0.5", "duration_s": "0.5", "move_id": "1",
         "law": "zv", "start_stamp_ns": "1000000"}

@@ -10,17 +10,15 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from planner_reference import held_residual, law_residual, zero_vibration_bound
 
 from flexaxis_planner.laws import plan
 from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.streamer import SetpointStreamer
-from planner_reference import held_residual, law_residual, zero_vibration_bound
 
 MODE = Mode(9.8, 0.0132)
 PAPER = Limits(2.0, 4.0)

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-
 from flexaxis_msgs_py.message_cdr import serialize
 from flexaxis_sim.bag.writer import BagWriter
 

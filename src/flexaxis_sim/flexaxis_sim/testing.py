@@ -17,12 +17,10 @@ import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pytest
 import yaml
-
-from typing import TYPE_CHECKING
 
 from flexaxis_sim.bag.reader import BagMessage, open_bag
 from flexaxis_sim.graph.launcher import Graph, default_params_file

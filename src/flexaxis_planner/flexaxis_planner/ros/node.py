@@ -62,7 +62,6 @@ from flexaxis_planner.ros.pacing import RealtimePacing, ServoClock, make_pacing
 from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer, stroke_of
 from flexaxis_planner.streamer import PlanInfo, PlannedPreemption, Preemption
 
-
 AXIS_SILENCE_S = 0.3
 """An axis that answered and then stays silent this long is reported lost."""
 PREEMPT_LEAD_TICKS = 20

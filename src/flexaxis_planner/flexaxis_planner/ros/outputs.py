@@ -28,6 +28,7 @@ from flexaxis_planner.laws import Motion
 from flexaxis_planner.outputs.jtc import TrajectoryPoints, trajectory_points
 from flexaxis_planner.outputs.names import check_outputs
 
+
 def trajectory_msg(points: TrajectoryPoints, joints: Sequence[str], stamp_ns: int) -> JointTrajectory:
     """One JointTrajectory of ``points``, stamped ``stamp_ns`` (the time of its first point)."""
     msg = JointTrajectory()

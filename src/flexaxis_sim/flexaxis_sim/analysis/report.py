@@ -20,10 +20,10 @@ from urllib.parse import quote
 
 import numpy as np
 
+from flexaxis_msgs_py.json_rules import json_safe
 from flexaxis_msgs_py.moves import REPORT_KEYS
 from flexaxis_sim.analysis.bound import move_bound_s, over_bound
 from flexaxis_sim.analysis.compare import MATCH_ABS_TOL, MATCH_REL_TOL
-from flexaxis_msgs_py.json_rules import json_safe
 from flexaxis_sim.analysis.results import Analysis, MoveAnalysis
 
 __all__ = [

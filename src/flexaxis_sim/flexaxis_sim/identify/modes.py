@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flexaxis_sim.identify.moves import MoveWindow
 from flexaxis_sim.measure.identification import IdentifiedMode, identify_modes
 from flexaxis_sim.measure.move_tracker import MAX_MODE_DAMPING
-from flexaxis_sim.identify.moves import MoveWindow
 
 __all__ = ["MoveModes", "JointMode", "identify_window", "combine_moves"]
 

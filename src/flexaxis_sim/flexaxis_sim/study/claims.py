@@ -21,8 +21,13 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_sim.study.printed import (paper_impulse_delay_s, printed_zv_cycle_time, printed_zv_ratio,
-                                       printed_zvd_cycle_time, printed_zvd_ratio)
+from flexaxis_sim.study.printed import (
+    paper_impulse_delay_s,
+    printed_zv_cycle_time,
+    printed_zv_ratio,
+    printed_zvd_cycle_time,
+    printed_zvd_ratio,
+)
 
 __all__ = ["Claim", "VERDICTS", "CLAIM_EVALUATORS", "evaluate_claims", "COMPARABLE_FRACTION",
            "SAME_RESIDUAL_POINTS", "PAPER_ZV_SAVING"]
