@@ -112,19 +112,17 @@ class Filter(ABC):
         return decay * self.residual_ratio(frequency_hz, damping_ratio)
 
 
-def residual_ratio(filt: Filter | None, frequency_hz: float, damping_ratio: float = 0.0) -> float:
-    """V = |F(−ζω + jω_d)| / F(0) of ``filt`` at one true mode, inputs checked (1.0 for ``None``: unshaped)."""
+def _checked_residual(filt: Filter | None, measure: str, frequency_hz: float, damping_ratio: float) -> float:
     f = require_frequency("frequency_hz", frequency_hz)
     z = require_damping("damping_ratio", damping_ratio)
-    if filt is None:
-        return 1.0
-    return float(filt.residual_ratio(f, z))
+    return 1.0 if filt is None else float(getattr(filt, measure)(f, z))
+
+
+def residual_ratio(filt: Filter | None, frequency_hz: float, damping_ratio: float = 0.0) -> float:
+    """V = |F(−ζω + jω_d)| / F(0) of ``filt`` at one true mode, inputs checked (1.0 for ``None``: unshaped)."""
+    return _checked_residual(filt, "residual_ratio", frequency_hz, damping_ratio)
 
 
 def standard_residual(filt: Filter | None, frequency_hz: float, damping_ratio: float = 0.0) -> float:
     """V = e^{−ζω·T_F}|F(p)| / F(0) of ``filt`` at one true mode, inputs checked (1.0 for ``None``: unshaped)."""
-    f = require_frequency("frequency_hz", frequency_hz)
-    z = require_damping("damping_ratio", damping_ratio)
-    if filt is None:
-        return 1.0
-    return float(filt.standard_residual(f, z))
+    return _checked_residual(filt, "standard_residual", frequency_hz, damping_ratio)
