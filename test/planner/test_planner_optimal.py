@@ -96,6 +96,7 @@ def test_multi_joint_moves_finish_together_each_without_residual():
 @example(distance=2.0, v=0.2, a=0.5, jerk=None, f=30.0, z=0.0, robust=True, sign=1.0)  # the longest, fastest mode
 @example(distance=2.0, v=0.2, a=10.0, jerk=5.0, f=30.0, z=0.2, robust=True, sign=1.0)
 @example(distance=2.0, v=3.0, a=0.5, jerk=500.0, f=2.0, z=0.0, robust=True, sign=-1.0)
+@example(distance=0.001, v=1.0, a=4.0, jerk=None, f=2.0, z=0.0, robust=True, sign=-1.0)  # short move, slow mode
 def test_never_breaks_a_limit_and_cancels_the_mode(distance, v, a, jerk, f, z, robust, sign):
     law = "optimal_robust" if robust else "optimal"
     lim = Limits(v, a, jerk)

@@ -403,8 +403,11 @@ def zero_vibration_profile(distance: float, max_velocity: float, max_acceleratio
             hi = first_guess_s
         else:
             lo = first_guess_s
+    # give up far beyond the starting upper bound (a shaper on the same base), not the lower bound alone:
+    # a short move on a slow mode needs several times its bang-bang duration
+    cap = 16.0 * max(float(lower_s), float(upper_s), 1e-9)
     while best is None:
-        if hi > 16.0 * max(float(lower_s), 1e-9):
+        if hi > cap:
             return None
         s_hi, best = f(hi)
         if math.isfinite(s_hi):
