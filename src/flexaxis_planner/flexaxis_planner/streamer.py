@@ -53,8 +53,9 @@ from typing import Any
 import numpy as np
 
 from flexaxis_msgs_py.checks import require_choice, require_int, require_positive, require_vector
-from flexaxis_planner.bases.jerk_limited import ruckig_move, ruckig_move_finishing
+from flexaxis_planner.bases.jerk_limited import ruckig_move, ruckig_move_finishing, ruckig_stop_position
 from flexaxis_planner.bases.knots import KnotProfile
+from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.joint_tuning import ModeSpec
 from flexaxis_planner.laws import LAW_NAMES, Motion, base_end_s, build_motion, mode_spec, sample_grid
 from flexaxis_planner.machine import Limits
@@ -151,6 +152,50 @@ COMPACT_HISTORY = True
 """Fold a preempted move's base history (a test compares with it off)."""
 
 
+def _rounded(values: np.ndarray) -> list[float]:
+    return [round(float(x), 6) for x in values]
+
+
+@dataclass(frozen=True)
+class Followed:
+    """One joint's unfiltered move ``first`` (time 0 at the move's origin), then ``second`` from ``at_s`` on.
+
+    The two meet at rest at ``at_s`` (``first`` has ended there, ``second`` starts at rest there).
+    """
+
+    first: Any
+    second: Any
+    at_s: float
+
+    @classmethod
+    def of(cls, first: Any, second: Any, at_s: float, since_s: float) -> Followed:
+        """``first`` then ``second``; a ``first`` that is itself Followed and past its switch at ``since_s``
+        is replaced by its second part shifted (nothing before ``since_s`` is read again), so chains stay short."""
+        while isinstance(first, Followed) and first.at_s <= since_s:
+            first = _Shifted(first.second, first.at_s)
+        return cls(first, second, at_s)
+
+    def derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        early = np.asarray(self.first.derivative(t, order), dtype=float)
+        late = np.asarray(self.second.derivative(t - self.at_s, order), dtype=float)
+        return np.where(t < self.at_s, early, late)
+
+    def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray:
+        return np.stack([self.derivative(t, r) for r in range(count)])
+
+
+@dataclass(frozen=True)
+class _Shifted:
+    """``move`` delayed by ``delay_s`` (read only from ``delay_s`` on)."""
+
+    move: Any
+    delay_s: float
+
+    def derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        return self.move.derivative(np.asarray(t, dtype=float) - self.delay_s, order)
+
+
 def _coast(position: float, velocity: float, duration_s: float, then: KnotProfile) -> KnotProfile:
     """Constant velocity for ``duration_s``, then ``then`` (whose t = 0 is the end of the coast)."""
     coast = KnotProfile.build(position, [(0.0, 1, velocity)])
@@ -182,12 +227,19 @@ class Preemption:
     serial: int
     old: Motion
     old_samples: np.ndarray
+    old_first: int
     origin: int
     goal: np.ndarray
     at_tick: int
 
     def plan(self) -> PlannedPreemption:
-        """Replan the base from its state at the preemption tick and sample the successor (see module docs)."""
+        """Replan the base from its state at the preemption tick and sample the successor (see module docs).
+
+        The successor must keep every setpoint inside the envelope (the stroke and the limits); one that
+        would leave it is replaced by the old move to its end, then a fresh move ('after_end': the old
+        move stops inside, then the new one goes). When that leaves it too, ValueError: the goal is
+        refused and the old move runs on.
+        """
         s, old, k_p = self.streamer, self.old, self.at_tick - self.origin
         t_p = k_p * s.dt
         old = compacted_history(old, t_p, s.dt)
@@ -197,7 +249,16 @@ class Preemption:
             motion, strategy = s._after_base(old, self.goal, t_p)
         else:
             motion, strategy = s._replan_bangbang(old, self.goal, t_p)
+        before = self.old_samples[k_p - 1 - self.old_first]
         last, samples = s._sample(motion, k_p)
+        reason = s._outside(samples, before)
+        if reason is not None and strategy != "after_end":
+            motion, strategy = s._after_end(old, self.goal, t_p), "after_end"
+            last, samples = s._sample(motion, k_p)
+            reason = s._outside(samples, before)
+        if reason is not None:
+            raise ValueError(f"preempting the move to {_rounded(self.goal)} m would leave the envelope ({reason}); "
+                             "the move in progress runs on")
         return PlannedPreemption(self.serial, self.goal, self.at_tick, motion, strategy, k_p, last, samples)
 
 
@@ -230,6 +291,9 @@ class StartRequest:
         if motion.duration_s == 0.0:
             return PlannedStart(self.serial, self.hold, self.goal, motion, -1, None)
         last, samples = s._sample(motion, 0)
+        reason = s._outside(samples, np.stack([self.hold, np.zeros_like(self.hold), np.zeros_like(self.hold)]))
+        if reason is not None:
+            raise ValueError(f"the {s.law} move to {_rounded(self.goal)} m would leave the envelope ({reason})")
         return PlannedStart(self.serial, self.hold, self.goal, motion, last, samples)
 
 
@@ -237,11 +301,13 @@ class SetpointStreamer:
     """Streams a law at servo rate; ``set_goal`` preempts mid-move without jumps (see module docs).
 
     ``start`` is the initial position(s) (scalar or 1-D array) or, as an int, the number of
-    joints starting at 0. Outputs are always arrays of shape (J,).
+    joints starting at 0. Outputs are always arrays of shape (J,). With an ``envelope`` (the stroke and
+    the limits) every plan is checked before it is used: a move from rest that would leave it is
+    refused, a preemption falls back on 'after_end' or is refused (:meth:`Preemption.plan`).
     """
 
     def __init__(self, law: str, start: Any, limits: Limits, mode: ModeSpec = None,
-                 dt: float = 1e-3, **options: Any) -> None:
+                 dt: float = 1e-3, *, envelope: Envelope | None = None, **options: Any) -> None:
         self.law = require_choice("law", law, LAW_NAMES)
         self.dt = require_positive("dt", dt)
         if isinstance(start, (int, np.integer)) and not isinstance(start, bool):
@@ -255,6 +321,9 @@ class SetpointStreamer:
         self._per_joint = limits.per_joint(position.size)
         self.modes = mode_spec(mode)
         self.options = dict(options)
+        if envelope is not None and len(envelope.joints) != position.size:
+            raise ValueError(f"envelope describes {len(envelope.joints)} joints, the streamer {position.size}")
+        self.envelope = envelope
         # validate the law/mode/options once, with a zero-length move
         build_motion(self.law, position, position, self._per_joint, self.modes, self.options)
         self._hold = position.copy()
@@ -396,7 +465,41 @@ class SetpointStreamer:
             return None
         if not self._origin < at_tick <= self._origin + self._last_index:
             return None
-        return Preemption(self, self._serial, old, samples, self._origin, goal, at_tick)
+        return Preemption(self, self._serial, old, samples, self._first, self._origin, goal, at_tick)
+
+    def _outside(self, samples: np.ndarray, before: np.ndarray) -> str | None:
+        """How ``samples`` (after the setpoint ``before``) leave the envelope, or None (always None without one)."""
+        return None if self.envelope is None else self.envelope.violation(samples, self.dt, before)
+
+    # -- halting --------------------------------------------------------------------------
+    def halt(self, state: np.ndarray) -> None:
+        """Withdraw the setpoint just stepped and stop from ``state`` (3, J), the setpoint sent before it.
+
+        The stop is Ruckig's time-optimal braking to rest within v_max, a_max (and j_max where set),
+        from the tick of ``state``; the goal becomes where it comes to rest. Used by the last check
+        before a setpoint is sent (:class:`~flexaxis_planner.safe_stream.SafeStream`), never by a plan.
+        """
+        state = np.asarray(state, dtype=float)
+        limits = self._per_joint
+        second = any(lim.max_jerk is None for lim in limits)
+        velocity = state[1].copy()
+        acceleration = np.zeros_like(velocity) if second else state[2].copy()
+        for j, lim in enumerate(limits):
+            acceleration[j] = np.clip(acceleration[j], -lim.max_acceleration, lim.max_acceleration)
+        stop = ruckig_stop_position(state[0], velocity, acceleration, limits, second_order=second)
+        move = ruckig_move(state[0], velocity, acceleration, stop, limits, second_order=second)
+        motion = Motion(self.law, state[0].copy(), stop, move.duration_s, limits, bases=move.profiles,
+                        base_kind="jerk_limited", base_duration_s=move.duration_s,
+                        acceleration_caps=[lim.max_acceleration for lim in limits], metadata={"halt": True})
+        self._tick -= 1
+        self._origin = self._tick - 1
+        self._goal = stop.copy()
+        last, samples = self._sample(motion, 1)
+        if self.envelope is not None:  # a stop that would overrun an end of the stroke ends there
+            samples[:, 0] = self.envelope.clipped(samples[:, 0])
+            motion = replace(motion, target=samples[-1, 0].copy())
+            self._goal = samples[-1, 0].copy()
+        self._set_motion(motion, 1, last, samples)
 
     def install(self, planned: PlannedPreemption) -> PlanInfo:
         """Switch to a planned preemption; only at its tick and while its move still runs."""
@@ -477,17 +580,29 @@ class SetpointStreamer:
             # the old base's jerk was raised above j_max (the shaped fresh move peaks at j_max);
             # its copies still in the filter may add to the replan's: start the new move only
             # once the old one is at rest, which holds j_max (module docs)
-            return self._after_end(old, goal), "after_end"
+            return self._after_end(old, goal, t_p), "after_end"
         return motion, "replan"
 
-    def _after_end(self, old: Motion, goal: np.ndarray) -> Motion:
-        """The old move to its end (the filter emptied), then a fresh move to ``goal``."""
+    def _after_end(self, old: Motion, goal: np.ndarray, t_p: float = 0.0) -> Motion:
+        """The old move to its end (the filter emptied), then a fresh move to ``goal``.
+
+        A law without filter whose old move or fresh move is not a knot profile (the smooth laws) is
+        followed piece by piece (:class:`Followed`; only its values from ``t_p`` on are kept).
+        """
         t_s = old.duration_s
         fresh = build_motion(self.law, old.target.copy(), goal, old.limits, self.modes, self.options,
                              sample_period_s=self.dt)
-        bases = [KnotProfile.concatenate(b.initial, [b, n.delayed(t_s)]) for b, n in zip(old.bases, fresh.bases)]
-        return self._successor(old, goal, bases, t_s + fresh.base_duration_s, old.base_kind,
-                               {"base_max_jerk": fresh.metadata.get("base_max_jerk")})
+        if old.bases is not None and fresh.bases is not None and old.smooth is None:
+            bases = [KnotProfile.concatenate(b.initial, [b, n.delayed(t_s)]) for b, n in zip(old.bases, fresh.bases)]
+            return self._successor(old, goal, bases, t_s + fresh.base_duration_s, old.base_kind,
+                                   {"base_max_jerk": fresh.metadata.get("base_max_jerk")})
+        olds = old.smooth if old.smooth is not None else old.bases
+        news = fresh.smooth if fresh.smooth is not None else fresh.bases
+        moves = [Followed.of(o, n, t_s, t_p) for o, n in zip(olds, news)]  # type: ignore[arg-type]
+        total = t_s + fresh.duration_s
+        meta = {**old.metadata, **fresh.metadata, "base_duration_s": total}
+        return Motion(old.law, old.start, goal, total, old.limits, smooth=moves, base_kind="smooth",
+                      base_duration_s=total, metadata=meta)
 
     def _after_base(self, old: Motion, goal: np.ndarray, t_p: float) -> tuple[Motion, str]:
         """The old base has finished: append a fresh base (after the spacing window for box laws)."""

@@ -19,7 +19,7 @@ import ruckig
 from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.machine import Limits
 
-__all__ = ["RuckigMove", "ruckig_move", "ruckig_move_finishing"]
+__all__ = ["RuckigMove", "ruckig_move", "ruckig_move_finishing", "ruckig_stop_position"]
 
 _OK = (ruckig.Result.Working, ruckig.Result.Finished)
 
@@ -101,6 +101,35 @@ def ruckig_move(
         prof = KnotProfile.build(float(position[dof]), knots)
         profiles.append(prof.closed(t, float(target[dof]), max_order=order))
     return RuckigMove(profiles, float(traj.duration), traj)
+
+
+def ruckig_stop_position(
+    position: Sequence[float],
+    velocity: Sequence[float],
+    acceleration: Sequence[float],
+    limits: Sequence[Limits],
+    *,
+    second_order: bool,
+) -> np.ndarray:
+    """Where the time-optimal braking from (p, v, a) to rest (v = a = 0) ends, per joint (Ruckig's velocity interface)."""
+    n = len(position)
+    otg = ruckig.Ruckig(n)
+    inp = ruckig.InputParameter(n)
+    inp.control_interface = ruckig.ControlInterface.Velocity
+    inp.current_position = [float(x) for x in position]
+    inp.current_velocity = [float(x) for x in velocity]
+    inp.current_acceleration = [0.0] * n if second_order else [float(x) for x in acceleration]
+    inp.target_velocity = [0.0] * n
+    inp.target_acceleration = [0.0] * n
+    inp.max_velocity = [float(lim.max_velocity) for lim in limits]
+    inp.max_acceleration = [float(lim.max_acceleration) for lim in limits]
+    inp.max_jerk = [math.inf] * n if second_order else [float(lim.max_jerk) for lim in limits]
+    traj = ruckig.Trajectory(n)
+    result = otg.calculate(inp, traj)
+    if result not in _OK:
+        raise ValueError(f"ruckig could not plan the stop ({result.name}) from p={list(position)}, v={list(velocity)}")
+    end, _, _ = traj.at_time(traj.duration)
+    return np.array(end, dtype=float)
 
 
 def ruckig_move_finishing(

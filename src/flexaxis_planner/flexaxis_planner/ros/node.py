@@ -76,6 +76,7 @@ from flexaxis_planner.ros.planner_params import (
     stroke_of,
 )
 from flexaxis_planner.ros.retune_reports import decision_for_report, status_values
+from flexaxis_planner.safe_stream import SafeStream
 from flexaxis_planner.streamer import PlanInfo, PlannedPreemption, PlannedStart, Preemption, StartRequest
 
 RETUNE_MOVES_KEPT = 256
@@ -117,6 +118,7 @@ class PlannerNode(Node):
         self.joints = tuple(self.config["joints"])
         self.lockstep = self.config["pacing"] == "lockstep"
         self.streamer = build_streamer(self.config)
+        self.safe = SafeStream(self.streamer, self.streamer.envelope)  # the last check before each setpoint is sent
         self._streamer_origin = 0  # node tick of the streamer's tick 0 (a new streamer restarts at 0)
         self._pending: Config | None = None
         self.move_id = 0
@@ -166,8 +168,10 @@ class PlannerNode(Node):
         for _ in range(count):
             if self._planning is not None and self._plan_due(self._planning):
                 self._take_plan()
-            position, velocity, acceleration = self.streamer.step()
+            position, velocity, acceleration = self.safe.step()
             stamp = self.servo_clock.stamp_ns(self.tick)
+            if self.safe.trips:
+                self._setpoint_withheld(stamp)
             if self.stream_setpoints:
                 self.setpoint_pub.publish(encode_setpoint(stamp, self.joints, position, velocity, acceleration))
             self.outputs.tick(position)
@@ -178,6 +182,22 @@ class PlannerNode(Node):
                 self._move_finished()
         if count:
             self.realtime.gc.after_tick()
+
+    def _setpoint_withheld(self, stamp_ns: int) -> None:
+        """The last check withheld a setpoint (SafeStream): the axis is being stopped; say so, as an error."""
+        for trip in self.safe.take_trips():
+            message = f"setpoint withheld, the axis is stopped within its limits: {trip.reason}"
+            self.get_logger().error(message)
+            self._status("error", message, event="setpoint_withheld", reason=trip.reason,
+                         setpoints_withheld=self.safe.trips_total)
+        if self.streamer.motion is not None:  # a trajectory controller is sent the stop too
+            self._jtc_move(self.streamer.motion, self.servo_clock.period_ns / NS_PER_S, stamp_ns)
+
+    def _jtc_move(self, motion: Motion, from_s: float, stamp_ns: int) -> None:
+        refused = self.outputs.move(motion, from_s, stamp_ns, self.streamer.envelope)
+        if refused is not None:
+            self.get_logger().error(refused)
+            self._status("error", refused, event="trajectory_withheld", reason=refused)
 
     def _move_begins(self, move_id: int) -> None:
         """Late ticks count for ``move_id`` from now; a move still counting was preempted: it is finished."""
@@ -251,7 +271,7 @@ class PlannerNode(Node):
         level = "error" if self.axis_watch.silent else "warn" if self.setpoint_pub.dropped else "ok"
         values = {**publish_values([self.setpoint_pub, self.status_pub, *self.outputs.publishers]),
                   "axis_silent": self.axis_watch.silent, **self.lateness.total.as_values(), **self.realtime.values(),
-                  "goals_superseded": self.goals_superseded}
+                  "goals_superseded": self.goals_superseded, "setpoints_withheld": self.safe.trips_total}
         if self.outputs.publishers:  # the ros2_control controllers' side (the least matched of them)
             values["controller_subscribers"] = min(p.get_subscription_count() for p in self.outputs.publishers)
         if self.lockstep:
@@ -322,7 +342,7 @@ class PlannerNode(Node):
         start_ns = self.servo_clock.stamp_ns(self._streamer_origin + first)
         duration = info.duration_s - (first - info.start_tick) * self.servo_clock.period_ns / NS_PER_S
         if motion is not None:
-            self.outputs.move(motion, info.duration_s - duration, start_ns)
+            self._jtc_move(motion, info.duration_s - duration, start_ns)
         tunings = move_tunings(info.metadata, len(self.joints))
         first = tunings[0][0] if tunings and tunings[0] else (float("nan"), float("nan"))
         move = MoveStart(
@@ -495,6 +515,7 @@ class PlannerNode(Node):
     def _replace_streamer(self, config: Config) -> None:
         """A streamer for ``config``, at rest where the current one holds (only while idle)."""
         self.streamer = build_streamer(config, start=self.streamer.goal)
+        self.safe.streamer, self.safe.envelope = self.streamer, self.streamer.envelope
         self._streamer_origin = self.tick
 
     def _status(self, level: str, message: str, **values: Any) -> None:

@@ -8,7 +8,8 @@
   ``trajectory_rate_hz`` with p, v, a and exact ``time_from_start``
   (:func:`~flexaxis_planner.outputs.jtc.trajectory_points`), ``header.stamp`` the move's first tick.
   A preempting goal sends the remainder from the tick it takes effect, stamped with that tick: JTC
-  replaces the old trajectory from the new one's start.
+  replaces the old trajectory from the new one's start. Every point is checked against the envelope
+  (the stroke and the limits) first: a trajectory with a point outside it is not sent.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from flexaxis_msgs_py import qos
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher
 from flexaxis_msgs_py.stamps import NS_PER_S, from_ns
+from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.laws import Motion
 from flexaxis_planner.outputs.jtc import TrajectoryPoints, trajectory_points
 from flexaxis_planner.outputs.names import check_outputs
@@ -67,7 +69,18 @@ class ControllerOutputs:
         if self.commands is not None:
             self.commands.publish(Float64MultiArray(data=[float(x) for x in position]))
 
-    def move(self, motion: Motion, from_s: float, stamp_ns: int) -> None:
-        """A move (or the remainder of a preempted one from ``from_s``) that starts at ``stamp_ns``."""
-        if self.trajectory is not None and motion.duration_s > from_s:
-            self.trajectory.publish(trajectory_msg(trajectory_points(motion, self.rate_hz, from_s), self.joints, stamp_ns))
+    def move(self, motion: Motion, from_s: float, stamp_ns: int, envelope: Envelope | None = None) -> str | None:
+        """A move (or the remainder of a preempted one from ``from_s``) that starts at ``stamp_ns``.
+
+        Returns why it was not sent (a point outside ``envelope``), or None.
+        """
+        if self.trajectory is None or not motion.duration_s > from_s:
+            return None
+        points = trajectory_points(motion, self.rate_hz, from_s)
+        if envelope is not None:
+            stacked = np.stack([points.positions, points.velocities, points.accelerations], axis=1)
+            reason = envelope.violation(stacked, None)
+            if reason is not None:
+                return f"the joint_trajectory of the move was not sent: {reason}"
+        self.trajectory.publish(trajectory_msg(points, self.joints, stamp_ns))
+        return None

@@ -20,6 +20,7 @@ from flexaxis_msgs_py.runtime.parameters import Config, Param, per_joint
 from flexaxis_msgs_py.runtime.realtime import REALTIME_PARAMS
 from flexaxis_planner.laws import LAW_NAMES
 from flexaxis_planner.laws import law_options as options_of_law
+from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.machine import Limits
 from flexaxis_planner.outputs.names import check_outputs
 from flexaxis_planner.retune import RETUNE_PARAMS, RetuneSettings
@@ -99,10 +100,13 @@ def build_streamer(config: Config, start: Sequence[float] | np.ndarray | None = 
     ValueError names the parameter at fault.
     """
     joints = list(config["joints"])
-    stroke_of(config, joints)
+    low, high = stroke_of(config, joints)
     check_outputs(config.get("outputs", ["flexaxis"]))
     if start is None:
         start = per_joint(config["initial_position"], joints, "initial_position")
+        for name, x, lo, hi in zip(joints, start, low, high):
+            if not lo <= x <= hi:
+                raise ValueError(f"initial_position of joint {name!r} must lie in the stroke [{lo:g}, {hi:g}] m, got {x:g}")
     limits = Limits(
         max_velocity=np.array(per_joint(config["max_velocity"], joints, "max_velocity")),
         max_acceleration=np.array(per_joint(config["max_acceleration"], joints, "max_acceleration")),
@@ -114,6 +118,7 @@ def build_streamer(config: Config, start: Sequence[float] | np.ndarray | None = 
         limits,
         joint_modes(config),
         1.0 / config["servo_rate_hz"],
+        envelope=Envelope.of(joints, low, high, limits),
         **law_options(config),
     )
 
