@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 PKGS   := src/flexaxis_msgs_py src/flexaxis_planner src/flexaxis_sim
 PKG_FILES := $(foreach p,$(PKGS),$(p)/setup.py $(p)/setup.cfg $(p)/package.xml)
 
-.PHONY: demo test test-core test-graph bench clean
+.PHONY: demo test test-core test-graph bench soak clean
 
 # DDS on this host only, in a domain of its own unless the caller chose one;
 # single-threaded BLAS (small matrices, 2 cores).
@@ -37,6 +37,10 @@ test-graph: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/run_all.py
+
+# An hour of hostile, preempting, retuning use beside a CPU hog, judged from the recording.
+soak: $(STAMP)
+	$(PY) bench/soak.py
 
 clean:
 	rm -rf $(VENV) build install log .pytest_cache
