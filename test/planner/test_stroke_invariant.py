@@ -158,3 +158,17 @@ def test_the_last_check_withholds_a_bad_setpoint_and_stops_within_the_limits():
     assert_inside(np.concatenate([np.zeros((1, 3, 1)), out]))
     assert out[-1, 1, 0] == 0.0 and out[-1, 0, 0] < 0.9  # stopped short of the goal, at rest
     assert streamer.goal[0] == out[-1, 0, 0]
+
+
+@settings(max_examples=300, deadline=None)
+@given(values=st.lists(st.floats(-1.2, 1.2, allow_nan=True, allow_infinity=True), min_size=10, max_size=10))
+def test_the_per_tick_check_agrees_with_the_plan_check(values):
+    """The last check's plain-float rules and the plan check's numpy rules accept exactly the same setpoints
+    (values scaled to straddle each bound: stroke 0..1 m, 2 m/s, 4 m/s², and the per-tick steps)."""
+    envelope = streamer_for("zv", joints=["x", "z"], min_position=[0.0, 0.0], max_position=[1.0, 1.0],
+                            max_velocity=[2.0, 2.0], max_acceleration=[4.0, 4.0], initial_position=[0.0, 0.0]).envelope
+    p, v, a = [values[0] + 0.0, values[1] + 0.5], [2.0 * values[2], 2.0 * values[3]], [4.0 * values[4], 4.0 * values[5]]
+    prior = ([p[0] - 2e-3 * values[6], p[1] - 2e-3 * values[7]], [v[0] - 4e-3 * values[8], v[1] - 4e-3 * values[9]])
+    before = np.array([prior[0], prior[1], [0.0, 0.0]])
+    sample = np.array([p, v, a])
+    assert envelope.admits(p, v, a, prior, DT) == (envelope.violation(sample[None], DT, before) is None)

@@ -87,6 +87,30 @@ class Envelope:
                     return f"the {what} of joint {self.joints[j]!r} jumps at setpoint {i + 1} by more than {limit}·dt"
         return None
 
+    def admits(self, p: list[float], v: list[float], a: list[float], prior: tuple[list[float], list[float]],
+               dt: float) -> bool:
+        """True when the setpoint (p, v, a), per joint, passes :meth:`violation` after the setpoint whose
+        position and velocity are ``prior``: the same rules in plain floats (a servo tick's check of a few
+        joints, where numpy's overhead would be its cost). A NaN fails every comparison."""
+        k = 1.0 + LIMIT_TOLERANCE
+        p0, v0 = prior
+        for j, (low, high, v_max, a_max) in enumerate(self._bounds):
+            if not (low - POSITION_TOLERANCE_M <= p[j] <= high + POSITION_TOLERANCE_M
+                    and abs(v[j]) <= v_max * k and abs(a[j]) <= a_max * k
+                    and abs(p[j] - p0[j]) <= v_max * dt * k + POSITION_TOLERANCE_M
+                    and abs(v[j] - v0[j]) <= a_max * dt * k):
+                return False
+        return True
+
+    @property
+    def _bounds(self) -> list[tuple[float, float, float, float]]:
+        cached = self.__dict__.get("_bounds_cache")
+        if cached is None:
+            cached = list(zip(self.low.tolist(), self.high.tolist(), self.max_velocity.tolist(),
+                              self.max_acceleration.tolist()))
+            object.__setattr__(self, "_bounds_cache", cached)
+        return cached
+
     def clipped(self, position: np.ndarray) -> np.ndarray:
         """``position`` held inside the stroke."""
         return np.clip(position, self.low, self.high)

@@ -35,7 +35,6 @@ class SafeStream:
 
     streamer: SetpointStreamer
     envelope: Envelope
-    last: np.ndarray = field(init=False)
     trips_total: int = 0
     trips: list[Trip] = field(default_factory=list)
 
@@ -47,27 +46,38 @@ class SafeStream:
         if position is None:
             raise ValueError("a SafeStream starts on a streamer at rest")
         zeros = np.zeros(np.size(position))
-        self.last = np.stack([np.asarray(position, dtype=float), zeros, zeros])
+        self._sent = (np.asarray(position, dtype=float).copy(), zeros, zeros.copy())
+        self._prior = (self._sent[0].tolist(), zeros.tolist())
 
     def step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The streamer's next setpoint, or the halt's when it would leave the envelope."""
         tick = self.streamer.tick
-        sample = np.stack(self.streamer.step())
-        reason = self.envelope.violation(sample[None], self.streamer.dt, self.last)
+        p, v, a = self.streamer.step()
+        values = (p.tolist(), v.tolist(), a.tolist())
+        if self.envelope.admits(*values, self._prior, self.streamer.dt):
+            self._prior = values[:2]
+            self._sent = (p, v, a)
+            return p, v, a
+        reason = self.envelope.violation(np.stack([p, v, a])[None], self.streamer.dt, self.last)
+        self.trips_total += 1
+        self.trips.append(Trip(tick, reason or "the setpoint failed the check"))
+        try:
+            self.streamer.halt(self.last)
+            sample = np.stack(self.streamer.step())
+            reason = self.envelope.violation(sample[None], self.streamer.dt, self.last)
+        except ValueError as exc:  # the stop could not be planned
+            reason = str(exc)
         if reason is not None:
-            self.trips_total += 1
-            self.trips.append(Trip(tick, reason))
-            try:
-                self.streamer.halt(self.last)
-                sample = np.stack(self.streamer.step())
-                reason = self.envelope.violation(sample[None], self.streamer.dt, self.last)
-            except ValueError as exc:  # the stop could not be planned
-                reason = str(exc)
-            if reason is not None:
-                sample = self.last.copy()
-                sample[1:] = 0.0
-        self.last = sample
+            sample = self.last.copy()
+            sample[1:] = 0.0
+        self._sent = (sample[0].copy(), sample[1].copy(), sample[2].copy())
+        self._prior = (sample[0].tolist(), sample[1].tolist())
         return sample[0].copy(), sample[1].copy(), sample[2].copy()
+
+    @property
+    def last(self) -> np.ndarray:
+        """The last setpoint sent, (3, J)."""
+        return np.stack(self._sent)
 
     def take_trips(self) -> list[Trip]:
         """The trips since the last call (for the node's error status)."""

@@ -492,6 +492,12 @@ class SetpointStreamer:
                         base_kind="jerk_limited", base_duration_s=move.duration_s,
                         acceleration_caps=[lim.max_acceleration for lim in limits], metadata={"halt": True})
         self._tick -= 1
+        if sample_grid(move.duration_s, self.dt).size <= 1:  # at rest already (within a tick): hold there
+            self._serial += 1
+            self._motion, self._samples = None, None
+            self._hold = state[0].copy() if self.envelope is None else self.envelope.clipped(state[0])
+            self._goal = self._hold.copy()
+            return
         self._origin = self._tick - 1
         self._goal = stop.copy()
         last, samples = self._sample(motion, 1)
