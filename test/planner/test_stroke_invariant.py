@@ -161,7 +161,7 @@ def test_the_last_check_withholds_a_bad_setpoint_and_stops_within_the_limits():
 
 
 @settings(max_examples=300, deadline=None)
-@given(values=st.lists(st.floats(-1.2, 1.2, allow_nan=True, allow_infinity=True), min_size=10, max_size=10))
+@given(values=st.lists(st.one_of(st.floats(-1.2, 1.2), st.sampled_from([np.nan, np.inf, -np.inf])), min_size=10, max_size=10))
 def test_the_per_tick_check_agrees_with_the_plan_check(values):
     """The last check's plain-float rules and the plan check's numpy rules accept exactly the same setpoints
     (values scaled to straddle each bound: stroke 0..1 m, 2 m/s, 4 m/s², and the per-tick steps)."""
