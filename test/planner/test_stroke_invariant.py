@@ -172,3 +172,10 @@ def test_the_per_tick_check_agrees_with_the_plan_check(values):
     before = np.array([prior[0], prior[1], [0.0, 0.0]])
     sample = np.array([p, v, a])
     assert envelope.admits(p, v, a, prior, DT) == (envelope.violation(sample[None], DT, before) is None)
+
+
+def test_a_stroke_that_excludes_where_the_axis_holds_is_refused():
+    with pytest.raises(ValueError, match=r"min_position/max_position \[0.5, 1\] m of joint 'x' must contain initial_position"):
+        streamer_for("zv", min_position=[0.5])
+    with pytest.raises(ValueError, match="must contain the position held, 0.2 m"):
+        build_streamer({**DEFAULTS, "min_position": [0.5]}, start=[0.2])

@@ -102,11 +102,13 @@ def build_streamer(config: Config, start: Sequence[float] | np.ndarray | None = 
     joints = list(config["joints"])
     low, high = stroke_of(config, joints)
     check_outputs(config.get("outputs", ["flexaxis"]))
+    held = "initial_position" if start is None else "the position held"
     if start is None:
         start = per_joint(config["initial_position"], joints, "initial_position")
-        for name, x, lo, hi in zip(joints, start, low, high):
-            if not lo <= x <= hi:
-                raise ValueError(f"initial_position of joint {name!r} must lie in the stroke [{lo:g}, {hi:g}] m, got {x:g}")
+    for name, x, lo, hi in zip(joints, np.asarray(start, dtype=float), low, high):
+        if not lo <= x <= hi:  # no setpoint outside the stroke: a stroke must hold where the axis is
+            raise ValueError(f"min_position/max_position [{lo:g}, {hi:g}] m of joint {name!r} must contain "
+                             f"{held}, {x:g} m")
     limits = Limits(
         max_velocity=np.array(per_joint(config["max_velocity"], joints, "max_velocity")),
         max_acceleration=np.array(per_joint(config["max_acceleration"], joints, "max_acceleration")),
