@@ -116,7 +116,7 @@ def test_the_launcher_passes_per_joint_lists_and_dotted_mode_names_through(tmp_p
     common, _ = split_overrides(["-p", "joints:=['x','y','z']", "-p", "frequency_hz:=[9.8,14.0,23.0]",
                                  "-p", "modes.z.frequency_hz:=[23.0,41.0]", "-p", "mode_table.x.position:=[0.0,1.0]"])
     text = merged_params_file(None, common, {}).read_text()
-    assert '"y"' in text  # rcl would read a bare y as a boolean
+    assert "'y'" in text  # written as given: rcl would read a bare y as a boolean
     values = yaml.safe_load(text)["/**"]["ros__parameters"]
     assert values == {"joints": ["x", "y", "z"], "frequency_hz": [9.8, 14.0, 23.0],
                       "modes.z.frequency_hz": [23.0, 41.0], "mode_table.x.position": [0.0, 1.0]}

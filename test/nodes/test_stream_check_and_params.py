@@ -58,7 +58,7 @@ def test_overrides_are_merged_into_the_params_file(tmp_path):
     base.write_text(yaml.safe_dump({"/**": {"ros__parameters": {"pacing": "realtime"}},
                                     "planner": {"ros__parameters": {"law": "jerk", "pacing": "realtime"}}}))
     common, rest = split_overrides(["-p", "pacing:=lockstep", "-r", "__ns:=/g", "-p", "kv:=12.5"])
-    assert common == {"pacing": "lockstep", "kv": 12.5} and rest == ["-r", "__ns:=/g"]
+    assert common == {"pacing": "lockstep", "kv": "12.5"} and rest == ["-r", "__ns:=/g"]  # the text rcl types
     merged = yaml.safe_load(merged_params_file(base, common, {"planner": {"law": "zvd"}}).read_text())
     assert merged["/**"]["ros__parameters"] == {"pacing": "lockstep", "kv": 12.5}
     assert merged["planner"]["ros__parameters"] == {"law": "zvd"}

@@ -7,6 +7,11 @@ parameter, then checks the whole candidate configuration with the node's own
 ``check`` (which builds the core objects, so the core's ``ValueError`` text becomes
 the reason). A rejected change returns that reason and leaves the old values.
 
+A value of the wrong type (``-p max_jerk:=[100]``, integers for a list of floats; from an
+override, a parameter file or ``ros2 param set``) is one line naming the parameter and the type it
+takes (:func:`type_reason`): at start a ValueError (the node exits with status 2), at run time a
+refusal logged and reported like any other, before rclpy refuses the type itself.
+
 The tables (:class:`Param`, :func:`per_joint`) import without rclpy; rclpy is imported
 where a descriptor is built or a node is bound.
 """
@@ -172,6 +177,7 @@ class ParameterSet:
         reason = self.reason(config, config)
         if reason:
             raise ValueError(reason)
+        node.add_pre_set_parameters_callback(lambda params: self._on_pre_set(node, params))
         node.add_on_set_parameters_callback(lambda params: self._on_set(node, params))
         return config
 
@@ -197,6 +203,21 @@ class ParameterSet:
                 return f"this combination of parameters cannot be used ({type(exc).__name__}: {exc})"
         return None
 
+    def _refused(self, node: Node, reason: str) -> None:
+        self.rejections.append(reason)
+        node.get_logger().warning(f"parameter change rejected: {reason}")
+        if self.on_rejected is not None:
+            self.on_rejected(reason)
+
+    def _on_pre_set(self, node: Node, params: list[Parameter]) -> list[Parameter]:
+        """A change of the wrong type, named with the type it takes (rclpy then refuses it: its check follows)."""
+        for param in params:
+            reason = _wrong_type(node, param)
+            if reason is not None:
+                self._refused(node, reason)
+                break
+        return params
+
     def _on_set(self, node: Node, params: list[Parameter]) -> SetParametersResult:
         from rcl_interfaces.msg import SetParametersResult
 
@@ -205,23 +226,58 @@ class ParameterSet:
         candidate = {**current, **changes}
         reason = self.reason(changes, candidate)
         if reason:
-            self.rejections.append(reason)
-            node.get_logger().warning(f"parameter change rejected: {reason}")
-            if self.on_rejected is not None:
-                self.on_rejected(reason)
+            self._refused(node, reason)
             return SetParametersResult(successful=False, reason=reason)
         if self.on_accepted is not None:
             self.on_accepted(candidate)
         return SetParametersResult(successful=True)
 
 
-def _declare(node: Node, spec: Param) -> None:
+TYPE_WORDS = {
+    "BOOL": "true or false",
+    "INTEGER": "an integer, e.g. 3",
+    "DOUBLE": "a floating-point number, e.g. 3.0 not 3",
+    "STRING": "a string",
+    "BYTE_ARRAY": "a list of bytes",
+    "BOOL_ARRAY": "a list of true/false",
+    "INTEGER_ARRAY": "a list of integers, e.g. [3]",
+    "DOUBLE_ARRAY": "a list of floating-point numbers, e.g. [3.0] not [3]",
+    "STRING_ARRAY": "a list of strings",
+}
+"""What a value of each ROS parameter type (``rclpy.parameter.Parameter.Type`` names) is, in words."""
+
+
+def type_reason(name: str, expected: str, given: str, value: Any) -> str:
+    """One line: the parameter, the type it takes, the type and value it got (types by their ROS names)."""
+    shown = list(value) if not isinstance(value, (str, bytes)) and hasattr(value, "__len__") else value
+    return f"{name} takes {TYPE_WORDS.get(expected, expected.lower())} ({expected.lower()}); got {given.lower()} {brief(repr(shown), 80)}"
+
+
+def _wrong_type(node: Node, param: Parameter) -> str | None:
+    """Why ``param`` has a type its declared parameter does not take, or None (undeclared, dynamic, or right)."""
     from rclpy.parameter import Parameter
 
-    if spec.default is None and not spec.dynamic:  # a list declared without a value
-        node.declare_parameter(spec.name, Parameter.Type.DOUBLE_ARRAY, spec.descriptor())
-    else:
-        node.declare_parameter(spec.name, spec.default, spec.descriptor())
+    if not node.has_parameter(param.name) or param.type_ == Parameter.Type.NOT_SET:
+        return None
+    descriptor = node.describe_parameter(param.name)
+    if descriptor.dynamic_typing or param.type_.value == descriptor.type:
+        return None
+    return type_reason(param.name, Parameter.Type(descriptor.type).name, param.type_.name, param.value)
+
+
+def _declare(node: Node, spec: Param) -> None:
+    from rclpy.exceptions import InvalidParameterTypeException
+    from rclpy.parameter import Parameter
+
+    default = Parameter.Type.DOUBLE_ARRAY if spec.default is None and not spec.dynamic else spec.default
+    try:  # (a list declared without a value: DOUBLE_ARRAY, unset)
+        node.declare_parameter(spec.name, default, spec.descriptor())
+    except InvalidParameterTypeException as exc:  # an override (command line or file) of the wrong type
+        given = getattr(node, "_parameter_overrides", {}).get(spec.name)  # rclpy (Jazzy) has no public getter
+        expected = (default if isinstance(default, Parameter.Type) else Parameter.Type.from_parameter_value(default)).name
+        if given is None:
+            raise ValueError(f"{spec.name} takes {TYPE_WORDS.get(expected, expected.lower())}: {exc}") from None
+        raise ValueError(type_reason(spec.name, expected, given.type_.name, given.value)) from None
 
 
 def _value(node: Node, name: str) -> Any:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import ctypes
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -66,36 +65,25 @@ def default_params_file() -> Path:
     return Path(get_package_share_directory("flexaxis_sim")) / "config" / "flexaxis.yaml"
 
 
-def split_overrides(ros_args: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
-    """Take the ``-p NAME:=VALUE`` pairs out of ROS arguments (values parsed as YAML)."""
-    overrides: dict[str, Any] = {}
+def split_overrides(ros_args: Sequence[str]) -> tuple[dict[str, str], list[str]]:
+    """Take the ``-p NAME:=VALUE`` pairs out of ROS arguments; each VALUE is kept as its text.
+
+    The text is what rcl parses (its YAML rules, not PyYAML's: ``1.0e6`` is a number to rcl, a
+    string to PyYAML), so it is never typed here: :func:`merged_params_file` writes it as it came.
+    """
+    overrides: dict[str, str] = {}
     rest: list[str] = []
     args = list(ros_args)
     i = 0
     while i < len(args):
         if args[i] in ("-p", "--param") and i + 1 < len(args) and ":=" in args[i + 1]:
             name, value = args[i + 1].split(":=", 1)
-            overrides[name] = yaml.safe_load(value)
+            overrides[name] = value
             i += 2
         else:
             rest.append(args[i])
             i += 1
     return overrides, rest
-
-
-_RCL_NOT_STRINGS = re.compile(r"^(y|Y|yes|Yes|YES|n|N|no|No|NO|true|True|TRUE|false|False|FALSE|on|On|ON|off|Off|OFF"
-                              r"|[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN))$")
-
-
-class _QuotingDumper(yaml.SafeDumper):
-    """Strings rcl would read as something else (a bare ``y`` is a boolean to rcl) double-quoted."""
-
-
-def _string(dumper: yaml.SafeDumper, text: str) -> yaml.ScalarNode:
-    return dumper.represent_scalar("tag:yaml.org,2002:str", text, style='"' if _RCL_NOT_STRINGS.match(text) else None)
-
-
-_QuotingDumper.add_representer(str, _string)
 
 
 def read_params_file(path: Path) -> dict[str, Any]:
@@ -117,24 +105,70 @@ def read_params_file(path: Path) -> dict[str, Any]:
     return data
 
 
-def merged_params_file(base: Path | None, common: dict[str, Any], per_node: dict[str, dict[str, Any]]) -> Path:
-    """A parameter file: ``base`` with overrides for all nodes and for single nodes.
+_STR = "tag:yaml.org,2002:str"
+_MAP = "tag:yaml.org,2002:map"
 
-    rcl lets a --params-file win over ``-p``, so overrides are written into the file.
+
+def _entry(mapping: yaml.MappingNode, key: str) -> yaml.Node | None:
+    return next((value for k, value in mapping.value if k.value == key), None)
+
+
+def _parameters(root: yaml.MappingNode, node: str) -> yaml.MappingNode:
+    """The ``ros__parameters`` mapping of section ``node`` (both made if missing)."""
+    section = _entry(root, node)
+    if section is None:
+        section = yaml.MappingNode(_MAP, [])
+        root.value.append((yaml.ScalarNode(_STR, node), section))
+    parameters = _entry(section, "ros__parameters")
+    if parameters is None:
+        parameters = yaml.MappingNode(_MAP, [])
+        section.value.append((yaml.ScalarNode(_STR, "ros__parameters"), parameters))
+    return parameters
+
+
+def _value_node(name: str, text: str) -> yaml.Node:
+    """The override's text as a YAML node that serializes back to the same text (rcl types it)."""
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader) if text.strip() else None
+    except yaml.YAMLError as exc:
+        raise ValueError(f"-p {brief(name, 80)}:={brief(text, 80)} is not a YAML value: "
+                         f"{brief(str(getattr(exc, 'problem', exc)), 120)}") from None
+    return node if node is not None else yaml.ScalarNode(_STR, text, style="'")
+
+
+def merged_params_file(base: Path | None, common: dict[str, str], per_node: dict[str, dict[str, str]]) -> Path:
+    """A parameter file: ``base`` with overrides (their text, from :func:`split_overrides`) for all nodes and
+    for single nodes.
+
+    rcl lets a node's section of a --params-file win over ``-p``, so overrides are written into the file.
+    Nothing passes through PyYAML's typing: the base file is composed (each scalar keeps its text and
+    quoting) and every value is written back as it was written, so rcl reads the merged file as it
+    would read the base file and the ``-p`` overrides themselves.
     """
-    data = read_params_file(base) if base is not None else {}
+    if base is not None:
+        read_params_file(base)  # its errors, and its bounds (size, aliases), before it is composed
+        root = yaml.compose(base.read_text(), Loader=yaml.SafeLoader)
+    else:
+        root = None
+    if root is None:
+        root = yaml.MappingNode(_MAP, [])
     if common:
-        data.setdefault("/**", {}).setdefault("ros__parameters", {}).update(common)
-        for node, section in data.items():
-            if node != "/**":
-                for name in common:
-                    section.get("ros__parameters", {}).pop(name, None)
+        for _, section in root.value:  # a node's own section would win over the common value
+            parameters = _entry(section, "ros__parameters")
+            if parameters is not None:
+                parameters.value = [(k, v) for k, v in parameters.value if k.value not in common]
+        _set_all(_parameters(root, "/**"), common)
     for node, values in per_node.items():
-        data.setdefault(node, {}).setdefault("ros__parameters", {}).update(values)
+        _set_all(_parameters(root, node), values)
     handle = tempfile.NamedTemporaryFile("w", prefix="flexaxis_params_", suffix=".yaml", delete=False)
     with handle:
-        yaml.dump(data, handle, Dumper=_QuotingDumper)
+        yaml.serialize(root, handle, Dumper=yaml.SafeDumper)
     return Path(handle.name)
+
+
+def _set_all(parameters: yaml.MappingNode, values: dict[str, str]) -> None:
+    kept = [(k, v) for k, v in parameters.value if k.value not in values]
+    parameters.value = kept + [(yaml.ScalarNode(_STR, name), _value_node(name, text)) for name, text in values.items()]
 
 
 @dataclass
