@@ -97,7 +97,8 @@ def test_bad_inputs_give_one_line_and_exit_2(bag: Path, tmp_path: Path, capsys) 
         (["identify", str(bag), "--topic", "/nope"], "/nope: no such topic"),
         (["identify", str(bag), "--topic", "/imu"], "is a sensor_msgs/msg/Imu topic, not sensor_msgs/msg/JointState"),
         (["identify", str(bag), "--imu", "/joint_states"], "not sensor_msgs/msg/Imu"),
-        (["identify", str(bag), "--joint", "elbow"], "--joint elbow: not in /joint_states"),
+        # the joints the topic has, not the ones asked for (before: "joints with position: none")
+        (["identify", str(bag), "--joint", "elbow"], "--joint elbow: not in /joint_states (joints with position: ['1', 'on', 'y'])"),
         (["identify", str(bag), "--from", "100"], "no move"),
         (["identify", str(bag), "--from", "5", "--to", "2"], "--to must be > --from"),
         (["identify", str(tmp_path / "missing")], "does not exist"),

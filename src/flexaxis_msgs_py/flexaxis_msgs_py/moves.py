@@ -67,8 +67,11 @@ ADDED_REPORT_KEYS = frozenset(("identified_frequency_std_hz", "identified_dampin
 """Keys of :data:`REPORT_KEYS` that reports recorded before they existed lack: an analysis compares
 them only where the recorded report has them (an old bag is still read and checked)."""
 
+COUNT_KEYS = frozenset(("lost_setpoints", "lost_encoder", "late_ticks", "stalled_ticks", "bridged_setpoints"))
+"""The counts a move report carries (the monitor's losses, the planner's late ticks, the axis's bridged
+setpoints): integers wherever they are read."""
 # The report values that are not floats (on the wire every value is text):
-_INT_KEYS = frozenset(("move_id", "start_stamp_ns", "lost_setpoints", "lost_encoder"))
+_INT_KEYS = frozenset(("move_id", "start_stamp_ns")) | COUNT_KEYS
 _BOOL_KEYS = frozenset(("settled", "preempted"))
 _TEXT_KEYS = frozenset(("law", "case"))
 

@@ -81,7 +81,9 @@ def analyze_bag(
             notes.append(f"no {settings['measure']} topic recorded; measuring {alternative} instead")
             settings["measure"] = other
             topics = find_topics(declared, other)
-    return _run(bag, topics, settings, custom, notes, keep_samples)
+    analysis = _run(bag, topics, settings, custom, notes, keep_samples)
+    analysis.bag_topics = dict(declared)
+    return analysis
 
 
 def _run(bag: BagReader, topics: TopicSet, settings: dict[str, Any], custom: dict[str, str], notes: list[str],

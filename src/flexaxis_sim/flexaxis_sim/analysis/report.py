@@ -36,6 +36,7 @@ __all__ = [
     "move_entry",
     "percent_of_bangbang",
     "report_markdown",
+    "residual_mm",
     "summary",
     "write_outputs",
 ]
@@ -45,6 +46,12 @@ NULL_RULE = (
     "null stands for a number that is NaN (not measured: no samples, no mode identified) "
     "or infinite (cycle_time_s of a move that never stays in the band; settled is then false)"
 )
+TIMES_RULE = (
+    "duration_s is the planned T_f (the planner's move event), t_final_s the stamp of the first setpoint at or "
+    "after it, where the free response is measured from (later by less than one servo period); the tables' T_f "
+    "is duration_s"
+)
+"""Which of the two end times the tables print (summary.json says it beside the moves)."""
 MOVE_KEYS = ("joint", "distance_m", *REPORT_KEYS)
 """Keys of every ``moves`` entry: the move report's values, with the joint and distance."""
 
@@ -147,13 +154,15 @@ def summary(analysis: Analysis, config_overrides: Mapping[str, Any] | None = Non
     data = {
         "schema": SCHEMA,
         "null_rule": NULL_RULE,
+        "times_rule": TIMES_RULE,
         "bag": {
             "path": analysis.path,
             "files": [p.name for p in analysis.files],
             "complete": analysis.complete,
             "problems": analysis.problems,
             "notes": analysis.notes,
-            "topics": analysis.topics.wanted,
+            "topics": list(analysis.bag_topics) or analysis.topics.wanted,
+            "analysed_topics": analysis.topics.wanted,
             "message_counts": analysis.message_counts,
         },
         "config": config,
@@ -223,19 +232,33 @@ TABLE_COLUMNS = (
 """Columns of the move table: name (unit in the suffix) and how to format a move."""
 
 
+SHARED_COLUMNS = ("joint", "case")
+"""Columns that the printed table says once above it when every move has the same value."""
+TEXT_COLUMNS = ("move", "joint", "law", "case")
+"""Left-aligned columns (the others are numbers, right-aligned)."""
+
+
 def _rows(analysis: Analysis) -> tuple[list[str], list[list[str]]]:
     header = [name for name, _ in TABLE_COLUMNS]
     return header, [[cell(m) for _, cell in TABLE_COLUMNS] for m in analysis.moves]
 
 
 def format_table(analysis: Analysis) -> str:
-    """A fixed-width table of every move's metrics (what ``flexaxis analyze`` prints)."""
+    """A fixed-width table of every move's metrics (what ``flexaxis analyze`` prints).
+
+    A joint or case column with one value for every move is said once above the table instead.
+    """
     header, rows = _rows(analysis)
     if not rows:
         return "no moves found"
+    shared = [i for i, name in enumerate(header) if name in SHARED_COLUMNS and len({r[i] for r in rows}) == 1]
+    above = ", ".join(f"{header[i]} {rows[0][i]}" for i in shared)
+    keep = [i for i in range(len(header)) if i not in shared]
+    header, rows = [header[i] for i in keep], [[r[i] for i in keep] for r in rows]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
-    lines = ["  ".join(c.rjust(w) if i >= 4 else c.ljust(w) for i, (c, w) in enumerate(zip(row, widths))) for row in [header, *rows]]
-    return "\n".join([lines[0], "-" * len(lines[0]), *lines[1:]])
+    lines = ["  ".join(c.ljust(w) if name in TEXT_COLUMNS else c.rjust(w) for name, c, w in zip(header, row, widths))
+             for row in [header, *rows]]
+    return "\n".join(([f"every move: {above}"] if above else []) + [lines[0], "-" * len(lines[0]), *lines[1:]])
 
 
 def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
@@ -251,8 +274,8 @@ def _config_value(value: Any) -> str:
     return json.dumps(value)
 
 
-def _residual_mm(value: Any, floor_m: float) -> str:
-    """A residual in mm (3 significant digits), or '< floor' below the measurement floor."""
+def residual_mm(value: Any, floor_m: float) -> str:
+    """A residual in mm (3 significant digits), or '< floor' below the measurement floor (every table's rule)."""
     if value is not None and math.isfinite(float(value)) and float(value) < floor_m:
         return f"< {floor_m * 1e3:.3g}"
     return _num(value, 1e3, 3)
@@ -270,8 +293,8 @@ def _law_table(data: Mapping[str, Any], floor_m: float) -> list[str]:
         res, cyc = row["residual_vibration_m"], row["cycle_time_s"]
         rows.append([
             row["law"], str(row["moves"]), str(row["settled"]), _num(cyc["mean"]), _num(cyc["max"]),
-            _percent(row["cycle_time_percent_of_bangbang"]), _residual_mm(res["mean"], floor_m),
-            _residual_mm(res["max"], floor_m), _percent(row["residual_percent_of_bangbang"]),
+            _percent(row["cycle_time_percent_of_bangbang"]), residual_mm(res["mean"], floor_m),
+            residual_mm(res["max"], floor_m), _percent(row["residual_percent_of_bangbang"]),
             _num(row["duration_over_bound"], 1.0, 4), _num(row["cycle_time_over_bound"], 1.0, 4),
         ])
     return _markdown_table(header, rows)
@@ -293,7 +316,7 @@ def _moves_of_law(analysis: Analysis, law: str, floor_m: float) -> list[str]:
             str(v["move_id"]), *([m.case or "-"] if with_case else []), *([m.joint] if with_joint else []),
             _num(v["duration_s"]), _num(v["cycle_time_s"]),
             _percent(percent_of_bangbang([m], reference, "cycle_time_s")),
-            _residual_mm(v["residual_vibration_m"], floor_m), _num(v["max_error_after_m"], 1e3, 3),
+            residual_mm(v["residual_vibration_m"], floor_m), _num(v["max_error_after_m"], 1e3, 3),
             _num(v["overshoot_m"], 1e3, 3), _num(v["identified_frequency_hz"], 1.0, 4),
             _num(v["identified_damping_ratio"], 1.0, 3), str(v["lost_setpoints"]), str(v["lost_encoder"]),
             _num(v["settled"]), _num(v.get("settle_window_needed_s", math.nan)), _match(m),
@@ -333,7 +356,8 @@ def report_markdown(analysis: Analysis, data: Mapping[str, Any], figures: Mappin
         ]
     else:
         lines.append("No moves found.")
-    lines += ["", "## Moves by law", "", "Times in s, errors in mm; T_f is the reference duration."]
+    lines += ["", "## Moves by law", "", "Times in s, errors in mm; T_f is the reference duration "
+              "(summary.json's duration_s; its t_final_s is the first setpoint at or after it)."]
     for law in dict.fromkeys(m.law for m in analysis.moves):
         lines += ["", f"### {law}", "", *_moves_of_law(analysis, law, floor_m)]
     if not analysis.moves:

@@ -60,6 +60,9 @@ class Analysis:
     settings: dict[str, Any]
     """The tracker settings used (settle_s, band_m, kv, kfv, measure, pacing, servo_rate_hz)."""
     message_counts: dict[str, int]
+    """Messages read per analysed topic."""
+    bag_topics: dict[str, str] = field(default_factory=dict)
+    """Every topic the bag declares (name -> type), analysed or not."""
     moves: list[MoveAnalysis] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
     """What was wrong with the recording (truncation, corrupt data, undecodable messages)."""

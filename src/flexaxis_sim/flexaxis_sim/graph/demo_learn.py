@@ -18,8 +18,11 @@ from pathlib import Path
 from typing import Any
 
 from flexaxis_msgs_py.moves import parse_report_values
+from flexaxis_sim.analysis.figures import measurement_floor_m
+from flexaxis_sim.analysis.report import residual_mm
 from flexaxis_sim.graph.client import GraphClient
 from flexaxis_sim.graph.demo_graph import lockstep_overrides, part_graph, save_panel_figure, set_parameters
+from flexaxis_sim.nodes.monitor_params import monitor_defaults
 from flexaxis_sim.plant.nominal import AxisParameters
 
 LEARN_LAWS: tuple[str, ...] = ("jerk", "zv", "zvd")
@@ -30,6 +33,8 @@ MOVES = 6
 OFF_MOVES = 2
 """Moves of the retune-off pass: out and back (lockstep is deterministic: the same move again rings the same)."""
 RETUNE_EVENT = "retune"
+MONITOR_BAND_M: float = monitor_defaults()["band_m"]
+"""The learn graph's monitor band (its default), whose measurement floor the table uses."""
 
 
 def _wait_retune(client: GraphClient, move_id: int, joints: Sequence[str], timeout_s: float) -> dict[str, dict[str, str]]:
@@ -123,17 +128,22 @@ def _ratio(value: float | None) -> str:
     return "—" if value is None or value != value else f"{value:.3f}"
 
 
-def learn_table(part: dict[str, Any]) -> list[str]:
-    """Markdown: residual per move (mm) for each law, joint and retune; move 3 and the worst later move over move 1."""
+def learn_table(part: dict[str, Any], band_m: float = MONITOR_BAND_M) -> list[str]:
+    """Markdown: residual per move (mm) for each law, joint and retune; move 3 and the worst later move over move 1.
+
+    A residual below the measurement floor of the monitor's band reads '< floor', as in every analysis table.
+    """
     rows = part["moves"]
     moves = sorted({r["move"] for r in rows})
-    lines = ["Residual vibration after T_f per move, mm; each pass starts tuned to the nominal 9.8 Hz, zeta 0.0132.", "",
+    floor_m = measurement_floor_m(band_m)
+    lines = ["Residual vibration after T_f per move, mm; each pass starts tuned to the nominal 9.8 Hz, zeta 0.0132; "
+             f"below the measurement floor ({floor_m * 1e3:.3g} mm) '< floor'.", "",
              "| law | axis | retune | " + " | ".join(f"move {k}" for k in moves) + " | move 3 / move 1 | worst of 3.. / move 1 |",
              "|---|---|---|" + "---|" * (len(moves) + 2)]
     conv = {(c["law"], c["joint"], c["retune"]): c for c in part["convergence"]}
     for law, joint, retune in _groups(rows):
         series = _series(rows, law, joint, retune)
-        cells = [f"{series[k] * 1e3:.4f}" if k in series else "—" for k in moves]
+        cells = [residual_mm(series[k], floor_m) if k in series else "—" for k in moves]
         c = conv[(law, joint, retune)]
         lines.append(f"| {law} | {_axis_label(joint)} | {retune} | " + " | ".join(cells)
                      + f" | {_ratio(c['third_over_first'])} | {_ratio(c['worst_later_over_first'])} |")

@@ -56,6 +56,7 @@ class Recommendation:
     frequency_hz: float
     damping_ratio: float
     band_hz: tuple[float, float]
+    """The band the candidates are judged over: symmetric about frequency_hz, covering the band asked."""
     insensitivity: float
     tolerance: float
     distance_m: float
@@ -63,6 +64,8 @@ class Recommendation:
     rows: list[LawRow] = field(default_factory=list)
     recommended: LawRow | None = None
     reason: str = ""
+    asked_band_hz: tuple[float, float] | None = None
+    """The band as given (``--band`` or the identified uncertainty band)."""
 
     def filter_of(self, row: LawRow) -> Any:
         """The filter of a candidate (None for the unshaped bang-bang)."""
@@ -87,7 +90,7 @@ def recommend(joint: str, frequency_hz: float, damping_ratio: float, band_hz: tu
     mode = Mode(f, z)
     out = Recommendation(joint, f, z, band, x, tol, distance,
                          {"max_velocity": float(max_velocity), "max_acceleration": float(max_acceleration),
-                          "max_jerk": float(max_jerk)})
+                          "max_jerk": float(max_jerk)}, asked_band_hz=(low, high))
     base = plan("bangbang", 0.0, distance, limits, mode, dt).duration_s
     out.rows.append(LawRow("bangbang", {}, base, 0.0, 1.0, False, False, "unshaped reference"))
     try:

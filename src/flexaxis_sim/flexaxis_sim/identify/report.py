@@ -48,6 +48,7 @@ def _recommendation_json(rec: Recommendation) -> dict[str, Any]:
         "frequency_hz": rec.frequency_hz,
         "damping_ratio": rec.damping_ratio,
         "band_hz": list(rec.band_hz),
+        "asked_band_hz": None if rec.asked_band_hz is None else list(rec.asked_band_hz),
         "tolerance": rec.tolerance,
         "reference_move": {"distance_m": rec.distance_m, **rec.limits},
         "laws": [asdict(row) for row in rec.rows],
@@ -127,13 +128,23 @@ def format_table(ident: Identification) -> str:
     return "\n".join(lines)
 
 
+def _band_text(rec: Recommendation) -> str:
+    """The band judged over; the band asked beside it when the two differ (the judged one is symmetric)."""
+    low, high = rec.band_hz
+    judged = f"{low:.6g}..{high:.6g} Hz"
+    if rec.asked_band_hz is None or all(math.isclose(a, b, rel_tol=1e-9) for a, b in zip(rec.asked_band_hz, rec.band_hz)):
+        return judged
+    a_low, a_high = rec.asked_band_hz
+    return f"{a_low:g}..{a_high:g} Hz asked, judged over {judged} (symmetric about {rec.frequency_hz:.6g} Hz)"
+
+
 def format_recommendations(recommendations: list[Recommendation]) -> str:
     """Per joint: every candidate's duration cost, worst residual over the band and verdict."""
     lines = []
     for rec in recommendations:
         lines.append("")
-        lines.append(f"{rec.joint}: {rec.frequency_hz:.4f} Hz, zeta {rec.damping_ratio:.5f}, band "
-                     f"{rec.band_hz[0]:.4f}..{rec.band_hz[1]:.4f} Hz, tolerance {rec.tolerance:g}; reference move "
+        lines.append(f"{rec.joint}: {rec.frequency_hz:.4f} Hz, zeta {rec.damping_ratio:.5f}, band {_band_text(rec)}, "
+                     f"tolerance {rec.tolerance:g}; reference move "
                      f"{rec.distance_m:g} m at {rec.limits['max_velocity']:g} m/s, {rec.limits['max_acceleration']:g} m/s^2")
         lines.append(f"  {'law':<16} {'duration [s]':>12} {'cost [ms]':>9} {'worst V':>8}  verdict")
         for row in sorted(rec.rows, key=lambda r: r.duration_s):

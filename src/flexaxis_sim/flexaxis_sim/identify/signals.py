@@ -91,6 +91,7 @@ def read_joint_states(recording: Recording, topic: str, quantity: str = "positio
     signals = Signals(topic, quantity)
     collector = _Collector()
     wanted = None if not joints else set(joints)
+    named: set[str] = set()  # every joint the topic gives a finite value of ``quantity``, wanted or not
     for _, log_ns, data in recording.messages([topic]):
         signals.messages += 1
         try:
@@ -102,6 +103,8 @@ def read_joint_states(recording: Recording, topic: str, quantity: str = "positio
         stamp = _stamp_ns(message.header)
         for name, value in zip(message.name, np.asarray(values, dtype=float).tolist()):
             if wanted is not None and name not in wanted:
+                if math.isfinite(value):
+                    named.add(name)
                 continue
             if math.isfinite(value):
                 collector.add(name, stamp, log_ns, value)
@@ -112,7 +115,7 @@ def read_joint_states(recording: Recording, topic: str, quantity: str = "positio
         missing = sorted(wanted - set(signals.series))
         if missing:
             raise ValueError(f"--joint {', '.join(missing)}: not in {topic} "
-                             f"(joints with {quantity}: {sorted(signals.series) or 'none'})")
+                             f"(joints with {quantity}: {sorted(named | set(signals.series)) or 'none'})")
     return signals
 
 
