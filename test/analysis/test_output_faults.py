@@ -9,10 +9,12 @@ import sys
 import pytest
 from analysis_bags import PERIOD_NS, TYPES, Move, write_recording
 
-from flexaxis_msgs_py.moves import COUNT_KEYS, parse_report_values
+from flexaxis_msgs_py.moves import parse_report_values
 
 
 def test_counts_of_a_report_are_integers():
+    from flexaxis_msgs_py.moves import COUNT_KEYS
+
     # the planner's late and stalled ticks and the axis's bridged setpoints, as the monitor copies them
     values = {"late_ticks": "515", "stalled_ticks": "2", "bridged_setpoints": "0", "lost_setpoints": "0",
               "lost_encoder": "3", "worst_lateness_s": "0.0123"}
