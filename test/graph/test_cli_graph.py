@@ -148,8 +148,62 @@ def test_move_names_a_dead_planner_or_monitor_within_a_second(start_graph, victi
 def test_move_without_a_monitor_says_so_instead_of_waiting_for_a_report(start_graph):
     start_graph({"/**": {"pacing": "realtime"}}, nodes=("planner", "axis"))
     started = time.monotonic()
-    move = subprocess.run([str(BIN / "flexaxis"), "move", "0.3", "--timeout", "60"], capture_output=True, text=True, timeout=60)
+    move = subprocess.run([str(BIN / "flexaxis"), "move", "0.3", "--timeout", "8"], capture_output=True, text=True, timeout=60)
     assert move.returncode == 1, move.stdout + move.stderr
-    assert "no heartbeat from monitor within 10 s" in move.stderr, move.stderr
-    assert time.monotonic() - started < 30.0  # not the 60 s report time-out
+    assert "node monitor is late: no heartbeat yet" in move.stdout  # said while it waits
+    assert "no heartbeat from monitor within 8 s" in move.stderr, move.stderr  # the wait is --timeout's
+    assert time.monotonic() - started < 30.0  # not T_f + the report's time-out on top
     assert "move 1" not in move.stdout  # no goal was sent
+
+
+STOP_BEFORE_S = 12.0
+"""A node stopped before the move for longer than the 10 s heartbeat wait `flexaxis move` had."""
+STOP_DURING_S = 3.0
+"""A node stopped during the move for six liveliness leases: long enough to be taken for gone before."""
+
+
+def _lines_until(stream, text: str) -> list[str]:
+    """The lines of ``stream`` up to the first holding ``text`` (all of them if it never comes)."""
+    lines = []
+    for line in iter(stream.readline, ""):
+        lines.append(line)
+        if text in line:
+            break
+    return lines
+
+
+@pytest.mark.parametrize("phase", ["before", "during"])
+@pytest.mark.parametrize("victim", ["planner", "monitor"])
+def test_move_waits_for_a_stopped_node_beside_cpu_hogs_and_says_it_was_late(start_graph, victim, phase):
+    """SIGSTOP, then SIGCONT: the node's DDS liveliness lapses but its process lives; the move waits,
+    succeeds and says the node was late (before: "gone" and exit 1, or "no heartbeat within 10 s")."""
+    from flexaxis_sim.graph.load import CpuHogs
+
+    graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}})
+    client.watch = None  # a node is stopped on purpose
+    victim_proc = graph.processes[victim]
+    with CpuHogs(2, max_s=120):
+        if phase == "before":
+            victim_proc.send_signal(signal.SIGSTOP)
+        move = subprocess.Popen([str(BIN / "flexaxis"), "move", "0.8", "--timeout", "60"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            if phase == "before":
+                seen = _lines_until(move.stdout, f"node {victim} is late")
+                time.sleep(STOP_BEFORE_S)  # the stop's length is the test's input
+            else:
+                seen = _lines_until(move.stdout, "move 1:")  # the goal is out: the move runs
+                victim_proc.send_signal(signal.SIGSTOP)
+                time.sleep(STOP_DURING_S)
+            victim_proc.send_signal(signal.SIGCONT)
+            out, err = move.communicate(timeout=120)
+        finally:
+            victim_proc.send_signal(signal.SIGCONT)
+            if move.poll() is None:
+                move.kill()
+                move.wait()
+    out = "".join(seen) + out
+    assert move.returncode == 0, out + err
+    assert f"node {victim} is late" in out, out
+    assert re.search(rf"node {victim} was late", out), out
+    assert "settled" in out or "residual" in out, out  # the report came

@@ -27,6 +27,7 @@ from trajectory_msgs.msg import JointTrajectory
 from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.convert import Goal, Report, goal_to_msg, reports_from_msg
 from flexaxis_msgs_py.moves import MoveStart, move_start_from_report
+from flexaxis_sim.graph.liveness import LATE_S
 from flexaxis_sim.graph.peer_watch import PeerWatch
 
 SERVICE_ATTEMPTS = 3
@@ -47,6 +48,8 @@ class GraphClient:
         from rclpy.signals import SignalHandlerOptions
 
         self.watch = watch
+        self.on_late: Callable[[str], None] | None = None
+        """Told (one line) when a watched node is late or was waited for (``flexaxis move`` prints it)."""
         self.context = Context()
         in_main = threading.current_thread() is threading.main_thread()
         rclpy.init(context=self.context, domain_id=domain_id,
@@ -75,7 +78,8 @@ class GraphClient:
 
     def peer_watch(self, *names: str) -> Callable[[], None]:
         """A watch for a graph this client did not start: raises :class:`~flexaxis_sim.graph.liveness.NodeGone`
-        once one of ``names`` (planner, monitor), heard before, is gone or stalled (:mod:`~flexaxis_sim.graph.peer_watch`)."""
+        once one of ``names`` (planner, monitor), heard before, is gone; a late one is said through
+        :attr:`on_late` and waited for (:mod:`~flexaxis_sim.graph.peer_watch`)."""
         watches = [self._peer(name) for name in names]
 
         def watch() -> None:
@@ -83,10 +87,13 @@ class GraphClient:
                 peer()
         return watch
 
-    def spin_until(self, condition: Callable[[], Any], timeout_s: float) -> Any:
-        """Spin until ``condition()`` is truthy (returns it) or the timeout (returns None)."""
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
+    def spin_until(self, condition: Callable[[], Any], timeout_s: float, extend: Callable[[], float] | None = None) -> Any:
+        """Spin until ``condition()`` is truthy (returns it) or the timeout (returns None).
+
+        ``extend()``: seconds added to the timeout as the wait goes (e.g. the time a watched node was late).
+        """
+        start = time.monotonic()
+        while time.monotonic() < start + timeout_s + (extend() if extend is not None else 0.0):
             value = condition()
             if value:
                 return value
@@ -137,16 +144,49 @@ class GraphClient:
     def _peer(self, name: str) -> PeerWatch:
         """The one watch of ``name`` (made on first use: each watch is a subscription of its own)."""
         if name not in self._peers:
-            self._peers[name] = PeerWatch(self.node, name)
+            self._peers[name] = PeerWatch(self.node, name, on_late=self._late)
         return self._peers[name]
+
+    def _late(self, text: str) -> None:
+        if self.on_late is not None:
+            self.on_late(text)
+
+    def late_s(self) -> float:
+        """Seconds the watched nodes were late so far (summed over them)."""
+        now = time.monotonic()
+        return sum(peer.liveness.late_so_far_s(now) for peer in self._peers.values())
+
+    def lateness(self) -> list[str]:
+        """One line per watched node that was late: how often and by how much at worst."""
+        now = time.monotonic()
+        lines = []
+        for name, peer in self._peers.items():
+            live = peer.liveness
+            worst = max(live.worst_late_s, live.silent_s(now) if live.silent_s(now) >= live.late_s else 0.0)
+            if worst > 0:
+                lines.append(f"node {name} was late {max(live.late_times, 1)} time(s), by up to {worst:.1f} s without a "
+                             "heartbeat, and was waited for")
+        return lines
 
     def wait_heard(self, names: Sequence[str], timeout_s: float) -> None:
         """Wait until each of ``names`` (planner, monitor) was heard on its lively status topic: a peer never
         heard is never judged (:mod:`~flexaxis_sim.graph.liveness`), so one killed before would go unnoticed."""
         watches = [self._peer(name) for name in names]
-        if not self.spin_until(lambda: all(w.heard for w in watches), timeout_s):
+        start = time.monotonic()
+        said: set[str] = set()
+
+        def heard() -> bool:
+            for name, w in zip(names, watches):
+                if not w.heard and name not in said and time.monotonic() - start >= LATE_S:
+                    said.add(name)
+                    self._late(f"node {name} is late: no heartbeat yet after {LATE_S:g} s; waiting up to {timeout_s:g} s")
+            return all(w.heard for w in watches)
+
+        if not self.spin_until(heard, timeout_s):
             missing = [name for name, w in zip(names, watches) if not w.heard]
             raise TimeoutError(f"no heartbeat from {', '.join(missing)} within {timeout_s:g} s: is it running?")
+        for name in said:
+            self._late(f"node {name} was late: its first heartbeat came after {time.monotonic() - start:.1f} s")
 
     def set_parameters(self, node_name: str, values: Mapping[str, Any], timeout_s: float = 5.0) -> list[tuple[bool, str]]:
         """Set parameters of a node; returns (successful, reason) per parameter."""
@@ -201,7 +241,7 @@ class GraphClient:
                     return report
             return None
 
-        result = self.spin_until(answer, timeout_s)
+        result = self.spin_until(answer, timeout_s, extend=self.late_s)
         if result is None:
             raise TimeoutError(f"the planner did not answer the goal within {timeout_s:.1f} s")
         if isinstance(result, Report):
@@ -215,9 +255,11 @@ class GraphClient:
         def found() -> list[Report]:
             return [r for r in self.reports if (r.values.get("move_id"), r.values.get("start_stamp_ns")) == key]
 
-        result = self.spin_until(found, timeout_s)
+        result = self.spin_until(found, timeout_s, extend=self.late_s)
         if not result:
-            raise TimeoutError(f"no move report for move {move.move_id} within {timeout_s:.1f} s")
+            late = self.late_s()
+            more = f" (and {late:.1f} s while a watched node was late)" if late > 0 else ""
+            raise TimeoutError(f"no move report for move {move.move_id} within {timeout_s:.1f} s{more}")
         return result
 
     def close(self) -> None:

@@ -3,6 +3,12 @@
 ``--json`` prints one object on stdout: the move (move_id, law, targets_m, duration_s) and
 ``reports``, one per joint with the report's values typed (numbers, booleans, NaN as null);
 every other line goes to stderr.
+
+Every wait is ``--timeout`` long (the planner on the graph, the first heartbeats of planner and
+monitor, the planner's answer; the report: T_f and ``--timeout``), and grows by the time a watched
+node was late: a node without heartbeat whose process lives (stopped, starved on a busy machine) is
+waited for and said to be late; it is called gone only once its DDS liveliness lapsed and its
+process is not known to live (:mod:`~flexaxis_sim.graph.liveness`).
 """
 
 from __future__ import annotations
@@ -21,7 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("targets", type=float, nargs="+", metavar="X", help="target positions, m (one per joint)")
     parser.add_argument("--joints", default="x,y,z", help="joint names, comma separated (default x,y,z: as many as targets)")
     parser.add_argument("--law", default=None, help="set the planner's law first (e.g. zvd, jerk, ei)")
-    parser.add_argument("--timeout", type=float, default=60.0, help="seconds to wait for the report")
+    parser.add_argument("--timeout", type=float, default=60.0,
+                        help="seconds each wait may take: for the nodes, their answer, the report after T_f (default 60); "
+                             "a watched node's late time is added")
     parser.add_argument("--json", action="store_true", help="print the move and its reports as one JSON object")
 
 
@@ -30,12 +38,15 @@ def main(args: argparse.Namespace) -> int:
     info = sys.stderr if args.json else sys.stdout
     if len(joints) != len(args.targets):
         raise ValueError(f"--joints names {len(joints)} joints for {len(args.targets)} targets")
+    if not args.timeout > 0:
+        raise ValueError(f"--timeout must be > 0 s, got {args.timeout:g}")
     with GraphClient("flexaxis_move") as client:
-        client.wait_for_nodes(("planner",), timeout_s=10.0)
+        client.on_late = lambda text: print(f"flexaxis move: {text}", file=info, flush=True)
+        client.wait_for_nodes(("planner",), timeout_s=args.timeout)
         # A planner (or, while the report is awaited, a monitor) that dies ends the wait within a second
-        # (its liveliness lapses and its heartbeat stops), not the time-out.
+        # (its liveliness lapses, its heartbeat stops, its process is gone), not the time-out.
         planner_watch, both_watch = client.peer_watch("planner"), client.peer_watch("planner", "monitor")
-        client.wait_heard(("planner", "monitor"), timeout_s=10.0)  # the report comes from a monitor that is there
+        client.wait_heard(("planner", "monitor"), timeout_s=args.timeout)  # the report comes from a monitor that is there
         client.watch = planner_watch
         if args.law is not None:
             ((ok, reason),) = client.set_parameters("planner", {"law": args.law})
@@ -43,7 +54,7 @@ def main(args: argparse.Namespace) -> int:
                 print(f"flexaxis move: law refused: {reason}", file=sys.stderr)
                 return 1
         try:
-            move = client.send_goal(joints, args.targets)
+            move = client.send_goal(joints, args.targets, timeout_s=args.timeout)
         except GoalRejected as exc:
             print(f"flexaxis move: goal rejected: {exc}", file=sys.stderr)
             return 1
@@ -51,6 +62,8 @@ def main(args: argparse.Namespace) -> int:
         print(f"move {move.move_id}: {move.law} to {targets} m, T_f = {move.duration_s:.4f} s", file=info)
         client.watch = both_watch
         reports = client.wait_report(move, timeout_s=move.duration_s + args.timeout)
+        for line in client.lateness():
+            print(f"flexaxis move: {line}", file=info)
     if args.json:
         print_json({
             "move_id": move.move_id,
