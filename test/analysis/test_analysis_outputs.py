@@ -90,9 +90,9 @@ def test_report_and_table_name_the_moves_and_the_disagreement(outputs):
         assert f"]({Path(path).relative_to(Path(written['report']).parent).as_posix()})" in report
     table = format_table(analysis)
     lines = table.splitlines()
-    assert lines[0] == "every move: joint x"  # one joint: said once, not on every row
+    assert lines[-1] == "every move: joint x"  # one joint: said once, not on every row
     assert len(lines) == 3 + len(MOVES)
-    assert lines[-1].split()[:2] == ["4", "jerk"] and "NO (1)" in lines[-1]
+    assert lines[-2].split()[:2] == ["4", "jerk"] and "NO (1)" in lines[-2]
     assert Path(written["table"]).read_text().strip() == table
 
 

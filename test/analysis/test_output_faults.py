@@ -55,8 +55,8 @@ def test_summary_says_which_end_time_the_tables_print(analysed):
 def test_the_printed_table_says_a_shared_joint_and_case_once(analysed):
     stdout, _ = analysed
     lines = stdout.splitlines()
-    assert lines[0] == "every move: joint x, case -"  # before: a joint and a case column repeated on every row
-    header = lines[1].split()
+    assert lines[4] == "every move: joint x, case -"  # before: a joint and a case column repeated on every row
+    header = lines[0].split()
     assert "joint" not in header and "case" not in header and header[:2] == ["move", "law"]
 
 

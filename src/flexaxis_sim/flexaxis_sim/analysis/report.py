@@ -246,7 +246,7 @@ def _rows(analysis: Analysis) -> tuple[list[str], list[list[str]]]:
 def format_table(analysis: Analysis) -> str:
     """A fixed-width table of every move's metrics (what ``flexaxis analyze`` prints).
 
-    A joint or case column with one value for every move is said once above the table instead.
+    A joint or case column with one value for every move is said once, below the table, instead.
     """
     header, rows = _rows(analysis)
     if not rows:
@@ -258,7 +258,7 @@ def format_table(analysis: Analysis) -> str:
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
     lines = ["  ".join(c.ljust(w) if name in TEXT_COLUMNS else c.rjust(w) for name, c, w in zip(header, row, widths))
              for row in [header, *rows]]
-    return "\n".join(([f"every move: {above}"] if above else []) + [lines[0], "-" * len(lines[0]), *lines[1:]])
+    return "\n".join([lines[0], "-" * len(lines[0]), *lines[1:]] + ([f"every move: {above}"] if above else []))
 
 
 def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:

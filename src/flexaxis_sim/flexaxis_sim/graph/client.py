@@ -138,8 +138,25 @@ class GraphClient:
                 return False
             return "axis" not in names or int(beats[-1].values.get("controller_subscribers", 1)) >= 1
 
-        if not self.spin_until(ready, timeout_s):
+        start = time.monotonic()
+        said: list[str] = []
+
+        def ready_or_say() -> bool:
+            if ready():
+                return True
+            if not said and time.monotonic() - start >= LATE_S:
+                seen = set(self.node.get_node_names())
+                absent = [n for n in names if n not in seen]
+                what = f"not on the graph after {LATE_S:g} s" if absent else f"not ready after {LATE_S:g} s"
+                said.extend(absent or names)
+                for name in said:
+                    self._late(f"node {name} is late: {what}; waiting up to {timeout_s:g} s")
+            return False
+
+        if not self.spin_until(ready_or_say, timeout_s):
             raise TimeoutError(f"nodes {list(names)} not ready after {timeout_s:.1f} s; seen {self.node.get_node_names()}")
+        for name in said:
+            self._late(f"node {name} was late: ready after {time.monotonic() - start:.1f} s")
 
     def _peer(self, name: str) -> PeerWatch:
         """The one watch of ``name`` (made on first use: each watch is a subscription of its own)."""
