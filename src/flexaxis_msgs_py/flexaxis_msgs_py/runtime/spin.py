@@ -72,7 +72,7 @@ def run_node(
     signal.signal(signal.SIGTERM, request_stop)
     try:
         node = make_node()
-    except ValueError as exc:  # a parameter override outside its range, named by the message
+    except ValueError as exc:  # a parameter outside its range or of the wrong type, named by the message
         print(f"{prog}: error: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
