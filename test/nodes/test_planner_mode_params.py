@@ -35,6 +35,14 @@ def planner(ros_context):
         node.destroy_node()
 
 
+def designed(node) -> None:
+    """Realtime pacing designs a change in the worker and applies it on a tick: wait for it, take it."""
+    if node._design is not None:
+        node._design.future.result(timeout=60.0)
+        node._take_design()
+    assert node._design is None
+
+
 def test_frequency_takes_one_value_or_one_per_joint(planner):
     one = planner({"joints": ["x", "y"], "frequency_hz": 9.8})
     assert one.config["frequency_hz"] == 9.8
@@ -74,6 +82,7 @@ def test_a_good_change_applies_to_the_next_move(planner):
     node = planner(XYZ)
     (result,) = node.set_parameters([Parameter("modes.y.frequency_hz", value=[15.5])])
     assert result.successful
+    designed(node)
     info = node.streamer.set_goal([0.5, 0.1, 0.05])
     assert info.metadata["joint_modes"][1] == [(15.5, 0.0132)]
 
@@ -89,6 +98,7 @@ def test_set_joint_mode_is_the_validated_retune_path(planner):
     reason = node.set_joint_mode("y", -1.0, 0.03)
     assert "modes.y.frequency_hz" in reason and list(node.get_parameter("modes.y.frequency_hz").value) == [13.0]
     assert "position_m is required" in node.set_joint_mode("x", 8.0, 0.02)
+    designed(node)
     info = node.streamer.set_goal([1.0, 0.1, 0.05])
     assert info.metadata["joint_modes"] == [[(8.0, 0.02)], [(13.0, 0.03)], [(25.0, 0.015), (41.0, 0.02)]]
 

@@ -87,7 +87,7 @@ def test_apply_sets_the_joints_mode_through_its_parameters(planner):
     said = [s for s in statuses if s.get("event") == "retune"]
     assert [(s["joint"], s["decision"], s["reported_move_id"]) for s in said] == [("x", "applied", 1)]
     assert "retuned x mode 1: 9.8000 -> 8.2400 Hz" in said[0]["message"] and said[0]["handling_s"] > 0
-    upcoming = build_streamer(node._pending or node.config)  # the next move is planned at the new mode
+    upcoming = build_streamer(node.upcoming_config)  # the next move is planned at the new mode
     info = upcoming.set_goal([0.9, 0.0])
     assert info.metadata["joint_modes"][0] == [(pytest.approx(8.24), pytest.approx(0.0111))]
 

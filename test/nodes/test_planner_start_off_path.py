@@ -90,7 +90,7 @@ def test_a_goal_while_the_move_is_planned_follows_it_and_a_parameter_change_wait
     node._start_goal(TARGET, 1)
     streamer = node.streamer
     assert node.set_parameters([Parameter("frequency_hz", value=12.0)])[0].successful
-    assert node.streamer is streamer and node._pending is not None  # the plan in flight keeps its streamer
+    assert node.streamer is streamer and node._design is not None  # the plan in flight keeps its streamer
     node._queue_goal(np.array([0.5, 0.2]), 2)  # as _handle_goal does while a plan is in flight
     held_plan.set()
     node._planning.future.result(timeout=30.0)

@@ -55,6 +55,7 @@ from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart
+from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
@@ -70,13 +71,21 @@ from flexaxis_planner.ros.planner_params import (
     PLANNER_PARAMS,
     build_streamer,
     check_planner_config,
+    check_planner_settings,
     joint_params,
     retune_changes,
     retune_settings,
     stroke_of,
 )
 from flexaxis_planner.ros.retune_reports import decision_for_report, status_values
-from flexaxis_planner.streamer import PlanInfo, PlannedPreemption, PlannedStart, Preemption, StartRequest
+from flexaxis_planner.streamer import (
+    PlanInfo,
+    PlannedPreemption,
+    PlannedStart,
+    Preemption,
+    SetpointStreamer,
+    StartRequest,
+)
 
 RETUNE_MOVES_KEPT = 256
 """Moves whose retune settings at planning are kept, for their reports (a report of an older move is not used)."""
@@ -104,12 +113,43 @@ class _PendingPlan:
     future: Future | None = None
 
 
+@dataclass
+class _Design:
+    """Realtime pacing: accepted parameters whose streamer the design worker builds, at rest at ``start``."""
+
+    config: Config
+    start: np.ndarray
+    future: Future
+
+
+def _design_streamer(config: Config, start: np.ndarray) -> SetpointStreamer:
+    """In the design worker: the configuration's streamer, the law's filter designed (the rest was checked on set)."""
+    return build_streamer(config, start=start)
+
+
+def _same_value(a: Any, b: Any) -> bool:
+    """Parameter values equal, a list and an array of the same numbers included."""
+    if isinstance(a, (str, bytes)) or isinstance(b, (str, bytes)) or a is None or b is None:
+        return a == b
+    if np.ndim(a) or np.ndim(b) or not isinstance(a, (int, float)):
+        try:
+            return list(a) == list(b)
+        except TypeError:
+            return False
+    return a == b
+
+
+def _same_config(a: Config, b: Config) -> bool:
+    return a.keys() == b.keys() and all(_same_value(a[k], b[k]) for k in a)
+
+
 class PlannerNode(Node):
     """Streams setpoints of the configured law, paced by :mod:`~flexaxis_planner.ros.pacing` (module docstring)."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("planner", **kwargs)
-        self.params = ParameterSet(PLANNER_PARAMS, check=check_planner_config)
+        self._design_pool: ThreadPoolExecutor | None = None  # realtime: parameter designs off the tick path
+        self.params = ParameterSet(PLANNER_PARAMS, check=self._check_config)
         self.params.on_accepted = self._on_params_accepted
         self.params.on_rejected = lambda reason: self._status("error", f"parameter change rejected: {reason}", event="parameter_rejected", reason=reason)
         self.config = self.params.declare(self, more=joint_params)
@@ -118,7 +158,8 @@ class PlannerNode(Node):
         self.lockstep = self.config["pacing"] == "lockstep"
         self.streamer = build_streamer(self.config)
         self._streamer_origin = 0  # node tick of the streamer's tick 0 (a new streamer restarts at 0)
-        self._pending: Config | None = None
+        self._pending: Config | None = None  # lockstep: accepted while moving, applied at the next goal from rest
+        self._design: _Design | None = None  # realtime: the latest accepted parameters, designed in the worker
         self.move_id = 0
         self.tick = 0  # setpoints sent so far
         self._planning: _PendingPlan | None = None
@@ -128,6 +169,8 @@ class PlannerNode(Node):
         self.goals_superseded = 0  # goals replaced by a later one before a servo tick took them
         self.preemptions_late = 0  # preemptions whose plan was not ready at its tick
         self._planner_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="preempt")
+        if not self.lockstep:  # its own thread: a design never delays a preemption's plan
+            self._design_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="design")
         sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
         self.servo_clock = ServoClock.at_rate(self.get_clock().now().nanoseconds, self.config["servo_rate_hz"])
         self.pacer = make_pacing(self.config["pacing"], self.servo_clock, int(self.config["lockstep_window"]), time.monotonic_ns())
@@ -140,6 +183,9 @@ class PlannerNode(Node):
         self.stream_setpoints = "flexaxis" in self.config["outputs"]
         self.outputs = ControllerOutputs(self, self.config, self.config["pacing"])
         self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.LIVELY_STATUS_QOS), "status")
+        owned = [p.publisher.topic_name for p in (self.setpoint_pub, self.status_pub, *self.outputs.publishers)]
+        self.one_graph = OwnTopicsGuard(self, owned, DiagnosticArray,
+                                        lambda change: self._status(change.level, change.message(), **change.values()))
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
         self.create_subscription(DiagnosticArray, topics.MOVE_REPORT, self._on_move_report, qos.STATUS_QOS)
         self._progress_sub = None
@@ -201,7 +247,9 @@ class PlannerNode(Node):
             # early), so a tick is late by how late its timer call is, and start-up's delay is no overrun.
             self.pacer.wall0_ns = now - TIMER_MARGIN_NS - self.tick * self.servo_clock.period_ns
         self._timer_started = True
-        if self._latest_goal is not None:  # at most one goal per servo period: no goal rate starves the ticks
+        if self._design is not None:
+            self._take_design()
+        if self._latest_goal is not None and not self._waits_for_design():  # at most one goal per servo period
             msg, self._latest_goal = self._latest_goal, None
             self._handle_goal(msg)
         self._emit(self.pacer.on_timer(self.tick, time.monotonic_ns()))
@@ -248,8 +296,9 @@ class PlannerNode(Node):
             self.pacer.forget("monitor")  # the monitor left: it holds nothing back
         if not self.streamer.is_moving:
             self.realtime.gc.between_moves()
-        level = "error" if self.axis_watch.silent else "warn" if self.setpoint_pub.dropped else "ok"
-        values = {**publish_values([self.setpoint_pub, self.status_pub, *self.outputs.publishers]),
+        self.one_graph.check()  # another node publishing this planner's topics: named in an error status
+        level = "error" if self.axis_watch.silent or self.one_graph.watch.count else "warn" if self.setpoint_pub.dropped else "ok"
+        values = {**publish_values([self.setpoint_pub, self.status_pub, *self.outputs.publishers]), **self.one_graph.values(),
                   "axis_silent": self.axis_watch.silent, **self.lateness.total.as_values(), **self.realtime.values(),
                   "goals_superseded": self.goals_superseded}
         if self.outputs.publishers:  # the ros2_control controllers' side (the least matched of them)
@@ -426,6 +475,8 @@ class PlannerNode(Node):
     def close(self) -> None:
         """Stop the preemption worker (run_node calls this on shutdown)."""
         self._planner_pool.shutdown(wait=False, cancel_futures=True)
+        if self._design_pool is not None:
+            self._design_pool.shutdown(wait=False, cancel_futures=True)
         self.realtime.gc.stop()
 
     # --- retune from the monitor's reports ----------------------------------------------------
@@ -483,14 +534,81 @@ class PlannerNode(Node):
         result = self.set_parameters_atomically([Parameter(k, value=v) for k, v in changes.items()])
         return None if result.successful else result.reason
 
+    def _check_config(self, config: Config) -> None:
+        """At start and in lockstep every rule, the design included; in realtime the rules that take no time
+        (the design follows in the design worker: :meth:`_on_params_accepted`)."""
+        (check_planner_config if self._design_pool is None else check_planner_settings)(config)
+
     def _on_params_accepted(self, candidate: Config) -> None:
-        if self.streamer.is_moving or self._planning is not None:
+        if self._design_pool is not None:
+            self._design_off_path(candidate)
+        elif self.streamer.is_moving or self._planning is not None:
             self._pending = candidate
             self._status("ok", "parameters accepted; they apply from the next move", event="parameters_pending")
         else:
             self.config = candidate
             self._replace_streamer(candidate)
             self._status("ok", "parameters accepted", event="parameters_applied")
+
+    # --- parameter designs off the tick path (realtime pacing) ---------------------------------
+    def _design_off_path(self, candidate: Config) -> None:
+        """Realtime: the accepted parameters' streamer is built (its filter designed) in the design worker;
+        the latest change replaces one still designing. A change back to the settings in use cancels it."""
+        if _same_config(candidate, self.config):
+            self._design = None  # e.g. the values restored after a refused design
+            return
+        self._submit_design(candidate)
+        self._status("ok", "parameters accepted; designed off the tick path, they apply from the next move",
+                     event="parameters_pending")
+
+    def _submit_design(self, config: Config) -> None:
+        assert self._design_pool is not None
+        start = self.streamer.goal  # where the streamer rests once the move in progress, if any, ends
+        self._design = _Design(config, start, self._design_pool.submit(_design_streamer, config, start))
+
+    @property
+    def upcoming_config(self) -> Config:
+        """The settings of the next move from rest: the latest accepted, applied or not yet."""
+        return self._design.config if self._design is not None else self._pending or self.config
+
+    def _waits_for_design(self) -> bool:
+        """A goal from rest waits while the settings it is to use are designed (a preemption does not: the
+        move it preempts keeps its settings)."""
+        return self._design is not None and not self.streamer.is_moving and self._planning is None
+
+    def _take_design(self) -> None:
+        """On the tick path: apply a finished design once idle (from where the streamer rests), or refuse it."""
+        design = self._design
+        assert design is not None
+        if not design.future.done() or self.streamer.is_moving or self._planning is not None:
+            return
+        self._design = None
+        try:
+            streamer = design.future.result()
+        except Exception as exc:  # ValueError names the parameter; anything else is a combination the core cannot use
+            reason = brief(str(exc) if isinstance(exc, ValueError) else
+                           f"this combination of parameters cannot be used ({type(exc).__name__}: {exc})")
+            self._refuse_design(design.config, reason)
+            return
+        if not np.array_equal(design.start, self.streamer.goal):  # designed before the last move ended elsewhere
+            self._submit_design(design.config)
+            return
+        self.config = design.config
+        self.streamer = streamer
+        self._streamer_origin = self.tick
+        self._status("ok", "parameters applied", event="parameters_applied")
+
+    def _refuse_design(self, refused: Config, reason: str) -> None:
+        """The design failed: say so, keep the settings in use and put the parameters back to them."""
+        from rclpy.parameter import Parameter
+
+        self.params.rejections.append(reason)
+        self.get_logger().warning(f"parameter change rejected: {reason}")
+        self._status("error", f"parameter change rejected: {reason}", event="parameter_rejected", reason=reason)
+        restore = [Parameter(name, value=self.config[name]) for name in refused
+                   if self.config.get(name) is not None and not _same_value(refused[name], self.config[name])]
+        if restore:
+            self.set_parameters(restore)  # back through the checks: the settings in use pass, nothing is designed
 
     def _replace_streamer(self, config: Config) -> None:
         """A streamer for ``config``, at rest where the current one holds (only while idle)."""

@@ -82,8 +82,23 @@ def stroke_of(config: Config, joints: Sequence[str]) -> tuple[list[float], list[
 
 
 def check_planner_config(config: Config) -> None:
-    """Every cross-parameter rule of the planner (the streamer it builds, the retune settings); ValueError names the parameter."""
+    """Every cross-parameter rule of the planner (the streamer it builds, the retune settings); ValueError names the parameter.
+
+    Builds the streamer, so it designs the law's filter (an SI design takes a second): :func:`check_planner_settings`
+    is the part that takes no time.
+    """
     build_streamer(config)
+    retune_settings(config)
+
+
+def check_planner_settings(config: Config) -> None:
+    """The planner's cross-parameter rules that take no time: all of :func:`check_planner_config` but the design.
+
+    Stroke, outputs, limits, the modes per joint, the law's options and the retune settings; what only the design
+    can tell (a law the core cannot design with these modes and options) is left to :func:`build_streamer`.
+    ValueError names the parameter.
+    """
+    _streamer_arguments(config, None)
     retune_settings(config)
 
 
@@ -98,6 +113,12 @@ def build_streamer(config: Config, start: Sequence[float] | np.ndarray | None = 
 
     ValueError names the parameter at fault.
     """
+    args, options = _streamer_arguments(config, start)
+    return SetpointStreamer(*args, **options)
+
+
+def _streamer_arguments(config: Config, start: Sequence[float] | np.ndarray | None) -> tuple[tuple, dict[str, Any]]:
+    """The streamer's arguments and law options, every parameter checked on the way (no design yet)."""
     joints = list(config["joints"])
     stroke_of(config, joints)
     check_outputs(config.get("outputs", ["flexaxis"]))
@@ -108,14 +129,8 @@ def build_streamer(config: Config, start: Sequence[float] | np.ndarray | None = 
         max_acceleration=np.array(per_joint(config["max_acceleration"], joints, "max_acceleration")),
         max_jerk=jerk_limit(per_joint(config["max_jerk"], joints, "max_jerk")),
     )
-    return SetpointStreamer(
-        config["law"],
-        np.asarray(start, dtype=float),
-        limits,
-        joint_modes(config),
-        1.0 / config["servo_rate_hz"],
-        **law_options(config),
-    )
+    args = (config["law"], np.asarray(start, dtype=float), limits, joint_modes(config), 1.0 / config["servo_rate_hz"])
+    return args, law_options(config)
 
 
 def jerk_limit(values: Sequence[float]) -> np.ndarray | None:

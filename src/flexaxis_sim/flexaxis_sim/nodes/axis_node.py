@@ -39,6 +39,7 @@ from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.mode_description import mode_params
 from flexaxis_msgs_py.moves import MOVE_FINISHED, MOVE_STARTED, PLANNER_STATUS_NAME
+from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
@@ -48,6 +49,9 @@ from flexaxis_sim.nodes.axis_controller_input import ControllerInput
 from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model, check_axis_config, physical_bounds
 from flexaxis_sim.nodes.setpoint_guard import HORIZON_S, StampGate, StampVerdict
 from flexaxis_sim.plant.model import RestHold
+
+ONE_GRAPH_CHECK_S = 0.5
+"""How often the axis looks for another publisher of its topics (its status heartbeat is 1 s)."""
 
 
 class AxisNode(Node):
@@ -80,6 +84,12 @@ class AxisNode(Node):
             self.create_subscription(JointTrajectory, topics.SETPOINT, self._on_setpoint, servo_qos, raw=True)
         else:
             self.controller_input = ControllerInput(self, config["input"], config)
+        owned = [self.encoder_pub, self.load_pub, self.status_pub]
+        if getattr(self, "controller_input", None) is not None:
+            owned.append(self.controller_input.state_pub)
+        self.one_graph = OwnTopicsGuard(self, [p.publisher.topic_name for p in owned], DiagnosticArray,
+                                        lambda change: self._publish_status(change.level, change.message(), **change.values()))
+        self.create_timer(ONE_GRAPH_CHECK_S, self.one_graph.check)
         self.create_subscription(DiagnosticArray, topics.PLANNER_STATUS, self._on_planner_status, qos.STATUS_QOS)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(1.0, lambda: self._publish_status("warn" if self.rejected else "ok", "running"))
@@ -215,6 +225,7 @@ class AxisNode(Node):
             **extra,
             **publish_values([self.encoder_pub, self.load_pub, self.status_pub] if hasattr(self, "status_pub") else []),
             "rejected": self.rejected,
+            **(self.one_graph.values() if hasattr(self, "one_graph") else {}),
             "out_of_bounds": getattr(self, "out_of_bounds", 0),
             "stamp_jumps": self.stamp_gate.jumps if hasattr(self, "stamp_gate") else 0,
             "last_rejection": getattr(self, "last_rejection", ""),

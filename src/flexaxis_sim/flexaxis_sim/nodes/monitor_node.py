@@ -47,6 +47,7 @@ from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint, encode_joi
 from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import MONITOR_STATUS_NAME, MOVE_FINISHED, OVERRUN_KEYS, move_start_from_report
+from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard, PublisherChange
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
@@ -104,6 +105,8 @@ class MonitorNode(Node):
         self.progress_pub = GuardedPublisher(self.create_publisher(JointState, topics.MONITOR_PROGRESS, qos.PROGRESS_QOS), "progress")
         self.status_topic = self.resolve_topic_name(topics.MONITOR_STATUS)
         self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.MONITOR_STATUS, qos.LIVELY_STATUS_QOS), "status")
+        self.one_graph = OwnTopicsGuard(self, [self.report_topic, self.progress_topic, self.status_topic], DiagnosticArray,
+                                        self._on_other_publisher)
         self._servo_last: dict[str, int] = {}
         self._servo_count = 0
         self.bag.add_topic(self.report_topic, topics.TYPES[topics.MOVE_REPORT], qos.REPORT_QOS)
@@ -194,7 +197,8 @@ class MonitorNode(Node):
         if self.tracker.open_move is None:
             self.realtime.gc.between_moves()
         for topic, types in self.get_topic_names_and_types():
-            if topic in self._recorded or topic in NOT_RECORDED or topic in (self.report_topic, self.progress_topic, self.status_topic) or len(types) != 1:
+            hidden = any(token.startswith("_") for token in topic.split("/"))  # as `ros2 bag record -a`: e.g. a node's participant probe
+            if topic in self._recorded or topic in NOT_RECORDED or topic in (self.report_topic, self.progress_topic, self.status_topic) or len(types) != 1 or hidden:
                 continue
             infos = self.get_publishers_info_by_topic(topic)
             reliable = bool(infos) and all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
@@ -223,15 +227,20 @@ class MonitorNode(Node):
 
     def _heartbeat(self) -> None:
         """On ``flexaxis/monitor_status``: alive (watchers, :mod:`flexaxis_sim.graph.liveness`), with what it lost so far."""
+        self.one_graph.check()  # another node publishing the monitor's topics: named in an error status
         values: dict[str, Any] = {"event": "heartbeat", "reports_sent": self.reports_sent, "rejected": self.rejected,
-                                  "recording_dropped": self.bag.dropped,
+                                  "recording_dropped": self.bag.dropped, **self.one_graph.values(),
                                   **publish_values([self.report_pub, self.progress_pub, self.status_pub])}
         for name, check in (("setpoint", self.setpoint_check), ("measured", self.encoder_check)):
             values.update({f"{name}_{key}": value for key, value in check.as_values().items()})
         lost = values["setpoint_lost"] + values["measured_lost"]
-        level = "error" if self._recording_fault else "warn" if lost or self.rejected else "ok"
+        level = "error" if self._recording_fault or self.one_graph.watch.count else "warn" if lost or self.rejected else "ok"
         message = "recording suspended" if self._recording_fault else "measuring" if self.tracker.open_move else "idle"
         self.status_pub.publish(reports_to_msg([Report(MONITOR_STATUS_NAME, message, level, "", values)]))
+
+    def _on_other_publisher(self, change: PublisherChange) -> None:
+        """Another node publishes (or stopped publishing) one of the monitor's topics: say so on its status."""
+        self.status_pub.publish(reports_to_msg([Report(MONITOR_STATUS_NAME, change.message(), change.level, "", change.values())]))
 
     # --- measuring ----------------------------------------------------------------------
     def _check_measurements(self) -> None:
