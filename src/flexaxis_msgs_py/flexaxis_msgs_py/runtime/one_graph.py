@@ -12,7 +12,9 @@ node's own when it has this node's fully-qualified name *and* this process's DDS
 (the first :data:`PARTICIPANT_BYTES` bytes of its gid, the participant's GUID prefix; one
 participant per ROS context), so a second node started with the same name in another process
 is foreign too. Without the participant (:func:`own_participant` could not tell it), a node of
-the same name counts as this one. Pure: no rclpy (the node hands the endpoint lists in).
+the same name counts as this one. The graph lists a remote endpoint before it knows its node's name
+(``_NODE_NAME_UNKNOWN_``): such a publisher is named once its name is known, or after
+:data:`UNNAMED_LOOKS` looks as an unnamed one. Pure: no rclpy (the node hands the endpoint lists in).
 
 :class:`OwnTopicsGuard` is the node's side: it reads the endpoint lists (duck-typed: any
 object with ``get_publishers_info_by_topic``), logs each change and hands it to the node's
@@ -29,6 +31,10 @@ from typing import Any
 
 PARTICIPANT_BYTES = 12
 """Leading bytes of an endpoint gid that name its DDS participant (the RTPS GUID prefix)."""
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
+"""What the graph gives as the node name of an endpoint whose node it does not know yet."""
+UNNAMED_LOOKS = 4
+"""Looks a foreign publisher may stay without a node name before it is reported unnamed."""
 EVENT_ARRIVED = "another_publisher"
 """Status event: a foreign publisher of an owned topic appeared (level error)."""
 EVENT_LEFT = "another_publisher_gone"
@@ -45,6 +51,10 @@ class Publisher:
     @property
     def participant(self) -> bytes:
         return self.gid[:PARTICIPANT_BYTES]
+
+    @property
+    def named(self) -> bool:
+        return UNKNOWN_NODE not in self.node
 
     def label(self) -> str:
         """The node name and the participant's short id (two nodes of one name are told apart)."""
@@ -88,11 +98,13 @@ class PublisherWatch:
     own_participant: bytes | None
     topics: Sequence[str]
     _foreign: dict[str, dict[bytes, Publisher]] = field(default_factory=dict)
+    _unnamed: dict[str, dict[bytes, int]] = field(default_factory=dict)  # topic -> gid -> looks listed unnamed
 
     def __post_init__(self) -> None:
         if self.own_participant is not None and len(self.own_participant) != PARTICIPANT_BYTES:
             raise ValueError(f"own_participant must hold {PARTICIPANT_BYTES} bytes, got {len(self.own_participant)}")
         self._foreign = {topic: {} for topic in self.topics}
+        self._unnamed = {topic: {} for topic in self.topics}
 
     def is_own(self, publisher: Publisher) -> bool:
         if publisher.node != self.own_node:
@@ -103,9 +115,17 @@ class PublisherWatch:
         """The changes on ``topic`` since the last look: newcomers first, then departures, each once."""
         if topic not in self._foreign:
             raise ValueError(f"topic must be one of {list(self._foreign)}, got {topic!r}")
-        before = self._foreign[topic]
-        now = {p.gid: p for p in publishers if not self.is_own(p)}
-        self._foreign[topic] = now
+        before, unnamed = self._foreign[topic], self._unnamed[topic]
+        now: dict[bytes, Publisher] = {}
+        waiting: dict[bytes, int] = {}
+        for p in publishers:
+            if self.is_own(p):
+                continue
+            if not p.named and p.gid not in before and unnamed.get(p.gid, 0) + 1 < UNNAMED_LOOKS:
+                waiting[p.gid] = unnamed.get(p.gid, 0) + 1  # its node's name is likely on its way
+                continue
+            now[p.gid] = p
+        self._foreign[topic], self._unnamed[topic] = now, waiting
         arrived = [p for gid, p in now.items() if gid not in before]
         left = [p for gid, p in before.items() if gid not in now]
         remaining = self.count
@@ -157,13 +177,21 @@ class OwnTopicsGuard:
                                     tuple(dict.fromkeys(topics)))
 
     def check(self) -> list[PublisherChange]:
-        """Look at every owned topic once; log each change and hand it to ``report``."""
+        """Look at every owned topic once; log each change and hand it to ``report``. Never raises: a graph
+        query that fails (the context shutting down) is logged and the next look tries again."""
         changes: list[PublisherChange] = []
-        for topic in self.watch.topics:
-            changes += self.watch.update(topic, publishers_of(self.node, topic))
+        logger = self.node.get_logger()
+        try:
+            for topic in self.watch.topics:
+                changes += self.watch.update(topic, publishers_of(self.node, topic))
+        except Exception as exc:  # e.g. rclpy's RCLError
+            logger.warning(f"the publishers of the owned topics could not be listed: {exc}")
+            return changes
         for change in changes:
-            logger = self.node.get_logger()
-            (logger.error if change.arrived else logger.warning)(change.message())
+            if change.arrived:  # one severity per call site (rclpy's logger insists)
+                logger.error(change.message())
+            else:
+                logger.warning(change.message())
             self.report(change)
         return changes
 
