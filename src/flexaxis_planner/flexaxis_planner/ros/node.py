@@ -122,9 +122,17 @@ class _Design:
     future: Future
 
 
-def _design_streamer(config: Config, start: np.ndarray) -> SetpointStreamer:
-    """In the design worker: the configuration's streamer, the law's filter designed (the rest was checked on set)."""
-    return build_streamer(config, start=start)
+def _design_streamer(config: Config, start: np.ndarray) -> tuple[SetpointStreamer, float]:
+    """In the design worker: the configuration's streamer, the law's filter designed (the rest was checked on set),
+    and the seconds it took.
+
+    The interpreter hands back to the tick path every PLANNING_SWITCH_INTERVAL_S meanwhile, as while a move is planned."""
+    began = time.perf_counter()
+    sys.setswitchinterval(PLANNING_SWITCH_INTERVAL_S)
+    try:
+        return build_streamer(config, start=start), time.perf_counter() - began
+    finally:
+        sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
 
 
 def _same_value(a: Any, b: Any) -> bool:
@@ -584,7 +592,7 @@ class PlannerNode(Node):
             return
         self._design = None
         try:
-            streamer = design.future.result()
+            streamer, design_s = design.future.result()
         except Exception as exc:  # ValueError names the parameter; anything else is a combination the core cannot use
             reason = brief(str(exc) if isinstance(exc, ValueError) else
                            f"this combination of parameters cannot be used ({type(exc).__name__}: {exc})")
@@ -596,7 +604,8 @@ class PlannerNode(Node):
         self.config = design.config
         self.streamer = streamer
         self._streamer_origin = self.tick
-        self._status("ok", "parameters applied", event="parameters_applied")
+        self._status("ok", f"parameters applied (designed off the tick path in {design_s:.3f} s)",
+                     event="parameters_applied", design_s=design_s)
 
     def _refuse_design(self, refused: Config, reason: str) -> None:
         """The design failed: say so, keep the settings in use and put the parameters back to them."""
