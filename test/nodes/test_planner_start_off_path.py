@@ -109,3 +109,69 @@ def test_lockstep_plans_a_move_from_rest_inline_at_the_goals_tick(planner, held_
     node._start_goal(TARGET, 3)
     assert node._planning is None and node.streamer.is_moving and node.streamer.end_tick > tick
     assert len(started(statuses)) == 1
+
+
+@pytest.fixture
+def held_design(monkeypatch):
+    """The design worker's job waits for the returned event (set by the test) before it designs."""
+    from flexaxis_planner.ros import node as node_module
+
+    release = threading.Event()
+    original = node_module._design_streamer
+
+    def gated(config, start):
+        assert release.wait(30.0)
+        return original(config, start)
+
+    monkeypatch.setattr(node_module, "_design_streamer", gated)
+    return release
+
+
+def events(statuses, event: str) -> list:
+    return [r for r in statuses if r.values.get("event") == event]
+
+
+def test_realtime_designs_a_change_off_the_tick_path_and_a_goal_from_rest_waits_for_it(planner, held_design):
+    from rclpy.parameter import Parameter
+
+    node, sent, statuses = planner({"pacing": "realtime"})
+    before = node.streamer
+    assert node.set_parameters([Parameter("law", value="si")])[0].successful  # the cheap checks only
+    assert node.streamer is before and node.config["law"] == "zvd" and node.upcoming_config["law"] == "si"
+    assert node._waits_for_design()  # a goal from rest now waits; the ticks go on holding
+    node._take_design()
+    node._emit(40)
+    assert node.streamer is before and events(statuses, "parameters_pending") and not events(statuses, "parameters_applied")
+    np.testing.assert_array_equal(positions(sent), np.tile([0.1, 0.2], (40, 1)))
+    held_design.set()
+    node._design.future.result(timeout=60.0)
+    node._take_design()
+    assert node.streamer.law == "si" and node.config["law"] == "si" and not node._waits_for_design()
+    (applied,) = events(statuses, "parameters_applied")
+    assert float(applied.values["design_s"]) > 0
+
+
+def test_realtime_a_design_that_fails_is_refused_and_the_parameters_put_back(planner):
+    """law ei with tolerance 1e-9 passes every cheap check; only the design finds it unusable."""
+    from rclpy.parameter import Parameter
+
+    node, _, statuses = planner({"pacing": "realtime"})
+    result = node.set_parameters_atomically([Parameter("law", value="ei"), Parameter("tolerance", value=1e-9)])
+    assert result.successful
+    node._design.future.exception(timeout=60.0)
+    node._take_design()
+    (refused,) = events(statuses, "parameter_rejected")
+    assert refused.level == "error" and refused.values["reason"] == node.params.rejections[-1]
+    assert node.config["law"] == "zvd" and node.streamer.law == "zvd"  # the settings in use stay
+    assert node.get_parameter("law").value == "zvd" and node.get_parameter("tolerance").value == 0.05  # put back
+    assert node._design is None and not events(statuses, "parameters_applied")
+
+
+def test_lockstep_designs_a_change_on_set_and_refuses_it_there(planner):
+    from rclpy.parameter import Parameter
+
+    node, _, _ = planner({"pacing": "lockstep"})
+    result = node.set_parameters_atomically([Parameter("law", value="ei"), Parameter("tolerance", value=1e-9)])
+    assert not result.successful and node.get_parameter("law").value == "zvd"
+    assert node.set_parameters([Parameter("law", value="si")])[0].successful
+    assert node.streamer.law == "si" and node._design is None  # deterministic: applied in the callback
