@@ -29,6 +29,17 @@ begins at the first tick after its plan is ready (the axis holds meanwhile), so 
 law's planning time (an SI design, a time-optimal programme) makes a tick late. Lockstep
 plans a move from rest inline, at the goal's tick, so that runs stay deterministic.
 
+No parameter change holds the ticks: in realtime pacing a change is accepted or refused on set by the
+checks that take no time (``check_planner_settings``), and its streamer (the law's filter: an SI design
+takes seconds) is built in a design worker of its own and applied from the next move. A goal from rest that
+arrives while a design runs waits for it (the axis held meanwhile), so it moves with the settings it was
+sent after; a preempting goal keeps its move's settings. A design that fails is refused then (status
+``parameter_rejected``, logged), the settings in use stay and the parameters are set back to them. Lockstep
+checks and designs on set, in the callback, as it plans inline: deterministic, and no deadline to miss.
+
+Planner, axis and monitor each name another publisher of their own topics (a second graph on the domain)
+in an error status from their heartbeat (:mod:`flexaxis_msgs_py.runtime.one_graph`).
+
 Bad goals and parameter changes are refused with a reason that is
 logged and published on ``flexaxis/planner_status``; streaming goes on. Goals are
 coalesced: the subscription only keeps the latest, the servo timer takes it (one goal per
