@@ -24,6 +24,7 @@ status; the node calls :meth:`OwnTopicsGuard.check` from its heartbeat.
 from __future__ import annotations
 
 import os
+import time
 import uuid
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -33,6 +34,8 @@ PARTICIPANT_BYTES = 12
 """Leading bytes of an endpoint gid that name its DDS participant (the RTPS GUID prefix)."""
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 """What the graph gives as the node name of an endpoint whose node it does not know yet."""
+PROBE_WAIT_S = 0.5
+"""How long :func:`own_participant` looks for its probe publisher in the graph."""
 UNNAMED_LOOKS = 4
 """Looks a foreign publisher may stay without a node name before it is reported unnamed."""
 EVENT_ARRIVED = "another_publisher"
@@ -58,7 +61,7 @@ class Publisher:
 
     def label(self) -> str:
         """The node name and the participant's short id (two nodes of one name are told apart)."""
-        return f"{self.node} (participant {self.participant.hex()[-8:] or '?'})"
+        return f"{self.node} (participant {self.participant.hex() or '?'})"
 
 
 @dataclass(frozen=True)
@@ -151,16 +154,22 @@ def publishers_of(node: Any, topic: str) -> list[Publisher]:
     return found
 
 
-def own_participant(node: Any, message_type: type) -> bytes | None:
+def own_participant(node: Any, message_type: type, wait_s: float = PROBE_WAIT_S) -> bytes | None:
     """This process's DDS participant, from the gid of a publisher made for the purpose and gone at once.
 
-    Its topic is hidden (``_``) and unique to this call, so no other endpoint shares it; None when
-    the graph does not list exactly that one publisher (a node of this name then counts as this one).
+    Its topic is hidden (``_``) and unique to this call, so no other endpoint shares it. The graph lists a
+    new local publisher a little later (measured: from at once to a few ms, more beside CPU hogs): it is
+    looked for until ``wait_s``. None when it is not listed by then (the guard tries again at its next check).
     """
     topic = f"/_flexaxis_participant_{os.getpid()}_{uuid.uuid4().hex[:12]}"
     probe = node.create_publisher(message_type, topic, 1)
+    deadline = time.monotonic() + wait_s
     try:
-        found = publishers_of(node, topic)
+        while True:
+            found = publishers_of(node, topic)
+            if found or time.monotonic() >= deadline:
+                break
+            time.sleep(0.005)
     finally:
         node.destroy_publisher(probe)
     return found[0].participant if len(found) == 1 and len(found[0].gid) >= PARTICIPANT_BYTES else None
@@ -173,6 +182,7 @@ class OwnTopicsGuard:
                  report: Callable[[PublisherChange], None]) -> None:
         self.node = node
         self.report = report
+        self.message_type = message_type
         self.watch = PublisherWatch(node.get_fully_qualified_name(), own_participant(node, message_type),
                                     tuple(dict.fromkeys(topics)))
 
@@ -182,6 +192,8 @@ class OwnTopicsGuard:
         changes: list[PublisherChange] = []
         logger = self.node.get_logger()
         try:
+            if self.watch.own_participant is None:  # not learnt at start: a node of this name is taken for this one
+                self.watch.own_participant = own_participant(self.node, self.message_type, wait_s=0.0)
             for topic in self.watch.topics:
                 changes += self.watch.update(topic, publishers_of(self.node, topic))
         except Exception as exc:  # e.g. rclpy's RCLError
