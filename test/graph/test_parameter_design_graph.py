@@ -13,8 +13,8 @@ pytestmark = pytest.mark.graph
 HELD_FRACTION = 0.5
 """The worst tick lateness around the changes stays under this fraction of the shortest design. A design on the
 tick path holds the ticks for all of it (the planner's worst lateness then exceeds the design time, 0.6-1 s in
-the issue, 1.8-3 s on this machine); in the worker the design only shares the interpreter with the ticks (HiGHS
-and numpy hold it for up to ~0.1 s per call, about 0.2 s beside two CPU hogs)."""
+the issue, 1.1-4 s on this machine); in the worker the design only shares the interpreter with the ticks (HiGHS
+and numpy hold it in long calls: ticks late by 0.2-0.75 s measured on 2 loaded cores, the design then 6-7 s)."""
 
 
 def beats(client) -> list:
