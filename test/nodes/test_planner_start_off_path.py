@@ -119,9 +119,9 @@ def held_design(monkeypatch):
     release = threading.Event()
     original = node_module._design_streamer
 
-    def gated(config, start):
+    def gated(config, start, *designer):
         assert release.wait(30.0)
-        return original(config, start)
+        return original(config, start, *designer)
 
     monkeypatch.setattr(node_module, "_design_streamer", gated)
     return release

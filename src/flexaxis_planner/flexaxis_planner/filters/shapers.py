@@ -21,8 +21,9 @@ negative shaper: its output can exceed the base's limits, so it is marked
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from collections.abc import Callable
-from functools import lru_cache
 from types import MappingProxyType
 from typing import Any
 
@@ -149,10 +150,42 @@ def make_shaper(name: str, frequency_hz: float, damping_ratio: float = 0.0, **op
     return _cached_design(name, frequency_hz, damping_ratio, key)
 
 
-@lru_cache(maxsize=512)
+DESIGNS_KEPT = 512
+"""Designs kept for reuse (the oldest go first)."""
+_DESIGNS: OrderedDict[tuple, ImpulseShaper] = OrderedDict()
+_DESIGNS_LOCK = threading.Lock()
+
+
 def _cached_design(name: str, frequency_hz: float, damping_ratio: float, key: tuple) -> ImpulseShaper:
-    """Shapers are immutable (read-only arrays): designs are shared between calls."""
-    return _design(name, frequency_hz, damping_ratio, **dict(key))
+    """Shapers are immutable (read-only arrays): designs are shared between calls (and threads)."""
+    entry = (name, frequency_hz, damping_ratio, key)
+    with _DESIGNS_LOCK:
+        shaper = _DESIGNS.get(entry)
+    if shaper is None:
+        shaper = _design(name, frequency_hz, damping_ratio, **dict(key))
+        _keep([(entry, shaper)])
+    return shaper
+
+
+def _keep(items: list[tuple[tuple, ImpulseShaper]]) -> None:
+    with _DESIGNS_LOCK:
+        for entry, shaper in items:
+            _DESIGNS[entry] = shaper
+            _DESIGNS.move_to_end(entry)
+        while len(_DESIGNS) > DESIGNS_KEPT:
+            _DESIGNS.popitem(last=False)
+
+
+def exported_designs() -> list[tuple[tuple, np.ndarray, np.ndarray, dict[str, Any]]]:
+    """Every design kept, as plain values another process can take (:func:`import_designs`)."""
+    with _DESIGNS_LOCK:
+        return [(entry, np.asarray(s.amplitudes), np.asarray(s.times), dict(s.design)) for entry, s in _DESIGNS.items()]
+
+
+def import_designs(designs: list[tuple[tuple, np.ndarray, np.ndarray, dict[str, Any]]]) -> None:
+    """Keep designs made elsewhere (another process), so that asking for them here designs nothing."""
+    _keep([(entry, ImpulseShaper(a, t, name=entry[0], design=MappingProxyType(dict(info))))
+           for entry, a, t, info in designs])
 
 
 def _design(name: str, frequency_hz: float, damping_ratio: float, **options: Any) -> ImpulseShaper:

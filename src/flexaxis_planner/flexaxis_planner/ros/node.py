@@ -51,7 +51,10 @@ from __future__ import annotations
 
 import sys
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+import multiprocessing
+import os
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -73,6 +76,7 @@ from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
+from flexaxis_planner.filters.shapers import import_designs
 from flexaxis_planner.laws import Motion
 from flexaxis_planner.ros.outputs import ControllerOutputs
 from flexaxis_planner.ros.overruns import TickLateness
@@ -83,6 +87,7 @@ from flexaxis_planner.ros.planner_params import (
     build_streamer,
     check_planner_config,
     check_planner_settings,
+    designs_for,
     joint_params,
     retune_changes,
     retune_settings,
@@ -110,6 +115,8 @@ GIL_SWITCH_INTERVAL_S = 0.0002
 PLANNING_SWITCH_INTERVAL_S = 0.00002
 """While the worker plans a preemption, it hands the interpreter back to the tick path this often
 (bench/bench_graph.py ``preemption_ticks``: the added tick work falls from 0.15 ms at 0.2 ms to 0.06 ms)."""
+DESIGN_NICENESS = 19
+"""The design process yields the CPU to the servo loop (a design is never due by a tick)."""
 TIMER_MARGIN_NS = 50_000
 """Realtime pacing: the first timer call is this much after its tick's due time (a call a little early still sends it)."""
 
@@ -134,12 +141,19 @@ class _Design:
     future: Future
 
 
-def _design_streamer(config: Config, start: np.ndarray) -> tuple[SetpointStreamer, float]:
+def _design_streamer(config: Config, start: np.ndarray, designer: ProcessPoolExecutor) -> tuple[SetpointStreamer, float]:
     """In the design worker: the configuration's streamer, the law's filter designed (the rest was checked on set),
     and the seconds it took.
 
-    The interpreter hands back to the tick path every PLANNING_SWITCH_INTERVAL_S meanwhile, as while a move is planned."""
+    The shapers are designed in another process (``designer``: an SI design holds the interpreter in long
+    numerical calls, which would make the ticks late however often this thread hands it back), then taken
+    here, so that building the streamer designs nothing. Should that process fail, the design is made here,
+    the interpreter handed back to the tick path every PLANNING_SWITCH_INTERVAL_S meanwhile."""
     began = time.perf_counter()
+    try:
+        import_designs(designer.submit(designs_for, config, start).result())
+    except (BrokenProcessPool, OSError, RuntimeError):
+        pass  # designed below, in this process
     sys.setswitchinterval(PLANNING_SWITCH_INTERVAL_S)
     try:
         return build_streamer(config, start=start), time.perf_counter() - began
@@ -192,6 +206,8 @@ class PlannerNode(Node):
         self._planner_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="preempt")
         if not self.lockstep:  # its own thread: a design never delays a preemption's plan
             self._design_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="design")
+            self._designer = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                                 initializer=os.nice, initargs=(DESIGN_NICENESS,))
         sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
         self.servo_clock = ServoClock.at_rate(self.get_clock().now().nanoseconds, self.config["servo_rate_hz"])
         self.pacer = make_pacing(self.config["pacing"], self.servo_clock, int(self.config["lockstep_window"]), time.monotonic_ns())
@@ -516,6 +532,7 @@ class PlannerNode(Node):
         self._planner_pool.shutdown(wait=False, cancel_futures=True)
         if self._design_pool is not None:
             self._design_pool.shutdown(wait=False, cancel_futures=True)
+            self._designer.shutdown(wait=False, cancel_futures=True)
         self.realtime.gc.stop()
 
     # --- retune from the monitor's reports ----------------------------------------------------
@@ -603,7 +620,7 @@ class PlannerNode(Node):
     def _submit_design(self, config: Config) -> None:
         assert self._design_pool is not None
         start = self.streamer.goal  # where the streamer rests once the move in progress, if any, ends
-        self._design = _Design(config, start, self._design_pool.submit(_design_streamer, config, start))
+        self._design = _Design(config, start, self._design_pool.submit(_design_streamer, config, start, self._designer))
 
     @property
     def upcoming_config(self) -> Config:

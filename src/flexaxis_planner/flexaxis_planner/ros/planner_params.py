@@ -21,6 +21,7 @@ from flexaxis_msgs_py.runtime.realtime import REALTIME_PARAMS
 from flexaxis_planner.laws import LAW_NAMES
 from flexaxis_planner.laws import law_options as options_of_law
 from flexaxis_planner.envelope import Envelope
+from flexaxis_planner.filters.shapers import exported_designs
 from flexaxis_planner.machine import Limits
 from flexaxis_planner.outputs.names import check_outputs
 from flexaxis_planner.retune import RETUNE_PARAMS, RetuneSettings
@@ -137,6 +138,13 @@ def _streamer_arguments(config: Config, start: Sequence[float] | np.ndarray | No
     )
     args = (config["law"], np.asarray(start, dtype=float), limits, joint_modes(config), 1.0 / config["servo_rate_hz"])
     return args, {"envelope": Envelope.of(joints, low, high, limits), **law_options(config)}
+
+
+def designs_for(config: Config, start: Sequence[float] | np.ndarray | None = None) -> list:
+    """The shaper designs the configuration's streamer needs, as plain values (``filters.shapers.exported_designs``):
+    what a design process hands back to the planner (ValueError names the parameter, as ``build_streamer``)."""
+    build_streamer(config, start)
+    return exported_designs()
 
 
 def jerk_limit(values: Sequence[float]) -> np.ndarray | None:
