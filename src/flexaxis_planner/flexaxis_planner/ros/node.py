@@ -49,10 +49,10 @@ servo period at most, latest wins), and superseded goals are counted in the hear
 
 from __future__ import annotations
 
-import sys
-import time
 import multiprocessing
 import os
+import sys
+import time
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
