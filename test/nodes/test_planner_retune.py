@@ -9,16 +9,22 @@ import pytest
 
 from flexaxis_msgs_py.convert import Report, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_REPORT_NAME
-from flexaxis_planner.ros.planner_params import build_streamer, retune_settings
-from flexaxis_planner.ros.retune_reports import decision_for_report
+from flexaxis_msgs_py.trust import Endpoint
+from flexaxis_planner.ros.planner_params import build_streamer, joint_modes, retune_settings
+from flexaxis_planner.ros.retune_reports import MoveRecord, PlannedMove, decision_for_report
 
 BASE = {"joints": ["x", "y"], "frequency_hz": 9.8, "damping_ratio": 0.0132, "law": "zv", "max_jerk": [0.0]}
 IDENTIFIED = {"identified_frequency_hz": "8.24", "identified_damping_ratio": "0.0111",
               "identified_frequency_std_hz": "0.001", "identified_damping_std": "0.0001"}
 
 
+START_NS = 1_000_000
+MONITOR = [Endpoint("monitor", "/", (1, 2, 3))]
+"""The graph as the planner sees it in these tests: the monitor alone publishes move reports."""
+
+
 def move_report(joint: str, move_id: int = 1, **values: str) -> Report:
-    fields = {"move_id": str(move_id), "target_m": "0.9", "preempted": "False", "lost_setpoints": "0",
+    fields = {"move_id": str(move_id), "start_stamp_ns": str(START_NS), "target_m": "0.9", "preempted": "False", "lost_setpoints": "0",
               "lost_encoder": "0", "residual_vibration_m": "1e-4", "tuned_frequency_hz": "9.8",
               "tuned_damping_ratio": "0.0132", **IDENTIFIED, **values}
     return Report(MOVE_REPORT_NAME, f"move {move_id}", "ok", joint, fields)
@@ -36,6 +42,7 @@ def planner(ros_context):
         node = PlannerNode(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in {**BASE, **overrides}.items()])
         statuses: list[dict] = []
         node._status = lambda level, message, **values: statuses.append({"level": level, "message": message, **values})
+        node._report_publishers = lambda: MONITOR
         made.append(node)
         return node, statuses
 
@@ -57,19 +64,23 @@ def test_retune_is_one_value_or_one_per_joint_and_refused_otherwise():
 
 def test_only_reports_of_retuning_joints_are_decided():
     config = {**BASE, "retune": ["apply", "off"]}
-    planned = {1: ("apply", "off"), 2: ("off", "off")}
-    assert decision_for_report(config, move_report("y"), planned) is None  # retune off there
-    assert decision_for_report(config, move_report("q"), planned) is None  # not a joint of the planner
-    assert decision_for_report(config, Report("flexaxis/planner", "x", "ok", "x", {}), planned) is None
-    # a move planned while retune was off (a late report after retune was switched on), or not planned here
-    assert decision_for_report(config, move_report("x", move_id=2), planned) is None
-    assert decision_for_report(config, move_report("x", move_id=9), planned) is None
-    decision, _ = decision_for_report(config, move_report("x"), planned)
+    planned = MoveRecord()
+    for move_id, retune in ((1, ("apply", "off")), (2, ("off", "off"))):
+        planned.add(PlannedMove(move_id, START_NS, ((9.8, 0.0132), (9.8, 0.0132)), retune))
+    nominal = joint_modes(config)
+    assert decision_for_report(config, move_report("y"), planned, nominal) is None  # retune off there
+    assert decision_for_report(config, move_report("q"), planned, nominal) is None  # not a joint of the planner
+    assert decision_for_report(config, Report("flexaxis/planner", "x", "ok", "x", {}), planned, nominal) is None
+    # a move planned while retune was off (a late report after retune was switched on)
+    assert decision_for_report(config, move_report("x", move_id=2), planned, nominal) is None
+    assert decision_for_report(config, move_report("x", move_id=9), planned, nominal).code == "unknown_move"
+    decision, _ = decision_for_report(config, move_report("x"), planned, nominal)
     assert decision.action == "applied" and decision.proposed[0] == pytest.approx(8.24)
 
 
 def planned_move(node) -> int:
-    """Plan and announce one move (as a goal does: planned in the worker, begun at the next tick); returns its id."""
+    """Plan and announce one move (as a goal does: planned in the worker, begun at the next tick); returns its id.
+    (node_report: a report of it, with its start stamp)."""
     node._start_goal(np.array([0.9, 0.0]), 0)
     if node._planning is not None:
         node._planning.future.result(timeout=30.0)
@@ -77,10 +88,16 @@ def planned_move(node) -> int:
     return node.move_id
 
 
+def node_report(node, joint: str, move_id: int = 1, **values: str) -> Report:
+    """The monitor's report of move ``move_id`` planned by ``node``, with that move's start stamp."""
+    planned = node._planned_moves.get(move_id)
+    return move_report(joint, move_id, **{"start_stamp_ns": str(planned.start_ns if planned else START_NS), **values})
+
+
 def test_apply_sets_the_joints_mode_through_its_parameters(planner):
     node, statuses = planner({"retune": ["apply", "off"]})
     assert planned_move(node) == 1
-    node._on_move_report(reports_to_msg([move_report("x"), move_report("y")]))
+    node._on_move_report(reports_to_msg([node_report(node, "x"), node_report(node, "y")]))
     assert node.get_parameter("modes.x.frequency_hz").value == pytest.approx([8.24])
     assert node.get_parameter("modes.x.damping_ratio").value == pytest.approx([0.0111])
     assert node.get_parameter("modes.y.frequency_hz").value is None  # retune off: untouched
@@ -95,7 +112,7 @@ def test_apply_sets_the_joints_mode_through_its_parameters(planner):
 def test_advise_says_the_change_and_keeps_the_mode(planner):
     node, statuses = planner({"retune": "advise"})
     planned_move(node)
-    node._on_move_report(reports_to_msg([move_report("x")]))
+    node._on_move_report(reports_to_msg([node_report(node, "x")]))
     assert node.get_parameter("modes.x.frequency_hz").value is None
     (said,) = [s for s in statuses if s.get("event") == "retune"]
     assert said["decision"] == "advised" and said["frequency_hz_proposed"] == pytest.approx(8.24)
@@ -113,7 +130,7 @@ def test_advise_says_the_change_and_keeps_the_mode(planner):
 def test_a_bad_identification_is_never_applied(planner, values, reason):
     node, statuses = planner({"retune": "apply"})
     planned_move(node)
-    node._on_move_report(reports_to_msg([move_report("x", **values)]))
+    node._on_move_report(reports_to_msg([node_report(node, "x", **values)]))
     assert node.get_parameter("modes.x.frequency_hz").value is None
     (said,) = [s for s in statuses if s.get("event") == "retune"]
     assert said["decision"] == "refused" and reason in said["reason"] and said["level"] == "warn"
@@ -126,7 +143,7 @@ def test_a_report_of_a_move_planned_with_retune_off_is_not_used(planner):
 
     results = node.set_parameters([Parameter("retune", value="apply")])
     assert results[0].successful
-    node._on_move_report(reports_to_msg([move_report("x")]))  # its move was made untuned on purpose
+    node._on_move_report(reports_to_msg([node_report(node, "x")]))  # its move was made untuned on purpose
     assert node.get_parameter("modes.x.frequency_hz").value is None
     assert not [s for s in statuses if s.get("event") == "retune"]
 
@@ -134,9 +151,9 @@ def test_a_report_of_a_move_planned_with_retune_off_is_not_used(planner):
 def test_a_malformed_report_is_said_and_the_node_goes_on(planner):
     node, statuses = planner({"retune": "apply"})
     planned_move(node)
-    node._on_move_report(reports_to_msg([move_report("x", tuned_frequency_hz="x")]))
-    node._on_move_report(reports_to_msg([move_report("x", move_id="seven")]))  # not a move id: not used
-    node._on_move_report(reports_to_msg([move_report("x")]))
+    node._on_move_report(reports_to_msg([node_report(node, "x", tuned_frequency_hz="x")]))
+    node._on_move_report(reports_to_msg([node_report(node, "x", move_id="seven")]))  # not a move id: not used
+    node._on_move_report(reports_to_msg([node_report(node, "x")]))
     said = [s for s in statuses if s.get("event") == "retune"]
     assert said[0]["decision"] == "refused"
     assert said[-1]["decision"] == "applied" and not math.isnan(node.get_parameter("modes.x.frequency_hz").value[0])

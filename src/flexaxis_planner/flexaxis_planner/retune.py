@@ -18,6 +18,9 @@ that was preempted or lost samples, a non-finite identification, an uncertainty 
 above ``retune_max_damping``), a frequency outside [``retune_min_frequency_hz``,
 ``retune_max_frequency_hz``] or farther than ``retune_max_deviation`` from the planned one (another
 mode, or a lag pole), a residual below ``retune_min_residual_m`` (nothing left to learn from).
+A learned frequency stays within ``retune_max_from_nominal`` of the nominal mode (default +-40 %).
+Which reports reach the decision at all (only the paired monitor's, only of moves this planner
+planned, once each) is :mod:`flexaxis_planner.ros.retune_reports`'s to say.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from typing import Any
 from flexaxis_msgs_py.checks import require_choice
 from flexaxis_msgs_py.mode_description import JointModes
 from flexaxis_msgs_py.runtime.parameters import Param
+from flexaxis_msgs_py.trust import check_node_name
 
 __all__ = ["RETUNE_MODES", "RETUNE_PARAMS", "RetuneSettings", "RetuneDecision", "decide_retune", "retune_modes"]
 
@@ -46,10 +50,13 @@ RETUNE_PARAMS = (
     Param("retune_min_frequency_hz", 0.5, "Lowest identified frequency that may be applied, Hz.", low=0.0, high=1e4, low_open=True),
     Param("retune_max_frequency_hz", 500.0, "Highest identified frequency that may be applied, Hz.", low=0.0, high=1e4, low_open=True),
     Param("retune_min_residual_m", 0.0, "A move whose residual vibration is below this (m) is left alone: tuned well enough, nothing to learn from.", low=0.0, high=1.0),
+    Param("retune_max_from_nominal", 0.4, "Largest relative distance of a learned mode frequency from the nominal one (the modes set at start or by a parameter change that is not a retune; ~/reset_modes returns to them): 0.4 = +-40 %.", low=0.0, high=0.9, low_open=True),
+    Param("retune_monitor_node", "monitor", "The monitor whose move reports may retune (a node name, relative to the planner's namespace or absolute): reports while any other node publishes on flexaxis/move_report are refused."),
 )
 """The planner's retune parameters (SI units, ranges), for its parameter table."""
 
 _DEFAULTS = {p.name: p.default for p in RETUNE_PARAMS}
+_NUMERIC = RETUNE_PARAMS[1:-1]
 
 
 @dataclass(frozen=True)
@@ -66,10 +73,13 @@ class RetuneSettings:
     min_frequency_hz: float = _DEFAULTS["retune_min_frequency_hz"]
     max_frequency_hz: float = _DEFAULTS["retune_max_frequency_hz"]
     min_residual_m: float = _DEFAULTS["retune_min_residual_m"]
+    max_from_nominal: float = _DEFAULTS["retune_max_from_nominal"]
+    monitor_node: str = _DEFAULTS["retune_monitor_node"]
 
     def __post_init__(self) -> None:
         require_choice("retune", self.mode, RETUNE_MODES)
-        for spec in RETUNE_PARAMS[1:]:
+        check_node_name("retune_monitor_node", self.monitor_node)
+        for spec in _NUMERIC:
             reason = spec.check(getattr(self, spec.name.removeprefix("retune_")))
             if reason:
                 raise ValueError(reason)
@@ -83,7 +93,7 @@ class RetuneSettings:
         parameters; absent ones default; ``retune`` one value for every joint or one per joint)."""
         values = {**_DEFAULTS, **{k: v for k, v in config.items() if k in _DEFAULTS}}
         modes = retune_modes(values["retune"], joints_count)
-        return cls(modes[int(joint)], *(float(values[p.name]) for p in RETUNE_PARAMS[1:]))
+        return cls(modes[int(joint)], *(float(values[p.name]) for p in _NUMERIC), values["retune_monitor_node"])
 
 
 def retune_modes(value: Any, joints_count: int) -> list[str]:
@@ -181,11 +191,15 @@ def decide_retune(
     end_position_m: float,
     planned: tuple[float, float],
     report: Mapping[str, Any],
+    nominal: JointModes | None = None,
 ) -> RetuneDecision:
     """The decision for one joint from one parsed move report (see the module docstring).
 
     ``modes``: the joint's modes now; ``end_position_m``: where the move ended (its target);
-    ``planned``: the (frequency_hz, damping_ratio) the move was planned with (its event's tuning).
+    ``planned``: the (frequency_hz, damping_ratio) the move was planned with (the planner's own record,
+    never the report's); ``nominal``: the joint's nominal modes: the new frequency stays within
+    ``retune_max_from_nominal`` of the nominal one of the entry it changes (a step held at that edge
+    says so; one that cannot move past it is refused).
     """
     index = None if modes.table is None else modes.table.nearest_index(end_position_m)
     previous = modes.first if modes.table is None else (
@@ -212,6 +226,16 @@ def decide_retune(
     why = (f"identified {f_id:.4f} Hz +- {float(report['identified_frequency_std_hz']):.2g}, damping {z_id:.4f}"
            f" +- {float(report['identified_damping_std']):.2g} on a move planned at {planned[0]:.4f} Hz"
            + (" (step bounded by retune_max_step)" if bounded != ratio else ""))
+    if nominal is not None:
+        f_nominal = _nominal_frequency(nominal, modes, index, end_position_m)
+        low, high = f_nominal * (1.0 - settings.max_from_nominal), f_nominal * (1.0 + settings.max_from_nominal)
+        held = min(max(proposed[0], low), high)
+        if held != proposed[0]:
+            edge = (f"held within {settings.max_from_nominal:.0%} of the nominal {f_nominal:.4g} Hz "
+                    "(retune_max_from_nominal; ~/reset_modes returns to it)")
+            if (held - previous[0]) * (proposed[0] - previous[0]) <= 0.0:  # no step the way the report points
+                return decision("refused", f"{why}: the mode is {edge}", (held, proposed[1]), held / previous[0] - 1.0)
+            proposed, bounded, why = (held, proposed[1]), held / previous[0], f"{why}; {edge}"
     if modes.table is None:
         new = replace(modes, modes=(proposed,) + modes.modes[1:])
     else:
@@ -219,3 +243,12 @@ def decide_retune(
     if settings.mode == "advise":
         return decision("advised", why, proposed, bounded - 1.0)
     return decision("applied", why, proposed, bounded - 1.0, new)
+
+
+def _nominal_frequency(nominal: JointModes, modes: JointModes, index: int | None, end_position_m: float) -> float:
+    """The nominal frequency of the entry a decision changes (table entry ``index``, or the first mode)."""
+    if index is not None and nominal.table is not None and len(nominal.table.frequency_hz) == len(modes.table.frequency_hz):
+        return float(nominal.table.frequency_hz[index])
+    if index is None and nominal.table is None:
+        return float(nominal.first[0])
+    return float(nominal.at(end_position_m)[0][0])

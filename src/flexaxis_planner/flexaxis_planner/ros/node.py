@@ -48,6 +48,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
@@ -61,6 +62,7 @@ from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
+from flexaxis_msgs_py.trust import Endpoint, full_node_name, publisher_refusal
 from flexaxis_planner.laws import Motion
 from flexaxis_planner.ros.outputs import ControllerOutputs
 from flexaxis_planner.ros.overruns import TickLateness
@@ -70,16 +72,26 @@ from flexaxis_planner.ros.planner_params import (
     PLANNER_PARAMS,
     build_streamer,
     check_planner_config,
+    joint_modes,
     joint_params,
     retune_changes,
     retune_settings,
     stroke_of,
 )
-from flexaxis_planner.ros.retune_reports import decision_for_report, status_values
+from flexaxis_planner.ros.retune_reports import (
+    MoveRecord,
+    PlannedMove,
+    Refusal,
+    RefusalCounts,
+    decision_for_report,
+    refusal_code,
+    refusal_values,
+    reset_changes,
+    status_values,
+    tunings_of,
+)
 from flexaxis_planner.streamer import PlanInfo, PlannedPreemption, PlannedStart, Preemption, StartRequest
 
-RETUNE_MOVES_KEPT = 256
-"""Moves whose retune settings at planning are kept, for their reports (a report of an older move is not used)."""
 AXIS_SILENCE_S = 0.3
 """An axis that answered and then stays silent this long is reported lost."""
 PREEMPT_LEAD_TICKS = 20
@@ -124,7 +136,11 @@ class PlannerNode(Node):
         self._planning: _PendingPlan | None = None
         self._queued: tuple[np.ndarray, int] | None = None
         self._latest_goal: JointTrajectory | None = None
-        self._retune_when_planned: dict[int, tuple[str, ...]] = {}  # move id -> each joint's retune when planned
+        self._planned_moves = MoveRecord()  # the moves planned here: only their reports may retune, once each
+        self._retune_refusals = RefusalCounts()
+        self._nominal_modes = joint_modes(self.config)  # the modes a learned one stays near; ~/reset_modes returns to
+        self._accepted_modes = self._nominal_modes  # the modes of the latest accepted parameters
+        self._retuning = False  # a parameter change of our own retune (it leaves the nominal modes as they are)
         self.goals_superseded = 0  # goals replaced by a later one before a servo tick took them
         self.preemptions_late = 0  # preemptions whose plan was not ready at its tick
         self._planner_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="preempt")
@@ -142,6 +158,7 @@ class PlannerNode(Node):
         self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.LIVELY_STATUS_QOS), "status")
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
         self.create_subscription(DiagnosticArray, topics.MOVE_REPORT, self._on_move_report, qos.STATUS_QOS)
+        self.create_service(Trigger, "~/reset_modes", self._on_reset_modes)
         self._progress_sub = None
         self.axis_watch = SilenceWatch(round(AXIS_SILENCE_S * NS_PER_S))
         self._answered = -1  # highest tick the encoder answered
@@ -251,7 +268,7 @@ class PlannerNode(Node):
         level = "error" if self.axis_watch.silent else "warn" if self.setpoint_pub.dropped else "ok"
         values = {**publish_values([self.setpoint_pub, self.status_pub, *self.outputs.publishers]),
                   "axis_silent": self.axis_watch.silent, **self.lateness.total.as_values(), **self.realtime.values(),
-                  "goals_superseded": self.goals_superseded}
+                  "goals_superseded": self.goals_superseded, **self._retune_refusals.as_values()}
         if self.outputs.publishers:  # the ros2_control controllers' side (the least matched of them)
             values["controller_subscribers"] = min(p.get_subscription_count() for p in self.outputs.publishers)
         if self.lockstep:
@@ -333,9 +350,8 @@ class PlannerNode(Node):
                 for name in ("max_velocity", "max_acceleration", "max_jerk")
             },
         )
-        self._retune_when_planned[move_id] = tuple(s.mode for s in retune_settings(self.config))
-        while len(self._retune_when_planned) > RETUNE_MOVES_KEPT:
-            self._retune_when_planned.pop(next(iter(self._retune_when_planned)))
+        self._planned_moves.add(PlannedMove(move_id, start_ns, tunings_of(tunings, len(self.joints)),
+                                            tuple(s.mode for s in retune_settings(self.config))))
         report = move.to_report()
         self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))
         self.get_logger().info(f"move {move_id}: {self.config['law']} to {[round(float(x), 6) for x in targets]} m, T_f = {duration:.4f} s")
@@ -430,7 +446,18 @@ class PlannerNode(Node):
 
     # --- retune from the monitor's reports ----------------------------------------------------
     def _on_move_report(self, msg: DiagnosticArray) -> None:
-        """Each report of a retuning joint: decide (``ros/retune_reports``), apply through set_joint_mode, say it."""
+        """Each report of a retuning joint: only from the paired monitor, of a move planned here, once
+        (``ros/retune_reports``); decide, apply through set_joint_mode, say it; every refusal counted."""
+        started = time.perf_counter()
+        settings = retune_settings(self.config)
+        if all(s.mode == "off" for s in settings):
+            return
+        monitor = full_node_name(settings[0].monitor_node, self.get_namespace())
+        publishers = self._report_publishers()
+        not_monitor = publisher_refusal(publishers, monitor)
+        if not_monitor is not None:  # one refusal per message: nothing in it is read
+            self._refuse(Refusal("publisher", f"move report not from {monitor}: {not_monitor}"), started)
+            return
         try:
             reports = reports_from_msg(msg)
         except ContractError as exc:
@@ -439,8 +466,11 @@ class PlannerNode(Node):
         for report in reports:
             started = time.perf_counter()
             try:
-                found = decision_for_report(self.config, report, self._retune_when_planned)
+                found = decision_for_report(self.config, report, self._planned_moves, self._nominal_modes)
                 if found is None:
+                    continue
+                if isinstance(found, Refusal):
+                    self._refuse(found, started)
                     continue
                 decision, values = found
                 refused = None
@@ -453,6 +483,9 @@ class PlannerNode(Node):
                 self._status("warn", f"move report not used for retune: {reason}", event="retune",
                              joint=report.hardware_id, decision="refused", reason=reason)
                 continue
+            code = refusal_code(decision)
+            if code is not None:
+                self._retune_refusals.count(code)
             text = decision.status_text() if refused is None else f"retune {decision.joint}: the change was refused: {refused}"
             level = "ok" if decision.action in ("applied", "advised") and refused is None else "warn"
             if level == "ok":
@@ -461,6 +494,18 @@ class PlannerNode(Node):
                 self.get_logger().warning(text)
             self._status(level, text, **status_values(decision, values, time.perf_counter() - started),
                          **({"set_refused": refused} if refused else {}))
+
+    def _report_publishers(self) -> list[Endpoint]:
+        """The publishers of flexaxis/move_report as the graph names them."""
+        return [Endpoint(i.node_name, i.node_namespace, tuple(i.endpoint_gid))
+                for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topics.MOVE_REPORT))]
+
+    def _refuse(self, refusal: Refusal, started: float) -> None:
+        """A report not used: counted by reason, logged (throttled), named in a ``retune`` status."""
+        self._retune_refusals.count(refusal.code)
+        text = brief(f"move report refused ({refusal.code}): {refusal.reason}")
+        self.get_logger().warning(text, throttle_duration_sec=1.0)
+        self._status("warn", text, **refusal_values(refusal, time.perf_counter() - started))
 
     # --- parameters and status ---------------------------------------------------------------
     def set_joint_mode(self, joint: str, frequency_hz: float, damping_ratio: float,
@@ -471,8 +516,6 @@ class PlannerNode(Node):
         so the change is validated, refused, logged and reported exactly as an outside
         ``ros2 param set``, and applies from the next move. Returns the refusal's reason, or None.
         """
-        from rclpy.parameter import Parameter
-
         try:
             changes = retune_changes(self.config, joint, frequency_hz, damping_ratio, position_m)
         except ValueError as exc:
@@ -480,10 +523,33 @@ class PlannerNode(Node):
             self.get_logger().warning(f"mode change refused: {reason}")
             self._status("error", f"parameter change rejected: {reason}", event="parameter_rejected", reason=reason)
             return reason
-        result = self.set_parameters_atomically([Parameter(k, value=v) for k, v in changes.items()])
+        return self._set_own_modes(changes)
+
+    def _set_own_modes(self, changes: dict[str, Any]) -> str | None:
+        """Set mode parameters as a retune (the nominal modes stay); the refusal's reason, or None."""
+        from rclpy.parameter import Parameter
+
+        self._retuning = True
+        try:
+            result = self.set_parameters_atomically([Parameter(k, value=v) for k, v in changes.items()])
+        finally:
+            self._retuning = False
         return None if result.successful else result.reason
 
+    def _on_reset_modes(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """``~/reset_modes``: every joint's modes back to the nominal ones (from the next move)."""
+        refused = self._set_own_modes(reset_changes(self.config, self._nominal_modes))
+        response.success = refused is None
+        response.message = "modes reset to nominal" if refused is None else f"modes not reset: {refused}"
+        self._status("ok" if refused is None else "error", response.message, event="modes_reset",
+                     **({"reason": refused} if refused else {}))
+        return response
+
     def _on_params_accepted(self, candidate: Config) -> None:
+        modes = joint_modes(candidate)
+        if not self._retuning and modes != self._accepted_modes:  # an operator's new modes: the nominal ones now
+            self._nominal_modes = modes
+        self._accepted_modes = modes
         if self.streamer.is_moving or self._planning is not None:
             self._pending = candidate
             self._status("ok", "parameters accepted; they apply from the next move", event="parameters_pending")

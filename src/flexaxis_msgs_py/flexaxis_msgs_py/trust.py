@@ -1,0 +1,72 @@
+"""Whom a node takes a message from: only the node it is configured to trust (pure, no rclpy).
+
+Without SROS2 nothing on a DDS domain is authenticated (README, "What the domain can and cannot
+guarantee"). rclpy (Jazzy, 7.1) hands a subscription callback no publisher identity: its message
+info holds the source and reception timestamps and sequence numbers only, not the ``publisher_gid``
+of ``rmw_message_info_t``. So a message is attributed through the graph: it is taken only while
+every publisher of its topic is an endpoint of the configured node, and only one node of that name
+publishes there (:func:`publisher_refusal`, fed by ``Node.get_publishers_info_by_topic``, which
+names each endpoint's node and gid). While another publisher is on the topic (a forger, a second
+graph, a replayed bag) nothing on it is taken; once it has left, the trusted node's messages are
+taken again. A publisher that sends and leaves before its message is handled, or one that takes
+the trusted node's name, is not told apart: only DDS Security can do that.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from flexaxis_msgs_py.checks import ContractError
+
+__all__ = ["Endpoint", "check_node_name", "full_node_name", "publisher_refusal"]
+
+_NAME = re.compile(r"/?([A-Za-z_][A-Za-z0-9_]*/)*[A-Za-z_][A-Za-z0-9_]*")
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """One publisher of a topic as the graph names it (``TopicEndpointInfo``)."""
+
+    node_name: str
+    node_namespace: str
+    gid: tuple[int, ...] = ()
+
+    @property
+    def node(self) -> str:
+        return full_node_name(self.node_name, self.node_namespace)
+
+
+def check_node_name(field: str, value: object) -> str:
+    """``value`` as a node name, relative (``monitor``) or absolute (``/cell1/monitor``); ContractError otherwise."""
+    if not isinstance(value, str) or not _NAME.fullmatch(value):
+        raise ContractError(f"{field} must be a node name (letters, digits, '_', optionally /namespace/ before it), "
+                            f"got {str(value)[:60]!r}")
+    return value
+
+
+def full_node_name(name: str, namespace: str) -> str:
+    """``name`` in ``namespace`` (``/ns`` + ``monitor`` -> ``/ns/monitor``); an absolute name stays as it is."""
+    if name.startswith("/"):
+        return name
+    return f"{namespace.rstrip('/')}/{name}"
+
+
+def publisher_refusal(endpoints: Iterable[Endpoint], trusted: str) -> str | None:
+    """Why a message on a topic with these publishers cannot be taken as the ``trusted`` node's, or None.
+
+    ``trusted``: the full node name (:func:`full_node_name`).
+    """
+    endpoints = list(endpoints)
+    others = sorted({e.node for e in endpoints if e.node != trusted})
+    if others:
+        listed = ", ".join(others[:3]) + (f" and {len(others) - 3} more" if len(others) > 3 else "")
+        return f"the topic has publishers other than {trusted} ({listed}): its messages cannot be told apart"
+    mine = {e.gid for e in endpoints}
+    if not mine:
+        return f"no publisher of {trusted} is on the topic (it left, or the message came from another node)"
+    if len(mine) > 1:
+        return (f"{len(mine)} publishers on the topic claim to be {trusted} (a second graph on the domain, or a "
+                "forgery): its messages cannot be told apart")
+    return None
