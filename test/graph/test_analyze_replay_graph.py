@@ -14,11 +14,14 @@ import pytest
 
 from flexaxis_msgs_py.moves import REPORT_KEYS, parse_report_values
 from flexaxis_sim.analysis import analyze_bag, compare_values
+from flexaxis_sim.verbs.replay import REPLAY_NODE
 
 pytestmark = pytest.mark.graph
 
 SETTLE_S = 1.0
 LOCKSTEP = {"/**": {"pacing": "lockstep"}}
+REPLAYED = {"planner_node": REPLAY_NODE}
+"""A monitor replayed into takes the planner's events from the player."""
 
 
 def flexaxis(*args: object, timeout: float = 180.0) -> subprocess.CompletedProcess:
@@ -70,7 +73,7 @@ def test_replay_into_a_fresh_monitor_reproduces_its_report(start_graph, bag_path
     (original,) = client.wait_report(move, timeout_s=60)
     assert graph.stop()["monitor"] == 0
 
-    second, fresh = start_graph({**LOCKSTEP, "monitor": {"settle_s": SETTLE_S, "bag_name": "replayed"}}, nodes=("monitor",))
+    second, fresh = start_graph({**LOCKSTEP, "monitor": {**REPLAYED, "settle_s": SETTLE_S, "bag_name": "replayed"}}, nodes=("monitor",))
     result = flexaxis("replay", bag_path, "--rate", "0", "--wait-s", "20")
     assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
     assert "published" in result.stdout
@@ -90,7 +93,7 @@ def test_replay_names_a_move_the_live_monitor_measures_differently(start_graph, 
     client.wait_report(move, timeout_s=60)
     assert graph.stop()["monitor"] == 0
     # A monitor with a shorter window measures another residual: the replay must say so and fail.
-    second, _ = start_graph({**LOCKSTEP, "monitor": {"settle_s": SETTLE_S / 2, "bag_name": "other"}}, nodes=("monitor",))
+    second, _ = start_graph({**LOCKSTEP, "monitor": {**REPLAYED, "settle_s": SETTLE_S / 2, "bag_name": "other"}}, nodes=("monitor",))
     result = flexaxis("replay", bag_path, "--rate", "0", "--wait-s", "20")
     assert result.returncode == 1, result.stdout + result.stderr
     assert f"differs: move {move.move_id} (zv) on x:" in result.stderr
@@ -107,7 +110,7 @@ def test_a_fast_replay_into_a_realtime_monitor_slows_down_to_it_and_loses_nothin
     assert graph.stop()["monitor"] == 0
 
     # A best-effort monitor fed as fast as possible: the player keeps within a window of its progress.
-    second, _ = start_graph({**realtime, "monitor": {"settle_s": SETTLE_S, "bag_name": "fast"}}, nodes=("monitor",))
+    second, _ = start_graph({**realtime, "monitor": {**REPLAYED, "settle_s": SETTLE_S, "bag_name": "fast"}}, nodes=("monitor",))
     result = flexaxis("replay", bag_path, "--fast", "--wait-s", "20")
     assert result.returncode == 0 and "Traceback" not in result.stderr, result.stdout + result.stderr
     assert "paced on the monitor's progress" in result.stdout and "warning" not in result.stderr
@@ -122,14 +125,14 @@ def test_a_fast_replay_into_a_realtime_monitor_slows_down_to_it_and_loses_nothin
         assert compare_values(got, recorded[key], REPORT_KEYS) == (), (got, recorded[key])
 
     # Paced or not, a monitor that measures otherwise (a shorter window) is named and fails the replay.
-    third, _ = start_graph({**realtime, "monitor": {"settle_s": SETTLE_S / 2, "bag_name": "other"}}, nodes=("monitor",))
+    third, _ = start_graph({**realtime, "monitor": {**REPLAYED, "settle_s": SETTLE_S / 2, "bag_name": "other"}}, nodes=("monitor",))
     result = flexaxis("replay", bag_path, "--fast", "--wait-s", "20")
     assert result.returncode == 1, result.stdout + result.stderr
     assert "differs: move 1 (zvd) on x:" in result.stderr and "2 problem(s) in 2 recorded move report(s)" in result.stderr
     assert third.stop()["monitor"] == 0
 
     # The monitor replayed into dies mid-replay: the replay names it within a second.
-    fourth, watcher = start_graph({**realtime, "monitor": {"bag_name": "killed"}}, nodes=("monitor",))
+    fourth, watcher = start_graph({**realtime, "monitor": {**REPLAYED, "bag_name": "killed"}}, nodes=("monitor",))
     replay = subprocess.Popen([sys.executable, "-m", "flexaxis_planner.cli", "replay", str(bag_path), "--wait-s", "20"],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert watcher.spin_until(lambda: len(watcher.reports) >= 1, 30)  # the replay runs (move 1 reported)

@@ -157,3 +157,41 @@ def test_a_malformed_report_is_said_and_the_node_goes_on(planner):
     said = [s for s in statuses if s.get("event") == "retune"]
     assert said[0]["decision"] == "refused"
     assert said[-1]["decision"] == "applied" and not math.isnan(node.get_parameter("modes.x.frequency_hz").value[0])
+
+
+def test_a_report_while_another_node_publishes_reports_is_refused_and_counted(planner):
+    node, statuses = planner({"retune": "apply"})
+    planned_move(node)
+    node._report_publishers = lambda: MONITOR + [Endpoint("intruder", "/", (9,) * 16)]
+    for _ in range(3):
+        node._on_move_report(reports_to_msg([node_report(node, "x")]))
+    assert node.get_parameter("modes.x.frequency_hz").value is None
+    said = [s for s in statuses if s.get("event") == "retune"]
+    assert [s["refusal"] for s in said] == ["publisher"] * 3 and "/intruder" in said[0]["reason"]
+    node._report_publishers = lambda: MONITOR  # the intruder left: the true report is taken
+    node._on_move_report(reports_to_msg([node_report(node, "x")]))
+    assert node.get_parameter("modes.x.frequency_hz").value == pytest.approx([8.24])
+    node._heartbeat()
+    (beat,) = [s for s in statuses if s.get("event") == "heartbeat"]
+    assert beat["retune_refused_publisher"] == 3 and beat["retune_refused_used"] == 0
+
+
+def test_reset_modes_returns_to_the_nominal_and_an_operators_change_is_the_new_nominal(planner):
+    from rclpy.parameter import Parameter
+    from std_srvs.srv import Trigger
+
+    node, statuses = planner({"retune": "apply", "retune_max_from_nominal": 0.1})
+    planned_move(node)
+    node._on_move_report(reports_to_msg([node_report(node, "x")]))  # 8.24 Hz is 16 % below: held at -10 %
+    assert node.get_parameter("modes.x.frequency_hz").value == pytest.approx([9.8 * 0.9])
+    response = node._on_reset_modes(Trigger.Request(), Trigger.Response())
+    assert response.success and node.get_parameter("modes.x.frequency_hz").value == pytest.approx([9.8])
+    assert [s["event"] for s in statuses][-1] == "modes_reset"
+    # an operator sets 12 Hz: the nominal from now on (a retune never moves it)
+    assert node.set_parameters([Parameter("modes.x.frequency_hz", value=[12.0])])[0].successful
+    assert node._nominal_modes[0].first[0] == 12.0
+    assert node.set_joint_mode("x", 11.5, 0.0132) is None  # the retune path
+    assert node.get_parameter("modes.x.frequency_hz").value == pytest.approx([11.5])
+    assert node._nominal_modes[0].first[0] == 12.0
+    node._on_reset_modes(Trigger.Request(), Trigger.Response())
+    assert node.get_parameter("modes.x.frequency_hz").value == pytest.approx([12.0])

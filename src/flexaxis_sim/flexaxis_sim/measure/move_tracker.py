@@ -120,7 +120,8 @@ class MoveTracker:
         end_ns = move.start_ns + round((move.duration_s + self.settle_s) / (self.period_ns * NS)) * self.period_ns
         self._open = _OpenMove(move, end_ns)
         for stream, store in ((self._setpoints, self._open.setpoints), (self._measured, self._open.encoder)):
-            store.update((stamp, p) for stamp, p in stream.recent if move.start_ns <= stamp <= end_ns)
+            store.update((stamp, p) for stamp, p in stream.recent
+                         if move.start_ns <= stamp <= end_ns and p.shape == (len(move.joint_names),))
         return results + self._close_if_done()
 
     def add_setpoint(self, sample: Setpoint) -> list[MoveResult]:
@@ -137,7 +138,8 @@ class MoveTracker:
         stream.recent.append((stamp_ns, position))
         while stream.recent[0][0] < stamp_ns - BACKLOG_NS:
             stream.recent.popleft()
-        if self._open is not None and self._open.move.start_ns <= stamp_ns <= self._open.end_ns:
+        if (self._open is not None and self._open.move.start_ns <= stamp_ns <= self._open.end_ns
+                and position.shape == (len(self._open.move.joint_names),)):  # another width is not this move's
             getattr(self._open, store)[stamp_ns] = position
         return self._close_if_done()
 

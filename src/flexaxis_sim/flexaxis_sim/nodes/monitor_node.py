@@ -52,10 +52,12 @@ from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
+from flexaxis_msgs_py.trust import Endpoint, check_node_name, full_node_name, publisher_refusal
 from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
 from flexaxis_sim.measure.feedback import FeedbackResampler
 from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker, late_grace_for
+from flexaxis_sim.measure.planner_events import PlannerEventGate
 from flexaxis_sim.measure.stream_check import StreamCheck
 from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS, RECORDED_SETTINGS
 
@@ -88,6 +90,9 @@ class MonitorNode(Node):
         self._configure_tracker(config)
         self.reports_sent = 0
         self.rejected = 0
+        self.planner_node = full_node_name(check_node_name("planner_node", config["planner_node"]), self.get_namespace())
+        self.events = PlannerEventGate(_joint_names(config["joints"]))
+        self.last_event_refusal = ""
 
         name = config["bag_name"] or datetime.now().strftime("flexaxis_%Y%m%d_%H%M%S")
         self.bag = BagWriter(
@@ -228,8 +233,12 @@ class MonitorNode(Node):
                                   **publish_values([self.report_pub, self.progress_pub, self.status_pub])}
         for name, check in (("setpoint", self.setpoint_check), ("measured", self.encoder_check)):
             values.update({f"{name}_{key}": value for key, value in check.as_values().items()})
+        values.update(self.events.as_values())
+        if self.last_event_refusal:
+            values["last_event_refusal"] = self.last_event_refusal
         lost = values["setpoint_lost"] + values["measured_lost"]
-        level = "error" if self._recording_fault else "warn" if lost or self.rejected else "ok"
+        refused = sum(self.events.counts.values())
+        level = "error" if self._recording_fault else "warn" if lost or self.rejected or refused else "ok"
         message = "recording suspended" if self._recording_fault else "measuring" if self.tracker.open_move else "idle"
         self.status_pub.publish(reports_to_msg([Report(MONITOR_STATUS_NAME, message, level, "", values)]))
 
@@ -281,19 +290,49 @@ class MonitorNode(Node):
         except ContractError as exc:
             self._reject(what, exc)
             return
+        if check is self.setpoint_check:
+            self.events.saw_joints(sample.joint_names)
         check.observe(sample.stamp_ns)
         self._publish(add(sample))
 
     def _on_planner_status(self, data: bytes) -> None:
+        """The planner's events, checked before any work (``measure/planner_events``): size, publisher, joints, the move."""
+        too_big = self.events.size_refusal(len(data))
+        if too_big is not None:
+            self._refuse_event("size", too_big)
+            return
+        not_planner = publisher_refusal(self._endpoints_of(topics.PLANNER_STATUS), self.planner_node)
+        if not_planner is not None:
+            self._refuse_event("publisher", f"planner status not from {self.planner_node}: {not_planner}")
+            return
         try:
             for report in reports_from_msg(deserialize_message(data, DiagnosticArray)):
                 move = move_start_from_report(report)
                 if move is not None:
+                    refused = self.events.start_refusal(move)
+                    if refused is not None:
+                        self._refuse_event("joints", refused)
+                        continue
                     self._publish(self.tracker.start(move))
                 elif report.values.get("event") == MOVE_FINISHED:
+                    refusal = self.events.finished_refusal(report.values, self.tracker.open_move)
+                    if refusal is not None:
+                        self._refuse_event(*refusal)
+                        continue
                     self._remember(report.values.get("finished_move_id"), {k: report.values[k] for k in OVERRUN_KEYS if k in report.values})
         except ContractError as exc:
             self._reject("planner_status", exc)
+
+    def _endpoints_of(self, topic: str) -> list[Endpoint]:
+        """The publishers of ``topic`` as the graph names them."""
+        return [Endpoint(i.node_name, i.node_namespace, tuple(i.endpoint_gid))
+                for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))]
+
+    def _refuse_event(self, code: str, reason: str) -> None:
+        """A planner event not taken: counted by reason, logged (throttled), named in the heartbeat."""
+        self.events.refuse(code)
+        self.last_event_refusal = brief(f"planner event refused ({code}): {reason}")
+        self.get_logger().warning(self.last_event_refusal, throttle_duration_sec=1.0)
 
     def _on_axis_status(self, data: bytes) -> None:
         try:
@@ -343,6 +382,16 @@ class MonitorNode(Node):
         self.bag.close()
         self.get_logger().info(f"bag closed: {self.bag.path}")
         self.realtime.gc.stop()
+
+
+def _joint_names(value: Any) -> list[str] | None:
+    """The ``joints`` parameter: None for [''] (the setpoint stream's) or a list of names (ValueError otherwise)."""
+    names = [value] if isinstance(value, str) else list(value or [""])
+    if names == [""]:
+        return None
+    if not all(isinstance(n, str) and n for n in names):
+        raise ValueError(f"joints must be a list of joint names, got {str(value)[:80]}")
+    return names
 
 
 def main(argv: list[str] | None = None) -> int:

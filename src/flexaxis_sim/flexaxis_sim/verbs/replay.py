@@ -7,6 +7,8 @@ lost samples or got no live report (each is named), when the monitor replayed in
 (named within a second), when the bag is damaged (what could be read was sent) or the replay
 was stopped, 2 with a one-line error for a bad input. A monitor that publishes its progress
 paces the replay: ``--fast`` slows down to what it can take (:mod:`flexaxis_sim.replay.player`).
+The monitor replayed into takes planner events only from its ``planner_node``: start it with
+``planner_node:=flexaxis_replay`` (:data:`REPLAY_NODE`), the player's node.
 """
 
 from __future__ import annotations
@@ -22,6 +24,9 @@ from flexaxis_sim.verbs._common import report_damage, report_error
 if TYPE_CHECKING:
     from flexaxis_sim.bag import BagReader
     from flexaxis_sim.replay.plan import ReplayTopic
+
+REPLAY_NODE = "flexaxis_replay"
+"""The player's node name: the ``planner_node`` of a monitor replayed into."""
 
 DESCRIPTION = (
     "Republish a recording's setpoints, measured positions and planner events with their original "
@@ -100,7 +105,7 @@ def _play(args: argparse.Namespace, bag: BagReader, chosen: list[ReplayTopic], r
                signal_handler_options=SignalHandlerOptions.NO)
     node = player = None
     try:
-        node = Node("flexaxis_replay", context=context)
+        node = Node(REPLAY_NODE, context=context)
         player = BagPlayer(node, bag, chosen, rate=rate, pacing=pacing, event_gap_s=args.event_gap_s,
                            report_topic=report_topic, report_timeout_s=args.report_timeout_s)
         speed = "as fast as possible" if rate == 0 else f"at rate {rate:g}"

@@ -1,0 +1,123 @@
+"""Issue 22, item 5: the monitor trusts only its planner. Its events are checked before any work: size (before
+decoding), publisher, joints, and a move_finished only for the move being measured, once.
+
+On main a 3-joint fake on a 1-joint graph raised an IndexError (and the next real move got no report), a
+20 000-joint fake stalled the monitor 54 s, and a fake move_finished replaced the real late-tick counts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.serialization import serialize_message
+
+from flexaxis_msgs_py.convert import Report, reports_to_msg
+from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart
+from flexaxis_msgs_py.trust import Endpoint
+from flexaxis_sim.measure.planner_events import EVENT_BYTES_PER_JOINT, PlannerEventGate, max_event_bytes
+
+PLANNER = [Endpoint("planner", "/", (1,) * 16)]
+
+
+def started(move_id: int = 1, joints=("x",), start_ns: int = 10**9, modes: int = 2) -> MoveStart:
+    n = len(joints)
+    return MoveStart(move_id, "zv", start_ns, 0.5, tuple(joints), np.full(n, 0.5), "",
+                     9.8, 0.0132, extra={k: ",".join(["2.0"] * n) for k in ("max_velocity", "max_acceleration")},
+                     joint_tunings=tuple(tuple((9.8 + k, 0.0132) for k in range(modes)) for _ in joints))
+
+
+def finished(move_id: int, late: int = 0) -> Report:
+    return Report(PLANNER_STATUS_NAME, "finished", "ok", "", {"event": MOVE_FINISHED, "finished_move_id": str(move_id),
+                                                              "late_ticks": str(late), "stalled_ticks": "0",
+                                                              "worst_lateness_s": "0.0"})
+
+
+def wire(*reports: Report) -> bytes:
+    return serialize_message(reports_to_msg(list(reports), 0))
+
+
+def test_the_cap_holds_every_real_planner_status_with_room_and_no_20000_joint_fake():
+    # a real move_started of 64-character joint names with 5 modes each stays under the per-joint allowance
+    names = [("j%02d" % k).ljust(64, "_") for k in range(8)]
+    real = len(wire(started(joints=names, modes=5).to_report()))
+    assert real < max_event_bytes(len(names)) / 2, real
+    per_joint = (len(wire(started(joints=names, modes=5).to_report())) - len(wire(started(joints=names[:1], modes=5).to_report()))) / 7
+    assert per_joint < EVENT_BYTES_PER_JOINT / 2, per_joint
+    fake = len(wire(started(joints=[f"joint{k}" for k in range(20_000)]).to_report()))
+    assert fake > 100 * max_event_bytes(1)
+
+
+def test_a_move_started_of_other_joints_is_refused_and_the_setpoints_name_them():
+    gate = PlannerEventGate()
+    assert "before the monitor knows its joints" in gate.start_refusal(started())
+    gate.saw_joints(("x",))
+    gate.saw_joints(("a", "b"))  # the first stream seen names them
+    assert gate.start_refusal(started()) is None
+    assert "the monitor measures ['x']" in gate.start_refusal(started(joints=("x", "y", "z")))
+    assert "the monitor measures ['x']" in gate.start_refusal(started(joints=("y",)))
+    assert PlannerEventGate(["y", "x"]).start_refusal(started(joints=("x", "y"))) is not None  # order counts
+
+
+def test_a_move_finished_counts_once_and_only_for_the_move_being_measured():
+    gate = PlannerEventGate(["x"])
+    move = started(move_id=4)
+    assert gate.finished_refusal({"finished_move_id": "4"}, None)[0] == "finished_other_move"  # idle
+    assert gate.finished_refusal({"finished_move_id": "3"}, move)[0] == "finished_other_move"
+    assert gate.finished_refusal({"finished_move_id": "x" * 10_000}, move)[0] == "finished_other_move"
+    assert gate.finished_refusal({"finished_move_id": "4"}, move) is None
+    code, reason = gate.finished_refusal({"finished_move_id": "4"}, move)
+    assert code == "finished_again" and "the first one's counts stay" in reason
+    # a restarted planner's move 4 (another start) is a move of its own
+    assert gate.finished_refusal({"finished_move_id": "4"}, started(move_id=4, start_ns=5 * 10**9)) is None
+
+
+@pytest.fixture
+def monitor(ros_context, tmp_path, monkeypatch):
+    import rclpy
+
+    from flexaxis_sim.nodes import monitor_node
+    from flexaxis_sim.nodes.monitor_node import MonitorNode
+
+    node = MonitorNode(context=ros_context, parameter_overrides=[
+        rclpy.parameter.Parameter("output_dir", value=str(tmp_path)),
+        rclpy.parameter.Parameter("joints", value=["x"]),
+        rclpy.parameter.Parameter("pacing", value="realtime")])
+    node._endpoints_of = lambda topic: PLANNER
+    decoded = []
+    real = monitor_node.deserialize_message
+    monkeypatch.setattr(monitor_node, "deserialize_message", lambda data, kind: decoded.append(len(data)) or real(data, kind))
+    node.decoded = decoded
+    yield node
+    node.close()
+    node.destroy_node()
+
+
+def test_an_oversized_planner_status_is_refused_before_it_is_decoded(monitor):
+    fake = wire(started(joints=[f"joint{k}" for k in range(20_000)]).to_report())
+    monitor._on_planner_status(fake)
+    assert monitor.decoded == [] and monitor.events.counts["size"] == 1 and monitor.tracker.open_move is None
+    assert "over the 18432 bytes of 1 joint(s): not decoded" in monitor.last_event_refusal
+    monitor._on_planner_status(wire(started().to_report()))  # the real one is taken
+    assert monitor.tracker.open_move is not None and monitor.tracker.open_move.move_id == 1
+
+
+def test_a_three_joint_fake_on_a_one_joint_monitor_is_refused_before_the_tracker(monitor):
+    monitor._on_planner_status(wire(started(joints=("x", "y", "z")).to_report()))
+    assert monitor.events.counts["joints"] == 1 and monitor.tracker.open_move is None and monitor.rejected == 0
+
+
+def test_events_while_another_node_publishes_planner_status_are_refused(monitor):
+    monitor._endpoints_of = lambda topic: PLANNER + [Endpoint("intruder", "/", (2,) * 16)]
+    monitor._on_planner_status(wire(started().to_report()))
+    assert monitor.decoded == [] and monitor.events.counts["publisher"] == 1 and monitor.tracker.open_move is None
+    assert "/intruder" in monitor.last_event_refusal
+    monitor._heartbeat()  # the count is in the heartbeat (no exception on the way)
+
+
+def test_a_forged_move_finished_cannot_overwrite_the_real_counts(monitor):
+    monitor._on_planner_status(wire(started(move_id=7).to_report()))
+    monitor._on_planner_status(wire(finished(7, late=661)))
+    monitor._on_planner_status(wire(finished(7, late=0)))  # a forgery after the real one
+    monitor._on_planner_status(wire(finished(8, late=0)))  # of a move not being measured
+    assert monitor._move_facts[7]["late_ticks"] == "661" and 8 not in monitor._move_facts
+    assert monitor.events.counts["finished_again"] == 1 and monitor.events.counts["finished_other_move"] == 1
