@@ -43,6 +43,8 @@ class PlannerEventGate:
     def __init__(self, joints: Sequence[str] | None = None) -> None:
         self.joints: tuple[str, ...] | None = tuple(joints) if joints else None
         self.counts = dict.fromkeys(EVENT_REFUSALS, 0)
+        self.taken = 0  # planner statuses past the size and publisher checks
+        self.last_finished = -1  # the move of the last move_finished taken
         self._finished: set[tuple[int, int]] = set()  # (move id, start stamp) of the move_finished taken
 
     def saw_joints(self, names: Sequence[str]) -> None:
@@ -84,9 +86,10 @@ class PlannerEventGate:
         if (move_id, open_move.start_ns) in self._finished:
             return "finished_again", f"a second move_finished of move {move_id}: the first one's counts stay"
         self._finished.add((move_id, open_move.start_ns))
+        self.last_finished = move_id
         while len(self._finished) > 64:
             self._finished.discard(min(self._finished, key=lambda k: k[1]))
         return None
 
     def as_values(self) -> dict[str, int]:
-        return {f"planner_events_refused_{code}": n for code, n in self.counts.items()}
+        return {"planner_events_taken": self.taken, "last_move_finished": self.last_finished, **{f"planner_events_refused_{code}": n for code, n in self.counts.items()}}

@@ -305,6 +305,7 @@ class MonitorNode(Node):
         if not_planner is not None:
             self._refuse_event("publisher", f"planner status not from {self.planner_node}: {not_planner}")
             return
+        self.events.taken += 1
         try:
             for report in reports_from_msg(deserialize_message(data, DiagnosticArray)):
                 move = move_start_from_report(report)
