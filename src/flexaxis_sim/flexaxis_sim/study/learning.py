@@ -56,6 +56,7 @@ def learn(axis: AxisModel, law: str, modes: JointModes, settings: RetuneSettings
     kv, kfv = model_gains(axis)
     out = []
     position = low_m
+    nominal = modes  # a learned mode stays within retune_max_from_nominal of the starting one, as in the planner
     for k in range(moves):
         target = high_m if k % 2 == 0 else low_m
         f, z = modes.at(target)[0]
@@ -75,7 +76,7 @@ def learn(axis: AxisModel, law: str, modes: JointModes, settings: RetuneSettings
         report = {"preempted": False, "lost_setpoints": 0, "lost_encoder": 0, **values}
         report = {key: report[key] for key in REPORT_KEYS if key in report}
         began = time.perf_counter()
-        decision = decide_retune(settings, modes, target, (f, z), report)
+        decision = decide_retune(settings, modes, target, (f, z), report, nominal)
         elapsed = time.perf_counter() - began
         out.append(LearnedMove(position, target, (f, z), residual, report, decision, elapsed))
         modes = decision.modes
