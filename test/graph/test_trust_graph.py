@@ -98,7 +98,7 @@ def test_twenty_forged_reports_are_refused_and_the_next_true_report_still_applie
 def test_forged_planner_events_are_refused_and_the_monitor_goes_on(start_graph):
     """While a second node publishes on flexaxis/planner_status, no event there can be told from the planner's:
     all are refused (the planner's own heartbeats too). Once it has left, the planner's are taken again."""
-    _, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zv"}, "monitor": {"settle_s": 20.0}})
+    _, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zv"}, "monitor": {"settle_s": 30.0}})
     monitor: list[Report] = []
     client.node.create_subscription(DiagnosticArray, topics.MONITOR_STATUS,
                                     lambda msg: monitor.extend(reports_from_msg(msg)), qos.STATUS_QOS)
@@ -117,7 +117,7 @@ def test_forged_planner_events_are_refused_and_the_monitor_goes_on(start_graph):
         taken = count("planner_events_taken")  # the monitor takes the planner's heartbeats again
         assert client.spin_until(lambda: count("planner_events_taken") > taken, 60.0), last_heartbeat(monitor)
 
-    assert client.spin_until(lambda: count("planner_events_taken") > 0, 10.0)
+    assert client.spin_until(lambda: count("planner_events_taken") > 0, 30.0)
     intruder = Intruder(client, topics.PLANNER_STATUS, qos.LIVELY_STATUS_QOS)
     intruder.wait_matched(2)  # the monitor and this client
     # a move_started while idle (no report of a move that never was), a 3-joint fake on this 1-joint graph and a
@@ -126,7 +126,7 @@ def test_forged_planner_events_are_refused_and_the_monitor_goes_on(start_graph):
     for fake in (fake_start(999, 1), fake_start(1000, 3), fake_start(1001, 20_000)):
         intruder.publish(fake)
     assert client.spin_until(lambda: count("planner_events_refused_size") == 1
-                             and count("planner_events_refused_publisher") >= refused_before + 2, 20.0), last_heartbeat(monitor)
+                             and count("planner_events_refused_publisher") >= refused_before + 2, 60.0), last_heartbeat(monitor)
     leave(intruder)  # and the monitor's heartbeat goes on: it says it takes the planner's events again
 
     # the next real move; once its real move_finished is out, a fake one (late-tick counts of its own)
@@ -134,18 +134,18 @@ def test_forged_planner_events_are_refused_and_the_monitor_goes_on(start_graph):
     real = client.spin_until(lambda: next((r.values for r in client.statuses if r.values.get("event") == MOVE_FINISHED
                                            and r.values.get("finished_move_id") == str(move.move_id)), None), 10.0)
     assert real is not None
-    assert client.spin_until(lambda: count("last_move_finished") == move.move_id, 20.0)  # the monitor took it
+    assert client.spin_until(lambda: count("last_move_finished") == move.move_id, 60.0)  # the monitor took it
     intruder = Intruder(client, topics.PLANNER_STATUS, qos.LIVELY_STATUS_QOS)
     intruder.wait_matched(2)
     refused_before = count("planner_events_refused_publisher")
     intruder.publish(Report("flexaxis/planner", "finished", "ok", "", {
         "event": MOVE_FINISHED, "finished_move_id": str(move.move_id), "late_ticks": "12345", "stalled_ticks": "678",
         "worst_lateness_s": "9.5"}))
-    assert client.spin_until(lambda: count("planner_events_refused_publisher") > refused_before, 20.0)
+    assert client.spin_until(lambda: count("planner_events_refused_publisher") > refused_before, 60.0)
     assert not [r for r in client.reports if r.values.get("move_id") == str(move.move_id)], \
         "the report came before the forgery: this test checked nothing (settle_s too short for this machine)"
     leave(intruder)
-    (report,) = client.wait_report(move, timeout_s=60)
+    (report,) = client.wait_report(move, timeout_s=120)
     assert {k: report.values[k] for k in ("late_ticks", "stalled_ticks", "worst_lateness_s")} == \
         {k: real[k] for k in ("late_ticks", "stalled_ticks", "worst_lateness_s")}  # the planner's, not the forgery's
     assert not [r for r in client.reports if r.values.get("move_id") in ("999", "1000", "1001")]

@@ -121,3 +121,29 @@ def test_a_forged_move_finished_cannot_overwrite_the_real_counts(monitor):
     monitor._on_planner_status(wire(finished(8, late=0)))  # of a move not being measured
     assert monitor._move_facts[7]["late_ticks"] == "661" and 8 not in monitor._move_facts
     assert monitor.events.counts["finished_again"] == 1 and monitor.events.counts["finished_other_move"] == 1
+
+
+def test_a_flood_of_forgeries_costs_neither_decoding_nor_logging(monitor):
+    """The work per refused message is bounded by what comes before any decoding: a size compare, or the graph's
+    publisher list, and a counter (rclpy's throttled logger alone costs ~2 ms a call: it is not called)."""
+    warnings = []
+
+    class Logger:
+        def warning(self, text, **_):
+            warnings.append(text)
+
+        info = error = warning
+
+    monitor.get_logger = lambda: Logger()
+    fake = wire(started(joints=[f"joint{k}" for k in range(20_000)]).to_report())
+    for _ in range(100):
+        monitor._on_planner_status(fake)
+    assert monitor.events.counts["size"] == 100 and monitor.decoded == [] and len(warnings) == 1
+
+
+def test_refusals_are_logged_once_a_period():
+    from flexaxis_msgs_py.trust import Throttle
+
+    throttle = Throttle(1.0)
+    assert [throttle.due(t) for t in (0, 500_000_000, 999_999_999, 1_000_000_000, 1_500_000_000)] == \
+        [True, False, False, True, False]

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from flexaxis_msgs_py.checks import ContractError
 
-__all__ = ["Endpoint", "check_node_name", "full_node_name", "publisher_refusal"]
+__all__ = ["Endpoint", "Throttle", "check_node_name", "full_node_name", "publisher_refusal"]
 
 _NAME = re.compile(r"/?([A-Za-z_][A-Za-z0-9_]*/)*[A-Za-z_][A-Za-z0-9_]*")
 
@@ -70,3 +70,18 @@ def publisher_refusal(endpoints: Iterable[Endpoint], trusted: str) -> str | None
         return (f"{len(mine)} publishers on the topic claim to be {trusted} (a second graph on the domain, or a "
                 "forgery): its messages cannot be told apart")
     return None
+
+
+class Throttle:
+    """At most one ``due`` per ``period_s``: refusals are logged this way, so a flood of forgeries costs no
+    logging (rclpy's own throttled logger inspects the caller's frame on every call, about 2 ms)."""
+
+    def __init__(self, period_s: float = 1.0) -> None:
+        self.period_ns = round(period_s * 1e9)
+        self._last_ns: int | None = None
+
+    def due(self, now_ns: int) -> bool:
+        if self._last_ns is not None and now_ns - self._last_ns < self.period_ns:
+            return False
+        self._last_ns = now_ns
+        return True

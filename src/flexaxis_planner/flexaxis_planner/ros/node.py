@@ -62,7 +62,7 @@ from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
-from flexaxis_msgs_py.trust import Endpoint, full_node_name, publisher_refusal
+from flexaxis_msgs_py.trust import Endpoint, Throttle, full_node_name, publisher_refusal
 from flexaxis_planner.laws import Motion
 from flexaxis_planner.ros.outputs import ControllerOutputs
 from flexaxis_planner.ros.overruns import TickLateness
@@ -138,6 +138,7 @@ class PlannerNode(Node):
         self._latest_goal: JointTrajectory | None = None
         self._planned_moves = MoveRecord()  # the moves planned here: only their reports may retune, once each
         self._retune_refusals = RefusalCounts()
+        self._refusal_log = Throttle(1.0)
         self._nominal_modes = joint_modes(self.config)  # the modes a learned one stays near; ~/reset_modes returns to
         self._accepted_modes = self._nominal_modes  # the modes of the latest accepted parameters
         self._retuning = False  # a parameter change of our own retune (it leaves the nominal modes as they are)
@@ -504,7 +505,8 @@ class PlannerNode(Node):
         """A report not used: counted by reason, logged (throttled), named in a ``retune`` status."""
         self._retune_refusals.count(refusal.code)
         text = brief(f"move report refused ({refusal.code}): {refusal.reason}")
-        self.get_logger().warning(text, throttle_duration_sec=1.0)
+        if self._refusal_log.due(time.monotonic_ns()):
+            self.get_logger().warning(text)
         self._status("warn", text, **refusal_values(refusal, time.perf_counter() - started))
 
     # --- parameters and status ---------------------------------------------------------------

@@ -52,7 +52,7 @@ from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
-from flexaxis_msgs_py.trust import Endpoint, check_node_name, full_node_name, publisher_refusal
+from flexaxis_msgs_py.trust import Endpoint, Throttle, check_node_name, full_node_name, publisher_refusal
 from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
 from flexaxis_sim.measure.feedback import FeedbackResampler
@@ -93,6 +93,7 @@ class MonitorNode(Node):
         self.planner_node = full_node_name(check_node_name("planner_node", config["planner_node"]), self.get_namespace())
         self.events = PlannerEventGate(_joint_names(config["joints"]))
         self.last_event_refusal = ""
+        self._refusal_log = Throttle(1.0)
 
         name = config["bag_name"] or datetime.now().strftime("flexaxis_%Y%m%d_%H%M%S")
         self.bag = BagWriter(
@@ -333,7 +334,8 @@ class MonitorNode(Node):
         """A planner event not taken: counted by reason, logged (throttled), named in the heartbeat."""
         self.events.refuse(code)
         self.last_event_refusal = brief(f"planner event refused ({code}): {reason}")
-        self.get_logger().warning(self.last_event_refusal, throttle_duration_sec=1.0)
+        if self._refusal_log.due(time.monotonic_ns()):
+            self.get_logger().warning(self.last_event_refusal)
 
     def _on_axis_status(self, data: bytes) -> None:
         try:
