@@ -80,16 +80,14 @@ def test_twenty_forged_reports_are_refused_and_the_next_true_report_still_applie
     assert counted, last_heartbeat(client.statuses)
     refusals = [r for r in client.statuses if r.values.get("refusal") == "publisher"]
     assert len(refusals) == 20 and "/intruder" in refusals[0].values["reason"]
-    assert [r for r in client.statuses if r.values.get("decision") == "applied"] == \
-        [r for r in client.statuses if r.values.get("reported_move_id") == str(first.move_id)
-         and r.values.get("decision") == "applied"]  # nothing applied but the true report
+    applied = [r.values["reported_move_id"] for r in client.statuses if r.values.get("decision") == "applied"]
+    assert applied == [str(first.move_id)]  # nothing applied but the true report
     intruder.leave()
 
     client.reset_axis()
     second = client.send_goal(["x"], [0.0])
     (report,) = client.wait_report(second)
     assert float(report.values["tuned_frequency_hz"]) == mode  # the forgeries moved nothing
-    assert retune_status(client, second.move_id)["decision"] in ("applied", "refused")
     after = retune_status(client, second.move_id)
     assert after.get("refusal") != "publisher" and after["decision"] == "applied", after  # the true one still applies
     assert int(last_heartbeat(client.statuses)["retune_refused_publisher"]) == 20
