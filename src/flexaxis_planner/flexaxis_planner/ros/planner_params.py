@@ -20,6 +20,7 @@ from flexaxis_msgs_py.runtime.parameters import Config, Param, per_joint
 from flexaxis_msgs_py.runtime.realtime import REALTIME_PARAMS
 from flexaxis_planner.laws import LAW_NAMES
 from flexaxis_planner.laws import law_options as options_of_law
+from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.machine import Limits
 from flexaxis_planner.outputs.names import check_outputs
 from flexaxis_planner.retune import RETUNE_PARAMS, RetuneSettings
@@ -82,8 +83,23 @@ def stroke_of(config: Config, joints: Sequence[str]) -> tuple[list[float], list[
 
 
 def check_planner_config(config: Config) -> None:
-    """Every cross-parameter rule of the planner (the streamer it builds, the retune settings); ValueError names the parameter."""
+    """Every cross-parameter rule of the planner (the streamer it builds, the retune settings); ValueError names the parameter.
+
+    Builds the streamer, so it designs the law's filter (an SI design takes a second): :func:`check_planner_settings`
+    is the part that takes no time.
+    """
     build_streamer(config)
+    retune_settings(config)
+
+
+def check_planner_settings(config: Config) -> None:
+    """The planner's cross-parameter rules that take no time: all of :func:`check_planner_config` but the design.
+
+    Stroke, outputs, limits, the modes per joint, the law's options and the retune settings; what only the design
+    can tell (a law the core cannot design with these modes and options) is left to :func:`build_streamer`.
+    ValueError names the parameter.
+    """
+    _streamer_arguments(config, None)
     retune_settings(config)
 
 
@@ -98,24 +114,29 @@ def build_streamer(config: Config, start: Sequence[float] | np.ndarray | None = 
 
     ValueError names the parameter at fault.
     """
+    args, options = _streamer_arguments(config, start)
+    return SetpointStreamer(*args, **options)
+
+
+def _streamer_arguments(config: Config, start: Sequence[float] | np.ndarray | None) -> tuple[tuple, dict[str, Any]]:
+    """The streamer's arguments and law options, every parameter checked on the way (no design yet)."""
     joints = list(config["joints"])
-    stroke_of(config, joints)
+    low, high = stroke_of(config, joints)
     check_outputs(config.get("outputs", ["flexaxis"]))
+    held = "initial_position" if start is None else "the position held"
     if start is None:
         start = per_joint(config["initial_position"], joints, "initial_position")
+    for name, x, lo, hi in zip(joints, np.asarray(start, dtype=float), low, high):
+        if not lo <= x <= hi:  # no setpoint outside the stroke: a stroke must hold where the axis is
+            raise ValueError(f"min_position/max_position [{lo:g}, {hi:g}] m of joint {name!r} must contain "
+                             f"{held}, {x:g} m")
     limits = Limits(
         max_velocity=np.array(per_joint(config["max_velocity"], joints, "max_velocity")),
         max_acceleration=np.array(per_joint(config["max_acceleration"], joints, "max_acceleration")),
         max_jerk=jerk_limit(per_joint(config["max_jerk"], joints, "max_jerk")),
     )
-    return SetpointStreamer(
-        config["law"],
-        np.asarray(start, dtype=float),
-        limits,
-        joint_modes(config),
-        1.0 / config["servo_rate_hz"],
-        **law_options(config),
-    )
+    args = (config["law"], np.asarray(start, dtype=float), limits, joint_modes(config), 1.0 / config["servo_rate_hz"])
+    return args, {"envelope": Envelope.of(joints, low, high, limits), **law_options(config)}
 
 
 def jerk_limit(values: Sequence[float]) -> np.ndarray | None:
