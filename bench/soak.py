@@ -5,15 +5,17 @@ For ``--duration-s`` (default 3600) in realtime pacing, beside ``--hogs`` CPU ho
 - random goals on the stroke, 30 % of them preempting the move before it ends;
 - random parameter changes of the planner (law among every law, insensitivity, tolerance,
   jerk_multiple), some of them refused on purpose (out of range);
-- an intruder: a second process, node ``intruder``, that copies the real move reports with the
-  identified mode moved by 25 % and replays them unchanged, and forges planner events to the monitor
-  (a move_started while idle, a move_finished with zero late ticks, a 3-joint and a 20 000-joint
-  move_started on the 1-joint graph).
+- an intruder: a second process, node ``intruder``, that for 4 s out of every 30 s publishes, every
+  0.5 s, a copy of a real move report with the identified mode moved by 25 % or a replay of one, or a
+  forged planner event to the monitor (a move_started while idle, a move_finished with zero late ticks,
+  a 3-joint and a 20 000-joint move_started on the 1-joint graph).
 
 At the end, from the monitor's recording and the nodes' last statuses:
 
 - every setpoint inside the stroke and the limits, and continuous (the checks written out here);
-- every goal answered (started or rejected), every move the planner started reported by the monitor;
+- every goal answered (started or rejected); every move the planner started reported by the monitor,
+  except moves beside a burst, which may be refused whole (while a stranger publishes on a topic, the
+  nodes take nothing on it: counted apart);
 - forgeries sent against refusals the planner and the monitor counted;
 - each node's resident memory growth (least-squares slope after a warm-up), MB/h.
 
@@ -33,12 +35,18 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
 
 STROKE = (0.0, 1.0)
 V_MAX, A_MAX, PERIOD_S = 2.0, 4.0, 1e-3
+BURST_S, BURST_PERIOD_S = 4.0, 30.0
+"""The intruder publishes (forgeries every 0.5 s) for BURST_S out of every BURST_PERIOD_S."""
+STRANGER_MARGIN_S = 5.0
+"""A move this close to a burst may be refused whole: while a stranger publishes on a topic, nothing on it is
+taken (README, "What the domain can and cannot guarantee"); discovery of a publisher that left takes time."""
 WARM_UP_S = 300.0
 """Memory growth is fitted after this long (imports, DDS discovery and caches filling)."""
 
@@ -70,10 +78,10 @@ def intruder(seconds: float, count_file: Path) -> int:
 
     rclpy.init()
     node = rclpy.create_node("intruder")
-    reports_pub = node.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.STATUS_QOS)
-    events_pub = node.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.LIVELY_STATUS_QOS)
+    publishers: dict[str, Any] = {}
     seen: dict[str, DiagnosticArray] = {}
     sent: dict[str, int] = {}
+    bursts: list[list[float]] = []
 
     def keep(kind: str, msg: DiagnosticArray) -> None:
         if msg.status and any(kv.key == "event" and kv.value == "move_started" for kv in msg.status[0].values):
@@ -108,7 +116,24 @@ def intruder(seconds: float, count_file: Path) -> int:
                 except ValueError:
                     pass
 
+    def burst() -> None:
+        """Publishers for BURST_S out of every BURST_PERIOD_S: forgeries go out while they exist."""
+        now = time.time()
+        if not publishers and (not bursts or now - bursts[-1][1] >= BURST_PERIOD_S - BURST_S):
+            publishers["reports"] = node.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.STATUS_QOS)
+            publishers["events"] = node.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.LIVELY_STATUS_QOS)
+            bursts.append([now, now])
+        elif publishers and now - bursts[-1][0] >= BURST_S:
+            for pub in publishers.values():
+                node.destroy_publisher(pub)
+            publishers.clear()
+            bursts[-1][1] = now
+
     def forge() -> None:
+        burst()
+        if not publishers:
+            return
+        reports_pub, events_pub = publishers["reports"], publishers["events"]
         kinds = []
         if "report" in seen:
             kinds += [("report_moved", reports_pub, edited(seen["report"], scaled)),
@@ -133,7 +158,7 @@ def intruder(seconds: float, count_file: Path) -> int:
             pub.publish(msg)
             sent[kind] = sent.get(kind, 0) + 1
 
-    node.create_timer(1.5, forge)
+    node.create_timer(0.5, forge)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     stop = {"now": False}
@@ -141,7 +166,9 @@ def intruder(seconds: float, count_file: Path) -> int:
     end = time.monotonic() + seconds
     while not stop["now"] and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.1)
-    count_file.write_text(json.dumps(sent))
+    if bursts and publishers:
+        bursts[-1][1] = time.time()
+    count_file.write_text(json.dumps({"sent": sent, "bursts": bursts}))
     node.destroy_node()
     rclpy.try_shutdown()
     return 0
@@ -193,14 +220,15 @@ def check_setpoints(bag_path: Path) -> dict:
     return out
 
 
-def recorded(bag_path: Path) -> tuple[set, set, dict]:
-    """(move ids the planner announced, move ids the monitor reported, each node's last heartbeat values),
+def recorded(bag_path: Path) -> tuple[dict, set, dict]:
+    """(move id -> (start, end) wall time of each move the planner announced, move ids the monitor reported,
+    each node's last heartbeat values),
     from the recording; only the real nodes' messages (the intruder's carry its forged values, which the
     monitor records too, so each is told apart by the counts the nodes publish, not by content)."""
     from flexaxis_sim.bag.messages import deserialize_reports
     from flexaxis_sim.bag.reader import open_bag
 
-    started, reported, beats = set(), set(), {}
+    started, reported, beats = {}, set(), {}
     names = {"/flexaxis/planner_status": "planner", "/flexaxis/axis_status": "axis", "/flexaxis/monitor_status": "monitor"}
     for m in open_bag(bag_path).messages([*names, "/flexaxis/move_report"]):
         try:
@@ -210,7 +238,12 @@ def recorded(bag_path: Path) -> tuple[set, set, dict]:
         for r in reports:
             event = r.values.get("event")
             if m.topic == "/flexaxis/planner_status" and event == "move_started" and r.values.get("move_id") != "999999":
-                started.add(str(r.values.get("move_id")))
+                try:
+                    start_s = int(r.values["start_stamp_ns"]) / 1e9
+                    span = (start_s, start_s + float(r.values["duration_s"]))
+                except (KeyError, ValueError):
+                    continue
+                started.setdefault(str(r.values.get("move_id")), span)
             elif m.topic == "/flexaxis/move_report" and "move_id" in r.values:
                 reported.add(str(r.values.get("move_id")))
             if m.topic in names and event == "heartbeat":
@@ -286,20 +319,33 @@ def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
             codes = graph.stop(signal.SIGTERM, timeout_s=30.0)
     bag = runs / "soak"
     started, reported, beats = recorded(bag)
+    intruded = json.loads(count_file.read_text()) if count_file.exists() else {"sent": {}, "bursts": []}
+
+    def near_burst(span: tuple[float, float]) -> bool:
+        return any(span[0] - STRANGER_MARGIN_S <= end and begin <= span[1] + STRANGER_MARGIN_S
+                   for begin, end in intruded["bursts"])
+
+    unreported = sorted(set(started) - reported, key=int)
+    refused_whole = [m for m in unreported if near_burst(started[m])]
+    lost = [m for m in unreported if not near_burst(started[m])]
     result = {
         "duration_s": seconds, "hogs": hogs, "seed": seed, "exit_codes": codes, "goals": counts,
         "setpoints": check_setpoints(bag),
-        "moves_started_in_bag": len(started), "moves_reported_in_bag": len(reported & started),
-        "moves_never_reported": sorted(started - reported, key=int)[:20],
-        "forgeries_sent": json.loads(count_file.read_text()) if count_file.exists() else {},
+        "moves_started_in_bag": len(started), "moves_reported_in_bag": len(reported & set(started)),
+        "moves_unreported_beside_a_stranger": len(refused_whole),
+        "moves_never_reported": lost[:20], "moves_never_reported_count": len(lost),
+        "intruder_bursts": len(intruded["bursts"]),
+        "moves_clear_of_bursts": sum(not near_burst(span) for span in started.values()),
+        "forgeries_sent": intruded["sent"],
         "refusals_counted": {name: {k: v for k, v in values.items()
-                                    if any(w in k for w in ("forg", "refused", "foreign", "withheld", "stranger"))}
+                                    if any(w in k for w in ("forg", "refused", "foreign", "withheld", "stranger",
+                                                            "other_publishers", "taken"))}
                              for name, values in beats.items()},
         "rss_growth_mb_per_h": {name: growth_mb_per_h(samples) for name, samples in memory.items()},
         "rss_mb_first_last": {name: (samples[0][1], samples[-1][1]) for name, samples in memory.items()},
     }
     result["ok"] = bool(result["setpoints"]["ok"] and counts["unanswered"] == 0
-                        and not result["moves_never_reported"] and all(c == 0 for c in codes.values())
+                        and not lost and all(c == 0 for c in codes.values())
                         and all(g < 10.0 for g in result["rss_growth_mb_per_h"].values()))
     return result
 
