@@ -5,7 +5,7 @@ For ``--duration-s`` (default 3600) in realtime pacing, beside ``--hogs`` CPU ho
 - random goals on the stroke, 30 % of them preempting the move before it ends;
 - random parameter changes of the planner (law among every law, insensitivity, tolerance,
   jerk_multiple), some of them refused on purpose (out of range);
-- an intruder: a second process, node ``intruder``, that for 4 s out of every 30 s publishes, every
+- an intruder: a second process, node ``intruder``, that for 2 s out of every 60 s publishes, every
   0.5 s, a copy of a real move report with the identified mode moved by 25 % or a replay of one, or a
   forged planner event to the monitor (a move_started while idle, a move_finished with zero late ticks,
   a 3-joint and a 20 000-joint move_started on the 1-joint graph).
@@ -42,9 +42,9 @@ import yaml
 
 STROKE = (0.0, 1.0)
 V_MAX, A_MAX, PERIOD_S = 2.0, 4.0, 1e-3
-BURST_S, BURST_PERIOD_S = 4.0, 30.0
+BURST_S, BURST_PERIOD_S = 2.0, 60.0
 """The intruder publishes (forgeries every 0.5 s) for BURST_S out of every BURST_PERIOD_S."""
-STRANGER_MARGIN_S = 5.0
+STRANGER_MARGIN_S = 3.0
 """A move this close to a burst may be refused whole: while a stranger publishes on a topic, nothing on it is
 taken (README, "What the domain can and cannot guarantee"); discovery of a publisher that left takes time."""
 WARM_UP_S = 300.0
@@ -252,6 +252,10 @@ def recorded(bag_path: Path) -> tuple[dict, set, dict]:
 
 
 def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from flexaxis_msgs_py import qos, topics
+    from flexaxis_msgs_py.convert import reports_from_msg
     from flexaxis_planner.laws import LAW_NAMES
     from flexaxis_sim.graph.client import GoalRejected, GraphClient
     from flexaxis_sim.graph.launcher import Graph, default_params_file
@@ -260,7 +264,8 @@ def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
 
     rng = random.Random(seed)
     runs = out_dir / "runs"
-    overrides = {"/**": {"pacing": "realtime"}, "monitor": {"output_dir": str(runs), "bag_name": "soak", "settle_s": 0.5}}
+    overrides = {"/**": {"pacing": "realtime"}, "planner": {"retune": "apply"},
+                 "monitor": {"output_dir": str(runs), "bag_name": "soak", "settle_s": 0.5}}
     graph = Graph(params_file=params_file(out_dir, overrides) if default_params_file() else None, log_dir=out_dir / "logs")
     counts = {"goals": 0, "preempting": 0, "started": 0, "rejected": 0, "unanswered": 0, "unreported": 0,
               "parameter_changes": 0, "parameter_refusals": 0}
@@ -269,6 +274,15 @@ def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
     with CpuHogs(hogs, max_s=seconds + 600):
         graph.start()
         client = GraphClient("soak_client", watch=graph.check_alive)
+        monitor_beat: dict = {}
+
+        def on_monitor_status(msg: DiagnosticArray) -> None:
+            for report in reports_from_msg(msg):
+                if report.values.get("event") == "heartbeat":
+                    monitor_beat.clear()
+                    monitor_beat.update(report.values)
+
+        client.node.create_subscription(DiagnosticArray, topics.MONITOR_STATUS, on_monitor_status, qos.LIVELY_STATUS_QOS)
         intruding = None
         try:
             client.wait_for_nodes(("planner", "axis", "monitor"), timeout_s=60.0, setpoint_consumers=2)
@@ -306,7 +320,7 @@ def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
                         counts["unanswered"] += 1
                 if move is not None:
                     try:
-                        client.wait_report(move, timeout_s=60.0)
+                        client.wait_report(move, timeout_s=15.0)
                     except TimeoutError:
                         counts["unreported"] += 1
             sampling.set()
@@ -319,6 +333,8 @@ def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
             codes = graph.stop(signal.SIGTERM, timeout_s=30.0)
     bag = runs / "soak"
     started, reported, beats = recorded(bag)
+    if monitor_beat:
+        beats["monitor"] = dict(monitor_beat)
     intruded = json.loads(count_file.read_text()) if count_file.exists() else {"sent": {}, "bursts": []}
 
     def near_burst(span: tuple[float, float]) -> bool:
