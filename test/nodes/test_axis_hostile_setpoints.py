@@ -48,41 +48,37 @@ def test_one_future_stamp_neither_stalls_the_axis_nor_drops_the_stream(axis):
 
 
 def test_a_jump_confirmed_by_the_next_setpoint_is_a_new_start_without_a_step(axis):
-    hold(axis, 1, 200, 0.5)  # a stream held at 0.5 m: the plant resynchronised at its first setpoint
-    assert axis.motor[0] == pytest.approx(0.5, abs=1e-12)
+    hold(axis, 1, 200, 0.0)  # a stream held where the axis is
     base = 10**12
-    feed(axis, base, 0.5)
-    feed(axis, base + PERIOD, 0.5)  # continues the jump by one period: the planner restarted with another clock
+    feed(axis, base, 0.0)
+    feed(axis, base + PERIOD, 0.0)  # continues the jump by one period: the planner restarted with another clock
     assert axis.stamp_gate.jumps == 1 and axis.check.last_ns == base + PERIOD
     assert axis.check.skipped == (base + PERIOD) // PERIOD - 200 - 1  # the refused stamp among them
-    hold(axis, base // PERIOD + 2, 10, 0.5)
-    assert axis.check.lost == 0 and axis.motor[0] == pytest.approx(0.5, abs=1e-12)
+    hold(axis, base // PERIOD + 2, 10, 0.0)
+    assert axis.check.lost == 0 and axis.motor[0] == 0.0
+    assert axis.guard.counts["streams_lost"] == 1 and axis.guard.counts["streams_resumed"] == 2  # at start, after
 
 
-def test_a_restarted_axis_takes_the_held_setpoint_as_its_start_not_a_step(axis):
-    hold(axis, 1, 100, 0.9)  # the planner holds 0.9 m; the axis (restarted) starts at 0.0
-    velocities = []
-    previous = axis.motor[0]
-    for k in range(101, 201):
-        feed(axis, k * PERIOD, 0.9)
-        velocities.append(abs(axis.motor[0] - previous) * 1e3)
-        previous = axis.motor[0]
-    assert max(velocities) < 1e-9  # before: an 8.8 m/s step response
-    assert axis.motor[0] == pytest.approx(0.9, abs=1e-12)
+def test_a_restarted_axis_refuses_a_stream_held_elsewhere_and_does_not_step(axis):
+    hold(axis, 1, 200, 0.9)  # the planner holds 0.9 m; the axis (restarted) holds at 0.0
+    assert axis.motor[0] == 0.0  # before issue 16: an 8.8 m/s step response; then: resynchronised at 0.9 m
+    assert axis.guard.counts["refused_discontinuous"] == 200 and axis.guard.mode.value == "holding"
+    hold(axis, 201, 10, 0.0)  # a stream that starts where the axis holds is taken
+    assert axis.guard.mode.value == "following" and axis.guard.counts["streams_resumed"] == 1
 
 
 def test_huge_finite_setpoints_are_refused_and_reset_still_works(axis):
-    hold(axis, 1, 10, 0.2)
+    hold(axis, 1, 10, 0.0)
     for k in range(11, 31):
         feed(axis, k * PERIOD, 1.7e308)
-    feed(axis, 31 * PERIOD, 0.2, velocity=1e300)
-    feed(axis, 32 * PERIOD, 0.2, acceleration=-1e300)
+    feed(axis, 31 * PERIOD, 0.0, velocity=1e300)
+    feed(axis, 32 * PERIOD, 0.0, acceleration=-1e300)
     assert all(math.isfinite(v) for v in axis.motor + axis.load)
-    assert axis.motor[0] == pytest.approx(0.2, abs=1e-6)  # held: before, NaN for good
+    assert axis.motor[0] == pytest.approx(0.0, abs=1e-6)  # held: before, NaN for good
     assert axis.out_of_bounds == 22 and "outside" in axis.last_rejection
     assert axis.check.lost == 0  # every tick was answered with the held setpoint
     response = axis._on_reset(Trigger.Request(), Trigger.Response())
-    assert response.success and axis.motor[0] == pytest.approx(0.2)  # before: ValueError, the axis exited
+    assert response.success and axis.motor[0] == pytest.approx(0.0)  # before: ValueError, the axis exited
 
 
 def test_wrong_length_initial_position_is_refused_at_set_time(axis):
@@ -102,10 +98,10 @@ def test_a_second_publisher_interleaving_its_setpoints_is_refused(axis):
 
 
 def test_a_planner_restarted_off_the_grid_is_followed_after_one_setpoint(axis):
-    hold(axis, 1, 100, 0.3)
+    hold(axis, 1, 100, 0.0)
     restart = 100 * PERIOD + 123_456  # inside the horizon, another grid
     for k in range(50):
-        feed(axis, restart + k * PERIOD, 0.3)
+        feed(axis, restart + k * PERIOD, 0.0)
     assert axis.stamp_gate.jumps == 1 and axis.rejected == 1 and axis.check.last_ns == restart + 49 * PERIOD
 
 

@@ -68,6 +68,14 @@ PROGRESS_QOS = QoSProfile(
 )
 """The monitor's progress: only the latest matters (depth 1 never blocks the writer), none is lost."""
 
+DECLARATION_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""A node's declaration (the axis's limits): only the latest holds, and a late joiner gets it."""
+
 LIVELINESS_LEASE_S = 0.5
 """Lease of the planner's and monitor's status writers: a participant that stops asserting its liveliness
 (a killed process) is noticed this long after, however starved its Python thread is while it lives."""

@@ -29,6 +29,9 @@ PLANNER_STATUS: Final = "flexaxis/planner_status"
 AXIS_STATUS: Final = "flexaxis/axis_status"
 """diagnostic_msgs/DiagnosticArray: gaps and duplicates the axis saw in the setpoint stream."""
 
+AXIS_LIMITS: Final = "flexaxis/axis_limits"
+"""diagnostic_msgs/DiagnosticArray, latched: the axis's stroke and limits per joint and the position it holds
+(:mod:`flexaxis_msgs_py.axis_declaration`). Not recorded."""
 MONITOR_PROGRESS: Final = "flexaxis/monitor_progress"
 """sensor_msgs/JointState, header only: the latest servo stamp the monitor has processed on every
 servo topic (back-pressure: a lockstep planner and a replay keep a bounded window ahead of it). Not recorded."""

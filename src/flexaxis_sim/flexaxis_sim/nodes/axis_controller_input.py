@@ -11,7 +11,10 @@
   at t_k = k·dt on the node's clock, steps the plant and answers on ``joint_states`` stamped t_k. Late
   timer calls catch up on the ticks that are due.
 
-A bad message is refused with its reason (counted and reported by the node), the axis goes on.
+Every command goes through the node's drive guard (:mod:`~flexaxis_sim.nodes.drive_guard`), each trajectory's
+points too before it is taken; a refusal is counted by its reason and the axis stops under control, then holds
+until a command starts where it holds. While more than one node publishes on the input's topic (checked every
+``PUBLISHERS_CHECK_S``), every message is refused (``refused_second_publisher``). The axis goes on.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from flexaxis_msgs_py import qos
 from flexaxis_msgs_py.cdr import encode_joint_state
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
+from flexaxis_sim.nodes.drive_guard import REFUSED_DISCONTINUOUS, REFUSED_MALFORMED, REFUSED_SECOND_PUBLISHER, GuardMode, trajectory_refusal
 from flexaxis_sim.plant.controller_inputs import ForwardCommandInput, TrajectoryInput, trajectory_from_fields
 
 INPUTS = ("flexaxis", "forward_command", "joint_trajectory")
@@ -36,6 +40,8 @@ RESYNC_S = 0.5
 """forward_command: arrivals this far behind the cycle count (the commands stopped) start the count again."""
 MAX_CATCH_UP_TICKS = 5000
 """A timer call later than this many ticks restarts the grid instead of stepping through the backlog."""
+PUBLISHERS_CHECK_S = 0.1
+"""How often the publishers of the input's topic are counted (a second one: every message refused)."""
 
 
 class ControllerInput:
@@ -50,14 +56,16 @@ class ControllerInput:
             self.forward = ForwardCommandInput(self.joints, self.period_ns / NS_PER_S)
             self._origin_ns: int | None = None
             self._count = 0
-            node.create_subscription(Float64MultiArray, f"{config['command_controller']}/commands", self._on_command,
-                                     qos.servo_qos(config["pacing"]))
+            self.topic = f"{config['command_controller']}/commands"
+            node.create_subscription(Float64MultiArray, self.topic, self._on_command, qos.servo_qos(config["pacing"]))
         else:
             self.trajectory = TrajectoryInput(node.motor)
             self._next_tick: int | None = None
-            node.create_subscription(JointTrajectory, f"{config['trajectory_controller']}/joint_trajectory",
-                                     self._on_trajectory, qos.GOAL_QOS)
+            self.topic = f"{config['trajectory_controller']}/joint_trajectory"
+            node.create_subscription(JointTrajectory, self.topic, self._on_trajectory, qos.GOAL_QOS)
             node.create_timer(self.period_ns / NS_PER_S, self._on_timer)
+        self.publishers = 0
+        node.create_timer(PUBLISHERS_CHECK_S, self._count_publishers)
 
     def _now(self) -> int:
         return self.node.get_clock().now().nanoseconds
@@ -65,13 +73,28 @@ class ControllerInput:
     def _answer(self, stamp_ns: int) -> None:
         self.state_pub.publish(encode_joint_state(stamp_ns, self.joints, self.node.motor))
 
+    def _count_publishers(self) -> None:
+        self.publishers = self.node.count_publishers(self.topic)
+
+    def _second_publisher(self) -> bool:
+        """True (and the message refused) while more than one node publishes on the input's topic."""
+        if self.publishers <= 1:
+            return False
+        self.node.refuse(REFUSED_SECOND_PUBLISHER, f"{self.publishers} publishers on {self.topic}: a second setpoint "
+                                                   "publisher; every message refused until one remains")
+        return True
+
     def _on_command(self, msg: Float64MultiArray) -> None:
-        try:
-            p, v, a = self.forward.command(msg.data)
-        except ValueError as exc:
-            self.node._reject(f"command rejected: {exc}")
-            return
-        self.node._step(list(p), list(v), list(a))
+        self.node._last_arrival_ns = self._now()
+        if not self._second_publisher():
+            try:
+                p, v, a = self.forward.command(msg.data)
+            except ValueError as exc:
+                self.node.refuse(REFUSED_MALFORMED, f"command rejected: {exc}")
+            else:
+                self.node.command(p, v, a)
+        if self.node.guard.mode is not GuardMode.FOLLOWING:  # the next command's differences from where the axis is
+            self.forward.reset(self.node.guard.position)
         now = self._now()
         if self._origin_ns is None or now - (self._origin_ns + self._count * self.period_ns) > RESYNC_S * NS_PER_S:
             self._origin_ns, self._count = now, 0
@@ -88,7 +111,18 @@ class ControllerInput:
                 [pt.positions for pt in msg.points], [pt.velocities for pt in msg.points],
                 [pt.accelerations for pt in msg.points], start)
         except ValueError as exc:
-            self.node._reject(f"trajectory rejected: {exc}")
+            self.node.refuse(REFUSED_MALFORMED, f"trajectory rejected: {exc}")
+            return
+        if self._second_publisher():
+            return
+        pts = trajectory.points
+        refused = trajectory_refusal(self.node.bounds, pts.times, pts.positions, pts.velocities, pts.accelerations)
+        if refused is not None:
+            self.node.refuse(refused.key, f"trajectory rejected: {refused.reason}")
+            return
+        if self.node.guard.mode is GuardMode.STOPPING:
+            self.node.refuse(REFUSED_DISCONTINUOUS,
+                             "trajectory rejected: the axis is stopping; send it again once the axis holds")
             return
         self.trajectory.receive(trajectory)
 
@@ -99,7 +133,15 @@ class ControllerInput:
             self._next_tick = due
         while self._next_tick <= due:
             stamp = self._next_tick * self.period_ns
-            p, v, a = self.trajectory.sample(stamp)
-            self.node._step(list(p), list(v), list(a))
+            mode = self.node.guard.mode
+            refused = False
+            if mode is GuardMode.FOLLOWING or mode is GuardMode.HOLDING and self.trajectory.has_new(stamp):
+                p, v, a = self.trajectory.sample(stamp)
+                refused = not self.node.command(p, v, a)
+            else:
+                self.node.idle_tick()
+            now_mode = self.node.guard.mode
+            if refused or now_mode is GuardMode.STOPPING or now_mode is GuardMode.HOLDING and mode is not GuardMode.HOLDING:
+                self.trajectory.hold(self.node.guard.position)  # a refused trajectory is dropped: JTC holds
             self._answer(stamp)
             self._next_tick += 1

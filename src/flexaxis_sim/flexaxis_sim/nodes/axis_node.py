@@ -34,6 +34,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
+from flexaxis_msgs_py.axis_declaration import AxisDeclaration
 from flexaxis_msgs_py.cdr import decode_setpoint, encode_joint_state
 from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, reports_from_msg, reports_to_msg
@@ -45,10 +46,15 @@ from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_sim.measure.stream_check import Arrival, StreamCheck
 from flexaxis_sim.nodes.axis_controller_input import ControllerInput
-from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model, check_axis_config, physical_bounds
+from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model, check_axis_config, jerk_limit, physical_bounds
+from flexaxis_sim.nodes.drive_guard import REFUSED_OUT_OF_STROKE, REFUSED_OVER_LIMIT, DriveGuard, GuardMode
 from flexaxis_sim.nodes.setpoint_guard import HORIZON_S, StampGate, StampVerdict
 from flexaxis_sim.plant.model import RestHold
 
+STREAM_LOSS_S = HORIZON_S
+"""A stream input silent this long while the axis follows it (longer than any gap bridged) is lost: controlled stop."""
+STREAM_CHECK_PERIOD_S = 0.05
+"""How often a stream input's silence is checked, s."""
 
 class AxisNode(Node):
     """Simulated flexible axis in a cascaded loop (see :mod:`flexaxis_sim.plant`)."""
@@ -67,21 +73,27 @@ class AxisNode(Node):
         self.out_of_bounds = 0
         self.rejected = 0
         self._move_lost: dict[int, int] = {}  # open move id -> setpoints bridged before it started
-        self._last_setpoint: tuple[list[float], list[float], list[float]] | None = None
         self._last_reply: tuple[bytes, bytes] | None = None
+        self._last_arrival_ns: int | None = None  # node clock of the last setpoint or command received
         positions = per_joint(config["initial_position"], self.joints, "initial_position")
         self._build(config, positions)
+        self.guard = DriveGuard(self.bounds, self.dt, positions, self.max_jerk)
 
         servo_qos = qos.servo_qos(config["pacing"])
         self.encoder_pub = GuardedPublisher(self.create_publisher(JointState, topics.JOINT_STATES, servo_qos), "encoder")
         self.load_pub = GuardedPublisher(self.create_publisher(JointState, topics.LOAD_STATES, servo_qos), "load")
         self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.AXIS_STATUS, qos.STATUS_QOS), "status")
+        self.declaration_pub = GuardedPublisher(
+            self.create_publisher(DiagnosticArray, topics.AXIS_LIMITS, qos.DECLARATION_QOS), "declaration")
         if config["input"] == "flexaxis":
             self.create_subscription(JointTrajectory, topics.SETPOINT, self._on_setpoint, servo_qos, raw=True)
         else:
             self.controller_input = ControllerInput(self, config["input"], config)
         self.create_subscription(DiagnosticArray, topics.PLANNER_STATUS, self._on_planner_status, qos.STATUS_QOS)
         self.create_service(Trigger, "~/reset", self._on_reset)
+        if config["input"] != "joint_trajectory":  # the trajectory input's timer never loses a stream
+            self.create_timer(STREAM_CHECK_PERIOD_S, self._check_stream)
+        self._declare()
         self.create_timer(1.0, lambda: self._publish_status("warn" if self.rejected else "ok", "running"))
         self._publish_status("warn" if self.realtime.report.warnings else "ok", "holding still until the first setpoint")
         self.realtime.gc.started()
@@ -93,6 +105,9 @@ class AxisNode(Node):
     def _build(self, config: Config, positions: list[float]) -> None:
         self.config = config
         self.bounds = physical_bounds(config, self.joints)
+        self.max_jerk = jerk_limit(config, self.joints)
+        if hasattr(self, "guard"):
+            self.guard.bounds, self.guard.max_jerk = self.bounds, self.max_jerk
         models = build_axis_model(config, self.joints)
         # Linear plants run relative to the origin (exact rest at zero); others in absolute positions.
         self.origin = [p if _is_linear(m) else 0.0 for m, p in zip(models, positions)]
@@ -104,9 +119,10 @@ class AxisNode(Node):
         # A plant change takes effect at once, from rest at the current encoder position.
         self._build(config, list(self.motor))
         self._publish_status("ok", "plant parameters changed; plant restarted at rest")
+        self._declare()
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        held = list(self._last_setpoint[0]) if self._last_setpoint is not None else list(self.motor)
+        held = [float(p) for p in self.guard.position]
         if not all(math.isfinite(p) for p in held):  # never: setpoints are checked; a last resort
             held = per_joint(self.config["initial_position"], self.joints, "initial_position")
         try:
@@ -114,6 +130,9 @@ class AxisNode(Node):
         except ValueError as exc:
             response.success, response.message = False, f"reset refused: {exc}"
             return response
+        before = self.guard.mode
+        self.guard.rest_at(held)
+        self._guard_changed(before, "reset")
         response.success = True
         response.message = f"plant at rest at {self.motor}"
         return response
@@ -128,6 +147,7 @@ class AxisNode(Node):
         if sp.joint_names != self.joints:
             self._reject(f"setpoint joint_names {list(sp.joint_names)} must be {list(self.joints)}")
             return
+        self._last_arrival_ns = self.get_clock().now().nanoseconds
         verdict = self.stamp_gate.admit(self.check.last_ns, sp.stamp_ns)
         if verdict is StampVerdict.REFUSED:
             self._reject(self.stamp_gate.reason(self.check.last_ns, sp.stamp_ns))
@@ -137,8 +157,9 @@ class AxisNode(Node):
             self.check.restart(sp.stamp_ns)
             arrival, missing = Arrival.FIRST, 0
             skipped = self.check.skipped - skipped
+            self._lose_stream("the setpoint stream restarted elsewhere")
             message = (f"setpoint stream restarted at {sp.stamp_ns} ns ({skipped} period(s) skipped, beyond the "
-                       "bridging horizon): the plant restarts at rest on the stream")
+                       "bridging horizon): taken only where the axis holds")
             self.get_logger().warning(message)
             self._publish_status("warn", message, event="stream_restarted", skipped_setpoints=skipped)
         else:
@@ -151,21 +172,9 @@ class AxisNode(Node):
         if arrival is Arrival.OUT_OF_ORDER:
             self.get_logger().warning(f"out-of-order setpoint at {sp.stamp_ns} ns dropped", throttle_duration_sec=1.0)
             return
-        if missing and self._last_setpoint is not None:
-            for _ in range(missing):  # the drive holds the last setpoint through lost cycles
-                self._step(*self._last_setpoint)
+        if missing:  # the drive bridges lost cycles (the straight line to this setpoint, or the stop)
             self.get_logger().warning(f"{missing} setpoint(s) lost before {sp.stamp_ns} ns", throttle_duration_sec=1.0)
-        violation = self.bounds.violation(sp.position, sp.velocity, sp.acceleration)
-        if violation is not None:  # answered, holding the last setpoint: the tick is not lost
-            self.out_of_bounds += 1
-            self._reject(violation)
-            held = self._last_setpoint or (list(self.motor), [0.0] * len(self.joints), [0.0] * len(self.joints))
-            self._step(*held)
-        else:
-            if arrival is Arrival.FIRST:  # a (re)started stream: the plant starts at rest where the stream is
-                self._build(self.config, list(sp.position))
-            self._last_setpoint = (list(sp.position), list(sp.velocity), list(sp.acceleration))
-            self._step(*self._last_setpoint)
+        self.command(sp.position, sp.velocity, sp.acceleration, steps=missing + 1)
         reply = (
             encode_joint_state(sp.stamp_ns, self.joints, self.motor),
             encode_joint_state(sp.stamp_ns, self.joints, self.load),
@@ -175,6 +184,72 @@ class AxisNode(Node):
         if self.config["publish_load"]:
             self.load_pub.publish(reply[1])
         self.realtime.gc.after_tick()
+
+    def command(self, position: Any, velocity: Any, acceleration: Any, steps: int = 1) -> bool:
+        """One setpoint of any input through the drive guard to the plant (``steps`` ticks, a gap's included);
+        True if it was accepted. A refusal is counted with its reason and the plant follows the stop."""
+        before = self.guard.mode
+        commands, refused = self.guard.setpoint(position, velocity, acceleration, steps)
+        for c in commands:
+            self._step(list(c.position), list(c.velocity), list(c.acceleration))
+        if refused is not None:
+            if refused.key in (REFUSED_OUT_OF_STROKE, REFUSED_OVER_LIMIT):
+                self.out_of_bounds += 1
+            self._reject(refused.reason)
+        self._guard_changed(before, refused.reason if refused is not None else "")
+        return refused is None
+
+    def refuse(self, key: str, reason: str) -> None:
+        """A message refused before any value reached the guard (a second publisher, a malformed command): stop."""
+        before = self.guard.mode
+        self.guard.refuse(key)
+        self._reject(reason)
+        self._guard_changed(before, reason)
+
+    def idle_tick(self) -> None:
+        """A servo tick without a command (the trajectory input's timer): the stop goes on, or the axis holds."""
+        before = self.guard.mode
+        c = self.guard.idle()
+        self._step(list(c.position), list(c.velocity), list(c.acceleration))
+        self._guard_changed(before, "")
+
+    def _lose_stream(self, why: str) -> None:
+        """The stream is gone: the whole controlled stop at once (a stream input's time is its stream's)."""
+        before = self.guard.mode
+        for c in self.guard.lose_stream():
+            self._step(list(c.position), list(c.velocity), list(c.acceleration))
+        self._guard_changed(before, why)
+
+    def _check_stream(self) -> None:
+        """A stream input silent for STREAM_LOSS_S while following or stopping: the stream is lost."""
+        last = self._last_arrival_ns
+        if self.guard.mode is not GuardMode.HOLDING and last is not None and \
+                self.get_clock().now().nanoseconds - last > STREAM_LOSS_S * 1e9:
+            self._lose_stream(f"no setpoint for {STREAM_LOSS_S:g} s: the stream is lost")
+
+    def _guard_changed(self, before: GuardMode, why: str) -> None:
+        """Report a stop begun, a hold reached, a stream resumed (status event and the axis's declaration)."""
+        after = self.guard.mode
+        if after is before:
+            return
+        if after is GuardMode.FOLLOWING:
+            message, level = "stream taken where the axis holds", "ok"
+        elif after is GuardMode.STOPPING:
+            message, level = f"controlled stop: {why}", "error"
+        else:
+            held = [round(float(p), 9) for p in self.guard.position]
+            message, level = f"holding at {held} m" + (f" after a refusal: {why}" if why else ""), "warn"
+        self.get_logger().warning(message) if level != "ok" else self.get_logger().info(message)
+        self._publish_status(level, brief(message), event=f"guard_{after.value}")
+        self._declare()
+
+    def _declare(self) -> None:
+        """The axis's declaration (stroke, limits, what it holds) on its latched topic."""
+        declaration = AxisDeclaration(
+            self.joints, tuple(self.bounds.low), tuple(self.bounds.high), tuple(self.bounds.max_velocity),
+            tuple(self.bounds.max_acceleration), tuple(self.max_jerk) if self.max_jerk is not None else None,
+            None if self.guard.held is None else tuple(self.guard.held))
+        self.declaration_pub.publish(reports_to_msg([declaration.to_report()], self.check.last_ns or 0))
 
     def _on_planner_status(self, msg: DiagnosticArray) -> None:
         """Moves begin and end on the planner's events: setpoints bridged per move, the collector between moves."""
@@ -217,6 +292,7 @@ class AxisNode(Node):
             "rejected": self.rejected,
             "out_of_bounds": getattr(self, "out_of_bounds", 0),
             "stamp_jumps": self.stamp_gate.jumps if hasattr(self, "stamp_gate") else 0,
+            **(self.guard.as_values() if hasattr(self, "guard") else {}),
             "last_rejection": getattr(self, "last_rejection", ""),
             "model": self.params_model(),
             "encoder_subscribers": self.encoder_pub.get_subscription_count() if hasattr(self, "encoder_pub") else 0,

@@ -35,10 +35,11 @@ AXIS_PARAMS = (
     Param("input", "flexaxis", "Setpoints from flexaxis/setpoint, or as a ros2_control controller: <command_controller>/commands (forward_command) or <trajectory_controller>/joint_trajectory (joint_trajectory); the last two answer on joint_states.", choices=("flexaxis", "forward_command", "joint_trajectory"), read_only=True),
     Param("command_controller", "forward_position_controller", "input forward_command: the controller name of <name>/commands.", read_only=True),
     Param("trajectory_controller", "joint_trajectory_controller", "input joint_trajectory: the controller name of <name>/joint_trajectory.", read_only=True),
-    Param("min_position", [NOMINAL.stroke_min_m], "Lower end of the stroke, m (setpoints beyond it by 10 % of the stroke are refused).", low=-1e3, high=1e3, per_joint=True),
+    Param("min_position", [NOMINAL.stroke_min_m], "Lower end of the stroke, m: the drive's, declared on flexaxis/axis_limits (setpoints beyond it by 10 % of the stroke are refused).", low=-1e3, high=1e3, per_joint=True),
     Param("max_position", [NOMINAL.stroke_max_m], "Upper end of the stroke, m.", low=-1e3, high=1e3, per_joint=True),
-    Param("max_velocity", [NOMINAL.max_velocity], "Velocity limit, m/s (setpoints over twice it are refused).", low=0.0, low_open=True, high=1e3, per_joint=True),
-    Param("max_acceleration", [NOMINAL.max_acceleration], "Acceleration limit, m/s^2 (setpoints over twice it are refused).", low=0.0, low_open=True, high=1e5, per_joint=True),
+    Param("max_velocity", [NOMINAL.max_velocity], "Velocity limit, m/s, declared on flexaxis/axis_limits (setpoints over twice it, or moving faster between two setpoints, are refused).", low=0.0, low_open=True, high=1e3, per_joint=True),
+    Param("max_acceleration", [NOMINAL.max_acceleration], "Acceleration limit, m/s^2, declared on flexaxis/axis_limits (setpoints over twice it, or accelerating harder between two setpoints, are refused).", low=0.0, low_open=True, high=1e5, per_joint=True),
+    Param("max_jerk", [0.0], "Jerk limit of the drive, m/s^3 (its controlled stops hold it); 0 for none (every joint).", low=0.0, high=1e8, per_joint=True),
     *REALTIME_PARAMS,
 )
 
@@ -52,6 +53,16 @@ def physical_bounds(config: dict[str, Any], joints: Sequence[str]) -> PhysicalBo
     """The stroke and limits every setpoint is checked against; ValueError names a bad parameter."""
     values = [per_joint(config[name], joints, name) for name in ("min_position", "max_position", "max_velocity", "max_acceleration")]
     return PhysicalBounds.of(joints, *values)
+
+
+def jerk_limit(config: dict[str, Any], joints: Sequence[str]) -> np.ndarray | None:
+    """The drive's jerk limit per joint, or None (every value 0: no jerk limit); ValueError for a mix."""
+    values = np.asarray(per_joint(config["max_jerk"], joints, "max_jerk"), dtype=float)
+    if np.all(values == 0.0):
+        return None
+    if np.any(values == 0.0):
+        raise ValueError(f"max_jerk must be 0 (no jerk limit) for every joint or > 0 for every joint, got {values.tolist()}")
+    return values
 
 
 def build_axis_model(config: dict[str, Any], joints: Sequence[str]) -> list[Any]:
@@ -85,6 +96,7 @@ def check_axis_config(config: dict[str, Any]) -> None:
     rate = config["servo_rate_hz"]
     per_joint(config["initial_position"], joints, "initial_position")
     physical_bounds(config, joints)
+    jerk_limit(config, joints)
     for joint, model in zip(joints, build_axis_model(config, joints)):
         poles = np.linalg.eigvals(model.continuous_model()[0])
         worst = poles[int(np.argmax(poles.real))]

@@ -42,6 +42,10 @@ class ForwardCommandInput:
         self._last = (p, v)
         return p, v, a
 
+    def reset(self, position: Sequence[float]) -> None:
+        """The drive holds at rest at ``position``: the next command's differences start from there."""
+        self._last = (np.array(position, dtype=float), np.zeros(self.count))
+
 
 @dataclass(frozen=True)
 class Trajectory:
@@ -88,6 +92,15 @@ class TrajectoryInput:
     def receive(self, trajectory: Trajectory) -> None:
         """A new trajectory replaces the active one from its start (a later one replaces it in turn)."""
         self._queued = [q for q in self._queued if q.start_ns < trajectory.start_ns] + [trajectory]
+
+    def has_new(self, t_ns: int) -> bool:
+        """True when a received trajectory starts at or before ``t_ns`` and is not yet active."""
+        return bool(self._queued) and self._queued[0].start_ns <= t_ns
+
+    def hold(self, position: Sequence[float]) -> None:
+        """Drop every trajectory and hold at rest at ``position`` (the drive stopped; a new one starts from there)."""
+        self.held = (np.array(position, dtype=float), np.zeros(len(position)), np.zeros(len(position)))
+        self._active, self._before, self._queued = None, None, []
 
     def sample(self, t_ns: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The command at ``t_ns`` (ticks in increasing time)."""
