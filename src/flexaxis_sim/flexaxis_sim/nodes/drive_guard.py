@@ -177,6 +177,17 @@ class DriveGuard:
                     f"setpoint of joint {self.bounds.joints[j]!r} at {p[j]:.6g} m does not {what} "
                     f"({self.position[j]:.6g} m): its {name} over the {h:.6g} s step is {values_fd[j]:.6g} {unit}, "
                     f"outside +-{CONTINUITY_MARGIN * limit[j]:.6g} {unit} ({CONTINUITY_MARGIN:g} x the limit)"))
+        room = np.where(v_fd > 0, self.bounds.high + margin - p, p - (self.bounds.low - margin))
+        stopping = v_fd**2 / (2 * LIMIT_MARGIN * self.bounds.max_acceleration)
+        if self.max_jerk is not None:  # the jerk-limited stop's ramp: about |v|·a/J further
+            stopping = stopping + np.abs(v_fd) * LIMIT_MARGIN * self.bounds.max_acceleration / self.max_jerk
+        cannot = np.flatnonzero(stopping > room)
+        if cannot.size:
+            j = int(cannot[0])
+            return Refusal(REFUSED_OUT_OF_STROKE, (
+                f"setpoint of joint {self.bounds.joints[j]!r} at {p[j]:.6g} m moving {v_fd[j]:.6g} m/s could not stop "
+                f"inside the stroke with margin (it needs {stopping[j]:.6g} m at {LIMIT_MARGIN:g} x max_acceleration, "
+                f"{max(room[j], 0.0):.6g} m are left)"))
         return None
 
     # --- the commands ------------------------------------------------------------------
@@ -215,11 +226,13 @@ class DriveGuard:
             return Command(self.position.copy(), self.velocity * 0.0, self.acceleration * 0.0)
         if self._stop is not None:
             command = self._stop.step()
-            self.position, self.velocity, self.acceleration = command.position, command.velocity, command.acceleration
-            if self._stop.at_rest:
+            velocity = (command.position - self.position) / self.dt  # the guard's state: finite differences
+            self.acceleration = (velocity - self.velocity) / self.dt
+            self.position, self.velocity = command.position, velocity
+            if self._stop.at_rest:  # the last tick's finite differences stay the state until a tick holds
                 self._stop, self.mode = None, GuardMode.HOLDING
-                self.velocity, self.acceleration = np.zeros_like(self.velocity), np.zeros_like(self.acceleration)
             return command
+        self.acceleration, self.velocity = -self.velocity / self.dt, np.zeros_like(self.velocity)  # a tick held
         return Command(self.position.copy(), np.zeros_like(self.position), np.zeros_like(self.position))
 
     def lose_stream(self) -> list[Command]:
@@ -244,7 +257,9 @@ class DriveGuard:
     def _begin_stop(self) -> None:
         if self.mode is not GuardMode.FOLLOWING:
             return
-        self._stop = ControlledStop(self.bounds, self.dt, self.position, self.velocity, self.acceleration, self.max_jerk)
+        self._stop = ControlledStop(self.bounds, self.dt, self.position, self.velocity,
+                                    np.clip(self.acceleration, -self.bounds.max_acceleration, self.bounds.max_acceleration),
+                                    self.max_jerk)
         if self._stop.at_rest:  # already at rest: it holds where it is
             self._stop, self.mode = None, GuardMode.HOLDING
             return
