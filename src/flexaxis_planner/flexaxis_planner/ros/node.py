@@ -51,6 +51,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
+from flexaxis_msgs_py.axis_declaration import AXIS_LIMITS_NAME, UNITS, AxisDeclaration, limits_beyond
 from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_from_msg, reports_to_msg
@@ -109,7 +110,9 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("planner", **kwargs)
-        self.params = ParameterSet(PLANNER_PARAMS, check=check_planner_config)
+        self.axis_declared: AxisDeclaration | None = None  # the axis's stroke and limits (flexaxis/axis_limits)
+        self._limits_refused: str | None = None
+        self.params = ParameterSet(PLANNER_PARAMS, check=self._check_config)
         self.params.on_accepted = self._on_params_accepted
         self.params.on_rejected = lambda reason: self._status("error", f"parameter change rejected: {reason}", event="parameter_rejected", reason=reason)
         self.config = self.params.declare(self, more=joint_params)
@@ -142,6 +145,7 @@ class PlannerNode(Node):
         self.status_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.LIVELY_STATUS_QOS), "status")
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
         self.create_subscription(DiagnosticArray, topics.MOVE_REPORT, self._on_move_report, qos.STATUS_QOS)
+        self.create_subscription(DiagnosticArray, topics.AXIS_LIMITS, self._on_axis_declaration, qos.DECLARATION_QOS)
         self._progress_sub = None
         self.axis_watch = SilenceWatch(round(AXIS_SILENCE_S * NS_PER_S))
         self._answered = -1  # highest tick the encoder answered
@@ -228,6 +232,7 @@ class PlannerNode(Node):
 
     def _check_axis(self) -> None:
         """An axis is silent when ticks it has not answered wait longer than AXIS_SILENCE_S."""
+        self._start_where_the_axis_holds()
         now = time.monotonic_ns()
         if self.axis_watch.last_ns is not None and self._answered >= self.tick - 1:
             self._heard_axis(now)  # every tick sent is answered (lockstep held back by the monitor): not silent
@@ -271,6 +276,9 @@ class PlannerNode(Node):
         goal_stamp = to_ns(msg.header.stamp)  # echoed in the answer so a client can match it
         try:
             goal = goal_from_msg(msg, expected_joints=self.joints)
+            beyond = self._beyond_axis(self.config)
+            if beyond is not None:
+                raise ValueError(f"{beyond}; set it within the axis's declaration")
             targets = np.array(self.streamer.goal, dtype=float)
             for name, value in zip(goal.joint_names, goal.positions):
                 targets[self.joints.index(name)] = value
@@ -492,10 +500,59 @@ class PlannerNode(Node):
             self._replace_streamer(candidate)
             self._status("ok", "parameters accepted", event="parameters_applied")
 
-    def _replace_streamer(self, config: Config) -> None:
-        """A streamer for ``config``, at rest where the current one holds (only while idle)."""
-        self.streamer = build_streamer(config, start=self.streamer.goal)
+    def _replace_streamer(self, config: Config, start: np.ndarray | None = None) -> None:
+        """A streamer for ``config``, at rest at ``start`` (default: where the current one holds; only while idle)."""
+        self.streamer = build_streamer(config, start=self.streamer.goal if start is None else start)
         self._streamer_origin = self.tick
+
+    # --- the axis's declaration: its limits, where it holds --------------------------------------
+    def _on_axis_declaration(self, msg: DiagnosticArray) -> None:
+        """The axis's stroke and limits (latched): a configuration beyond them is refused, at once and on every change."""
+        try:
+            found = [AxisDeclaration.from_report(r) for r in reports_from_msg(msg) if r.name == AXIS_LIMITS_NAME]
+        except ContractError as exc:
+            self.get_logger().warning(f"axis declaration not used: {brief(str(exc))}", throttle_duration_sec=1.0)
+            return
+        if not found:
+            return
+        self.axis_declared = found[-1]
+        beyond = self._beyond_axis(self.config)
+        if beyond is not None and beyond != self._limits_refused:
+            self.get_logger().error(f"limits refused: {beyond}")
+            self._status("error", f"limits refused: {beyond}", event="limits_refused", reason=beyond)
+        self._limits_refused = beyond
+
+    def _beyond_axis(self, config: Config) -> str | None:
+        """The first stroke end or limit of ``config`` beyond the axis's declaration (one line), or None."""
+        if self.axis_declared is None:
+            return None
+        values = {name: per_joint(config[name], self.joints, name) for name in UNITS}
+        return limits_beyond(self.axis_declared, self.joints, values)
+
+    def _check_config(self, config: Config) -> None:
+        """Every rule of a configuration, and the axis's declaration (a parameter change beyond it is refused)."""
+        check_planner_config(config)
+        beyond = self._beyond_axis(config)
+        if beyond is not None:
+            raise ValueError(beyond)
+
+    def _start_where_the_axis_holds(self) -> None:
+        """Idle, and the axis holds elsewhere (a restarted planner, a stream it refused): the streamer starts there."""
+        declared = self.axis_declared
+        if declared is None or declared.held_position is None or self.streamer.is_moving or self._planning is not None \
+                or self._latest_goal is not None or not set(self.joints) <= set(declared.joints):
+            return
+        held = np.array([declared.held_position[declared.joints.index(j)] for j in self.joints])
+        if np.array_equal(held, np.asarray(self.streamer.goal, dtype=float)):
+            return
+        try:
+            self._replace_streamer(self.config, start=held)
+        except ValueError as exc:
+            self.get_logger().error(f"cannot start where the axis holds: {brief(str(exc))}", throttle_duration_sec=1.0)
+            return
+        message = f"the axis holds at {[round(float(x), 9) for x in held]} m: streaming from there"
+        self.get_logger().warning(message)
+        self._status("warn", message, event="start_at_axis")
 
     def _status(self, level: str, message: str, **values: Any) -> None:
         values = {

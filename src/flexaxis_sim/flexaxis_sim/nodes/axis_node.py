@@ -75,6 +75,7 @@ class AxisNode(Node):
         self._move_lost: dict[int, int] = {}  # open move id -> setpoints bridged before it started
         self._last_reply: tuple[bytes, bytes] | None = None
         self._last_arrival_ns: int | None = None  # node clock of the last setpoint or command received
+        self._last_check_ns: int | None = None
         positions = per_joint(config["initial_position"], self.joints, "initial_position")
         self._build(config, positions)
         self.guard = DriveGuard(self.bounds, self.dt, positions, self.max_jerk)
@@ -222,9 +223,11 @@ class AxisNode(Node):
 
     def _check_stream(self) -> None:
         """A stream input silent for STREAM_LOSS_S while following or stopping: the stream is lost."""
-        last = self._last_arrival_ns
-        if self.guard.mode is not GuardMode.HOLDING and last is not None and \
-                self.get_clock().now().nanoseconds - last > STREAM_LOSS_S * 1e9:
+        now, last, checked = self.get_clock().now().nanoseconds, self._last_arrival_ns, self._last_check_ns
+        self._last_check_ns = now
+        if checked is not None and now - checked > 4 * STREAM_CHECK_PERIOD_S * 1e9:
+            return  # this process was stalled: what arrived meanwhile is still queued, taken first
+        if self.guard.mode is not GuardMode.HOLDING and last is not None and now - last > STREAM_LOSS_S * 1e9:
             self._lose_stream(f"no setpoint for {STREAM_LOSS_S:g} s: the stream is lost")
 
     def _guard_changed(self, before: GuardMode, why: str) -> None:
