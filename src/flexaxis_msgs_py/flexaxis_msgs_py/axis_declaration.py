@@ -74,15 +74,27 @@ def limits_beyond(declaration: AxisDeclaration, joints: Sequence[str], values: d
     """None if a planner's stroke and limits (``values``: each name of ``UNITS`` to one value per joint of
     ``joints``; max_jerk 0: none) lie within the axis's declaration, else the first one beyond it, as one line
     naming the parameter and its allowed range."""
+    found = every_limit_beyond(declaration, joints, values)
+    return found[0][1] if found else None
+
+
+def every_limit_beyond(declaration: AxisDeclaration, joints: Sequence[str],
+                       values: dict[str, Sequence[float]]) -> list[tuple[str, str]]:
+    """Each (parameter name, one line) of :func:`limits_beyond`, in order."""
+    return list(_beyond(declaration, joints, values))
+
+
+def _beyond(declaration: AxisDeclaration, joints: Sequence[str], values: dict[str, Sequence[float]]):
     for j, joint in enumerate(joints):
         if joint not in declaration.joints:
-            return f"joint {joint!r} is not one the axis declares ({list(declaration.joints)})"
+            yield "joints", f"joint {joint!r} is not one the axis declares ({list(declaration.joints)})"
+            continue
         k = declaration.joints.index(joint)
         low, high = declaration.min_position[k], declaration.max_position[k]
         for name in ("min_position", "max_position"):
             x = float(values[name][j])
             if not low <= x <= high:
-                return (f"{name} of joint {joint!r} is {x:g} m, beyond the axis's stroke: allowed [{low:g}, {high:g}] m "
+                yield name, (f"{name} of joint {joint!r} is {x:g} m, beyond the axis's stroke: allowed [{low:g}, {high:g}] m "
                         "(the axis's min_position/max_position)")
         for name in LIMIT_NAMES:
             x = float(values[name][j])
@@ -90,9 +102,8 @@ def limits_beyond(declaration: AxisDeclaration, joints: Sequence[str], values: d
             if declared is None:
                 continue  # the axis has no jerk limit: any (0 included) holds
             if name == "max_jerk" and x == 0.0:
-                return (f"max_jerk of joint {joint!r} is 0 (no jerk limit) but the axis declares {declared:g} m/s^3: "
+                yield name, (f"max_jerk of joint {joint!r} is 0 (no jerk limit) but the axis declares {declared:g} m/s^3: "
                         f"allowed (0, {declared:g}] m/s^3")
-            if not 0.0 < x <= declared:
-                return (f"{name} of joint {joint!r} is {x:g} {UNITS[name]}, beyond what the axis declares: allowed "
+            elif not 0.0 < x <= declared:
+                yield name, (f"{name} of joint {joint!r} is {x:g} {UNITS[name]}, beyond what the axis declares: allowed "
                         f"(0, {declared:g}] {UNITS[name]}")
-    return None

@@ -51,7 +51,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
-from flexaxis_msgs_py.axis_declaration import AXIS_LIMITS_NAME, UNITS, AxisDeclaration, limits_beyond
+from flexaxis_msgs_py.axis_declaration import AXIS_LIMITS_NAME, UNITS, AxisDeclaration, every_limit_beyond, limits_beyond
 from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_from_msg, reports_to_msg
@@ -532,9 +532,12 @@ class PlannerNode(Node):
     def _check_config(self, config: Config) -> None:
         """Every rule of a configuration, and the axis's declaration (a parameter change beyond it is refused)."""
         check_planner_config(config)
-        beyond = self._beyond_axis(config)
-        if beyond is not None:
-            raise ValueError(beyond)
+        if self.axis_declared is None:
+            return
+        values = {name: per_joint(config[name], self.joints, name) for name in UNITS}
+        for name, line in every_limit_beyond(self.axis_declared, self.joints, values):
+            if name not in self.config or config[name] != self.config[name]:  # a change beyond it (not one left over)
+                raise ValueError(line)
 
     def _start_where_the_axis_holds(self) -> None:
         """Idle, and the axis holds elsewhere (a restarted planner, a stream it refused): the streamer starts there."""

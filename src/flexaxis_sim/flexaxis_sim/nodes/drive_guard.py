@@ -141,7 +141,8 @@ class DriveGuard:
 
     def __init__(self, bounds: PhysicalBounds, dt: float, position: Sequence[float],
                  max_jerk: np.ndarray | None = None) -> None:
-        self.bounds, self.dt, self.max_jerk = bounds, float(dt), max_jerk
+        self.dt, self.max_jerk = float(dt), max_jerk
+        self.bounds = bounds
         n = len(bounds.joints)
         self.position = np.array(position, dtype=float)  # the last command the plant received
         self.velocity = np.zeros(n)  # its finite-difference velocity
@@ -150,10 +151,41 @@ class DriveGuard:
         self.counts = dict.fromkeys(COUNT_KEYS, 0)
         self._stop: ControlledStop | None = None
 
+    @property
+    def bounds(self) -> PhysicalBounds:
+        return self._bounds
+
+    @bounds.setter
+    def bounds(self, bounds: PhysicalBounds) -> None:
+        self._bounds = bounds
+        margin = POSITION_MARGIN * (bounds.high - bounds.low)
+        self._fast = [tuple(float(x) for x in row) for row in zip(
+            bounds.low - margin, bounds.high + margin, LIMIT_MARGIN * bounds.max_velocity,
+            LIMIT_MARGIN * bounds.max_acceleration, CONTINUITY_MARGIN * bounds.max_velocity,
+            CONTINUITY_MARGIN * bounds.max_acceleration, 2 * LIMIT_MARGIN * bounds.max_acceleration)]
+
     # --- the checks --------------------------------------------------------------------
+    def _passes(self, position: Sequence[float], velocity: Sequence[float], acceleration: Sequence[float],
+                h: float) -> bool:
+        """The common case, in plain floats (a servo tick's budget): every check of :meth:`refusal` passes."""
+        if self.mode is GuardMode.STOPPING or self.max_jerk is not None:
+            return False  # the full check (with its reason, and the jerk-limited stop's distance)
+        for j, (low, high, vlim, alim, vcont, acont, two_a) in enumerate(self._fast):
+            p, v, a = float(position[j]), float(velocity[j]), float(acceleration[j])
+            if not (low <= p <= high and -vlim <= v <= vlim and -alim <= a <= alim):
+                return False
+            v_fd = (p - float(self.position[j])) / h
+            if not (abs(v_fd) <= vcont and abs((v_fd - float(self.velocity[j])) / h) <= acont):
+                return False
+            if v_fd * v_fd / two_a > (high - p if v_fd > 0 else p - low):
+                return False
+        return True
+
     def refusal(self, position: Sequence[float], velocity: Sequence[float], acceleration: Sequence[float],
                 steps: int = 1) -> Refusal | None:
         """None if the setpoint ``steps`` periods after the last command may follow it, else why not."""
+        if self._passes(position, velocity, acceleration, max(int(steps), 1) * self.dt):
+            return None
         p = np.asarray(position, dtype=float)
         margin = POSITION_MARGIN * (self.bounds.high - self.bounds.low)
         if not np.all((p >= self.bounds.low - margin) & (p <= self.bounds.high + margin)):
