@@ -181,3 +181,15 @@ def test_nothing_the_plant_receives_leaves_the_stroke_or_the_limits_with_margin(
     assert LOW <= min(positions) and max(positions) <= HIGH
     assert np.all(np.abs(v) <= CONTINUITY_MARGIN * VMAX + ROUNDING)
     assert np.all(np.abs(a) <= max(CONTINUITY_MARGIN, LIMIT_MARGIN) * AMAX + ROUNDING)
+
+
+def test_a_smooth_stream_with_setpoints_lost_on_the_way_is_followed():
+    guard = DriveGuard(BOUNDS, DT, [0.0])
+    positions = [0.0] + accelerate(0.0, AMAX, 400)  # at max_acceleration, 25 setpoints lost in the middle
+    kept = list(range(0, 200)) + list(range(225, 401))
+    previous = 0
+    for k in kept[1:]:
+        _, refused = guard.setpoint([positions[k]], [0.0], [0.0], steps=k - previous)
+        assert refused is None, refused  # before this rule: 50 m/s^2 after the gap (the gap's mean velocity)
+        previous = k
+    assert guard.mode is GuardMode.FOLLOWING and guard.position[0] == positions[400]

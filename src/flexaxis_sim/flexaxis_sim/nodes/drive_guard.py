@@ -7,10 +7,13 @@ positions, the ``joint_trajectory`` interpolation), passes one :class:`DriveGuar
 - Values: inside the stroke and the limits with the margins of
   :mod:`~flexaxis_sim.nodes.setpoint_guard` (``POSITION_MARGIN``, ``LIMIT_MARGIN``).
 - Continuity, between consecutive commands: the finite differences over the stamp step h = n·dt
-  (n servo periods since the last command), v = (p − p_last)/h and a = (v − v_last)/h, within
-  ``CONTINUITY_MARGIN`` times the machine's max_velocity and max_acceleration. A setpoint ten times
-  the stroke, a step with v = a = 0 or a restarted planner's jump all fail it however plausible
-  their own fields are. A bridged gap (n > 1) is commanded as the straight line to the new setpoint.
+  (n servo periods since the last command), v = (p − p_last)/h and a = (v − v_last)/((h_last + h)/2)
+  (between the two steps' midpoints), within ``CONTINUITY_MARGIN`` times the machine's max_velocity
+  and max_acceleration; and the axis must still be able to stop inside the stroke from it at
+  ``LIMIT_MARGIN`` times max_acceleration. A setpoint ten times the stroke, a step with v = a = 0 or a
+  restarted planner's jump all fail it however plausible their own fields are. A bridged gap (n > 1,
+  setpoints lost on the way) is commanded as the straight line to the new setpoint: its velocity is
+  bounded as above, its corners change velocity within one tick (n times the bound at most).
 - After a refusal, or a lost stream, the axis stops under control from its current commanded
   state (:class:`ControlledStop`: deceleration within max_acceleration, jerk-limited when the axis
   has a jerk limit, never past the stroke) and holds. It takes a stream again only when its first
@@ -149,6 +152,7 @@ class DriveGuard:
         self.acceleration = np.zeros(n)
         self.mode = GuardMode.HOLDING
         self.counts = dict.fromkeys(COUNT_KEYS, 0)
+        self._step_s = self.dt  # the last command's step (a bridged gap: several periods)
         self._stop: ControlledStop | None = None
 
     @property
@@ -170,12 +174,13 @@ class DriveGuard:
         """The common case, in plain floats (a servo tick's budget): every check of :meth:`refusal` passes."""
         if self.mode is GuardMode.STOPPING or self.max_jerk is not None:
             return False  # the full check (with its reason, and the jerk-limited stop's distance)
+        mid = 0.5 * (self._step_s + h)
         for j, (low, high, vlim, alim, vcont, acont, two_a) in enumerate(self._fast):
             p, v, a = float(position[j]), float(velocity[j]), float(acceleration[j])
             if not (low <= p <= high and -vlim <= v <= vlim and -alim <= a <= alim):
                 return False
             v_fd = (p - float(self.position[j])) / h
-            if not (abs(v_fd) <= vcont and abs((v_fd - float(self.velocity[j])) / h) <= acont):
+            if not (abs(v_fd) <= vcont and abs((v_fd - float(self.velocity[j])) / mid) <= acont):
                 return False
             if v_fd * v_fd / two_a > (high - p if v_fd > 0 else p - low):
                 return False
@@ -198,7 +203,7 @@ class DriveGuard:
                                                   "once it holds, from where it holds")
         h = max(int(steps), 1) * self.dt
         v_fd = (p - self.position) / h
-        a_fd = (v_fd - self.velocity) / h
+        a_fd = (v_fd - self.velocity) / (0.5 * (self._step_s + h))  # between the two steps' midpoints
         what = "continue the held position at rest" if self.mode is GuardMode.HOLDING else "continue the last command"
         for name, values_fd, limit, unit in (("velocity", v_fd, self.bounds.max_velocity, "m/s"),
                                              ("acceleration", a_fd, self.bounds.max_acceleration, "m/s^2")):
@@ -243,8 +248,8 @@ class DriveGuard:
         if self.mode is GuardMode.HOLDING:
             self.counts[STREAMS_RESUMED] += 1
         self.mode = GuardMode.FOLLOWING
-        self.acceleration = (v_fd - self.velocity) / (steps * self.dt)
-        self.position, self.velocity = p, v_fd
+        self.acceleration = (v_fd - self.velocity) / (0.5 * (self._step_s + steps * self.dt))
+        self.position, self.velocity, self._step_s = p, v_fd, steps * self.dt
         return commands, None
 
     def refuse(self, key: str) -> None:
@@ -254,6 +259,7 @@ class DriveGuard:
 
     def idle(self) -> Command:
         """A tick without a new setpoint: the stop's next command, or the held position."""
+        self._step_s = self.dt
         if self.mode is GuardMode.FOLLOWING:  # a tick without a setpoint while following: hold the last one
             return Command(self.position.copy(), self.velocity * 0.0, self.acceleration * 0.0)
         if self._stop is not None:
