@@ -24,7 +24,8 @@ def test_axis_steps_once_per_setpoint_bridges_gaps_and_reports_them(start_graph)
     client.spin_until(lambda: False, 0.3)
     assert answers == [], "before the first setpoint the axis holds still and says nothing"
 
-    reference = np.linspace(0.0, 0.05, 200)
+    reference = 0.5 * 4.0 * (np.arange(200) * 1e-3) ** 2  # from rest at max_acceleration (a ramp from rest would
+    # be a velocity step, refused by the drive guard)
     ticks = [k for k in range(200) if k not in (50, 51, 52)] + [199]  # three lost, one repeated
     for k in ticks:
         pub.publish(encode_setpoint(10**9 + k * PERIOD_NS, ["x"], [reference[k]], [0.0], [0.0]))
@@ -33,7 +34,7 @@ def test_axis_steps_once_per_setpoint_bridges_gaps_and_reports_them(start_graph)
     assert [a.stamp_ns for a in answers] == [10**9 + k * PERIOD_NS for k in ticks], "answers carry the setpoint stamps"
     assert answers[-1].position[0] == answers[-2].position[0], "a duplicate is answered with the last sample"
     held = reference.copy()
-    held[50:53] = reference[49]  # the drive holds the last setpoint through lost cycles
+    held[50:53] = np.interp([50, 51, 52], [49, 53], reference[[49, 53]])  # lost cycles: the line to the next one
     expected = TwoMassAxis().stepper(1e-3)
     offline = [expected.step(float(x), 0.0, 0.0).motor_position for x in held]
     online = [a.position[0] for a in answers[:-1]]

@@ -3,13 +3,19 @@
 It subscribes to ``flexaxis/setpoint`` reliably, steps the plant of each joint once
 per setpoint (the setpoint is held for one servo period, ZOH, as a drive does on
 each fieldbus cycle) and publishes ``flexaxis/joint_states`` with the setpoint's
-stamp (and ``flexaxis/load_states``). A gap in the stamps is bridged by holding
-the last setpoint for the missing cycles; a duplicate is answered with the last
+stamp (and ``flexaxis/load_states``). A gap in the stamps is bridged by the
+straight line to the next setpoint for the missing cycles; a duplicate is answered with the last
 sample without stepping. Both are counted and reported on ``flexaxis/axis_status``, the
 setpoints bridged also per move: when the planner reports a move finished
 (``move_finished`` on ``flexaxis/planner_status``), the axis reports the setpoints it
 bridged since that move started (event ``move_bridged``).
 Before the first setpoint the axis holds still at ``initial_position``.
+
+Every setpoint, of every input, goes through the drive guard (:mod:`~flexaxis_sim.nodes.drive_guard`):
+a refused one (outside the stroke or the limits, or not continuing the last command) starts a controlled
+stop, and so does a stream silent for ``STREAM_LOSS_S`` or restarted elsewhere; the axis then holds
+and takes a stream only where it holds. Its stroke and limits are declared on ``flexaxis/axis_limits``
+(:mod:`flexaxis_msgs_py.axis_declaration`), with the position it holds.
 
 ``~/reset`` puts the plant at rest exactly at the last setpoint's position. A linear
 plant is stepped in coordinates relative to that origin (inputs x_ref − x_0, outputs

@@ -12,7 +12,8 @@ positions, the ``joint_trajectory`` interpolation), passes one :class:`DriveGuar
   and max_acceleration; and the axis must still be able to stop inside the stroke from it at
   ``LIMIT_MARGIN`` times max_acceleration. A setpoint ten times the stroke, a step with v = a = 0 or a
   restarted planner's jump all fail it however plausible their own fields are. A bridged gap (n > 1,
-  setpoints lost on the way) is commanded as the straight line to the new setpoint: its velocity is
+  setpoints lost on the way) is commanded as the straight line to the new setpoint (its velocity and
+  acceleration fields too): its velocity is
   bounded as above, its corners change velocity within one tick (n times the bound at most).
 - After a refusal, or a lost stream, the axis stops under control from its current commanded
   state (:class:`ControlledStop`: deceleration within max_acceleration, jerk-limited when the axis
@@ -153,6 +154,7 @@ class DriveGuard:
         self.mode = GuardMode.HOLDING
         self.counts = dict.fromkeys(COUNT_KEYS, 0)
         self._step_s = self.dt  # the last command's step (a bridged gap: several periods)
+        self._fields: tuple[np.ndarray, np.ndarray] | None = None  # the last accepted setpoint's v and a
         self._stop: ControlledStop | None = None
 
     @property
@@ -241,10 +243,13 @@ class DriveGuard:
             self._begin_stop()
             return [self.idle() for _ in range(steps)], refused
         p = np.array(position, dtype=float)
+        v, a = np.array(velocity, dtype=float), np.array(acceleration, dtype=float)
         v_fd = (p - self.position) / (steps * self.dt)
-        commands = [Command(self.position + (p - self.position) * k / steps, v_fd.copy(), np.zeros_like(p))
-                    for k in range(1, steps)]
-        commands.append(Command(p, np.array(velocity, dtype=float), np.array(acceleration, dtype=float)))
+        v0, a0 = self._fields if self._fields is not None else (np.zeros_like(p), np.zeros_like(p))
+        commands = [Command(self.position + (p - self.position) * (k / steps), v0 + (v - v0) * (k / steps),
+                            a0 + (a - a0) * (k / steps)) for k in range(1, steps)]
+        commands.append(Command(p, v, a))
+        self._fields = (v, a)
         if self.mode is GuardMode.HOLDING:
             self.counts[STREAMS_RESUMED] += 1
         self.mode = GuardMode.FOLLOWING
@@ -259,7 +264,7 @@ class DriveGuard:
 
     def idle(self) -> Command:
         """A tick without a new setpoint: the stop's next command, or the held position."""
-        self._step_s = self.dt
+        self._step_s, self._fields = self.dt, None
         if self.mode is GuardMode.FOLLOWING:  # a tick without a setpoint while following: hold the last one
             return Command(self.position.copy(), self.velocity * 0.0, self.acceleration * 0.0)
         if self._stop is not None:

@@ -2,7 +2,7 @@
 
 Stamps. A stamp continues the stream when it lies on the servo grid of the last accepted
 one (a whole number of periods away) and at most ``HORIZON_S`` from it: a gap is bridged by
-holding the last setpoint, at most horizon / dt steps. Any other stamp (beyond the horizon,
+the straight line to the next setpoint (nodes/drive_guard.py), at most horizon / dt steps. Any other stamp (beyond the horizon,
 or off the grid) is refused, and taken as the stream's new start only when the next
 setpoint continues it by one period (a planner restarted with another clock). A single
 forged stamp is refused and never stalls the axis; a second publisher interleaving its
@@ -22,7 +22,7 @@ from enum import Enum
 import numpy as np
 
 HORIZON_S = 1.0
-"""Longest stamp gap bridged by holding the last setpoint, s."""
+"""Longest stamp gap bridged (the straight line to the next setpoint), s."""
 POSITION_MARGIN = 0.1
 """Positions accepted beyond each end of the stroke, as a fraction of its length."""
 LIMIT_MARGIN = 2.0
