@@ -46,6 +46,7 @@ from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.mode_description import mode_params
 from flexaxis_msgs_py.moves import MOVE_FINISHED, MOVE_STARTED, PLANNER_STATUS_NAME
+from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
@@ -61,6 +62,9 @@ STREAM_LOSS_S = HORIZON_S
 """A stream input silent this long while the axis follows it (longer than any gap bridged) is lost: controlled stop."""
 STREAM_CHECK_PERIOD_S = 0.05
 """How often a stream input's silence is checked, s."""
+ONE_GRAPH_CHECK_S = 0.5
+"""How often the axis looks for another publisher of its topics (its status heartbeat is 1 s)."""
+
 
 class AxisNode(Node):
     """Simulated flexible axis in a cascaded loop (see :mod:`flexaxis_sim.plant`)."""
@@ -96,6 +100,12 @@ class AxisNode(Node):
             self.create_subscription(JointTrajectory, topics.SETPOINT, self._on_setpoint, servo_qos, raw=True)
         else:
             self.controller_input = ControllerInput(self, config["input"], config)
+        owned = [self.encoder_pub, self.load_pub, self.status_pub]
+        if getattr(self, "controller_input", None) is not None:
+            owned.append(self.controller_input.state_pub)
+        self.one_graph = OwnTopicsGuard(self, [p.publisher.topic_name for p in owned], DiagnosticArray,
+                                        lambda change: self._publish_status(change.level, change.message(), **change.values()))
+        self.create_timer(ONE_GRAPH_CHECK_S, self.one_graph.check)
         self.create_subscription(DiagnosticArray, topics.PLANNER_STATUS, self._on_planner_status, qos.STATUS_QOS)
         self.create_service(Trigger, "~/reset", self._on_reset)
         if config["input"] != "joint_trajectory":  # the trajectory input's timer never loses a stream
@@ -299,6 +309,7 @@ class AxisNode(Node):
             **extra,
             **publish_values([self.encoder_pub, self.load_pub, self.status_pub] if hasattr(self, "status_pub") else []),
             "rejected": self.rejected,
+            **(self.one_graph.values() if hasattr(self, "one_graph") else {}),
             "out_of_bounds": getattr(self, "out_of_bounds", 0),
             "stamp_jumps": self.stamp_gate.jumps if hasattr(self, "stamp_gate") else 0,
             **(self.guard.as_values() if hasattr(self, "guard") else {}),
