@@ -715,6 +715,7 @@ class PlannerNode(Node):
         except ValueError as exc:
             self.get_logger().error(f"cannot start where the axis holds: {brief(str(exc))}", throttle_duration_sec=1.0)
             return
+        self.safe.held_at(held)  # the last check continues from where the axis is, not from the setpoints it refused
         message = f"the axis holds at {[round(float(x), 9) for x in held]} m: streaming from there"
         self.get_logger().warning(message)
         self._status("warn", message, event="start_at_axis")
