@@ -120,7 +120,7 @@ def test_a_move_from_rest_that_would_leave_the_stroke_is_refused_with_the_reason
     """The streamer checks its own plans (the node checks the target first; the streamer does not rely on it)."""
     shipped = streamer_for("zv")
     streamer = SetpointStreamer("zv", 0.0, shipped.limits, shipped.modes, DT,
-                                envelope=Envelope.of(["x"], [0.0], [0.5], shipped.limits))
+                                envelope=Envelope.of_limits(["x"], [0.0], [0.5], shipped.limits))
     with pytest.raises(ValueError, match="would leave the envelope.*above the stroke's end"):
         streamer.set_goal([0.9])
     assert not streamer.is_moving

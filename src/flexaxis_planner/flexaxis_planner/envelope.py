@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexaxis_msgs_py.bounds import JointBounds
 from flexaxis_planner.machine import Limits
 
 __all__ = ["Envelope", "LIMIT_TOLERANCE", "POSITION_TOLERANCE_M"]
@@ -32,27 +33,14 @@ POSITION_TOLERANCE_M = 1e-9
 
 
 @dataclass(frozen=True)
-class Envelope:
-    """Per joint: the stroke [low, high] (m) and the limits v_max (m/s), a_max (m/s²); arrays of shape (J,)."""
-
-    joints: tuple[str, ...]
-    low: np.ndarray
-    high: np.ndarray
-    max_velocity: np.ndarray
-    max_acceleration: np.ndarray
+class Envelope(JointBounds):
+    """The stroke and the limits of every joint (:class:`~flexaxis_msgs_py.bounds.JointBounds`), as the planner holds them."""
 
     @classmethod
-    def of(cls, joints: Sequence[str], low: Sequence[float], high: Sequence[float], limits: Limits) -> Envelope:
+    def of_limits(cls, joints: Sequence[str], low: Sequence[float], high: Sequence[float], limits: Limits) -> Envelope:
         """ValueError unless the stroke has low < high on every joint and one value per joint."""
-        names = tuple(joints)
-        per = limits.per_joint(len(names))
-        lo, hi = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
-        if lo.shape != (len(names),) or hi.shape != (len(names),):
-            raise ValueError(f"the stroke needs one [min_position, max_position] per joint ({len(names)})")
-        if not np.all(np.isfinite(lo) & np.isfinite(hi) & (lo < hi)):
-            raise ValueError(f"min_position must be < max_position on every joint, got {lo.tolist()}, {hi.tolist()}")
-        return cls(names, lo, hi, np.array([p.max_velocity for p in per], dtype=float),
-                   np.array([p.max_acceleration for p in per], dtype=float))
+        per = limits.per_joint(len(tuple(joints)))
+        return cls.of(joints, low, high, [p.max_velocity for p in per], [p.max_acceleration for p in per])
 
     def violation(self, samples: np.ndarray, dt: float | None, before: np.ndarray | None = None) -> str | None:
         """The first way ``samples`` (n, 3, J: p, v, a at t_k = k·dt) leave the envelope, or None.

@@ -137,7 +137,7 @@ def _streamer_arguments(config: Config, start: Sequence[float] | np.ndarray | No
         max_jerk=jerk_limit(per_joint(config["max_jerk"], joints, "max_jerk")),
     )
     args = (config["law"], np.asarray(start, dtype=float), limits, joint_modes(config), 1.0 / config["servo_rate_hz"])
-    return args, {"envelope": Envelope.of(joints, low, high, limits), **law_options(config)}
+    return args, {"envelope": Envelope.of_limits(joints, low, high, limits), **law_options(config)}
 
 
 def designs_for(config: Config, start: Sequence[float] | np.ndarray | None = None) -> list:

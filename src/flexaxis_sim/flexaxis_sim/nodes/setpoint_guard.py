@@ -21,6 +21,8 @@ from enum import Enum
 
 import numpy as np
 
+from flexaxis_msgs_py.bounds import JointBounds
+
 HORIZON_S = 1.0
 """Longest stamp gap bridged (the straight line to the next setpoint), s."""
 POSITION_MARGIN = 0.1
@@ -65,24 +67,9 @@ class StampGate:
 
 
 @dataclass(frozen=True)
-class PhysicalBounds:
-    """Per joint: the stroke [low, high] and the velocity and acceleration limits."""
-
-    joints: tuple[str, ...]
-    low: np.ndarray
-    high: np.ndarray
-    max_velocity: np.ndarray
-    max_acceleration: np.ndarray
-
-    @classmethod
-    def of(cls, joints: Sequence[str], low: Sequence[float], high: Sequence[float],
-           max_velocity: Sequence[float], max_acceleration: Sequence[float]) -> PhysicalBounds:
-        """ValueError unless low < high on every joint."""
-        lo, hi = np.asarray(low, float), np.asarray(high, float)
-        for name, a, b in zip(joints, lo, hi):
-            if not a < b:
-                raise ValueError(f"min_position must be < max_position for joint {name!r}, got [{a:g}, {b:g}]")
-        return cls(tuple(joints), lo, hi, np.asarray(max_velocity, float), np.asarray(max_acceleration, float))
+class PhysicalBounds(JointBounds):
+    """The machine's stroke and limits per joint (:class:`~flexaxis_msgs_py.bounds.JointBounds`), as the axis accepts
+    setpoints: with the margins POSITION_MARGIN and LIMIT_MARGIN."""
 
     def violation(self, position: Sequence[float], velocity: Sequence[float], acceleration: Sequence[float]) -> str | None:
         """None if the setpoint is inside the bounds with their margins, else the reason (short)."""
