@@ -77,6 +77,7 @@ from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
+from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
 from flexaxis_msgs_py.trust import Endpoint, Throttle, full_node_name, publisher_refusal
 from flexaxis_planner.filters.shapers import import_designs
@@ -195,6 +196,7 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("planner", **kwargs)
+        self._throttled_log = ThrottledLog(self.get_logger())  # lines on paths hit at servo rate
         self.axis_declared: AxisDeclaration | None = None  # the axis's stroke and limits (flexaxis/axis_limits)
         self._limits_refused: str | None = None
         self._design_pool: ThreadPoolExecutor | None = None  # realtime: parameter designs off the tick path
@@ -218,6 +220,9 @@ class PlannerNode(Node):
         self._planned_moves = MoveRecord()  # the moves planned here: only their reports may retune, once each
         self._retune_refusals = RefusalCounts()
         self._refusal_log = Throttle(1.0)
+        self._reject_log = Throttle(1.0)
+        self._superseded_log = Throttle(1.0)
+        self._goals_rejected_unlogged = 0
         self._nominal_modes = joint_modes(self.config)  # the modes a learned one stays near; ~/reset_modes returns to
         self._accepted_modes = self._nominal_modes  # the modes of the latest accepted parameters
         self._retuning = False  # a parameter change of our own retune (it leaves the nominal modes as they are)
@@ -391,8 +396,8 @@ class PlannerNode(Node):
         """Keep the latest goal for the next servo tick; one not taken yet is superseded (counted)."""
         if self._latest_goal is not None:
             self.goals_superseded += 1
-            self.get_logger().warning(f"{self.goals_superseded} goal(s) superseded by later ones before they were taken",
-                                      throttle_duration_sec=1.0)
+            if self._superseded_log.due(time.monotonic_ns()):  # not rclpy's throttle: it inspects frames every call
+                self.get_logger().warning(f"{self.goals_superseded} goal(s) superseded by later ones before they were taken")
         self._latest_goal = msg
 
     def _handle_goal(self, msg: JointTrajectory) -> None:
@@ -442,8 +447,14 @@ class PlannerNode(Node):
         return self.pacer.on_move(end_tick, self.config["lockstep_hold_s"], self.tick, time.monotonic_ns())
 
     def _reject_goal(self, reason: str, goal_stamp: int) -> None:
+        """Every rejection is published (the goal's stamp echoed); the log says at most one a second, with the
+        count since (a log line costs about 2 ms of the tick path: rclpy inspects the caller's frames)."""
         reason = brief(reason)
-        self.get_logger().warning(f"goal rejected: {reason}")
+        self._goals_rejected_unlogged += 1
+        if self._reject_log.due(time.monotonic_ns()):
+            more = self._goals_rejected_unlogged - 1
+            self.get_logger().warning(f"goal rejected: {reason}" + (f" (and {more} more since the last line)" if more else ""))
+            self._goals_rejected_unlogged = 0
         self._status("error", f"goal rejected: {reason}", event="goal_rejected", reason=reason, goal_stamp_ns=goal_stamp)
 
     def _announce(self, move_id: int, info: PlanInfo, targets: np.ndarray, goal_stamp: int, first: int,
@@ -578,7 +589,7 @@ class PlannerNode(Node):
         try:
             reports = reports_from_msg(msg)
         except ContractError as exc:
-            self.get_logger().warning(f"move report not used: {brief(str(exc))}", throttle_duration_sec=1.0)
+            self._throttled_log.warning("report", f"move report not used: {brief(str(exc))}")
             return
         for report in reports:
             started = time.perf_counter()
@@ -760,7 +771,7 @@ class PlannerNode(Node):
         try:
             found = [AxisDeclaration.from_report(r) for r in reports_from_msg(msg) if r.name == AXIS_LIMITS_NAME]
         except ContractError as exc:
-            self.get_logger().warning(f"axis declaration not used: {brief(str(exc))}", throttle_duration_sec=1.0)
+            self._throttled_log.warning("declaration", f"axis declaration not used: {brief(str(exc))}")
             return
         if not found:
             return
@@ -799,7 +810,7 @@ class PlannerNode(Node):
         try:
             self._replace_streamer(self.config, start=held)
         except ValueError as exc:
-            self.get_logger().error(f"cannot start where the axis holds: {brief(str(exc))}", throttle_duration_sec=1.0)
+            self._throttled_log.error("start_at_axis", f"cannot start where the axis holds: {brief(str(exc))}")
             return
         self.safe.held_at(held)  # the last check continues from where the axis is, not from the setpoints it refused
         message = f"the axis holds at {[round(float(x), 9) for x in held]} m: streaming from there"

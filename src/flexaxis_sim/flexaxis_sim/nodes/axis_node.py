@@ -51,6 +51,7 @@ from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.spin import run_node
+from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
 from flexaxis_sim.measure.stream_check import Arrival, StreamCheck
 from flexaxis_sim.nodes.axis_controller_input import ControllerInput
 from flexaxis_sim.nodes.axis_params import AXIS_PARAMS, build_axis_model, check_axis_config, jerk_limit, physical_bounds
@@ -71,6 +72,7 @@ class AxisNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("axis", **kwargs)
+        self._throttled_log = ThrottledLog(self.get_logger())  # lines on paths hit at servo rate
         self.params = ParameterSet(AXIS_PARAMS, check=self._check)
         self.params.on_accepted = self._on_accepted
         self.params.on_rejected = lambda reason: self._publish_status("error", f"rejected: {reason}")
@@ -187,10 +189,10 @@ class AxisNode(Node):
             self.load_pub.publish(self._last_reply[1])
             return
         if arrival is Arrival.OUT_OF_ORDER:
-            self.get_logger().warning(f"out-of-order setpoint at {sp.stamp_ns} ns dropped", throttle_duration_sec=1.0)
+            self._throttled_log.warning("out_of_order", f"out-of-order setpoint at {sp.stamp_ns} ns dropped")
             return
         if missing:  # the drive bridges lost cycles (the straight line to this setpoint, or the stop)
-            self.get_logger().warning(f"{missing} setpoint(s) lost before {sp.stamp_ns} ns", throttle_duration_sec=1.0)
+            self._throttled_log.warning("lost", f"{missing} setpoint(s) lost before {sp.stamp_ns} ns")
         self.command(sp.position, sp.velocity, sp.acceleration, steps=missing + 1)
         reply = (
             encode_joint_state(sp.stamp_ns, self.joints, self.motor),
@@ -294,7 +296,7 @@ class AxisNode(Node):
         """Count a refused setpoint; log and report at most once a second (a bad stream is 1 kHz)."""
         self.rejected += 1
         self.last_rejection = reason = brief(reason)
-        self.get_logger().warning(reason, throttle_duration_sec=1.0)
+        self._throttled_log.warning("refused", reason)
 
     def _step(self, position: list[float], velocity: list[float], acceleration: list[float]) -> None:
         for i, stepper in enumerate(self.steppers):

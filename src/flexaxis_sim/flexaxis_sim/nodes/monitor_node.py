@@ -53,6 +53,7 @@ from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
+from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
 from flexaxis_msgs_py.trust import Endpoint, Throttle, check_node_name, full_node_name, publisher_refusal
 from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
@@ -78,6 +79,7 @@ class MonitorNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("monitor", **kwargs)
+        self._throttled_log = ThrottledLog(self.get_logger())  # lines on paths hit at servo rate
         self.params = ParameterSet(MONITOR_PARAMS)
         self.params.on_accepted = self._configure_tracker
         config = self.params.declare(self)
@@ -367,7 +369,7 @@ class MonitorNode(Node):
     def _reject(self, what: str, exc: Exception) -> None:
         self.rejected += 1
         self.last_rejection = brief(f"{what} message ignored: {type(exc).__name__}: {exc}")
-        self.get_logger().warning(self.last_rejection, throttle_duration_sec=1.0)
+        self._throttled_log.warning("rejected", self.last_rejection)
 
     def _publish(self, results: list[MoveResult]) -> None:
         if not results:
