@@ -132,7 +132,8 @@ def test_a_fast_replay_into_a_realtime_monitor_slows_down_to_it_and_loses_nothin
     assert third.stop()["monitor"] == 0
 
     # The monitor replayed into dies mid-replay: the replay names it within a second.
-    fourth, watcher = start_graph({**realtime, "monitor": {**REPLAYED, "bag_name": "killed"}}, nodes=("monitor",))
+    fourth, watcher = start_graph({**realtime, "monitor": {**REPLAYED, "settle_s": SETTLE_S, "bag_name": "killed"}},
+                                  nodes=("monitor",))  # the recording's window: move 1 closes before move 2 starts
     replay = subprocess.Popen([sys.executable, "-m", "flexaxis_planner.cli", "replay", str(bag_path), "--wait-s", "20"],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert watcher.spin_until(lambda: len(watcher.reports) >= 1, 30)  # the replay runs (move 1 reported)
