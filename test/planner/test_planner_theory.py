@@ -74,7 +74,11 @@ def test_eq5_jerk_law_in_the_servo_loop(kv, kfv, distance, tj_scale):
     assert tr.duration_s == pytest.approx(theory.jerk_law_cycle_time(tj, ta, tv), rel=1e-12)
     sim = law_residual(tr.position, DT, tr.duration_s, F, 0.0, kv, kfv)
     closed = theory.jerk_law_residual_amplitude(acc, tj, ta, tv, F, math.inf if kv is None else kv, kfv)
-    assert sim == pytest.approx(closed, rel=1e-3, abs=1e-9)
+    # The simulated reference runs the move through tf2ss -> cont2discrete -> zpk2sos -> sosfilt and a fit: its
+    # round-off is about 1e-8 of the distance moved, and it varies with the platform's BLAS and SIMD kernels
+    # (2.8497e-7 m against 2.8316e-7 m on a 0.3 m move on one x86-64 CPU, 2.8316e-7 on another). Residuals near
+    # 1e-6 of the move are compared to that floor, the others to 0.1 %.
+    assert sim == pytest.approx(closed, rel=1e-3, abs=5e-8 * distance)
 
 
 @pytest.mark.parametrize("tj_scale", [0.5, 0.9, 1.0, 1.4, 2.0, 2.5])

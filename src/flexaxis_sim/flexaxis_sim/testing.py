@@ -23,7 +23,7 @@ import pytest
 import yaml
 
 from flexaxis_sim.bag.reader import BagMessage, open_bag
-from flexaxis_sim.graph.launcher import Graph, default_params_file
+from flexaxis_sim.graph.launcher import Graph, default_params_file, dump_params
 
 if TYPE_CHECKING:  # rclpy only once a graph starts, not when pytest loads the plugin
     from flexaxis_msgs_py.convert import Report
@@ -40,7 +40,7 @@ def params_file(directory: Path, overrides: Mapping[str, Mapping[str, Any]]) -> 
     for node, values in overrides.items():
         data.setdefault(node, {"ros__parameters": {}})["ros__parameters"].update(values)
     path = directory / "params.yaml"
-    path.write_text(yaml.safe_dump(data))
+    path.write_text(dump_params(data))  # strings rcl would take for booleans or numbers quoted
     return path
 
 

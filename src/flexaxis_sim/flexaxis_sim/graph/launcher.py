@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -84,6 +85,27 @@ def split_overrides(ros_args: Sequence[str]) -> tuple[dict[str, str], list[str]]
             rest.append(args[i])
             i += 1
     return overrides, rest
+
+
+_RCL_NOT_STRINGS = re.compile(r"^(y|Y|yes|Yes|YES|n|N|no|No|NO|true|True|TRUE|false|False|FALSE|on|On|ON|off|Off|OFF"
+                              r"|[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN))$")
+
+
+class RclQuotingDumper(yaml.SafeDumper):
+    """Writes a parameter file rcl reads as written: strings rcl would take for something else (a bare ``y`` is
+    a boolean to rcl, not to PyYAML) double-quoted."""
+
+
+def _string(dumper: yaml.SafeDumper, text: str) -> yaml.ScalarNode:
+    return dumper.represent_scalar("tag:yaml.org,2002:str", text, style='"' if _RCL_NOT_STRINGS.match(text) else None)
+
+
+RclQuotingDumper.add_representer(str, _string)
+
+
+def dump_params(data: dict[str, Any]) -> str:
+    """A parameter file's text from plain data (node -> {ros__parameters: {...}}), as rcl will read it."""
+    return yaml.dump(data, Dumper=RclQuotingDumper)
 
 
 def read_params_file(path: Path) -> dict[str, Any]:
