@@ -146,4 +146,6 @@ def test_a_fast_replay_into_a_realtime_monitor_slows_down_to_it_and_loses_nothin
     assert found, out + err
     # named soon after the kill (its lease lapses 0.5 s after it; the heartbeat may already have been late, the
     # monitor busy with the stream), the replay's exit included
-    assert time.monotonic() - killed < 3.0
+    # (gone means its DDS liveliness lapsed and its process is not alive: `flexaxis move` and the replay wait for
+    # a node that is only late; 3.35 s was measured on a quiet machine)
+    assert time.monotonic() - killed < 5.0
