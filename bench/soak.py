@@ -362,7 +362,8 @@ def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
     }
     result["ok"] = bool(result["setpoints"]["ok"] and counts["unanswered"] == 0
                         and not lost and all(c == 0 for c in codes.values())
-                        and all(g < 10.0 for g in result["rss_growth_mb_per_h"].values()))
+                        and all(g < 10.0 for g in result["rss_growth_mb_per_h"].values() if g == g))
+    result["rss_judged"] = all(g == g for g in result["rss_growth_mb_per_h"].values())  # NaN: a run shorter than the warm-up
     return result
 
 
