@@ -44,6 +44,18 @@ def params_file(directory: Path, overrides: Mapping[str, Mapping[str, Any]]) -> 
     return path
 
 
+def controller_consumers(overrides: Mapping[str, Mapping[str, Any]], nodes: Sequence[str]) -> int:
+    """Subscriptions the least-read ros2_control output of the planner has once the graph is up.
+
+    The monitor records every topic it discovers; the axis reads the output its ``input`` names. 1 without one.
+    """
+    outputs = [o for o in overrides.get("planner", {}).get("outputs", ["flexaxis"]) if o != "flexaxis"]
+    axis_input = overrides.get("axis", {}).get("input", "flexaxis") if "axis" in nodes else None
+    if not outputs:
+        return 1
+    return max(1, min(("monitor" in nodes) + (output == axis_input) for output in outputs))
+
+
 def test_domain(config: pytest.Config) -> int:
     """The ROS domain of this test session (option, environment, or from the process id)."""
     chosen = config.getoption("flexaxis_domain") or os.environ.get("FLEXAXIS_TEST_DOMAIN")
@@ -126,7 +138,8 @@ def flexaxis_graph(tmp_path: Path, request: pytest.FixtureRequest, monkeypatch: 
             running = RunningGraph(graph, client, tuple(nodes), Path(monitor["output_dir"]) / monitor["bag_name"], joints)
             started.append(running)
             reads_setpoints = ("monitor" in nodes) + ("axis" in nodes and overrides.get("axis", {}).get("input", "flexaxis") == "flexaxis")
-            client.wait_for_nodes(tuple(nodes), timeout_s=START_TIMEOUT_S, setpoint_consumers=reads_setpoints)
+            client.wait_for_nodes(tuple(nodes), timeout_s=START_TIMEOUT_S, setpoint_consumers=reads_setpoints,
+                                  controller_consumers=controller_consumers(overrides, nodes))
         except TimeoutError:
             graph.check_alive()  # a node that died says why
             raise

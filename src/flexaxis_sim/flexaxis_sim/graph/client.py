@@ -105,7 +105,7 @@ class GraphClient:
         return condition() or None
 
     def wait_for_nodes(self, names: Sequence[str] = ("planner", "axis", "monitor"), timeout_s: float = 20.0,
-                       setpoint_consumers: int | None = None) -> None:
+                       setpoint_consumers: int | None = None, controller_consumers: int = 1) -> None:
         """Wait until the nodes are on the graph and their streams reach each other.
 
         The planner's heartbeat says how many subscribers its setpoint publisher has matched,
@@ -115,6 +115,9 @@ class GraphClient:
         and the axis's ``joint_states`` the monitor (its ``feedback_topic``) too.
         ``setpoint_consumers``: how many of them read ``flexaxis/setpoint`` (default: all but the planner;
         fewer when the axis takes a ros2_control input).
+        ``controller_consumers``: how many subscriptions each of the planner's ros2_control publishers must
+        have matched (the axis taking that input, and the monitor, which records every topic it discovers):
+        the one-shot joint_trajectory message is lost to a subscriber its publisher has not matched yet.
         """
         consumers = len([n for n in names if n != "planner"]) if setpoint_consumers is None else setpoint_consumers
 
@@ -136,7 +139,7 @@ class GraphClient:
             beats = [r for r in self.statuses if r.values.get("event") == "heartbeat"]
             if not beats or int(beats[-1].values["setpoint_subscribers"]) < consumers or self.goal_pub.get_subscription_count() == 0:
                 return False
-            return "axis" not in names or int(beats[-1].values.get("controller_subscribers", 1)) >= 1
+            return "axis" not in names or int(beats[-1].values.get("controller_subscribers", controller_consumers)) >= controller_consumers
 
         start = time.monotonic()
         said: list[str] = []
