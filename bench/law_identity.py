@@ -250,8 +250,9 @@ def main() -> int:
             ref = json.load(fh)
         checked = [k for k in hashes if k in ref]
         differ = [k for k in checked if hashes[k] != ref[k]]
-        missing = [k for k in ref if k not in hashes and (not args.only or k.split("/")[0] in args.only
-                                                          or k.split("/")[0] in ("robustness", "recommend"))]
+        part_of = {"robustness": "select", "recommend": "select"}
+        missing = [k for k in ref if k not in hashes and (not args.only or part_of.get(k.split("/")[0], k.split("/")[0])
+                                                          in args.only.split(","))]
         for k in differ:
             print("DIFFERS", k)
         for k in missing:

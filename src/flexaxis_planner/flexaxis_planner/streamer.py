@@ -15,9 +15,12 @@
 Set_goal precomputes the whole remaining move on the tick grid; ``step`` only indexes.
 
 A preemption can also be planned off the tick path: ``preemption(target, at_tick)``
-captures what the plan needs (cheap, between ticks), :meth:`Preemption.plan` computes
-the successor and samples it (about a millisecond; pure, so another thread may run
-it while ticks go on), and ``install(planned)`` at tick ``at_tick`` only swaps arrays.
+captures what the plan needs (cheap, between ticks: a frozen snapshot of the old move, its
+samples, the law, modes, options, limits, tick period and envelope, no reference to the
+streamer), :meth:`Preemption.plan` computes the successor and samples it (about a
+millisecond; pure, so any thread may run it while ticks go on), and ``install(planned)``
+at tick ``at_tick`` only swaps arrays. The replan itself is the old base's own
+(``bases.plans``: each base kind replans itself).
 ``set_goal`` mid-move is exactly ``install(preemption(target, tick).plan())``.
 
 A move from rest can be planned off the tick path the same way: ``start_request(target)``
@@ -53,15 +56,15 @@ from typing import Any
 import numpy as np
 
 from flexaxis_msgs_py.checks import require_choice, require_int, require_positive, require_vector
-from flexaxis_planner.bases.jerk_limited import ruckig_move, ruckig_move_finishing, ruckig_stop_position
-from flexaxis_planner.bases.knots import KnotProfile
+from flexaxis_planner.bases.jerk_limited import ruckig_move, ruckig_stop_position
+from flexaxis_planner.bases.plans import BASE_KINDS, Followed, ReplanJob, max_window_variation
 from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.joint_tuning import ModeSpec
-from flexaxis_planner.laws import LAW_NAMES, Motion, base_end_s, build_motion, mode_spec, sample_grid
+from flexaxis_planner.laws import LAW_NAMES, JointPlan, Motion, build_motion, mode_spec, sample_grid
 from flexaxis_planner.machine import Limits
 
 __all__ = ["SetpointStreamer", "PlanInfo", "Preemption", "PlannedPreemption", "StartRequest", "PlannedStart",
-           "max_window_variation"]
+           "PlanContext", "max_window_variation", "Followed"]
 
 
 @dataclass(frozen=True)
@@ -84,54 +87,6 @@ class PlanInfo:
     metadata: dict[str, Any] = field(default_factory=dict)
 
 
-def max_window_variation(profile: KnotProfile, width_s: float, since_s: float = -np.inf) -> float:
-    """max |a(t) − a(t − τ)| over t ≥ ``since_s`` and 0 ≤ τ ≤ W for a piecewise-constant acceleration (order-2 knots).
-
-    A window (t − W, t] holds the steps s_i..s_j exactly when s_j − s_i < W; it ends at or after
-    ``since_s`` only if s_i > since_s − W.
-    """
-    sel = profile.orders == 2
-    times, jumps = profile.times[sel], profile.coefficients[sel]
-    worst = 0.0
-    for i in range(times.size):
-        if times[i] <= since_s - width_s:
-            continue
-        total = 0.0
-        for j in range(i, times.size):
-            if times[j] - times[i] >= width_s * (1.0 - 1e-12):
-                break
-            total += jumps[j]
-            worst = max(worst, abs(total))
-    return worst
-
-
-def _splice(old: KnotProfile, t_p: float, new: KnotProfile, max_order: int = 3) -> KnotProfile:
-    """old before t_p, then new(t − t_p): transition knots make every derivative ≤ max_order switch at t_p."""
-    kept = old.truncated(t_p)
-    knots = kept.knots()
-    after = new.values_at(0.0, max_order + 1)
-    before = kept.values_at(t_p, max_order + 1, left=True)
-    knots += [(t_p, r, after[r] - before[r]) for r in range(max_order + 1)]
-    later = new.times > 0.0
-    knots += [(t_p + t, int(m), float(c)) for t, m, c in zip(new.times[later], new.orders[later],
-                                                             new.coefficients[later])]
-    return KnotProfile.build(old.initial, knots)
-
-
-def _within_jerk(motion: Motion, limits: list[Limits], since_s: float = -np.inf) -> bool:
-    """Every joint's filtered jerk from ``since_s`` on (piecewise constant: its values on the knots) within j_max."""
-    assert motion.filter is not None and motion.bases is not None
-    for j, (base, lim) in enumerate(zip(motion.bases, limits)):
-        shaped = motion.filter_of(j).shape_knots(base)  # type: ignore[union-attr]
-        if shaped is None or lim.max_jerk is None:
-            return False
-        times = shaped.times[shaped.times >= since_s]
-        times = np.append(times, since_s) if np.isfinite(since_s) else times
-        if times.size and np.max(np.abs(shaped.derivative(times, 3))) > lim.max_jerk * (1 + 1e-9):
-            return False
-    return True
-
-
 def compacted_history(old: Motion, t_p: float, dt: float) -> Motion:
     """``old`` with each base's knots before t_p − T_F − spacing − 2·dt folded (KnotProfile.compacted).
 
@@ -145,11 +100,12 @@ def compacted_history(old: Motion, t_p: float, dt: float) -> Motion:
     t_c = t_p - filter_s - old.spacing_s - 2.0 * dt
     if not COMPACT_HISTORY or t_c <= 0.0:
         return old
-    return replace(old, bases=[b.compacted(t_c) for b in old.bases])
+    return old.with_bases([b.compacted(t_c) for b in old.bases])
 
 
 COMPACT_HISTORY = True
 """Fold a preempted move's base history (a test compares with it off)."""
+
 
 
 def _rounded(values: np.ndarray) -> list[float]:
@@ -157,49 +113,36 @@ def _rounded(values: np.ndarray) -> list[float]:
 
 
 @dataclass(frozen=True)
-class Followed:
-    """One joint's unfiltered move ``first`` (time 0 at the move's origin), then ``second`` from ``at_s`` on.
+class PlanContext:
+    """What every plan of a streamer needs and that never changes after it is made: the law, its limits per
+    joint, modes and options, the tick period and the envelope (None: unchecked). Pure: any thread may use it."""
 
-    The two meet at rest at ``at_s`` (``first`` has ended there, ``second`` starts at rest there).
-    """
+    law: str
+    limits: list[Limits]
+    modes: ModeSpec
+    options: dict[str, Any]
+    dt: float
+    envelope: Envelope | None
 
-    first: Any
-    second: Any
-    at_s: float
+    def fresh(self, start: np.ndarray, goal: np.ndarray) -> Motion:
+        """The law from rest at ``start`` to ``goal``, exactly as ``plan`` gives it."""
+        return build_motion(self.law, start, goal, self.limits, self.modes, self.options, sample_period_s=self.dt)
 
-    @classmethod
-    def of(cls, first: Any, second: Any, at_s: float, since_s: float) -> Followed:
-        """``first`` then ``second``; a ``first`` that is itself Followed and past its switch at ``since_s``
-        is replaced by its second part shifted (nothing before ``since_s`` is read again), so chains stay short."""
-        while isinstance(first, Followed) and first.at_s <= since_s:
-            first = _Shifted(first.second, first.at_s)
-        return cls(first, second, at_s)
+    def sample(self, motion: Motion, first: int) -> tuple[int, np.ndarray]:
+        """(last index, samples (ticks, 3, J) from index ``first`` to the final sample at rest)."""
+        t = sample_grid(motion.duration_s, self.dt)
+        last = t.size - 1
+        ticks = t[first:last]
+        samples = np.empty((last - first + 1, 3, motion.joints_count))
+        if ticks.size:
+            samples[:-1] = np.moveaxis(motion.derivatives(ticks, 3), 0, 1)
+        samples[-1, 0] = motion.target
+        samples[-1, 1:] = 0.0
+        return last, samples
 
-    def derivative(self, t: np.ndarray, order: int) -> np.ndarray:
-        t = np.asarray(t, dtype=float)
-        early = np.asarray(self.first.derivative(t, order), dtype=float)
-        late = np.asarray(self.second.derivative(t - self.at_s, order), dtype=float)
-        return np.where(t < self.at_s, early, late)
-
-    def derivatives(self, t: np.ndarray, count: int = 4) -> np.ndarray:
-        return np.stack([self.derivative(t, r) for r in range(count)])
-
-
-@dataclass(frozen=True)
-class _Shifted:
-    """``move`` delayed by ``delay_s`` (read only from ``delay_s`` on)."""
-
-    move: Any
-    delay_s: float
-
-    def derivative(self, t: np.ndarray, order: int) -> np.ndarray:
-        return self.move.derivative(np.asarray(t, dtype=float) - self.delay_s, order)
-
-
-def _coast(position: float, velocity: float, duration_s: float, then: KnotProfile) -> KnotProfile:
-    """Constant velocity for ``duration_s``, then ``then`` (whose t = 0 is the end of the coast)."""
-    coast = KnotProfile.build(position, [(0.0, 1, velocity)])
-    return _splice(coast, duration_s, then)
+    def outside(self, samples: np.ndarray, before: np.ndarray) -> str | None:
+        """How ``samples`` (after the setpoint ``before``) leave the envelope, or None (always None without one)."""
+        return None if self.envelope is None else self.envelope.violation(samples, self.dt, before)
 
 
 @dataclass(frozen=True)
@@ -221,9 +164,10 @@ class PlannedPreemption:
 
 @dataclass(frozen=True)
 class Preemption:
-    """What preempting the move ``old`` (origin tick ``origin``) at tick ``at_tick`` needs; :meth:`plan` is pure."""
+    """Preempting the move ``old`` (origin tick ``origin``, samples ``old_samples`` from index ``old_first``) at
+    tick ``at_tick``: a frozen snapshot, no reference to the streamer; :meth:`plan` is pure (any thread)."""
 
-    streamer: SetpointStreamer
+    context: PlanContext
     serial: int
     old: Motion
     old_samples: np.ndarray
@@ -240,22 +184,19 @@ class Preemption:
         move stops inside, then the new one goes). When that leaves it too, ValueError: the goal is
         refused and the old move runs on.
         """
-        s, old, k_p = self.streamer, self.old, self.at_tick - self.origin
-        t_p = k_p * s.dt
-        old = compacted_history(old, t_p, s.dt)
-        if old.smooth is not None or old.base_kind in ("jerk_limited", "optimal_jerk_limited"):
-            motion, strategy = s._replan_jerk_limited(old, self.goal, t_p, self.old_samples)
-        elif t_p >= old.base_duration_s:
-            motion, strategy = s._after_base(old, self.goal, t_p)
-        else:
-            motion, strategy = s._replan_bangbang(old, self.goal, t_p)
+        c, k_p = self.context, self.at_tick - self.origin
+        t_p = k_p * c.dt
+        old = compacted_history(self.old, t_p, c.dt)
+        job = ReplanJob(self.goal, t_p, self.old_samples, c.dt, c.fresh)
+        base = BASE_KINDS[old.base_kind]
+        motion, strategy = base.replan(old, job)
         before = self.old_samples[k_p - 1 - self.old_first]
-        last, samples = s._sample(motion, k_p)
-        reason = s._outside(samples, before)
+        last, samples = c.sample(motion, k_p)
+        reason = c.outside(samples, before)
         if reason is not None and strategy != "after_end":
-            motion, strategy = s._after_end(old, self.goal, t_p), "after_end"
-            last, samples = s._sample(motion, k_p)
-            reason = s._outside(samples, before)
+            motion, strategy = base.after_end(old, job), "after_end"
+            last, samples = c.sample(motion, k_p)
+            reason = c.outside(samples, before)
         if reason is not None:
             raise ValueError(f"preempting the move to {_rounded(self.goal)} m would leave the envelope ({reason}); "
                              "the move in progress runs on")
@@ -277,23 +218,23 @@ class PlannedStart:
 
 @dataclass(frozen=True)
 class StartRequest:
-    """What planning a move from rest needs; :meth:`plan` is pure (another thread may run it)."""
+    """Planning a move from rest at ``hold`` to ``goal``: a frozen snapshot; :meth:`plan` is pure (any thread)."""
 
-    streamer: SetpointStreamer
+    context: PlanContext
     serial: int
     hold: np.ndarray
     goal: np.ndarray
 
     def plan(self) -> PlannedStart:
         """The law from the hold to the goal, exactly as ``plan`` gives it, sampled on the tick grid."""
-        s = self.streamer
-        motion = build_motion(s.law, self.hold.copy(), self.goal, s._per_joint, s.modes, s.options, sample_period_s=s.dt)
+        c = self.context
+        motion = c.fresh(self.hold.copy(), self.goal)
         if motion.duration_s == 0.0:
             return PlannedStart(self.serial, self.hold, self.goal, motion, -1, None)
-        last, samples = s._sample(motion, 0)
-        reason = s._outside(samples, np.stack([self.hold, np.zeros_like(self.hold), np.zeros_like(self.hold)]))
+        last, samples = c.sample(motion, 0)
+        reason = c.outside(samples, np.stack([self.hold, np.zeros_like(self.hold), np.zeros_like(self.hold)]))
         if reason is not None:
-            raise ValueError(f"the {s.law} move to {_rounded(self.goal)} m would leave the envelope ({reason})")
+            raise ValueError(f"the {c.law} move to {_rounded(self.goal)} m would leave the envelope ({reason})")
         return PlannedStart(self.serial, self.hold, self.goal, motion, last, samples)
 
 
@@ -324,6 +265,7 @@ class SetpointStreamer:
         if envelope is not None and len(envelope.joints) != position.size:
             raise ValueError(f"envelope describes {len(envelope.joints)} joints, the streamer {position.size}")
         self.envelope = envelope
+        self._context = PlanContext(self.law, self._per_joint, self.modes, dict(self.options), self.dt, envelope)
         # validate the law/mode/options once, with a zero-length move
         build_motion(self.law, position, position, self._per_joint, self.modes, self.options)
         self._hold = position.copy()
@@ -396,14 +338,14 @@ class SetpointStreamer:
         return self._preempt(goal)
 
     def _fresh(self, goal: np.ndarray) -> PlanInfo:
-        return self.start(StartRequest(self, self._serial, self._hold.copy(), goal).plan())
+        return self.start(StartRequest(self._context, self._serial, self._hold.copy(), goal).plan())
 
     def start_request(self, target: Any) -> StartRequest | None:
         """A move from rest to ``target`` to plan off the tick path; None while a move runs (preempt it)."""
         goal = np.array(require_vector("target", target, length=self.joints_count))
         if self._motion is not None:
             return None
-        return StartRequest(self, self._serial, self._hold.copy(), goal)
+        return StartRequest(self._context, self._serial, self._hold.copy(), goal)
 
     def start(self, planned: PlannedStart) -> PlanInfo:
         """Begin a planned move from rest at the next tick; only while still at rest where it was planned."""
@@ -417,18 +359,6 @@ class SetpointStreamer:
         self._origin = self._tick
         self._set_motion(planned.motion, 0, planned.last_index, planned.samples)
         return self._info(False, "fresh")
-
-    def _sample(self, motion: Motion, first: int) -> tuple[int, np.ndarray]:
-        """(last index, samples (ticks, 3, J) from index ``first`` to the final sample at rest)."""
-        t = sample_grid(motion.duration_s, self.dt)
-        last = t.size - 1
-        ticks = t[first:last]
-        samples = np.empty((last - first + 1, 3, self.joints_count))
-        if ticks.size:
-            samples[:-1] = np.moveaxis(motion.derivatives(ticks, 3), 0, 1)
-        samples[-1, 0] = motion.target
-        samples[-1, 1:] = 0.0
-        return last, samples
 
     def _set_motion(self, motion: Motion, first: int, last: int, samples: np.ndarray) -> None:
         self._serial += 1
@@ -465,11 +395,7 @@ class SetpointStreamer:
             return None
         if not self._origin < at_tick <= self._origin + self._last_index:
             return None
-        return Preemption(self, self._serial, old, samples, self._first, self._origin, goal, at_tick)
-
-    def _outside(self, samples: np.ndarray, before: np.ndarray) -> str | None:
-        """How ``samples`` (after the setpoint ``before``) leave the envelope, or None (always None without one)."""
-        return None if self.envelope is None else self.envelope.violation(samples, self.dt, before)
+        return Preemption(self._context, self._serial, old, samples, self._first, self._origin, goal, at_tick)
 
     # -- halting --------------------------------------------------------------------------
     def halt(self, state: np.ndarray) -> None:
@@ -488,7 +414,7 @@ class SetpointStreamer:
             acceleration[j] = np.clip(acceleration[j], -lim.max_acceleration, lim.max_acceleration)
         stop = ruckig_stop_position(state[0], velocity, acceleration, limits, second_order=second)
         move = ruckig_move(state[0], velocity, acceleration, stop, limits, second_order=second)
-        motion = Motion(self.law, state[0].copy(), stop, move.duration_s, limits, bases=move.profiles,
+        motion = Motion(self.law, state[0].copy(), stop, move.duration_s, limits, [JointPlan(p) for p in move.profiles],
                         base_kind="jerk_limited", base_duration_s=move.duration_s,
                         acceleration_caps=[lim.max_acceleration for lim in limits], metadata={"halt": True})
         self._tick -= 1
@@ -500,7 +426,7 @@ class SetpointStreamer:
             return
         self._origin = self._tick - 1
         self._goal = stop.copy()
-        last, samples = self._sample(motion, 1)
+        last, samples = self._context.sample(motion, 1)
         if self.envelope is not None:  # a stop that would overrun an end of the stroke ends there
             samples[:, 0] = self.envelope.clipped(samples[:, 0])
             motion = replace(motion, target=samples[-1, 0].copy())
@@ -515,139 +441,3 @@ class SetpointStreamer:
         self._goal = planned.goal
         self._set_motion(planned.motion, planned.first, planned.last_index, planned.samples)
         return self._info(True, planned.strategy)
-
-    def _base_states(self, old: Motion, t_p: float) -> np.ndarray:
-        """(J, 3) base p, v, a(t_p−)."""
-        if old.smooth is not None:
-            return np.array([[float(m.derivative(np.array([t_p]), r)[0]) for r in range(3)] for m in old.smooth])
-        return np.array([b.values_at(t_p, 2) + [b.values_at(t_p, 3, left=True)[2]] for b in old.bases])
-
-    def _successor(self, old: Motion, goal: np.ndarray, bases: list[KnotProfile], end_s: float,
-                   base_kind: str, extra: dict[str, Any], limits: list[Limits] | None = None) -> Motion:
-        """The successor of ``old`` with new ``bases`` (the longest ending at ``end_s``) through the same filters.
-
-        With a filter per joint, T_f = max_j (end of base_j + F_j): each base was planned to end at
-        T_f − F_j, so that the joints finish together.
-        """
-        meta = dict(old.metadata)
-        meta.update(extra, base_duration_s=end_s, base=base_kind)
-        if old.joint_filters is None:
-            total = end_s + (old.filter.duration_s if old.filter is not None else 0.0)
-        else:
-            ends = [base_end_s(b) for b in bases]
-            total = max([end_s + min(old.filter_durations_s())]
-                        + [e + f for e, f in zip(ends, old.filter_durations_s())])
-            meta["base_durations_s"] = ends
-        return Motion(old.law, old.start, goal, total, limits or old.limits, filter=old.filter,
-                      bases=bases, base_kind=base_kind, base_duration_s=end_s,
-                      acceleration_caps=old.acceleration_caps, spacing_s=old.spacing_s, metadata=meta,
-                      joint_filters=old.joint_filters, joint_spacings_s=old.joint_spacings_s)
-
-    def _replan_base(self, old: Motion, states: np.ndarray, start: np.ndarray, goal: np.ndarray,
-                     limits: list[Limits], second_order: bool) -> tuple[list[KnotProfile], float]:
-        """Ruckig's bases from the (J, 3) ``states`` (positions ``start``) to ``goal``, and the longest's duration.
-
-        One filter for all: one time-synchronised call. A filter per joint: each joint alone
-        (B_j), then stretched to the minimum duration max_k (B_k + F_k) − F_j: all finish together.
-        """
-        if old.joint_filters is None:
-            rm = ruckig_move(start, states[:, 1], states[:, 2], goal, limits, second_order=second_order)
-            return rm.profiles, rm.duration_s
-        filters = old.filter_durations_s()
-        zeros = [0.0] * len(filters)
-        alone = ruckig_move_finishing(start, goal, limits, zeros, states[:, 1], states[:, 2], second_order=second_order)
-        end = max(d + f for d, f in zip(alone.durations_s, filters))
-        moves = ruckig_move_finishing(start, goal, limits, [end - f for f in filters], states[:, 1], states[:, 2],
-                                      second_order=second_order)
-        return moves.profiles, max(moves.durations_s)
-
-    def _replan_jerk_limited(self, old: Motion, goal: np.ndarray, t_p: float,
-                             old_samples: np.ndarray) -> tuple[Motion, str]:
-        states = self._base_states(old, t_p)
-        if old.smooth is not None:
-            # the law's own largest per-tick jerk: the replan then steps the acceleration no more than the law
-            own = float(np.max(np.abs(np.diff(old_samples[:, 2, :], axis=0)))) / self.dt
-            jerk = own if own > 0 else max(lim.max_acceleration for lim in old.limits) / self.dt
-            limits = [Limits(lim.max_velocity, lim.max_acceleration, jerk) for lim in old.limits]
-        else:
-            limits = old.limits
-        # clip round-off beyond the limits so that Ruckig accepts the state
-        for j, lim in enumerate(limits):
-            states[j, 1] = np.clip(states[j, 1], -lim.max_velocity, lim.max_velocity)
-            states[j, 2] = np.clip(states[j, 2], -lim.max_acceleration, lim.max_acceleration)
-        profiles, duration = self._replan_base(old, states, states[:, 0], goal, limits, second_order=False)
-        if old.smooth is not None:  # unfiltered: only the new profile from t_p on matters
-            bases = [KnotProfile.concatenate(p.initial, [p.delayed(t_p)]) for p in profiles]
-        else:
-            bases = [_splice(b, t_p, p) for b, p in zip(old.bases, profiles)]
-        motion = self._successor(old, goal, bases, t_p + duration, "jerk_limited",
-                                 {"replan_max_jerk": [float(lim.max_jerk) for lim in limits]}, limits)
-        if old.filter is not None and "base_max_jerk" in old.metadata and not _within_jerk(motion, limits, t_p):
-            # the old base's jerk was raised above j_max (the shaped fresh move peaks at j_max);
-            # its copies still in the filter may add to the replan's: start the new move only
-            # once the old one is at rest, which holds j_max (module docs)
-            return self._after_end(old, goal, t_p), "after_end"
-        return motion, "replan"
-
-    def _after_end(self, old: Motion, goal: np.ndarray, t_p: float = 0.0) -> Motion:
-        """The old move to its end (the filter emptied), then a fresh move to ``goal``.
-
-        A law without filter whose old move or fresh move is not a knot profile (the smooth laws) is
-        followed piece by piece (:class:`Followed`; only its values from ``t_p`` on are kept).
-        """
-        t_s = old.duration_s
-        fresh = build_motion(self.law, old.target.copy(), goal, old.limits, self.modes, self.options,
-                             sample_period_s=self.dt)
-        if old.bases is not None and fresh.bases is not None and old.smooth is None:
-            bases = [KnotProfile.concatenate(b.initial, [b, n.delayed(t_s)]) for b, n in zip(old.bases, fresh.bases)]
-            return self._successor(old, goal, bases, t_s + fresh.base_duration_s, old.base_kind,
-                                   {"base_max_jerk": fresh.metadata.get("base_max_jerk")})
-        olds = old.smooth if old.smooth is not None else old.bases
-        news = fresh.smooth if fresh.smooth is not None else fresh.bases
-        moves = [Followed.of(o, n, t_s, t_p) for o, n in zip(olds, news)]  # type: ignore[arg-type]
-        total = t_s + fresh.duration_s
-        meta = {**old.metadata, **fresh.metadata, "base_duration_s": total}
-        return Motion(old.law, old.start, goal, total, old.limits, smooth=moves, base_kind="smooth",
-                      base_duration_s=total, metadata=meta)
-
-    def _after_base(self, old: Motion, goal: np.ndarray, t_p: float) -> tuple[Motion, str]:
-        """The old base has finished: append a fresh base (after the spacing window for box laws)."""
-        t_s = max(t_p, old.base_duration_s + old.spacing_s) if old.spacing_s > 0 else t_p
-        fresh = build_motion(self.law, old.target.copy(), goal, old.limits, self.modes, self.options,
-                             sample_period_s=self.dt)
-        bases = [KnotProfile.concatenate(b.initial, [b, n.delayed(t_s)]) for b, n in zip(old.bases, fresh.bases)]
-        return self._successor(old, goal, bases, t_s + fresh.base_duration_s, old.base_kind,
-                               {"acceleration_used": fresh.metadata.get("acceleration_used")}), "after_base"
-
-    def _replan_bangbang(self, old: Motion, goal: np.ndarray, t_p: float) -> tuple[Motion, str]:
-        states = self._base_states(old, t_p)
-        caps = old.acceleration_caps
-        limits = [Limits(lim.max_velocity, cap) for lim, cap in zip(old.limits, caps)]
-        for j, lim in enumerate(limits):
-            states[j, 1] = np.clip(states[j, 1], -lim.max_velocity, lim.max_velocity)
-        profiles, duration = self._replan_base(old, states, states[:, 0], goal, limits, second_order=True)
-        bases = [_splice(b, t_p, p, max_order=2) for b, p in zip(old.bases, profiles)]
-        if self._acceptable(old, bases, t_p):
-            return self._successor(old, goal, bases, t_p + duration, old.base_kind, {}), "replan"
-        # fallback: coast, then replan (half acceleration for box laws)
-        box_law = old.spacing_s > 0
-        coast_s = old.spacing_s if box_law else self.dt
-        scale = 0.5 if box_law else 1.0
-        start = states[:, 0] + states[:, 1] * coast_s
-        limits = [Limits(lim.max_velocity, cap * scale) for lim, cap in zip(old.limits, caps)]
-        profiles, duration = self._replan_base(old, states, start, goal, limits, second_order=True)
-        bases = [_splice(b, t_p, _coast(st[0], st[1], coast_s, p), max_order=2)
-                 for b, st, p in zip(old.bases, states, profiles)]
-        return self._successor(old, goal, bases, t_p + coast_s + duration, old.base_kind, {}), "coast_replan"
-
-    def _acceptable(self, old: Motion, bases: list[KnotProfile], t_p: float) -> bool:
-        for j, (base, cap) in enumerate(zip(bases, old.acceleration_caps)):
-            limit = cap * (1.0 + 1e-9)
-            if old.spacing_of(j) > 0:
-                if max_window_variation(base, old.spacing_of(j), t_p) > limit:
-                    return False
-            else:
-                at = (base.times == t_p) & (base.orders == 2)
-                if np.any(np.abs(base.coefficients[at]) > limit):
-                    return False
-        return True

@@ -30,6 +30,7 @@ __all__ = [
     "closed_loop_factor",
     "bangbang_residual_ratio",
     "trapezoid_residual_amplitude",
+    "jerk_law_residual_ratio",
     "sine_law_residual_ratio",
     "square_sine_residual_ratio",
     "minjerk_residual_ratio",
@@ -138,6 +139,16 @@ def jerk_law_residual_amplitude(acceleration: float, jerk_time_s: float, accel_t
     x = w * tj / 2.0
     return (4.0 * a / w**2 * closed_loop_factor(frequency_hz, kv, kfv) * abs(math.sin(x) / x)
             * psi(tj, accel_time_s, cruise_time_s, frequency_hz))
+
+
+def jerk_law_residual_ratio(distance: float, max_velocity: float, max_acceleration: float, jerk_time_s: float,
+                            frequency_hz: float) -> float:
+    """Eq. (5) over the time-optimal bang-bang's residual on the same move (k_v = ∞): the jerk law with jerk
+    phases T_j against the trapezoid of the same limits."""
+    ta, tv, acc = jerk_law_phases(distance, max_velocity, max_acceleration, jerk_time_s)
+    bb = size_bangbang(distance, max_velocity, max_acceleration)
+    unshaped = trapezoid_residual_amplitude(bb.acceleration, bb.plateau_s, bb.coast_s, frequency_hz)
+    return jerk_law_residual_amplitude(acc, jerk_time_s, ta, tv, frequency_hz) / unshaped
 
 
 def jerk_of_law(acceleration: float, jerk_time_s: float) -> float:
