@@ -210,16 +210,22 @@ def study_cases() -> dict[str, str]:
 
 def select_cases() -> dict[str, str]:
     from flexaxis_planner.tuning import robustness_table, select_law
-    from flexaxis_sim.identify.recommend import planner_parameters, recommend
+    from flexaxis_sim.identify.recommend import recommend
+    from flexaxis_sim.identify.report import _recommendation_json
+
+    def fields(c: Any) -> list[Any]:
+        return [c.law, json.dumps(c.options, sort_keys=True, default=repr), [c.added_time_s, c.worst_residual],
+                repr((c.meets_tolerance, c.needs_headroom))]
 
     out = {}
     for f, z, tol, unc in ((4.0, 0.0, 0.05, 0.2), (7.0, 0.05, 0.03, 0.1), (2.5, 0.1, 0.05, 0.4)):
         sel = select_law(f, tol, uncertainty=unc, damping_ratio=z, allow_negative=True)
-        out[f"select/{f}/{z}"] = _digest([repr(sel)])
+        out[f"select/{f}/{z}"] = _digest([sel.law, json.dumps(sel.options, sort_keys=True), [sel.added_time_s,
+                                          sel.worst_residual, *sel.band_hz, sel.tolerance]]
+                                         + [x for c in sel.candidates for x in fields(c)])
         out[f"robustness/{f}/{z}"] = _digest([repr(robustness_table(f, z, tol))])
         rec = recommend("x", f, z, (f * (1 - unc), f * (1 + unc * 0.5)), tolerance=tol)
-        out[f"recommend/{f}/{z}"] = _digest([repr(rec.rows), repr(rec.recommended),
-                                             json.dumps(planner_parameters(rec), sort_keys=True, default=repr)])
+        out[f"recommend/{f}/{z}"] = _digest([json.dumps(_recommendation_json(rec), sort_keys=True, default=repr)])
     return out
 
 

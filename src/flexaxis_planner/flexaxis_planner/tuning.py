@@ -11,15 +11,16 @@ filter duration).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from flexaxis_msgs_py.checks import require_damping, require_frequency, require_int, require_tolerance
-from flexaxis_planner.filters import Filter, box_for_mode, damped_box_for_mode
+from flexaxis_planner.filters import Filter
 from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE, SHAPER_NAMES, make_shaper, si_band
+from flexaxis_planner.law_table import LAWS, law_row
 from flexaxis_planner.machine import Mode
 
 __all__ = ["Robustness", "Candidate", "Selection", "insensitivity_band", "worst_residual", "robustness",
@@ -92,7 +93,7 @@ def robustness(name: str, frequency_hz: float, damping_ratio: float = 0.0, toler
                **options: Any) -> Robustness:
     """Duration and band of shaper ``name`` (tolerance also designs EI and SI)."""
     opts = dict(options)
-    if name in ("ei", "2hump_ei", "3hump_ei", "si"):
+    if law_row(name).takes_tolerance:
         opts.setdefault("tolerance", tolerance)
     shaper = make_shaper(name, frequency_hz, damping_ratio, **opts)
     return Robustness(name, shaper.duration_s, insensitivity_band(shaper, frequency_hz, damping_ratio, tolerance),
@@ -107,7 +108,9 @@ def robustness_table(frequency_hz: float, damping_ratio: float = 0.0,
 
 @dataclass(frozen=True)
 class Candidate:
-    """One law considered by ``select_law``."""
+    """One law considered for a mode: its ``plan`` options, the time its filter adds, its worst residual over
+    the band. Costed on a reference move (``identify.recommend``), also the move's ``duration_s``, its
+    ``cost_s`` over the bang-bang move and a ``verdict`` (NaN and "" until then)."""
 
     law: str
     options: dict[str, Any]
@@ -115,6 +118,19 @@ class Candidate:
     worst_residual: float
     meets_tolerance: bool
     needs_headroom: bool
+    duration_s: float = math.nan
+    cost_s: float = math.nan
+    verdict: str = ""
+
+    def on_move(self, duration_s: float, cost_s: float, verdict: str) -> "Candidate":
+        """This candidate costed on a reference move."""
+        return replace(self, duration_s=duration_s, cost_s=cost_s, verdict=verdict)
+
+    def move_row(self) -> dict[str, Any]:
+        """What the reference-move table records of it (``identify.json``)."""
+        return {"law": self.law, "options": self.options, "duration_s": self.duration_s, "cost_s": self.cost_s,
+                "worst_residual": self.worst_residual, "meets_tolerance": self.meets_tolerance,
+                "needs_headroom": self.needs_headroom, "verdict": self.verdict}
 
 
 @dataclass(frozen=True)
@@ -147,23 +163,26 @@ def select_law(frequency_hz: float, tolerance: float = DEFAULT_TOLERANCE, band_h
     band = si_band(f, band_hz, uncertainty)
     mode = Mode(f, z)
     entries: list[tuple[str, dict[str, Any], Filter]] = []
-    for name in SHAPER_NAMES:
-        if name == "um_zv" and not allow_negative:
+    for row in LAWS.values():
+        if row.family != "shaper" or (not row.positive and not allow_negative):
             continue
         opts: dict[str, Any] = {}
-        if name in ("ei", "2hump_ei", "3hump_ei", "si"):
+        if row.takes_tolerance:
             opts["tolerance"] = tol
-        if name == "si":
+        if row.takes_band:
             opts["band_hz"] = band
         try:
-            entries.append((name, opts, make_shaper(name, f, z, **opts)))
+            entries.append((row.name, opts, make_shaper(row.name, f, z, **opts)))
         except ValueError:
             continue  # no design for these parameters (e.g. SI over a band too wide)
+    boxes = [row for row in LAWS.values() if row.family in ("box", "damped_box")]
     for k in jerk_multiples:
         k = require_int("jerk_multiples", k, minimum=1)
-        entries.append(("jerk", {"jerk_multiple": k}, box_for_mode(mode, k)))
-        if z > 0:
-            entries.append(("damped_jerk", {"jerk_multiple": k}, damped_box_for_mode(mode, k)))
+        for row in boxes:
+            if row.family == "damped_box" and z == 0:
+                continue  # the damped box of an undamped mode is the box
+            assert row.filter is not None
+            entries.append((row.name, {"jerk_multiple": k}, row.filter([mode], {"jerk_multiple": k}, None)[0]))
     candidates = []
     for name, opts, filt in entries:
         worst = worst_residual(filt, band, z)

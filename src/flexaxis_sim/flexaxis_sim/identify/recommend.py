@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from flexaxis_msgs_py.checks import require_positive, require_tolerance
 from flexaxis_planner.laws import law_filter, plan
 from flexaxis_planner.machine import Limits, Mode
-from flexaxis_planner.tuning import select_law
+from flexaxis_planner.tuning import Candidate, select_law
 
 __all__ = ["LawRow", "Recommendation", "recommend", "planner_parameters", "planner_yaml", "write_planner_yaml",
            "MIN_INSENSITIVITY", "MAX_INSENSITIVITY"]
@@ -34,18 +34,8 @@ MAX_INSENSITIVITY = 0.9
 """The planner's upper limit of ``insensitivity``."""
 
 
-@dataclass(frozen=True)
-class LawRow:
-    """One candidate law on the reference move."""
-
-    law: str
-    options: dict[str, Any]
-    duration_s: float
-    cost_s: float
-    worst_residual: float
-    meets_tolerance: bool
-    needs_headroom: bool
-    verdict: str
+LawRow = Candidate
+"""One candidate law on the reference move: ``tuning.Candidate`` costed (``Candidate.on_move``)."""
 
 
 @dataclass
@@ -92,7 +82,7 @@ def recommend(joint: str, frequency_hz: float, damping_ratio: float, band_hz: tu
                          {"max_velocity": float(max_velocity), "max_acceleration": float(max_acceleration),
                           "max_jerk": float(max_jerk)}, asked_band_hz=(low, high))
     base = plan("bangbang", 0.0, distance, limits, mode, dt).duration_s
-    out.rows.append(LawRow("bangbang", {}, base, 0.0, 1.0, False, False, "unshaped reference"))
+    out.rows.append(Candidate("bangbang", {}, 0.0, 1.0, False, False).on_move(base, 0.0, "unshaped reference"))
     try:
         selection = select_law(f, tol, band_hz=band, damping_ratio=z)
     except ValueError as exc:
@@ -101,12 +91,10 @@ def recommend(joint: str, frequency_hz: float, damping_ratio: float, band_hz: tu
     for candidate in selection.candidates:
         duration = plan(candidate.law, 0.0, distance, limits, mode, dt, **candidate.options).duration_s
         verdict = "meets" if candidate.meets_tolerance else "fails"
-        out.rows.append(LawRow(candidate.law, dict(candidate.options), duration, duration - base,
-                               candidate.worst_residual, candidate.meets_tolerance, candidate.needs_headroom, verdict))
+        out.rows.append(replace(candidate, options=dict(candidate.options)).on_move(duration, duration - base, verdict))
     feasible = [row for row in out.rows if row.meets_tolerance]
     best = min(feasible, key=lambda row: (row.duration_s, row.worst_residual))
-    out.rows = [LawRow(r.law, r.options, r.duration_s, r.cost_s, r.worst_residual, r.meets_tolerance,
-                       r.needs_headroom, "recommended" if r is best else r.verdict) for r in out.rows]
+    out.rows = [replace(r, verdict="recommended") if r is best else r for r in out.rows]
     out.recommended = next(r for r in out.rows if r.verdict == "recommended")
     return out
 

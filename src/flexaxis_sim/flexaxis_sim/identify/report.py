@@ -51,7 +51,7 @@ def _recommendation_json(rec: Recommendation) -> dict[str, Any]:
         "asked_band_hz": None if rec.asked_band_hz is None else list(rec.asked_band_hz),
         "tolerance": rec.tolerance,
         "reference_move": {"distance_m": rec.distance_m, **rec.limits},
-        "laws": [asdict(row) for row in rec.rows],
+        "laws": [row.move_row() for row in rec.rows],
         "recommended": rec.recommended.law if rec.recommended else None,
         "recommended_options": rec.recommended.options if rec.recommended else None,
         "planner_parameters": planner_parameters(rec) if rec.recommended else None,
