@@ -27,6 +27,7 @@ import numpy as np
 
 from flexaxis_msgs_py.mode_description import JointModes
 from flexaxis_planner.filters.shapers import DEFAULT_BAND_FRACTION
+from flexaxis_planner.law_table import law_row
 from flexaxis_planner.machine import Mode
 
 __all__ = ["PerJoint", "JointTuning", "ModeSpec", "PER_JOINT_OPTIONS", "joint_tunings", "shared_tuning",
@@ -148,7 +149,7 @@ def _from_joint_modes(law: str, items: list[JointModes], start: np.ndarray, targ
     for jm, s, g, opts in zip(items, np.atleast_1d(start), np.atleast_1d(target), per_options):
         modes = tuple(Mode(f, z) for f, z in jm.at(float(g)))
         band = None
-        if law == "si" and jm.table is not None:
+        if law_row(law).takes_band and jm.table is not None:
             low, high = jm.table.frequency_range_hz(float(s), float(g))
             band = _robust_band(opts, low, high, modes[0].frequency_hz)
         tunings.append(JointTuning(modes, opts, band))

@@ -54,7 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_msgs_py.checks import require_choice, require_known_options, require_positive, require_vector
+from flexaxis_msgs_py.checks import require_known_options, require_positive, require_vector
 from flexaxis_msgs_py.mode_description import JointModes
 from flexaxis_planner.bases.plans import PlanJob
 from flexaxis_planner.filters import Cascade, Filter
@@ -199,7 +199,7 @@ def plan(law: str, start: Any, target: Any, limits: Limits, mode: ModeSpec = Non
     (SI), ``jerk_multiple``/``jerk_time_s`` (jerk laws); all but ``jerk_time_s`` one value or one
     per joint. Raises ValueError on bad input.
     """
-    require_choice("law", law, LAW_NAMES)
+    law_row(law)
     step = require_positive("dt", dt)
     s, g, per_joint, scalar = validate_move(start, target, limits)
     motion = build_motion(law, s, g, per_joint, mode_spec(mode), options, sample_period_s=step)

@@ -55,12 +55,13 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_msgs_py.checks import require_choice, require_int, require_positive, require_vector
+from flexaxis_msgs_py.checks import require_int, require_positive, require_vector
 from flexaxis_planner.bases.jerk_limited import ruckig_move, ruckig_stop_position
 from flexaxis_planner.bases.plans import BASE_KINDS, Followed, ReplanJob, max_window_variation
 from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.joint_tuning import ModeSpec
-from flexaxis_planner.laws import LAW_NAMES, JointPlan, Motion, build_motion, mode_spec, sample_grid
+from flexaxis_planner.law_table import law_row
+from flexaxis_planner.laws import JointPlan, Motion, build_motion, mode_spec, sample_grid
 from flexaxis_planner.machine import Limits
 
 __all__ = ["SetpointStreamer", "PlanInfo", "Preemption", "PlannedPreemption", "StartRequest", "PlannedStart",
@@ -249,7 +250,7 @@ class SetpointStreamer:
 
     def __init__(self, law: str, start: Any, limits: Limits, mode: ModeSpec = None,
                  dt: float = 1e-3, *, envelope: Envelope | None = None, **options: Any) -> None:
-        self.law = require_choice("law", law, LAW_NAMES)
+        self.law = law_row(law).name
         self.dt = require_positive("dt", dt)
         if isinstance(start, (int, np.integer)) and not isinstance(start, bool):
             count = require_int("joints_count", start, minimum=1)

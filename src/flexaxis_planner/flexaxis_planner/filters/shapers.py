@@ -189,13 +189,13 @@ def import_designs(designs: list[tuple[tuple, np.ndarray, np.ndarray, dict[str, 
 
 
 def _design(name: str, frequency_hz: float, damping_ratio: float, **options: Any) -> ImpulseShaper:
-    design, _ = _TABLE[name]
+    design, takes = _TABLE[name]
     mode = Mode(frequency_hz, damping_ratio)
     amplitudes, times = design(mode, **options)
     info = {"frequency_hz": mode.frequency_hz, "damping_ratio": mode.damping_ratio, **options}
-    if name in ("ei", "2hump_ei", "3hump_ei", "si"):
+    if "tolerance" in takes:
         info.setdefault("tolerance", DEFAULT_TOLERANCE)
-    if name == "si":
+    if "band_hz" in takes:
         info["band_hz"] = si_band(mode.frequency_hz, options.get("band_hz"), options.get("band_fraction"))
         info.pop("band_fraction", None)
     return ImpulseShaper(amplitudes, times, name=name, design=MappingProxyType(info))

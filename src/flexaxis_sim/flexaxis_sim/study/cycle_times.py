@@ -17,8 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_planner import theory
+from flexaxis_planner.law_table import law_row
 from flexaxis_planner.laws import LAW_NAMES
+from flexaxis_planner.machine import Mode
 from flexaxis_sim.plant.two_mass import TwoMassAxis
 from flexaxis_sim.study.measurement import measure
 from flexaxis_sim.study.printed import printed_zv_cycle_time, printed_zvd_cycle_time
@@ -43,29 +44,24 @@ def cycle_time_specs(scenario: Scenario) -> list[LawSpec]:
 
 
 def closed_form_duration(spec: LawSpec, scenario: Scenario) -> float | None:
-    """T_f from the corrected closed forms, where ``theory`` has one (bang-bang, ZV, ZVD, jerk)."""
-    d, v, a = scenario.distance_m, scenario.max_velocity, scenario.max_acceleration
-    f, z = scenario.frequency_hz, scenario.damping_ratio
-    if spec.law == "bangbang":
-        return theory.bangbang_cycle_time(d, a, v)
-    if spec.law == "zv":
-        return theory.zv_cycle_time(d, a, f, z)
-    if spec.law == "zvd":
-        return theory.zvd_cycle_time(d, a, f, z)
-    if spec.law == "jerk":
-        tj = spec.filter(scenario).duration_s
-        ta, tv, _ = theory.jerk_law_phases(d, v, a, tj)
-        return theory.jerk_law_cycle_time(tj, ta, tv)
-    return None
+    """T_f from the law's corrected closed form, where the law table has one (bang-bang, ZV, ZVD, jerk)."""
+    row = law_row(spec.law)
+    if row.cycle_time is None:
+        return None
+    filt = spec.filter(scenario) if row.filtered else None
+    return row.cycle_time(scenario.distance_m, scenario.max_velocity, scenario.max_acceleration, filt,
+                          Mode(scenario.frequency_hz, scenario.damping_ratio))
+
+
+PRINTED_CYCLE_TIMES = {"zv": printed_zv_cycle_time, "zvd": printed_zvd_cycle_time}
+"""The paper's cycle times as printed (section 2.4), by the law they are printed for."""
 
 
 def _printed_duration(spec: LawSpec, scenario: Scenario) -> float | None:
-    args = (scenario.distance_m, scenario.max_acceleration, scenario.frequency_hz, scenario.damping_ratio)
-    if spec.law == "zv":
-        return printed_zv_cycle_time(*args)
-    if spec.law == "zvd":
-        return printed_zvd_cycle_time(*args)
-    return None
+    printed = PRINTED_CYCLE_TIMES.get(spec.law)
+    if printed is None:
+        return None
+    return printed(scenario.distance_m, scenario.max_acceleration, scenario.frequency_hz, scenario.damping_ratio)
 
 
 def sweep_cycle_times(scenario: Scenario, progress: Progress) -> dict[str, Any]:

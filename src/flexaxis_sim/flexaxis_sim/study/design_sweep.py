@@ -28,7 +28,9 @@ import numpy as np
 
 from flexaxis_planner import theory
 from flexaxis_planner.filters import Filter, ImpulseShaper, mode_pole
+from flexaxis_planner.law_table import LAWS, law_row
 from flexaxis_planner.laws import Motion
+from flexaxis_planner.machine import Mode
 from flexaxis_sim.plant.two_mass import TwoMassAxis
 from flexaxis_sim.study.closed_forms import law_residual_amplitude, servo_factor
 from flexaxis_sim.study.measurement import MoveMeasure, measure, model_mode
@@ -81,9 +83,10 @@ def design_spec(law: str, a: float, scenario: Scenario) -> LawSpec:
     if not (math.isfinite(a) and a > 0):
         raise ValueError(f"a must be finite and > 0, got {a!r}")
     design = a * scenario.frequency_hz
-    if law == "jerk":
-        return LawSpec("jerk", None, {"jerk_time_s": 1.0 / design}, label=f"jerk a={a:.4g}")
-    if law in ("zv", "zvd", "ei", "si", "zvdd", "mzv", "2hump_ei", "3hump_ei"):
+    row = LAWS.get(law) if isinstance(law, str) else None
+    if row is not None and row.family == "box":
+        return LawSpec(law, None, {"jerk_time_s": 1.0 / design}, label=f"{law} a={a:.4g}")
+    if row is not None and row.family == "shaper" and row.positive:
         return LawSpec(law, design, label=f"{law} a={a:.4g}")
     raise ValueError(f"law must be 'jerk' or a positive shaper, got {law!r}")
 
@@ -91,17 +94,10 @@ def design_spec(law: str, a: float, scenario: Scenario) -> LawSpec:
 def _paper_ratio(law: str, a: float, scenario: Scenario) -> float:
     """The paper's closed forms (ζ = 0), as a fraction of the bang-bang's residual."""
     f = scenario.frequency_hz
-    if law == "jerk":
-        tj = 1.0 / (a * f)
-        ta, tv, acc = theory.jerk_law_phases(scenario.distance_m, scenario.max_velocity, scenario.max_acceleration, tj)
-        bb = LawSpec("bangbang").base_profile(scenario)  # triangular on the paper's move: D·sinc²(πτ/2)
-        unshaped = theory.trapezoid_residual_amplitude(bb.acceleration, bb.plateau_s, bb.coast_s, f)
-        return theory.jerk_law_residual_amplitude(acc, tj, ta, tv, f) / unshaped
-    if law == "zv":
-        return theory.zv_closed_loop_residual(1.0, f, a * f)
-    if law == "zvd":
-        return theory.zvd_closed_loop_residual(1.0, f, a * f)
-    raise ValueError(f"no closed form of the paper for law {law!r}")
+    closed_form = law_row(law).closed_form_residual
+    if closed_form is None:
+        raise ValueError(f"no closed form of the paper for law {law!r}")
+    return closed_form(scenario.distance_m, scenario.max_velocity, scenario.max_acceleration, f, a * f)
 
 
 def _theory_filter(law: str, motion: Motion, a: float, nominal: Filter | None) -> Filter:
@@ -111,7 +107,7 @@ def _theory_filter(law: str, motion: Motion, a: float, nominal: Filter | None) -
     tolerance), so the design for a·f is the nominal one time-scaled; this avoids one SI
     optimisation per theory point.
     """
-    if law == "jerk":
+    if law_row(law).family == "box":
         assert motion.filter is not None
         return motion.filter
     if not isinstance(nominal, ImpulseShaper):
@@ -120,16 +116,11 @@ def _theory_filter(law: str, motion: Motion, a: float, nominal: Filter | None) -
 
 
 def _theory_duration(law: str, a: float, scenario: Scenario, filt: Filter) -> float:
-    """T_f from ``flexaxis_planner.theory`` (corrected closed forms); other shapers: base + shaper duration."""
+    """T_f from the law's closed form (``flexaxis_planner.theory``, corrected); other shapers: base + shaper duration."""
     d, acc, f, z = scenario.distance_m, scenario.max_acceleration, scenario.frequency_hz, scenario.damping_ratio
-    if law == "jerk":
-        tj = 1.0 / (a * f)
-        ta, tv, _ = theory.jerk_law_phases(d, scenario.max_velocity, acc, tj)
-        return theory.jerk_law_cycle_time(tj, ta, tv)
-    if law == "zv":
-        return theory.zv_cycle_time(d, acc, a * f, z)
-    if law == "zvd":
-        return theory.zvd_cycle_time(d, acc, a * f, z)
+    cycle_time = law_row(law).cycle_time
+    if cycle_time is not None:
+        return cycle_time(d, scenario.max_velocity, acc, filt, Mode(a * f, z))
     return theory.bangbang_cycle_time(d, acc, scenario.max_velocity) + filt.duration_s
 
 
@@ -166,7 +157,7 @@ def design_theory(scenario: Scenario, a_values: np.ndarray, law: str) -> dict[st
     f, z, kv, kfv = scenario.frequency_hz, scenario.damping_ratio, scenario.kv, scenario.kfv
     bang = LawSpec("bangbang").base_profile(scenario)
     r_bb = float(law_residual_amplitude(bang, None, f, z, kv, kfv))
-    nominal = None if law == "jerk" else design_spec(law, 1.0, scenario).filter(scenario)
+    nominal = None if law_row(law).family == "box" else design_spec(law, 1.0, scenario).filter(scenario)
     exact, ratio, standard, paper, duration = [], [], [], [], []
     for a in a_values:
         motion = design_spec(law, float(a), scenario).bangbang_motion(scenario)  # one planned move per point
@@ -174,7 +165,7 @@ def design_theory(scenario: Scenario, a_values: np.ndarray, law: str) -> dict[st
         exact.append(100.0 * float(law_residual_amplitude(motion.bangbangs[0], filt, f, z, kv, kfv)) / r_bb)
         ratio.append(100.0 * float(filt.residual_ratio(f, z)))
         standard.append(100.0 * float(filt.standard_residual(f, z)))
-        paper.append(100.0 * _paper_ratio(law, float(a), scenario) if law in COMPARED_LAWS else math.nan)
+        paper.append(100.0 * _paper_ratio(law, float(a), scenario) if law_row(law).closed_form_residual else math.nan)
         duration.append(_theory_duration(law, float(a), scenario, filt))
     return {"a": a_values.tolist(), "percent_of_bangbang": exact, "residual_ratio_percent": ratio,
             "standard_residual_percent": standard,

@@ -190,8 +190,8 @@ def figure_smooth(numbers: dict[str, Any]) -> FigureData:
         _sim("eq. (1), ζ = 0.0132", sm["tau"], sm["laws"]["sine"]["damped"], "sine", "hollow"),
     ], yscale="log", ylim=(1e-5, 2.0))
     others = []
-    for law in ("square_sine", "minjerk"):
-        label = "eq. (4)" if law == "minjerk" else "16 sin²(πτ/2)/(π²τ²|τ² − 4|)"
+    closed_forms = {"square_sine": "16 sin²(πτ/2)/(π²τ²|τ² − 4|)", "minjerk": "eq. (4)"}
+    for law, label in closed_forms.items():
         others.append(_theory(f"{_name(law)}: {label}", th["tau"], th[law], law))
         others.append(_sim(f"{_name(law)}: eq. (1), ζ = 0", sm["tau"], sm["laws"][law]["undamped"], law))
         others.append(_sim(f"{_name(law)}: ζ = 0.0132", sm["tau"], sm["laws"][law]["damped"], law, "hollow"))

@@ -19,7 +19,8 @@ import numpy as np
 from flexaxis_planner import Limits, Motion, Trajectory, build_motion, plan
 from flexaxis_planner.bases import SMOOTH_LAWS, BangBang
 from flexaxis_planner.filters import Filter
-from flexaxis_planner.laws import SMOOTH_LAW_NAMES, as_modes
+from flexaxis_planner.law_table import LAWS, law_row
+from flexaxis_planner.laws import as_modes
 from flexaxis_sim.study.scenario import Scenario
 
 __all__ = ["LawSpec", "smooth_reference", "labelled"]
@@ -45,10 +46,10 @@ class LawSpec:
 
     @property
     def is_smooth(self) -> bool:
-        return self.law in SMOOTH_LAW_NAMES
+        return law_row(self.law).family == "smooth"
 
     def _modes(self, scenario: Scenario):
-        return None if self.law == "bangbang" or self.is_smooth else scenario.design_mode(self.design_frequency_hz)
+        return scenario.design_mode(self.design_frequency_hz) if law_row(self.law).uses_mode else None
 
     def motion(self, scenario: Scenario) -> Motion:
         """The planner's continuous law for the scenario's move (0 to ``distance_m``, one joint)."""
@@ -85,7 +86,8 @@ def smooth_reference(scenario: Scenario, law: str, duration_s: float) -> Traject
 
     The velocity limit is raised out of the way; the peak acceleration is c_a·D/T².
     """
-    if law not in SMOOTH_LAWS:
+    row = LAWS.get(law) if isinstance(law, str) else None
+    if row is None or row.family != "smooth":
         raise ValueError(f"law must be one of {sorted(SMOOTH_LAWS)}, got {law!r}")
     shape = SMOOTH_LAWS[law]
     d = scenario.distance_m
