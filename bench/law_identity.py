@@ -42,6 +42,11 @@ MODES3 = PerJoint([Mode(3.0, 0.02), [Mode(5.0, 0.05), Mode(11.0, 0.01)], Mode(7.
 MODES3_ONE = PerJoint([Mode(3.0, 0.02), Mode(5.0, 0.05), Mode(7.5, 0.0)])  # a cascade holds one damped box at most
 
 
+LIMITS = (Limits(1.0, 4.0), Limits(1.0, 4.0, 100.0), Limits(np.array([1.0, 0.8, 1.5]), np.array([4.0, 3.0, 6.0])),
+          Limits(np.array([1.0, 0.8, 1.5]), np.array([4.0, 3.0, 6.0]), np.array([100.0, 60.0, 200.0])))
+"""One joint without and with a jerk limit, three joints without and with one."""
+
+
 def modes3(law: str) -> PerJoint:
     return MODES3_ONE if law == "damped_jerk" else MODES3
 
@@ -80,10 +85,7 @@ def law_options(law: str, per_joint: bool) -> list[dict[str, Any]]:
 
 def plan_cases() -> dict[str, str]:
     out = {}
-    lim1 = Limits(1.0, 4.0)
-    lim1j = Limits(1.0, 4.0, 100.0)
-    lim3 = Limits(np.array([1.0, 0.8, 1.5]), np.array([4.0, 3.0, 6.0]))
-    lim3j = Limits(np.array([1.0, 0.8, 1.5]), np.array([4.0, 3.0, 6.0]), np.array([100.0, 60.0, 200.0]))
+    lim1, lim1j, lim3, lim3j = LIMITS
     table = ModeTable((0.0, 0.5, 1.0), (3.0, 4.0, 5.0), (0.03, 0.03, 0.03))
     for law in LAW_NAMES:
         y_modes = ((6.0, 0.02),) if law == "damped_jerk" else ((6.0, 0.02), (13.0, 0.01))
@@ -139,10 +141,7 @@ def stream_cases() -> dict[str, str]:
     from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer
 
     out = {}
-    lim1 = Limits(1.0, 4.0)
-    lim1j = Limits(1.0, 4.0, 100.0)
-    lim3 = Limits(np.array([1.0, 0.8, 1.5]), np.array([4.0, 3.0, 6.0]))
-    lim3j = Limits(np.array([1.0, 0.8, 1.5]), np.array([4.0, 3.0, 6.0]), np.array([100.0, 60.0, 200.0]))
+    lim1, lim1j, lim3, lim3j = LIMITS
     for law in LAW_NAMES:
         optimal = law.startswith("optimal")
         for name, lim in (("v_a", lim1), ("v_a_j", lim1j)):
