@@ -5,7 +5,8 @@
 any time, ``at_time``, ``sample``), and ``Motion.base_motion()`` the same move with the
 filter removed.
 
-Laws (``LAW_NAMES``):
+Laws (``LAW_NAMES``; each is a row of ``law_table.LAWS``: its base kind, which plans and replans the
+bases (``bases/plans.py``), its filter factory, options and fallback; ``build_motion`` composes the row):
 
 - ``bangbang``: the time-optimal bang-bang in acceleration (trapezoidal velocity), unfiltered;
 - shaper laws ``zv``, ``zvd``, ``zvdd``, ``mzv``, ``ei``, ``2hump_ei``, ``3hump_ei``, ``si``,
