@@ -37,7 +37,7 @@ from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.bases.optimal import plan_zero_vibration
 from flexaxis_planner.bases.smooth import SmoothLaw, SmoothMove
 from flexaxis_planner.filters import Cascade, Filter, ImpulseShaper
-from flexaxis_planner.machine import Limits, Mode
+from flexaxis_planner.machine import Limits
 from flexaxis_planner.motion import JointPlan, Motion, base_end_s
 
 __all__ = ["PlanJob", "ReplanJob", "BaseKind", "BangBangBase", "SpacedBangBangBase", "JerkLimitedBase",
