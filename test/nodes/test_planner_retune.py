@@ -82,8 +82,8 @@ def planned_move(node) -> int:
     """Plan and announce one move (as a goal does: planned in the worker, begun at the next tick); returns its id.
     (node_report: a report of it, with its start stamp)."""
     node._start_goal(np.array([0.9, 0.0]), 0)
-    if node._planning is not None:
-        node._planning.future.result(timeout=30.0)
+    if node.plans.busy:
+        assert node.plans.wait(30.0)
         node._emit(1)
     return node.move_id
 

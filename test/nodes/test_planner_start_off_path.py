@@ -72,7 +72,7 @@ def test_realtime_ticks_hold_while_the_move_is_planned_then_the_move_runs_as_pla
     np.testing.assert_array_equal(positions(sent), np.tile([0.1, 0.2], (40, 1)))
     assert started(statuses) == []  # announced when it begins, with its first tick
     held_plan.set()
-    node._planning.future.result(timeout=30.0)
+    assert node.plans.wait(30.0)
     node._emit(2000)
     begun = started(statuses)
     assert len(begun) == 1 and begun[0].values["move_id"] == "1" and begun[0].values["goal_stamp_ns"] == "7"
@@ -93,10 +93,10 @@ def test_a_goal_while_the_move_is_planned_follows_it_and_a_parameter_change_wait
     assert node.streamer is streamer and node._design is not None  # the plan in flight keeps its streamer
     node._queue_goal(np.array([0.5, 0.2]), 2)  # as _handle_goal does while a plan is in flight
     held_plan.set()
-    node._planning.future.result(timeout=30.0)
+    assert node.plans.wait(30.0)
     node._emit(1)  # the start begins; the queued goal preempts it (off the path again)
-    assert node.streamer.is_moving and node._planning is not None and node._planning.at_tick is not None
-    node._planning.future.result(timeout=30.0)
+    assert node.streamer.is_moving and node.plans.busy and node.plans.move.at_tick is not None
+    assert node.plans.wait(30.0)
     node._emit(3000)
     assert [r.values["move_id"] for r in started(statuses)] == ["1", "2"]
     np.testing.assert_array_equal(positions(sent)[-1], [0.5, 0.2])
@@ -107,7 +107,7 @@ def test_lockstep_plans_a_move_from_rest_inline_at_the_goals_tick(planner, held_
     node, sent, statuses = planner({"pacing": "lockstep"})
     tick = node.streamer.tick
     node._start_goal(TARGET, 3)
-    assert node._planning is None and node.streamer.is_moving and node.streamer.end_tick > tick
+    assert not node.plans.busy and node.streamer.is_moving and node.streamer.end_tick > tick
     assert len(started(statuses)) == 1
 
 

@@ -51,7 +51,6 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import sys
 import time
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -85,6 +84,14 @@ from flexaxis_planner.laws import Motion
 from flexaxis_planner.ros.outputs import ControllerOutputs
 from flexaxis_planner.ros.overruns import TickLateness
 from flexaxis_planner.ros.pacing import RealtimePacing, ServoClock, make_pacing
+from flexaxis_planner.ros.plan_scheduler import (
+    GIL_SWITCH_INTERVAL_S,
+    PLANNING_SWITCH_INTERVAL_S,
+    Announcement,
+    PlanScheduler,
+    ScheduledMove,
+    SwitchInterval,
+)
 from flexaxis_planner.ros.planner_params import (
     MODE_PARAMS_HELP,
     PLANNER_PARAMS,
@@ -111,39 +118,19 @@ from flexaxis_planner.ros.retune_reports import (
     tunings_of,
 )
 from flexaxis_planner.safe_stream import SafeStream
-from flexaxis_planner.streamer import (
-    PlanInfo,
-    PlannedPreemption,
-    PlannedStart,
-    Preemption,
-    SetpointStreamer,
-    StartRequest,
-)
+from flexaxis_planner.streamer import PlanInfo, SetpointStreamer
+
+__all__ = ["PlannerNode", "main", "move_tunings", "AXIS_SILENCE_S", "PREEMPT_LEAD_TICKS", "GIL_SWITCH_INTERVAL_S",
+           "PLANNING_SWITCH_INTERVAL_S"]
 
 AXIS_SILENCE_S = 0.3
 """An axis that answered and then stays silent this long is reported lost."""
 PREEMPT_LEAD_TICKS = 20
 """A preempting goal takes effect this many ticks after it arrives, planned meanwhile off the tick path."""
-GIL_SWITCH_INTERVAL_S = 0.0002
-"""The planner process's interpreter switch interval (Python's default is 5 ms)."""
-PLANNING_SWITCH_INTERVAL_S = 0.00002
-"""While the worker plans a preemption, it hands the interpreter back to the tick path this often
-(bench/bench_graph.py ``preemption_ticks``: the added tick work falls from 0.15 ms at 0.2 ms to 0.06 ms)."""
 DESIGN_NICENESS = 19
 """The design process yields the CPU to the servo loop (a design is never due by a tick)."""
 TIMER_MARGIN_NS = 50_000
 """Realtime pacing: the first timer call is this much after its tick's due time (a call a little early still sends it)."""
-
-
-@dataclass
-class _PendingPlan:
-    """A move being planned in the worker: a preemption (at ``at_tick``) or a start from rest (``at_tick`` None)."""
-
-    move_id: int
-    at_tick: int | None  # streamer tick it takes effect; None: the first tick after it is planned
-    targets: np.ndarray
-    goal_stamp: int
-    future: Future | None = None
 
 
 @dataclass
@@ -155,24 +142,23 @@ class _Design:
     future: Future
 
 
-def _design_streamer(config: Config, start: np.ndarray, designer: ProcessPoolExecutor) -> tuple[SetpointStreamer, float]:
+def _design_streamer(config: Config, start: np.ndarray, designer: ProcessPoolExecutor,
+                     switch: SwitchInterval) -> tuple[SetpointStreamer, float]:
     """In the design worker: the configuration's streamer, the law's filter designed (the rest was checked on set),
     and the seconds it took.
 
     The shapers are designed in another process (``designer``: an SI design holds the interpreter in long
     numerical calls, which would make the ticks late however often this thread hands it back), then taken
     here, so that building the streamer designs nothing. Should that process fail, the design is made here,
-    the interpreter handed back to the tick path every PLANNING_SWITCH_INTERVAL_S meanwhile."""
+    the interpreter handed back to the tick path every PLANNING_SWITCH_INTERVAL_S meanwhile (``switch``).
+    It reads only its arguments (``config`` is never changed in place: a change is a new dict)."""
     began = time.perf_counter()
     try:
         import_designs(designer.submit(designs_for, config, start).result())
     except (BrokenProcessPool, OSError, RuntimeError):
         pass  # designed below, in this process
-    sys.setswitchinterval(PLANNING_SWITCH_INTERVAL_S)
-    try:
+    with switch.planning():
         return build_streamer(config, start=start), time.perf_counter() - began
-    finally:
-        sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
 
 
 def _same_value(a: Any, b: Any) -> bool:
@@ -214,8 +200,6 @@ class PlannerNode(Node):
         self._design: _Design | None = None  # realtime: the latest accepted parameters, designed in the worker
         self.move_id = 0
         self.tick = 0  # setpoints sent so far
-        self._planning: _PendingPlan | None = None
-        self._queued: tuple[np.ndarray, int] | None = None
         self._latest_goal: JointTrajectory | None = None
         self._planned_moves = MoveRecord()  # the moves planned here: only their reports may retune, once each
         self._retune_refusals = RefusalCounts()
@@ -227,13 +211,13 @@ class PlannerNode(Node):
         self._accepted_modes = self._nominal_modes  # the modes of the latest accepted parameters
         self._retuning = False  # a parameter change of our own retune (it leaves the nominal modes as they are)
         self.goals_superseded = 0  # goals replaced by a later one before a servo tick took them
-        self.preemptions_late = 0  # preemptions whose plan was not ready at its tick
+        self._switch = SwitchInterval()  # lowered while a worker plans or designs
         self._planner_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="preempt")
+        self.plans = PlanScheduler(self._planner_pool.submit, self._switch)  # moves planned off the tick path
         if not self.lockstep:  # its own thread: a design never delays a preemption's plan
             self._design_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="design")
             self._designer = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
                                                  initializer=os.nice, initargs=(DESIGN_NICENESS,))
-        sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
         self.servo_clock = ServoClock.at_rate(self.get_clock().now().nanoseconds, self.config["servo_rate_hz"])
         self.pacer = make_pacing(self.config["pacing"], self.servo_clock, int(self.config["lockstep_window"]), time.monotonic_ns())
         self.lateness = TickLateness(self.servo_clock.period_ns)  # counted against the realtime grid only
@@ -274,8 +258,8 @@ class PlannerNode(Node):
     def _emit(self, count: int) -> None:
         """Send the next ``count`` ticks, each stamped t0 + k·dt; in realtime pacing each tick's lateness is counted."""
         for _ in range(count):
-            if self._planning is not None and self._plan_due(self._planning):
-                self._take_plan()
+            if self.plans.move is not None:
+                self._scheduled_plans()
             position, velocity, acceleration = self.safe.step()
             stamp = self.servo_clock.stamp_ns(self.tick)
             if self.safe.trips:
@@ -418,7 +402,7 @@ class PlannerNode(Node):
                     )
             if self.lockstep and self.setpoint_pub.get_subscription_count() == 0:
                 raise ValueError("pacing is lockstep but no axis subscribes to the setpoints")
-            if self._planning is not None:  # one is being planned: this goal follows it (latest wins)
+            if self.plans.busy:  # one is being planned: this goal follows it (latest wins)
                 self._queue_goal(targets, goal_stamp)
                 return
             if self._pending is not None and not self.streamer.is_moving:
@@ -433,8 +417,19 @@ class PlannerNode(Node):
     def _start_goal(self, targets: np.ndarray, goal_stamp: int) -> int:
         """Plan a goal off the tick path (a preemption when there is time; realtime, from rest), else at once;
         returns ticks to release."""
-        if self._plan_ahead(targets, goal_stamp) or self._plan_start(targets, goal_stamp):
-            return 0
+        if self.streamer.is_moving:
+            at_tick = self.streamer.tick + PREEMPT_LEAD_TICKS
+            preemption = self.streamer.preemption(targets, at_tick)
+            if preemption is not None:
+                self.move_id += 1
+                self.plans.preempt(preemption, self.streamer.law, ScheduledMove(self.move_id, targets, goal_stamp, at_tick))
+                return 0
+        elif isinstance(self.pacer, RealtimePacing):  # lockstep plans a move from rest inline: deterministic
+            start = self.streamer.start_request(targets)
+            if start is not None:
+                self.move_id += 1
+                self.plans.start(start, ScheduledMove(self.move_id, targets, goal_stamp, None))
+                return 0
         info = self.streamer.set_goal(targets)
         self.move_id += 1
         return self._begin(self.move_id, info, targets, goal_stamp)
@@ -481,88 +476,51 @@ class PlannerNode(Node):
         self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))
         self.get_logger().info(f"move {move_id}: {self.config['law']} to {[round(float(x), 6) for x in targets]} m, T_f = {duration:.4f} s")
 
-    # --- planning off the tick path -----------------------------------------------------
-    def _plan_ahead(self, targets: np.ndarray, goal_stamp: int) -> bool:
-        """Mid-move: plan the preemption in the worker for PREEMPT_LEAD_TICKS ahead; False if it must be inline."""
-        if not self.streamer.is_moving:
-            return False
-        request = self.streamer.preemption(targets, self.streamer.tick + PREEMPT_LEAD_TICKS)
-        if request is None:
-            return False
-        self._submit(request.at_tick, targets, goal_stamp, self._plan_preemption, request)
-        return True
+    # --- plans made off the tick path (ros/plan_scheduler) ------------------------------------------
+    def _scheduled_plans(self) -> None:
+        """On the tick path while a plan is in flight: a preemption announced once its plan is ready, any plan
+        installed on its tick."""
+        ready = self.plans.announcement()
+        if ready is not None:
+            self._announce_preemption(ready)
+        if self.plans.due(self.streamer.tick):
+            self._take_plan()
 
-    def _plan_start(self, targets: np.ndarray, goal_stamp: int) -> bool:
-        """Realtime, at rest: plan the move in the worker; it begins at the first tick after (False: lockstep, inline)."""
-        if not isinstance(self.pacer, RealtimePacing):
-            return False
-        request = self.streamer.start_request(targets)
-        if request is None:
-            return False
-        self._submit(None, targets, goal_stamp, self._plan_from_rest, request)
-        return True
-
-    def _submit(self, at_tick: int | None, targets: np.ndarray, goal_stamp: int, plan: Any, request: Any) -> None:
-        """The next move's plan to the worker; the tick path takes it (``_take_plan``)."""
-        self.move_id += 1
-        pending = _PendingPlan(self.move_id, at_tick, targets, goal_stamp)
-        self._planning = pending
-        sys.setswitchinterval(PLANNING_SWITCH_INTERVAL_S)  # back to GIL_SWITCH_INTERVAL_S when the plan is done
-        pending.future = self._planner_pool.submit(plan, request, pending)
-
-    @staticmethod
-    def _plan_from_rest(request: StartRequest, pending: _PendingPlan) -> PlannedStart:
-        """In the worker thread: plan a move from rest (announced when it begins, on the tick path)."""
-        try:
-            return request.plan()
-        finally:  # before the future is done, so a next plan's lower interval is never undone by this one
-            sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
-
-    def _plan_preemption(self, request: Preemption, pending: _PendingPlan) -> PlannedPreemption:
-        """In the worker thread: plan, then announce the move (its first tick is known)."""
-        try:
-            planned = request.plan()
-        finally:  # before the future is done, so a next plan's lower interval is never undone by this one
-            sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
-        info = PlanInfo(self.streamer.law, planned.goal, request.origin, request.origin + planned.last_index,
-                        planned.motion.duration_s, True, planned.strategy, dict(planned.motion.metadata))
-        self._announce(pending.move_id, info, pending.targets, pending.goal_stamp, request.at_tick, planned.motion)
-        return planned
-
-    def _plan_due(self, pending: _PendingPlan) -> bool:
-        """A preemption at its tick; a start from rest as soon as its plan is ready."""
-        if pending.at_tick is None:
-            return pending.future is not None and pending.future.done()
-        return self.streamer.tick == pending.at_tick
+    def _announce_preemption(self, ready: Announcement) -> None:
+        move = ready.move
+        assert move.at_tick is not None
+        self._announce(move.move_id, ready.info, move.targets, move.goal_stamp, move.at_tick, ready.motion)
 
     def _take_plan(self) -> None:
-        """On the tick path: begin the planned move (a preemption waits for its plan only if the plan is late)."""
-        pending, self._planning = self._planning, None
-        assert pending is not None and pending.future is not None
-        if pending.at_tick is not None and not pending.future.done():
-            self.preemptions_late += 1
+        """Begin the planned move (a preemption waits for its plan only if the plan is late), then plan the goal
+        queued behind it."""
+        taken = self.plans.take()
+        move = taken.move
+        if taken.announcement is not None:
+            self._announce_preemption(taken.announcement)
         try:
-            planned = pending.future.result()
-            if pending.at_tick is None:
-                self._begin(pending.move_id, self.streamer.start(planned), pending.targets, pending.goal_stamp)
+            if taken.error is not None:
+                raise taken.error
+            if move.at_tick is None:
+                self._begin(move.move_id, self.streamer.start(taken.planned), move.targets, move.goal_stamp)
             else:
-                info = self.streamer.install(planned)
-                self._move_begins(pending.move_id)
+                info = self.streamer.install(taken.planned)
+                self._move_begins(move.move_id)
                 self.pacer.on_move(self._streamer_origin + info.end_tick, self.config["lockstep_hold_s"], self.tick,
                                    time.monotonic_ns())
         except ValueError as exc:
-            self._reject_goal(str(exc), pending.goal_stamp)
-        if self._queued is not None:
-            (targets, goal_stamp), self._queued = self._queued, None
+            self._reject_goal(str(exc), move.goal_stamp)
+        queued = self.plans.take_queued()
+        if queued is not None:
             try:
-                self._start_goal(targets, goal_stamp)
+                self._start_goal(*queued)
             except ValueError as exc:
-                self._reject_goal(str(exc), goal_stamp)
+                self._reject_goal(str(exc), queued[1])
 
     def _queue_goal(self, targets: np.ndarray, goal_stamp: int) -> None:
-        if self._queued is not None:
-            self._reject_goal("superseded by a later goal before it took effect", self._queued[1])
-        self._queued = (targets, goal_stamp)
+        superseded = self.plans.queue(targets, goal_stamp)
+        if superseded is not None:
+            self._reject_goal("superseded by a later goal before it took effect", superseded)
 
     def close(self) -> None:
         """Stop the preemption worker (run_node calls this on shutdown)."""
@@ -687,7 +645,7 @@ class PlannerNode(Node):
         self._accepted_modes = modes
         if self._design_pool is not None:
             self._design_off_path(candidate)
-        elif self.streamer.is_moving or self._planning is not None:
+        elif self.streamer.is_moving or self.plans.busy:
             self._pending = candidate
             self._status("ok", "parameters accepted; they apply from the next move", event="parameters_pending")
         else:
@@ -709,7 +667,8 @@ class PlannerNode(Node):
     def _submit_design(self, config: Config) -> None:
         assert self._design_pool is not None
         start = self.streamer.goal  # where the streamer rests once the move in progress, if any, ends
-        self._design = _Design(config, start, self._design_pool.submit(_design_streamer, config, start, self._designer))
+        self._design = _Design(config, start, self._design_pool.submit(_design_streamer, config, start, self._designer,
+                                                                       self._switch))
 
     @property
     def upcoming_config(self) -> Config:
@@ -719,13 +678,13 @@ class PlannerNode(Node):
     def _waits_for_design(self) -> bool:
         """A goal from rest waits while the settings it is to use are designed (a preemption does not: the
         move it preempts keeps its settings)."""
-        return self._design is not None and not self.streamer.is_moving and self._planning is None
+        return self._design is not None and not self.streamer.is_moving and not self.plans.busy
 
     def _take_design(self) -> None:
         """On the tick path: apply a finished design once idle (from where the streamer rests), or refuse it."""
         design = self._design
         assert design is not None
-        if not design.future.done() or self.streamer.is_moving or self._planning is not None:
+        if not design.future.done() or self.streamer.is_moving or self.plans.busy:
             return
         self._design = None
         try:
@@ -801,7 +760,7 @@ class PlannerNode(Node):
     def _start_where_the_axis_holds(self) -> None:
         """Idle, and the axis holds elsewhere (a restarted planner, a stream it refused): the streamer starts there."""
         declared = self.axis_declared
-        if declared is None or declared.held_position is None or self.streamer.is_moving or self._planning is not None \
+        if declared is None or declared.held_position is None or self.streamer.is_moving or self.plans.busy \
                 or self._latest_goal is not None or not set(self.joints) <= set(declared.joints):
             return
         held = np.array([declared.held_position[declared.joints.index(j)] for j in self.joints])
