@@ -111,6 +111,35 @@ def test_lockstep_plans_a_move_from_rest_inline_at_the_goals_tick(planner, held_
     assert len(started(statuses)) == 1
 
 
+def test_a_preemption_is_only_computed_in_the_worker_and_announced_recorded_and_sent_on_the_tick_thread(planner):
+    """Every publish, the move's record (the retune path reads it) and the trajectory a controller is sent happen
+    on the thread that runs the ticks, the announcement ahead of the preemption's first setpoint (before, the
+    worker published the move_started event and recorded the move itself)."""
+    node, _, _ = planner({"pacing": "lockstep"})
+    log: list[tuple[str, int, object]] = []  # (what, thread, payload), in the order it happened
+    node.setpoint_pub.publish = lambda data: log.append(("setpoint", threading.get_ident(), decode_setpoint(data)))
+    node.status_pub.publish = lambda msg: log.extend(("status", threading.get_ident(), r) for r in reports_from_msg(msg))
+    add, send = node._planned_moves.add, node.outputs.move
+    node._planned_moves.add = lambda move: (log.append(("record", threading.get_ident(), move)), add(move))
+    node.outputs.move = lambda *args: (log.append(("trajectory", threading.get_ident(), None)), send(*args))[1]
+    node._start_goal(TARGET, 1)  # lockstep: from rest inline
+    node._emit(200)
+    node._start_goal(np.array([0.5, 0.2]), 2)
+    assert node.plans.busy and node.plans.move.at_tick == node.streamer.tick + 20  # PREEMPT_LEAD_TICKS
+    assert node.plans.wait(30.0)
+    node._emit(3000)
+    assert {what for what, _, _ in log} == {"setpoint", "status", "record", "trajectory"}
+    assert {thread for _, thread, _ in log} == {threading.get_ident()}
+    begun = [(k, r) for k, (what, _, r) in enumerate(log) if what == "status" and r.values.get("event") == "move_started"]
+    assert [r.values["move_id"] for _, r in begun] == ["1", "2"]
+    at, second = begun[1]
+    first_ns = int(second.values["start_stamp_ns"])
+    (sent_at,) = [k for k, (what, _, sp) in enumerate(log) if what == "setpoint" and sp.stamp_ns == first_ns]
+    assert at < sent_at  # announced before its first setpoint goes out
+    assert [r.move_id for what, _, r in log if what == "record"] == [1, 2]
+    np.testing.assert_array_equal([sp for what, _, sp in log if what == "setpoint"][-1].position, [0.5, 0.2])
+
+
 @pytest.fixture
 def held_design(monkeypatch):
     """The design worker's job waits for the returned event (set by the test) before it designs."""
