@@ -23,11 +23,15 @@ retried, counted and reported in the heartbeat; the node goes on.
 
 A goal during a move preempts it: the streamer replans the base profile from its
 current state with Ruckig and keeps shaping, so position, velocity and acceleration
-stay continuous. The plan is made in a worker thread, off the tick path: a preemption
-takes effect ``PREEMPT_LEAD_TICKS`` after its goal; in realtime pacing a move from rest
-begins at the first tick after its plan is ready (the axis holds meanwhile), so that no
-law's planning time (an SI design, a time-optimal programme) makes a tick late. Lockstep
-plans a move from rest inline, at the goal's tick, so that runs stay deterministic.
+stay continuous. The plan is made in a worker thread, off the tick path
+(:mod:`~flexaxis_planner.ros.plan_scheduler`): a preemption takes effect ``PREEMPT_LEAD_TICKS``
+after its goal; in realtime pacing a move from rest begins at the first tick after its plan is
+ready (the axis holds meanwhile), so that no law's planning time (an SI design, a time-optimal
+programme) makes a tick late. Lockstep plans a move from rest inline, at the goal's tick, so that
+runs stay deterministic. The worker only computes the plan from the request it is handed; the tick
+path announces a preemption once its plan is ready (ahead of its tick), installs every plan on its
+tick, records the move for the retune path and sends it to a trajectory controller: no state of the
+node is written by one thread and read by another.
 
 No parameter change holds the ticks: in realtime pacing a change is accepted or refused on set by the
 checks that take no time (``check_planner_settings``), and its streamer (the law's filter: an SI design
@@ -523,7 +527,7 @@ class PlannerNode(Node):
             self._reject_goal("superseded by a later goal before it took effect", superseded)
 
     def close(self) -> None:
-        """Stop the preemption worker (run_node calls this on shutdown)."""
+        """Stop the planning and design workers (run_node calls this on shutdown)."""
         self._planner_pool.shutdown(wait=False, cancel_futures=True)
         if self._design_pool is not None:
             self._design_pool.shutdown(wait=False, cancel_futures=True)

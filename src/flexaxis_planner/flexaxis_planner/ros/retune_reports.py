@@ -25,7 +25,6 @@ Each refusal is counted by reason (:class:`RefusalCounts`, in the planner's hear
 from __future__ import annotations
 
 import math
-import threading
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -60,8 +59,10 @@ class PlannedMove:
 
 
 class MoveRecord:
-    """The planner's own record of the last ``kept`` moves it planned, and the joints whose reports were used
-    (thread-safe: a preemption's move is recorded from the planning worker)."""
+    """The planner's own record of the last ``kept`` moves it planned, and the joints whose reports were used.
+
+    Used on one thread, the node's executor: the tick path records a move when it announces it (a preemption's
+    too: the planning worker only computes the plan, ``ros/plan_scheduler``), the report callback reads it."""
 
     def __init__(self, kept: int = MOVES_KEPT) -> None:
         if kept < 1:
@@ -69,14 +70,9 @@ class MoveRecord:
         self.kept = kept
         self._moves: OrderedDict[int, PlannedMove] = OrderedDict()
         self._used: dict[int, set[int]] = {}
-        self._lock = threading.Lock()
 
     def add(self, move: PlannedMove) -> None:
         """Record a move (a move id seen again replaces its record: a restarted count is a new move)."""
-        with self._lock:
-            self._add(move)
-
-    def _add(self, move: PlannedMove) -> None:
         self._moves.pop(move.move_id, None)
         self._used.pop(move.move_id, None)
         self._moves[move.move_id] = move
@@ -85,17 +81,15 @@ class MoveRecord:
             self._used.pop(old, None)
 
     def get(self, move_id: int) -> PlannedMove | None:
-        with self._lock:
-            return self._moves.get(move_id)
+        return self._moves.get(move_id)
 
     def use(self, move_id: int, joint: int) -> bool:
         """Mark joint ``joint``'s report of ``move_id`` used; False if it already was."""
-        with self._lock:
-            used = self._used.setdefault(move_id, set())
-            if joint in used:
-                return False
-            used.add(joint)
-            return True
+        used = self._used.setdefault(move_id, set())
+        if joint in used:
+            return False
+        used.add(joint)
+        return True
 
     def __len__(self) -> int:
         return len(self._moves)
