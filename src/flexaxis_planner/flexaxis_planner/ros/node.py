@@ -262,7 +262,7 @@ class PlannerNode(Node):
     def _emit(self, count: int) -> None:
         """Send the next ``count`` ticks, each stamped t0 + k·dt; in realtime pacing each tick's lateness is counted."""
         for _ in range(count):
-            if self.plans.move is not None:
+            if self.plans.move is not None and self.plans.has_work(self.streamer.tick):
                 self._scheduled_plans()
             position, velocity, acceleration = self.safe.step()
             stamp = self.servo_clock.stamp_ns(self.tick)

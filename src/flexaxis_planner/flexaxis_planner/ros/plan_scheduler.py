@@ -14,8 +14,9 @@ executor's thread) asks the scheduler each tick while a plan is in flight:
   there and counted (:attr:`PlanScheduler.late`);
 - :meth:`PlanScheduler.take_queued`: the goal that arrived meanwhile (latest wins), to plan next.
 
-The scheduler's state is read and written on the tick path only, so it holds no lock; the future is the one
-hand-over between the threads. The worker lowers the interpreter's switch interval while it plans
+The scheduler's state is read and written on the tick path only, so it holds no lock; the hand-over between the
+threads is the future and a queue: the worker's future, done, puts itself on it, and the tick path drains it (an
+empty queue costs the tick 0.2 µs; asking the future ``done()`` takes its lock, some µs on every tick). The worker lowers the interpreter's switch interval while it plans
 (:class:`SwitchInterval`, a count under a lock: the preemption worker and the parameter design worker never
 undo each other's).
 """
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import sys
 import threading
+from queue import SimpleQueue
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, wait
 from contextlib import contextmanager
@@ -147,6 +149,8 @@ class PlanScheduler:
         self.move: ScheduledMove | None = None
         """The move being planned, None when no plan is in flight."""
         self._future: Future | None = None
+        self._finished: SimpleQueue[Future] = SimpleQueue()  # the worker's futures, put there once done
+        self._ready = False  # the plan in flight is done (seen on the queue)
         self._announced = False
         self._queued: tuple[np.ndarray, int] | None = None
         self.late = 0
@@ -173,11 +177,18 @@ class PlanScheduler:
             raise RuntimeError(f"move {self.move.move_id} is still being planned: queue the goal instead")
         self._switch.lower()  # the worker restores it (plan_*), before its future is done
         try:
-            self._future = self._submit(job, *args, self._switch)
+            future = self._submit(job, *args, self._switch)
         except BaseException:
             self._switch.restore()
             raise
-        self.move, self._announced = move, False
+        self.move, self._future, self._ready, self._announced = move, future, False, False
+        future.add_done_callback(self._finished.put)  # in the worker when it finishes (here if it already has)
+
+    def _done(self) -> bool:
+        """The plan in flight is done: its future came through the queue (stale ones, of plans taken late, skipped)."""
+        while not self._ready and not self._finished.empty():
+            self._ready = self._finished.get_nowait() is self._future
+        return self._ready
 
     def queue(self, targets: np.ndarray, goal_stamp: int) -> int | None:
         """A goal that arrived while a plan is in flight: planned next (latest wins). Returns the goal stamp
@@ -197,10 +208,20 @@ class PlanScheduler:
         future = self._future
         return future is None or not wait([future], timeout=timeout_s).not_done
 
+    def has_work(self, streamer_tick: int) -> bool:
+        """Something to do on this tick (an announcement or a plan due), asked on every tick while a plan is in
+        flight: one call, no lock, no allocation."""
+        move = self.move
+        if move is None:
+            return False
+        if move.at_tick is None:
+            return self._done()
+        return streamer_tick == move.at_tick or (not self._announced and self._done())
+
     def announcement(self) -> Announcement | None:
         """A preemption's plan just became ready (and did not fail): what to announce, once; else None."""
         move, future = self.move, self._future
-        if self._announced or move is None or move.at_tick is None or future is None or not future.done():
+        if self._announced or move is None or move.at_tick is None or future is None or not self._done():
             return None
         self._announced = True
         if future.exception() is not None:
@@ -214,7 +235,7 @@ class PlanScheduler:
         if move is None:
             return False
         if move.at_tick is None:
-            return self._future is not None and self._future.done()
+            return self._done()
         return streamer_tick == move.at_tick
 
     def take(self) -> Taken:
@@ -224,7 +245,7 @@ class PlanScheduler:
         move, future = self.move, self._future
         if move is None or future is None:
             raise RuntimeError("no plan in flight")
-        late = move.at_tick is not None and not future.done()
+        late = move.at_tick is not None and not (self._done() or future.done())  # once a plan: the lock is fine
         self.late += late
         self.move, self._future = None, None
         try:
