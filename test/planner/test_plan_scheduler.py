@@ -102,15 +102,17 @@ def test_a_preemption_is_announced_once_when_planned_and_installed_on_its_tick_a
     move = preempt(plans, s)
     assert plans.busy and switch.holders == 1 and setter.set[-1] == 2e-5  # lowered while the worker plans
     assert plans.announcement() is None and not plans.due(s.tick)  # nothing to say before the plan exists
+    assert not plans.has_work(s.tick)
     executor.jobs[0].run_in_thread()
+    assert plans.has_work(s.tick)  # the announcement
     assert executor.jobs[0].ran_on != threading.get_ident() and switch.holders == 0 and setter.set[-1] == 2e-4
     ready = plans.announcement()
     assert ready is not None and ready.move == move
     assert plans.announcement() is None  # once
     while s.tick < move.at_tick:
-        assert not plans.due(s.tick)
+        assert not plans.due(s.tick) and not plans.has_work(s.tick)
         s.step()
-    assert plans.due(s.tick)
+    assert plans.due(s.tick) and plans.has_work(s.tick)
     taken = plans.take()
     assert not plans.busy and not taken.late and taken.error is None and taken.announcement is None
     installed = s.install(taken.planned)
@@ -139,6 +141,11 @@ def test_a_preemption_late_at_its_tick_is_waited_for_there_counted_and_announced
     assert taken.late and plans.late == 1 and switch.holders == 0
     assert taken.announcement is not None and taken.announcement.move == move
     assert s.install(taken.planned).end_tick == taken.announcement.info.end_tick
+    s.step()
+    preempt(plans, s, [0.7, 0.2], 3)  # the late plan's future came through the queue after it was taken
+    assert not plans.has_work(s.tick) and plans.announcement() is None  # ... and is not taken for this one's
+    executor.jobs[1].run_in_thread()
+    assert plans.has_work(s.tick) and plans.announcement().move.move_id == 3
 
 
 def test_a_plan_that_fails_is_not_announced_and_comes_back_as_the_goals_refusal(scheduler):
@@ -162,10 +169,10 @@ def test_a_move_from_rest_is_due_at_the_first_tick_after_its_plan_and_never_anno
     s = streamer()
     plans.start(s.start_request(FIRST), ScheduledMove(1, np.array(FIRST), 5, None))
     for _ in range(3):
-        assert not plans.due(s.tick)
+        assert not plans.due(s.tick) and not plans.has_work(s.tick)
         s.step()  # the axis holds
     executor.jobs[0].run_in_thread()
-    assert plans.announcement() is None and plans.due(s.tick)
+    assert plans.has_work(s.tick) and plans.announcement() is None and plans.due(s.tick)
     taken = plans.take()
     assert not taken.late and s.start(taken.planned).start_tick == s.tick
 
