@@ -107,9 +107,9 @@ def _residual(position: np.ndarray, t_f: float) -> float:
     ref = np.concatenate([position, tail])
     x = model.simulate(ref, DT)
     t = np.arange(ref.size) * DT
-    m = move_metrics(t, ref, x, float(position[-1]), frequency_hz=9.8, damping_ratio=0.0132, kv=14.0, kfv=1.0,
+    m = move_metrics(t, ref, x, float(position[-1]), frequency_hz=9.8, damping_ratio=0.0132, kv=14.0,
                      t_final=t_f)
-    return float(m["residual_vibration_m"])
+    return float(m.residual_vibration_m)
 
 
 def bound_and_residual() -> list[dict[str, float | str | None]]:

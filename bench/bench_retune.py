@@ -64,7 +64,7 @@ def cost() -> None:
     t = np.arange(samples) * 1e-3
     started = time.perf_counter()
     for _ in range(10):
-        measure_move(t, reference, motor, move, 0, 2e-4, {"kv": 14.0, "kfv": 1.0})
+        measure_move(t, reference, motor, move, 0, 2e-4, 14.0)
     monitor = (time.perf_counter() - started) / 10
     started = time.perf_counter()
     for _ in range(50):

@@ -119,7 +119,7 @@ def write_recording(
 
     Every joint moves to the same target; joint j oscillates with (j + 1) times the amplitude.
     """
-    tracker = MoveTracker(PERIOD_NS, settle_s=SETTLE_S, band_m=BAND_M, metric_options={"kv": KV, "kfv": KFV})
+    tracker = MoveTracker(PERIOD_NS, settle_s=SETTLE_S, band_m=BAND_M, kv=KV)
     events: list[tuple[str, bytes, int]] = []
     results: list[MoveResult] = []
     starts: list[MoveStart] = []

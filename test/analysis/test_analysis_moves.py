@@ -286,5 +286,5 @@ def test_measure_move_reference_agrees_with_the_closed_form_residual():
     from flexaxis_msgs_py.moves import MoveStart
 
     move = MoveStart(1, "zvd", 0, spec.duration_s, ("x",), np.array([spec.target]), frequency_hz=9.8, damping_ratio=0.0132)
-    values = measure_move(t, reference, position, move, 0, BAND_M, {"kv": KV, "kfv": KFV})
+    values = measure_move(t, reference, position, move, 0, BAND_M, KV)
     assert values["residual_vibration_m"] == pytest.approx(spec.amplitude_m, rel=1e-6)

@@ -31,7 +31,7 @@ def offline_report(law: str, distance: float, options: dict) -> dict:
     reference = type("Ref", (), {"position": position, "velocity": velocity, "acceleration": acceleration})
     load = TwoMassAxis().simulate(reference, DT, output="load")  # the monitor measures the load
     move = MoveStart(1, law, 0, traj.duration_s, ("x",), np.array([distance]), frequency_hz=9.8, damping_ratio=0.0132)
-    metrics = measure_move(t, position, load, move, 0, 2e-4, {"kv": 14.0, "kfv": 1.0})
+    metrics = measure_move(t, position, load, move, 0, 2e-4, kv=14.0)
     return {"duration_s": traj.duration_s, **metrics}
 
 

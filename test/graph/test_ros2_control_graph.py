@@ -53,7 +53,7 @@ def offline_residual(commanded: str) -> float:
 
 def _residual(t, reference, motor, duration_s):
     move = MoveStart(1, LAW, 0, duration_s, ("x",), np.array([DISTANCE]), frequency_hz=9.8, damping_ratio=0.0132)
-    return measure_move(t, reference, motor, move, 0, 2e-4, {"kv": 14.0, "kfv": 1.0})["residual_vibration_m"]
+    return measure_move(t, reference, motor, move, 0, 2e-4, kv=14.0)["residual_vibration_m"]
 
 
 def run(flexaxis_graph, outputs, axis_input, feedback):

@@ -63,7 +63,7 @@ def test_window_metrics_equal_the_direct_measurement(order):
         else:
             results += tracker.add_encoder(EncoderSample(stamp, ("x",), np.array([measured[k]])))
     (result,) = results
-    direct = measure_move(t, reference, measured, move, 0, 2e-4, {})
+    direct = measure_move(t, reference, measured, move, 0, 2e-4)
     assert result.values["lost_setpoints"] == 0 and result.values["lost_encoder"] == 0
     for key, value in direct.items():
         got = result.values[key]
@@ -115,7 +115,7 @@ def test_a_cancelled_mode_falls_back_to_the_planners_mode():
     """Nothing but noise after T_f: no mode is reported, and the residual is read at the tuned mode."""
     t, reference, _, move = synthetic_move()
     noise = np.random.default_rng(3).normal(0.0, 1e-9, t.size)
-    values = measure_move(t, reference, reference + noise, move, 0, 2e-4, {"kv": 14.0, "kfv": 1.0})
+    values = measure_move(t, reference, reference + noise, move, 0, 2e-4, kv=14.0)
     assert math.isnan(values["identified_frequency_hz"]) and math.isnan(values["identified_damping_ratio"])
     assert math.isnan(values["identified_frequency_std_hz"]) and math.isnan(values["identified_damping_std"])
     assert 0.0 <= values["residual_vibration_m"] < 1e-8
@@ -158,5 +158,5 @@ def test_setpoints_far_ahead_close_the_window_early_only_in_realtime(pacing):
         results += tracker.add_encoder(EncoderSample(T0 + k * PERIOD_NS, ("x",), np.array([measured[k]])))
     (result,) = results
     assert result.values["lost_encoder"] == 0 and result.values["lost_setpoints"] == 0
-    direct = measure_move(t, reference, measured, move, 0, 2e-4, {})
+    direct = measure_move(t, reference, measured, move, 0, 2e-4)
     assert result.values["residual_vibration_m"] == pytest.approx(direct["residual_vibration_m"], rel=1e-9)

@@ -38,18 +38,18 @@ def synthetic(amplitude: float, lag: float, static: float = 0.0, noise: float = 
 @pytest.mark.parametrize(("amplitude", "lag"), [(5e-4, 0.0), (5e-4, 0.02), (2e-3, 1e-3)])
 def test_residual_vibration_recovers_known_amplitude(known: bool, amplitude: float, lag: float) -> None:
     t, reference, position = synthetic(amplitude, lag, static=3e-5, noise=1e-6)
-    mode = dict(frequency_hz=F, damping_ratio=ZETA, kv=KV, kfv=0.0) if known else {}
+    mode = dict(frequency_hz=F, damping_ratio=ZETA, kv=KV) if known else {}
     m = move_metrics(t, reference, position, 0.5, **mode)
-    assert m["t_final_s"] == pytest.approx(1.0, abs=1e-9)
-    assert m["residual_vibration_m"] == pytest.approx(amplitude, rel=0.01)
-    assert m["static_error_m"] == pytest.approx(3e-5, abs=2e-6)
+    assert m.t_final_s == pytest.approx(1.0, abs=1e-9)
+    assert m.residual_vibration_m == pytest.approx(amplitude, rel=0.01)
+    assert m.static_error_m == pytest.approx(3e-5, abs=2e-6)
     if lag > 0.01:
         # the maximum after T_f is mostly lag here: it is reported, but it is not the vibration
-        assert m["max_error_after_m"] > 20 * m["residual_vibration_m"]
+        assert m.max_error_after_m > 20 * m.residual_vibration_m
     if not known:
-        assert m["mode_source"] == "identified"
-        assert m["identified_frequency_hz"] == pytest.approx(F, rel=2e-3)
-        assert m["identified_damping_ratio"] == pytest.approx(ZETA, rel=0.1)
+        assert m.mode_source == "identified"
+        assert m.identified_frequency_hz == pytest.approx(F, rel=2e-3)
+        assert m.identified_damping_ratio == pytest.approx(ZETA, rel=0.1)
 
 
 def test_cycle_time_overshoot_and_following_error() -> None:
@@ -61,12 +61,12 @@ def test_cycle_time_overshoot_and_following_error() -> None:
     position = reference - error
     m = move_metrics(t, reference, position, 0.2, frequency_hz=F, damping_ratio=ZETA)
     settle = 1.0 + 0.1 * math.log(5e-3 / 2e-4)  # |x - target| = 5 mm exp(-tau / 0.1) leaves the band
-    assert m["settled"]
-    assert m["move_start_s"] == pytest.approx(0.5, abs=dt)
-    assert m["settle_time_s"] == pytest.approx(settle, abs=dt)
-    assert m["cycle_time_s"] == pytest.approx(settle - 0.5, abs=2 * dt)
-    assert m["overshoot_m"] == pytest.approx(5e-3, rel=1e-9)
-    assert m["peak_following_error_m"] == pytest.approx(0.01, rel=1e-4)
+    assert m.settled
+    assert m.move_start_s == pytest.approx(0.5, abs=dt)
+    assert m.settle_time_s == pytest.approx(settle, abs=dt)
+    assert m.cycle_time_s == pytest.approx(settle - 0.5, abs=2 * dt)
+    assert m.overshoot_m == pytest.approx(5e-3, rel=1e-9)
+    assert m.peak_following_error_m == pytest.approx(0.01, rel=1e-4)
 
 
 def test_never_settled_and_negative_moves() -> None:
@@ -75,19 +75,19 @@ def test_never_settled_and_negative_moves() -> None:
     reference = -0.3 * np.minimum(t / 0.5, 1.0)
     position = reference + 1e-3  # stays 1 mm short: outside a 0.2 mm band to the end
     m = move_metrics(t, reference, position, -0.3, frequency_hz=F, damping_ratio=ZETA)
-    assert not m["settled"] and math.isnan(m["cycle_time_s"])
-    assert m["overshoot_m"] == 0.0
+    assert not m.settled and math.isnan(m.cycle_time_s)
+    assert m.overshoot_m == 0.0
     beyond = reference - 1e-3 * (t > 0.5)
-    assert move_metrics(t, reference, beyond, -0.3, frequency_hz=F)["overshoot_m"] == pytest.approx(1e-3)
+    assert move_metrics(t, reference, beyond, -0.3, frequency_hz=F).overshoot_m == pytest.approx(1e-3)
 
 
 def test_explicit_final_time_matches_detected() -> None:
     t, reference, position = synthetic(5e-4, 0.0)
     detected = move_metrics(t, reference, position, 0.5, frequency_hz=F, damping_ratio=ZETA)
     explicit = move_metrics(t, reference, position, 0.5, frequency_hz=F, damping_ratio=ZETA, t_final=1.0)
-    assert detected["residual_vibration_m"] == pytest.approx(explicit["residual_vibration_m"], rel=1e-12)
+    assert detected.residual_vibration_m == pytest.approx(explicit.residual_vibration_m, rel=1e-12)
     window = move_metrics(t, reference, position, 0.5, frequency_hz=F, damping_ratio=ZETA, settle_s=0.5)
-    assert window["residual_vibration_m"] == pytest.approx(5e-4, rel=1e-3)
+    assert window.residual_vibration_m == pytest.approx(5e-4, rel=1e-3)
 
 
 def closed_form_residual_amplitude(model: ReducedModel, v_max: float, a_max: float, distance: float) -> float:
@@ -113,15 +113,15 @@ def test_residual_vibration_of_simulation_matches_closed_form(kfv: float, distan
     move = trapezoid(distance, 2.0, 4.0, dt, duration=move_duration(distance))
     model = ReducedModel(F, ZETA, KV, kfv)
     position = model.simulate(move.position, dt)
-    m = move_metrics(move.t, move.position, position, distance, frequency_hz=F, damping_ratio=ZETA, kv=KV, kfv=kfv)
+    m = move_metrics(move.t, move.position, position, distance, frequency_hz=F, damping_ratio=ZETA, kv=KV)
     expected = closed_form_residual_amplitude(model, 2.0, 4.0, distance)
-    assert m["residual_vibration_m"] == pytest.approx(expected, rel=0.01)
+    assert m.residual_vibration_m == pytest.approx(expected, rel=0.01)
     identified = move_metrics(move.t, move.position, position, distance)
-    assert identified["residual_vibration_m"] == pytest.approx(expected, rel=0.01)
+    assert identified.residual_vibration_m == pytest.approx(expected, rel=0.01)
     if kfv == 0.0:
-        assert m["max_error_after_m"] > 3 * m["residual_vibration_m"]  # with kfv = 0 the lag dominates
+        assert m.max_error_after_m > 3 * m.residual_vibration_m  # with kfv = 0 the lag dominates
     else:
-        assert m["max_error_after_m"] == pytest.approx(m["residual_vibration_m"], rel=0.05)
+        assert m.max_error_after_m == pytest.approx(m.residual_vibration_m, rel=0.05)
 
 
 def move_duration(distance: float) -> float:
@@ -155,9 +155,9 @@ def test_settled_only_when_the_band_holds_for_the_hold_time() -> None:
     entered = 2.9  # 100 ms inside the band before the end (2.999 s): shorter than the 0.2 s hold
     position = reference - np.where(t < entered, 1e-3, 0.0)
     m = move_metrics(t, reference, position, 0.9, frequency_hz=F, damping_ratio=ZETA)
-    assert not m["settled"] and math.isnan(m["cycle_time_s"])
-    assert m["hold_s"] == pytest.approx(max(0.2, 1 / F))
-    assert m["settle_window_needed_s"] == pytest.approx(entered + m["hold_s"] - 0.5, abs=2 * dt)
+    assert not m.settled and math.isnan(m.cycle_time_s)
+    assert m.hold_s == pytest.approx(max(0.2, 1 / F))
+    assert m.settle_window_needed_s == pytest.approx(entered + m.hold_s - 0.5, abs=2 * dt)
     early = reference - np.where(t < 2.5, 1e-3, 0.0)  # 0.5 s inside: settled
     m = move_metrics(t, reference, early, 0.9, frequency_hz=F, damping_ratio=ZETA)
-    assert m["settled"] and m["cycle_time_s"] == pytest.approx(2.5, abs=2 * dt)
+    assert m.settled and m.cycle_time_s == pytest.approx(2.5, abs=2 * dt)

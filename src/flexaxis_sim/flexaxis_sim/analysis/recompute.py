@@ -1,18 +1,20 @@
 """Recompute the monitor's move metrics from a recording (``flexaxis analyze``).
 
 :func:`analyze_bag` reads a bag written by the monitor (a rosbag2 directory or one
-``.mcap`` file) and feeds its setpoints, measured positions and planner events to the
-monitor's own :class:`~flexaxis_sim.measure.move_tracker.MoveTracker`, in the order of the file,
-which is the order the monitor handled them (it records a message, then handles it).
-The same code on the same samples in the same order gives the same moves and metrics,
+``.mcap`` file) and feeds its setpoints, measured positions and planner and axis events to the
+monitor's own core (:class:`~flexaxis_sim.measure.monitor_core.MonitorCore`), in the order of the
+file, which is the order the monitor handled them (it records a message, then handles it).
+The same code on the same messages in the same order gives the same moves and metrics,
 so each recomputed move is compared with the report the monitor recorded for it on
 ``flexaxis/move_report`` (:func:`~flexaxis_sim.analysis.compare.compare_values`).
 
-The tracker's settings (``settle_s``, ``band_m``, ``kv``, ``kfv``, the measured topic,
-the servo rate) come from the bag's ``custom_data`` (``monitor.*``), or the monitor's
-defaults when a bag lacks them (:mod:`~flexaxis_sim.analysis.settings`). Parameters
-changed on a running monitor are not in the bag: moves measured after such a change
-will not match.
+The core's settings (``settle_s``, ``band_m``, ``kv``, the measured stream or the feedback
+topic, the joints, the pacing, the servo rate) come from the bag's ``custom_data``
+(``monitor.*``), or the monitor's defaults when a bag lacks them
+(:mod:`~flexaxis_sim.analysis.settings`). Parameters changed on a running monitor are
+recorded when they change: the bag then holds the last ones, and moves measured before such
+a change will not match. The planner events the monitor refused because another node
+published them cannot be told apart in a bag (the publisher is not recorded).
 
 A damaged bag (cut off, corrupt chunks, undecodable messages) is analysed as far as it
 can be read, and ``Analysis.problems`` says what was wrong; an input that is not a
@@ -25,24 +27,28 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint
 from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import EncoderSample, Report, Setpoint
-from flexaxis_msgs_py.moves import MOVE_REPORT_NAME, MoveStart, move_start_from_report, parse_report_values
+from flexaxis_msgs_py.moves import MOVE_REPORT_NAME, MoveStart, parse_report_values
 from flexaxis_sim.analysis.compare import compare_values
 from flexaxis_sim.analysis.results import Analysis, MoveAnalysis
 from flexaxis_sim.analysis.samples import SampleStream, move_samples
-from flexaxis_sim.analysis.settings import check_overrides, tracker_settings
+from flexaxis_sim.analysis.settings import NOMINAL_KFV, check_overrides, monitor_settings, plant_kfv, tracker_settings
 from flexaxis_sim.bag.messages import deserialize_reports
 from flexaxis_sim.bag.metadata import bag_custom_data, declared_topics
 from flexaxis_sim.bag.reader import BagError, BagReader, open_bag
 from flexaxis_sim.bag.topics import NoFlexaxisTopicsError, TopicSet, find_topics
-from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker, late_grace_for
+from flexaxis_sim.measure.monitor_core import MonitorCore
+from flexaxis_sim.measure.move_tracker import MoveResult
 
 __all__ = ["analyze_bag"]
+
+_STREAM_PROBLEMS = {"setpoint": "setpoint", "measured": "measured position", "feedback": "measured position"}
+"""The core's undecodable-sample kinds, as the problems name them."""
 
 
 def analyze_bag(
@@ -51,29 +57,37 @@ def analyze_bag(
     settle_s: float | None = None,
     band_m: float | None = None,
     kv: float | None = None,
-    kfv: float | None = None,
     measure: str | None = None,
     keep_samples: bool = True,
 ) -> Analysis:
     """Read a recording and recompute every move the monitor measured (module docstring).
 
-    ``settle_s``, ``band_m``, ``kv``, ``kfv``, ``measure``: override what the bag records.
+    ``settle_s``, ``band_m``, ``kv``, ``measure``: override what the bag records.
     ``keep_samples``: keep each move's (t, reference, position) for figures.
     Raises BagError for an unreadable input, NoFlexaxisTopicsError when it holds no flexaxis topic.
     """
-    overrides = check_overrides(settle_s=settle_s, band_m=band_m, kv=kv, kfv=kfv, measure=measure)
+    overrides = check_overrides(settle_s=settle_s, band_m=band_m, kv=kv, measure=measure)
     bag = open_bag(path)
     declared = declared_topics(bag)  # without metadata.yaml, one pass that also reads the metadata records
     notes: list[str] = []
     custom = bag_custom_data(bag)
     settings = tracker_settings(custom, overrides, notes)
+    topics = _topics(declared, settings, notes, bool(bag.problems))
+    analysis = _run(bag, topics, settings, custom, notes, keep_samples)
+    analysis.bag_topics = dict(declared)
+    return analysis
+
+
+def _topics(declared: Mapping[str, str], settings: dict[str, Any], notes: list[str], damaged: bool) -> TopicSet:
+    """The graph's topics; the measured one is the monitor's feedback topic when it had one."""
     try:
         topics = find_topics(declared, settings["measure"])
     except NoFlexaxisTopicsError:
-        if bag.problems:  # a damaged bag that lost its declarations: report what was read
-            topics = TopicSet("/", None, None, None, None, None)
-        else:
-            raise
+        if damaged:  # a damaged bag that lost its declarations: report what was read
+            return TopicSet("/", None, None, None, None, None)
+        raise
+    if settings["feedback_topic"]:
+        return replace(topics, measured=settings["feedback_topic"] if settings["feedback_topic"] in declared else None)
     if topics.measured is None and topics.setpoint is not None:
         other = "encoder" if settings["measure"] == "load" else "load"
         alternative = find_topics(declared, other).measured
@@ -81,86 +95,77 @@ def analyze_bag(
             notes.append(f"no {settings['measure']} topic recorded; measuring {alternative} instead")
             settings["measure"] = other
             topics = find_topics(declared, other)
-    analysis = _run(bag, topics, settings, custom, notes, keep_samples)
-    analysis.bag_topics = dict(declared)
-    return analysis
+    return topics
 
 
 def _run(bag: BagReader, topics: TopicSet, settings: dict[str, Any], custom: dict[str, str], notes: list[str],
          keep_samples: bool) -> Analysis:
-    period_ns = round(1e9 / settings["servo_rate_hz"])
-    tracker = MoveTracker(
-        period_ns,
-        settle_s=settings["settle_s"],
-        band_m=settings["band_m"],
-        metric_options={"kv": settings["kv"], "kfv": settings["kfv"]},
-        late_grace_ns=late_grace_for(settings["pacing"]),  # as the monitor that recorded the bag
-    )
-    setpoints, measured = SampleStream(period_ns), SampleStream(period_ns)
+    core_settings = monitor_settings(settings)
+    period_ns = core_settings.period_ns
+    streams = {"setpoint": SampleStream(), "measured": SampleStream()}
+    extra_problems: list[str] = []
+    bad_status = 0
+
+    def on_problem(kind: str, exc: Exception) -> None:
+        nonlocal bad_status
+        if kind == "planner_status_undecodable":
+            bad_status += 1
+        elif kind == "planner_status":
+            extra_problems.append(f"planner status ignored: {exc}")
+        elif kind == "move":
+            extra_problems.append(f"a move could not be measured: {exc}")
+
+    def on_sample(stream: str, sample: Setpoint | EncoderSample) -> None:
+        streams[stream].add(sample.stamp_ns, sample.joint_names, sample.position)
+
+    moves_started: list[MoveStart] = []
+    core = MonitorCore(core_settings, on_problem=on_problem, on_sample=on_sample, on_start=moves_started.append)
     results: list[MoveResult] = []
     reports: list[tuple[str, dict[str, Any]]] = []
     counts: Counter[str] = Counter()
-    extra_problems: list[str] = []
-    bad_status = 0
-    plant = "unknown"
-    moves_started: list[MoveStart] = []
-
-    def feed(call: Any, *args: Any) -> None:
-        try:
-            results.extend(call(*args))
-        except ValueError as exc:  # a move whose samples the metrics refuse
-            extra_problems.append(f"a move could not be measured: {exc}")
+    plant, kfv = "unknown", None
 
     for message in bag.messages(topics.wanted):
         counts[message.topic] += 1
         if message.topic == topics.setpoint:
-            try:
-                sample: Setpoint | EncoderSample = decode_setpoint(message.data)
-            except ContractError:
-                setpoints.undecodable += 1
-                continue
-            setpoints.add(sample.stamp_ns, sample.joint_names, sample.position)
-            feed(tracker.add_setpoint, sample)
+            results += core.setpoint(message.data)
         elif message.topic == topics.measured:
-            try:
-                sample = decode_joint_state(message.data)
-            except ContractError:
-                measured.undecodable += 1
-                continue
-            measured.add(sample.stamp_ns, sample.joint_names, sample.position)
-            feed(tracker.add_encoder, sample)
+            results += core.measured(message.data)
+        elif message.topic == topics.planner_status:
+            results += core.planner_status(message.data, lambda data: deserialize_reports(data, message.type_name))
         else:
             statuses = _statuses(message.data, message.type_name)
             if statuses is None:
                 bad_status += 1
-                continue
-            if message.topic == topics.planner_status:
-                try:  # as the monitor does: a bad move event ends this message
-                    for status in statuses:
-                        move = move_start_from_report(status)
-                        if move is not None:
-                            moves_started.append(move)
-                            feed(tracker.start, move)
-                except ContractError as exc:
-                    extra_problems.append(f"planner status ignored: {exc}")
             elif message.topic == topics.move_report:
                 reports.extend((s.hardware_id, parse_report_values(s.values)) for s in statuses if s.name == MOVE_REPORT_NAME)
             elif message.topic == topics.axis_status:
+                core.axis_status(statuses)
                 plant = next((str(s.values["model"]) for s in statuses if s.values.get("model")), plant)
-    feed(tracker.finish)
+                kfv = next((float(s.values["kfv"]) for s in statuses if _is_number(s.values.get("kfv"))), kfv)
+    results += core.finish()
 
     problems = list(bag.problems) + extra_problems
-    for name, stream in (("setpoint", setpoints), ("measured position", measured)):
-        if stream.undecodable:
-            problems.append(f"{stream.undecodable} {name} messages could not be decoded and were skipped")
+    undecodable = Counter({name: 0 for name in ("setpoint", "measured position")})
+    for kind, name in _STREAM_PROBLEMS.items():
+        undecodable[name] += core.problems[kind]
+    for name, count in undecodable.items():
+        if count:
+            problems.append(f"{count} {name} messages could not be decoded and were skipped")
     if bad_status:
         problems.append(f"{bad_status} diagnostic messages could not be decoded and were skipped")
-    for what, topic in (("setpoints", topics.setpoint), ("measured positions", topics.measured),
+    measured_what = f"measured positions ({settings['feedback_topic']})" if settings["feedback_topic"] else "measured positions"
+    for what, topic in (("setpoints", topics.setpoint), (measured_what, topics.measured),
                         ("planner events", topics.planner_status)):
         if topic is None:
             notes.append(f"no {what} topic in the bag")
     if topics.move_report is None:
         notes.append("the bag holds no monitor move reports; nothing to compare with")
+    if kfv is None:
+        kfv = plant_kfv(custom)
+    if kfv is None:
+        notes.append(f"neither the axis status nor the bag states the plant's kfv; stating the nominal axis's {NOMINAL_KFV!r}")
+        kfv = NOMINAL_KFV
 
     analysis = Analysis(
         path=bag.path,
@@ -171,13 +176,21 @@ def _run(bag: BagReader, topics: TopicSet, settings: dict[str, Any], custom: dic
         problems=problems,
         notes=notes,
         plant=plant,
+        plant_kfv=kfv,
         custom_data=custom,
-        streams=_stream_counts(setpoints, measured, custom),
+        streams=_stream_counts(core, custom),
     )
     analysis.moves, analysis.unmatched_reports = _moves(
-        results, reports, setpoints, measured, moves_started, settings, period_ns, keep_samples
+        results, reports, streams["setpoint"], streams["measured"], moves_started, settings, period_ns, keep_samples
     )
     return analysis
+
+
+def _is_number(value: Any) -> bool:
+    try:
+        return math.isfinite(float(value)) and float(value) >= 0
+    except (TypeError, ValueError):
+        return False
 
 
 def _statuses(data: bytes, type_name: str) -> list[Report] | None:
@@ -188,15 +201,15 @@ def _statuses(data: bytes, type_name: str) -> list[Report] | None:
         return None
 
 
-def _stream_counts(setpoints: SampleStream, measured: SampleStream, custom: Mapping[str, str]) -> dict[str, dict[str, dict[str, int]]]:
+def _stream_counts(core: MonitorCore, custom: Mapping[str, str]) -> dict[str, dict[str, dict[str, int]]]:
     out: dict[str, dict[str, dict[str, int]]] = {}
-    for name, stream in (("setpoint", setpoints), ("measured", measured)):
+    for name, check in (("setpoint", core.setpoint_check), ("measured", core.measured_check)):
         recorded = {}
         for key in ("received", "lost", "duplicates", "out_of_order"):
             text = custom.get(f"{name}_{key}")
             if text is not None and text.lstrip("-").isdigit():
                 recorded[key] = int(text)
-        out[name] = {"recomputed": stream.check.as_values(), "recorded": recorded}
+        out[name] = {"recomputed": check.as_values(), "recorded": recorded}
     return out
 
 

@@ -58,7 +58,7 @@ class Analysis:
     files: list[Path]
     topics: TopicSet
     settings: dict[str, Any]
-    """The tracker settings used (settle_s, band_m, kv, kfv, measure, pacing, servo_rate_hz)."""
+    """The tracker settings used (``analysis.settings.TRACKER_SETTINGS``)."""
     message_counts: dict[str, int]
     """Messages read per analysed topic."""
     bag_topics: dict[str, str] = field(default_factory=dict)
@@ -73,6 +73,8 @@ class Analysis:
     streams: dict[str, dict[str, dict[str, int]]] = field(default_factory=dict)
     """Per stream ('setpoint', 'measured'): counts 'recomputed' from the stamps and 'recorded' by the monitor."""
     plant: str = "unknown"
+    plant_kfv: float | None = None
+    """The plant's velocity feedforward: the axis's status, else an older monitor's ``monitor.kfv``."""
     custom_data: dict[str, str] = field(default_factory=dict)
 
     @property
@@ -119,7 +121,8 @@ def run_config(analysis: Analysis) -> dict[str, Any]:
     """The configuration of the recorded run (summary.json's ``config``).
 
     frequency_hz and damping_ratio: the mode the planner tuned its laws to (from the move
-    events); kv, kfv, settle_s, band_m, measure, pacing, servo_rate_hz: the monitor's settings;
+    events); kv, settle_s, band_m, measure, pacing, servo_rate_hz: the monitor's settings; kfv: the plant's
+    velocity feedforward (``Analysis.plant_kfv``);
     distance_m: |target - first setpoint| (rounded to 1 nm to count equal moves);
     max_velocity, max_acceleration, max_jerk: the planner's limits from the move events;
     plant: the axis model from flexaxis/axis_status, or "unknown". Values that differ between
@@ -132,7 +135,7 @@ def run_config(analysis: Analysis) -> dict[str, Any]:
         "frequency_hz": most_common(float(m.move.frequency_hz) for m in moves),
         "damping_ratio": most_common(float(m.move.damping_ratio) for m in moves),
         "kv": settings["kv"],
-        "kfv": settings["kfv"],
+        "kfv": analysis.plant_kfv,
         "distance_m": distance,
         "max_velocity": most_common(m.limit("max_velocity") for m in moves),
         "max_acceleration": most_common(m.limit("max_acceleration") for m in moves),

@@ -10,7 +10,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexaxis_msgs_py.moves import MoveStart
-from flexaxis_sim.measure.stream_check import StreamCheck
 
 __all__ = ["MoveSamples", "SampleStream", "move_samples"]
 
@@ -25,17 +24,14 @@ class MoveSamples:
 
 
 class SampleStream:
-    """Every sample of one stream, per joint, in arrival order (for figures and distances)."""
+    """Every sample of one stream, per joint, in arrival order (for figures and distances; the core counts its losses)."""
 
-    def __init__(self, period_ns: int) -> None:
-        self.check = StreamCheck(period_ns)
+    def __init__(self) -> None:
         self.stamps: dict[str, array] = {}
         self.values: dict[str, array] = {}
-        self.undecodable = 0
         self._sorted: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     def add(self, stamp_ns: int, names: Sequence[str], position: np.ndarray) -> None:
-        self.check.observe(stamp_ns)
         for name, value in zip(names, position.tolist()):
             if name not in self.stamps:
                 self.stamps[name], self.values[name] = array("q"), array("d")

@@ -7,9 +7,9 @@ transient and the oscillation of the mode:
     e(tau) = c0 + sum_r b_r exp(-lambda_r tau) + exp(-sigma tau) (a cos(w_d tau) + b sin(w_d tau)),
     tau = t - T_f, sigma = zeta w, w_d = w sqrt(1 - zeta^2).
 
-The lag rates lambda_r are k_v (when given and k_fv != 1: eq. (1)'s lag pole;
-k_fv = 1 cancels it) plus, when the mode is identified, the decaying real poles
-that ESPRIT finds. The mode (w, zeta) is the given one, or the one identified
+The lag rates lambda_r are k_v (when given: eq. (1)'s lag pole, fitted whatever the
+velocity feedforward, see :func:`_lag_rates`) plus, when the mode is identified, the
+decaying real poles that ESPRIT finds. The mode (w, zeta) is the given one, or the one identified
 on the error after T_f. The coefficients come from linear least squares and
 the **residual vibration** is sqrt(a^2 + b^2), the amplitude of the oscillatory
 part at T_f. The maximum |e| after T_f is reported beside it, never in its place.
@@ -27,6 +27,7 @@ the reference leaves its initial value). "Stays" must be seen: the move is
 from __future__ import annotations
 
 import math
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -45,7 +46,7 @@ MIN_HOLD_S = 0.2
 
 
 __all__ = ["final_time_index", "move_start_index", "settling", "hold_time_s", "fit_residual_vibration", "free_error",
-           "move_metrics", "MIN_HOLD_S"]
+           "move_metrics", "MoveMetrics", "MIN_HOLD_S"]
 
 
 def final_time_index(reference: np.ndarray, tolerance: float | None = None) -> int:
@@ -109,11 +110,11 @@ def fit_residual_vibration(
     }
 
 
-def _lag_rates(kv: float | None, kfv: float | None, identified: IdentifiedMode | None, span: float,
-               max_rate: float) -> list[float]:
-    # The lag pole at k_v is fitted even with full feedforward (k_fv = 1), where eq. (1)
-    # cancels it: a cascaded loop such as the two-mass axis keeps a real pole near k_v,
-    # and a term that is absent only costs one fitted coefficient near zero.
+def _lag_rates(kv: float | None, identified: IdentifiedMode | None, span: float, max_rate: float) -> list[float]:
+    # The lag pole at k_v is fitted whatever the velocity feedforward k_fv, even k_fv = 1
+    # where eq. (1) cancels it: a cascaded loop such as the two-mass axis keeps a real pole
+    # near k_v, and a term that is absent only costs one fitted coefficient near zero. So the
+    # measurement needs k_v only; k_fv is the plant's.
     rates = [kv] if kv is not None else []
     if identified is not None:
         for pole in identified.poles:
@@ -144,6 +145,41 @@ def free_error(t: np.ndarray, reference: np.ndarray, position: np.ndarray, t_fin
     return tau, error, i_final, t_final_s
 
 
+@dataclass(frozen=True)
+class MoveMetrics:
+    """The metrics of one move (:func:`move_metrics`): SI units, times from the record's first sample.
+
+    NaN where a value cannot be had (no mode, too few samples after T_f, identification not run or
+    nothing found); ``mode_source`` says where the fitted mode came from: 'given', 'identified' or 'none'.
+    """
+
+    t_final_s: float
+    move_start_s: float
+    max_error_after_m: float
+    peak_following_error_m: float
+    overshoot_m: float
+    settle_time_s: float
+    settled: bool
+    cycle_time_s: float
+    settle_window_needed_s: float
+    """How long after T_f the record must last at least: the last exit from the band plus the hold."""
+    hold_s: float
+    identified_frequency_hz: float
+    identified_damping_ratio: float
+    identified_frequency_std_hz: float
+    identified_damping_std: float
+    mode_frequency_hz: float
+    mode_damping_ratio: float
+    mode_source: str
+    residual_vibration_m: float
+    static_error_m: float
+    lag_amplitude_m: float
+    fit_rms_m: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
 def move_metrics(
     t: Any,
     reference: Any,
@@ -154,30 +190,23 @@ def move_metrics(
     frequency_hz: float | None = None,
     damping_ratio: float | None = None,
     kv: float | None = None,
-    kfv: float | None = None,
     settle_s: float | None = None,
     t_final: float | None = None,
     identify: bool | None = None,
     hold_s: float | None = None,
-) -> dict[str, Any]:
+) -> MoveMetrics:
     """Metrics of one move: residual vibration, error after T_f, cycle time, overshoot, following error.
 
     t, reference, position: 1-D arrays of the same length (s, m, m); target in m.
     frequency_hz/damping_ratio: the known mode (damping 0 if only the frequency
-    is given); otherwise the mode is identified after T_f. kv/kfv: the loop gains
-    that give the servo-lag pole. settle_s: length of the window after T_f used
+    is given); otherwise the mode is identified after T_f. kv: the position-loop
+    gain, the servo-lag pole fitted. settle_s: length of the window after T_f used
     for the fit (default: the whole rest of the record). t_final: T_f, detected
     from the reference when not given. identify: run identification even when
     the mode is given (default: only when it is not). hold_s: how long the band
     must hold to count as settled (default ``hold_time_s(frequency_hz)``).
 
-    Returns residual_vibration_m, max_error_after_m, cycle_time_s, settled,
-    settle_time_s, move_start_s, overshoot_m, peak_following_error_m, t_final_s,
-    static_error_m, lag_amplitude_m, fit_rms_m, mode_frequency_hz,
-    mode_damping_ratio, mode_source ('given', 'identified' or 'none'),
-    identified_frequency_hz, identified_damping_ratio,
-    identified_frequency_std_hz, identified_damping_std (NaN when not run or
-    not found).
+    Returns a :class:`MoveMetrics`.
     """
     t = require_finite_array("t", t)
     reference = require_finite_array("reference", reference)
@@ -194,8 +223,6 @@ def move_metrics(
         damping_ratio = require_damping("damping_ratio", damping_ratio)
     if kv is not None:
         kv = require_positive("kv", kv)
-    if kfv is not None:
-        kfv = require_nonnegative("kfv", kfv)
     if settle_s is not None:
         settle_s = require_positive("settle_s", settle_s)
 
@@ -248,10 +275,10 @@ def move_metrics(
 
     if mode[2] == "none" or tau.size < _MIN_FIT_SAMPLES:
         result.update(residual_vibration_m=nan, static_error_m=nan, lag_amplitude_m=nan, fit_rms_m=nan)
-        return result
+        return MoveMetrics(**result)
     span = float(tau[-1] - tau[0]) if tau.size > 1 else 0.0
     max_rate = 0.45 / float(np.median(np.diff(tau))) * 2 * math.pi if tau.size > 1 else math.inf
-    rates = _lag_rates(kv, kfv, identified, max(span, 1e-9), max_rate)
+    rates = _lag_rates(kv, identified, max(span, 1e-9), max_rate)
     result.update(fit_residual_vibration(tau, e_after, mode[0], mode[1], rates))
-    return result
+    return MoveMetrics(**result)
 

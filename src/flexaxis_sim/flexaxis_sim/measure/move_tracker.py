@@ -92,7 +92,7 @@ class MoveTracker:
         *,
         settle_s: float = 1.5,
         band_m: float = 2e-4,
-        metric_options: Mapping[str, Any] | None = None,
+        kv: float | None = None,
         late_grace_ns: int | None = LATE_GRACE_NS,
     ) -> None:
         if period_ns <= 0:
@@ -104,7 +104,7 @@ class MoveTracker:
         self.period_ns = period_ns
         self.settle_s = settle_s
         self.band_m = band_m
-        self.metric_options = dict(metric_options or {})
+        self.kv = kv  # the position-loop gain whose lag pole the fit includes (None: only the identified ones)
         self.late_grace_ns = late_grace_ns
         self._open: _OpenMove | None = None
         self._setpoints = _Stream()
@@ -205,7 +205,7 @@ class MoveTracker:
         t = (stamps - move.start_ns) * NS
         reference = np.array([open_move.setpoints[s][j] for s in stamps])
         position = np.array([open_move.encoder[s][j] for s in stamps])
-        return measure_move(t, reference, position, move, j, self.band_m, self.metric_options)
+        return measure_move(t, reference, position, move, j, self.band_m, self.kv)
 
 
 def measure_move(
@@ -215,7 +215,7 @@ def measure_move(
     move: MoveStart,
     joint: int,
     band_m: float,
-    options: Mapping[str, Any],
+    kv: float | None = None,
 ) -> dict[str, Any]:
     """Metrics of one joint's move (times from its first setpoint).
 
@@ -229,19 +229,18 @@ def measure_move(
     """
     target = float(move.targets[joint])
     tuned_frequency_hz, tuned_damping = move.tuning_of(joint)[0]  # the mode this joint's law was tuned to
-    options = {"hold_s": hold_time_s(tuned_frequency_hz), **options}  # the planner's mode period, ≥ 0.2 s
+    options = {"kv": kv, "hold_s": hold_time_s(tuned_frequency_hz)}  # the planner's mode period, ≥ 0.2 s
     metrics = move_metrics(t, reference, position, target, band=band_m, t_final=move.duration_s, **options)
-    identified = metrics.get("mode_source") == "identified" and metrics["identified_damping_ratio"] < MAX_MODE_DAMPING
+    out = {key: float(getattr(metrics, key)) for key in _METRIC_KEYS}
+    identified = metrics.mode_source == "identified" and metrics.identified_damping_ratio < MAX_MODE_DAMPING
     if not identified and math.isfinite(tuned_frequency_hz):
         fallback = move_metrics(
             t, reference, position, target, band=band_m, t_final=move.duration_s,
             frequency_hz=tuned_frequency_hz, damping_ratio=tuned_damping, **options,
         )
-        metrics["residual_vibration_m"] = fallback["residual_vibration_m"]
-        for key in _IDENTIFIED_KEYS:
-            metrics[key] = math.nan
-    out = {key: float(metrics.get(key, math.nan)) for key in _METRIC_KEYS}
-    out["settled"] = bool(metrics.get("settled")) and math.isfinite(out["cycle_time_s"])
+        out["residual_vibration_m"] = float(fallback.residual_vibration_m)
+        out.update(dict.fromkeys(_IDENTIFIED_KEYS, math.nan))
+    out["settled"] = metrics.settled and math.isfinite(out["cycle_time_s"])
     return out
 
 

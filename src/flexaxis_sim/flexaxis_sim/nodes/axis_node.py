@@ -317,6 +317,7 @@ class AxisNode(Node):
             **(self.guard.as_values() if hasattr(self, "guard") else {}),
             "last_rejection": getattr(self, "last_rejection", ""),
             "model": self.params_model(),
+            "kfv": float(getattr(self, "config", {}).get("kfv", 1.0)),  # the plant's feedforward, for analyze's config
             "encoder_subscribers": self.encoder_pub.get_subscription_count() if hasattr(self, "encoder_pub") else 0,
             "load_subscribers": self.load_pub.get_subscription_count() if hasattr(self, "load_pub") else 0,
         }

@@ -25,15 +25,15 @@ MONITOR_PARAMS = (
     Param("pacing", "realtime", "Pacing of the planner: realtime monitors best-effort, lockstep reliably (loses nothing).", choices=PACINGS, read_only=True),
     Param("measure", "load", "Signal measured against the reference: the load position (flexaxis/load_states, the tool) or the motor encoder (flexaxis/joint_states).", choices=("load", "encoder"), read_only=True),
     Param("kv", 14.0, "Position-loop gain the lag fit assumes, 1/s.", low=0.0, low_open=True, high=1e4),
-    Param("kfv", 1.0, "Velocity feedforward fraction the lag fit assumes.", low=0.0, high=2.0),
     Param("feedback_topic", "", "A JointState topic to measure instead of the flexaxis streams (e.g. joint_states from joint_state_broadcaster): joints matched by name, positions resampled onto the setpoint stamps.", read_only=True),
     Param("planner_node", "planner", "The planner whose events (move_started, move_finished on flexaxis/planner_status) are taken: a node name, relative to the monitor's namespace or absolute (a replay: flexaxis_replay). While any other node publishes there, its events are refused and counted.", read_only=True),
     Param("joints", [""], "The joints measured, in the planner's order; [''] (the default): the joints of the setpoint stream. A move_started naming other joints is refused.", read_only=True),
     *REALTIME_PARAMS,
 )
 
-RECORDED_SETTINGS = ("kv", "kfv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz")
-"""The settings of the move measurement, recorded in the bag's custom data as ``monitor.<name>``, in this order."""
+RECORDED_SETTINGS = ("kv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz", "feedback_topic", "joints")
+"""The settings of the move measurement (``measure.monitor_core.MonitorSettings``), recorded in the bag's custom
+data as ``monitor.<name>``, in this order (the feedback topic as the monitor resolved it, the joints comma-separated)."""
 
 
 def monitor_defaults(names: Sequence[str] = RECORDED_SETTINGS) -> dict[str, Any]:

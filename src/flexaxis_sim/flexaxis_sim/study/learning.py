@@ -53,7 +53,7 @@ def learn(axis: AxisModel, law: str, modes: JointModes, settings: RetuneSettings
           band_m: float = 2e-4, output: str = "load") -> list[LearnedMove]:
     """``moves`` rest-to-rest moves low -> high -> low ... on ``axis``, retuned after each (see the module docstring)."""
     scenario = scenario or Scenario(distance_m=abs(high_m - low_m), tail_s=1.5)
-    kv, kfv = model_gains(axis)
+    kv, _ = model_gains(axis)
     out = []
     position = low_m
     nominal = modes  # a learned mode stays within retune_max_from_nominal of the starting one, as in the planner
@@ -72,7 +72,7 @@ def learn(axis: AxisModel, law: str, modes: JointModes, settings: RetuneSettings
                                           true_f, true_z, lag_rates(axis, scenario.dt))["residual_vibration_m"]
         move = MoveStart(k + 1, law, 0, trajectory.duration_s, (modes.joint,), np.array([target]),
                          frequency_hz=f, damping_ratio=z)
-        values = measure_move(t, reference, positions[0, 0], move, 0, band_m, {"kv": kv, "kfv": kfv})
+        values = measure_move(t, reference, positions[0, 0], move, 0, band_m, kv)
         report = {"preempted": False, "lost_setpoints": 0, "lost_encoder": 0, **values}
         report = {key: report[key] for key in REPORT_KEYS if key in report}
         began = time.perf_counter()

@@ -104,13 +104,13 @@ def measure(models: Sequence[AxisModel], references: Sequence[Trajectory], scena
         if kept is not None:
             kept[i] = x
         f, z = model_mode(model)
-        kv, kfv = model_gains(model)
+        kv, _ = model_gains(model)
         rates = lag_rates(model, scenario.dt)
         row = []
         for j, ref in enumerate(refs):
             start = ref.duration_s if starts[j] is None else float(starts[j])
             m = move_metrics(t, stacked.position[j], x[j], ref.target, scenario.band_m, frequency_hz=f,
-                             damping_ratio=z, kv=kv, kfv=kfv, t_final=start, identify=False)
+                             damping_ratio=z, kv=kv, t_final=start, identify=False)
             i = int(np.searchsorted(t, start, side="left"))
             fit = float(fit_residual_vibration(t[i:] - t[i], stacked.position[j, i:] - x[j, i:], f, z,
                                                rates)["residual_vibration_m"])
@@ -119,7 +119,7 @@ def measure(models: Sequence[AxisModel], references: Sequence[Trajectory], scena
                 k = int(np.searchsorted(t, ref.duration_s, side="left"))
                 own = float(fit_residual_vibration(t[k:] - t[k], stacked.position[j, k:] - x[j, k:], f, z,
                                                    rates)["residual_vibration_m"])
-            row.append(MoveMeasure(fit, float(m["max_error_after_m"]), float(m["cycle_time_s"]), start,
+            row.append(MoveMeasure(fit, float(m.max_error_after_m), float(m.cycle_time_s), start,
                                    ref.duration_s, own))
             if tick is not None:
                 tick(1)
