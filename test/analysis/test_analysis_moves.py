@@ -112,8 +112,8 @@ def test_samples_for_figures_are_the_move_window(analysis):
 
 def test_settings_come_from_the_bag_and_stream_counts_match_the_recorded_ones(analysis):
     assert analysis.settings == {
-        "settle_s": SETTLE_S, "band_m": BAND_M, "kv": KV, "kfv": KFV,
-        "measure": "load", "pacing": "lockstep", "servo_rate_hz": 1000.0,
+        "settle_s": SETTLE_S, "band_m": BAND_M, "kv": KV,
+        "measure": "load", "pacing": "lockstep", "servo_rate_hz": 1000.0, "feedback_topic": "", "joints": [""],
     }
     assert analysis.plant == "two_mass"
     counts = analysis.streams["measured"]["recomputed"]
@@ -177,7 +177,7 @@ def test_monitor_defaults_are_the_monitor_node_parameter_defaults():
 
 def test_a_bag_without_settings_is_measured_with_the_monitor_table_defaults(tmp_path):
     """Every setting the monitor records falls back to its parameter table's default, and only those."""
-    from flexaxis_sim.analysis.settings import TRACKER_SETTINGS
+    from flexaxis_sim.analysis.settings import SILENT_DEFAULTS, TRACKER_SETTINGS
     from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS, RECORDED_SETTINGS
 
     table = {p.name: p.default for p in MONITOR_PARAMS}
@@ -186,8 +186,19 @@ def test_a_bag_without_settings_is_measured_with_the_monitor_table_defaults(tmp_
     assert MONITOR_DEFAULTS == expected
     result = analyze_bag(write_recording(tmp_path / "bare", MOVES[:1], monitor_data={}).path)
     assert result.settings == expected
-    for name in RECORDED_SETTINGS:
+    for name in set(RECORDED_SETTINGS) - SILENT_DEFAULTS:
         assert f"the bag does not record monitor.{name}; using the monitor default {table[name]!r}" in result.notes
+    assert not any(f"monitor.{name}" in note for note in result.notes for name in SILENT_DEFAULTS)  # an older bag
+
+
+def test_an_older_bag_that_records_kfv_still_analyses_and_kfv_changes_no_metric(tmp_path):
+    """``monitor.kfv`` (an older monitor's) is the plant's for the config; the metrics never depended on it."""
+    full = analyze_bag(write_recording(tmp_path / "kfv1", MOVES[:2]).path)
+    none = analyze_bag(write_recording(tmp_path / "kfv0", MOVES[:2], monitor_data={**MONITOR_DATA, "monitor.kfv": "0.0"}).path)
+    assert [m.values for m in full.moves] == [m.values for m in none.moves]
+    assert all(m.matches_monitor for m in full.moves + none.moves)
+    assert (full.config["kfv"], none.config["kfv"]) == (1.0, 0.0)
+    assert "kfv" not in full.settings
 
 
 def test_encoder_measurement_reads_joint_states(tmp_path):

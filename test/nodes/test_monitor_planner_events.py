@@ -95,22 +95,22 @@ def monitor(ros_context, tmp_path, monkeypatch):
 def test_an_oversized_planner_status_is_refused_before_it_is_decoded(monitor):
     fake = wire(started(joints=[f"joint{k}" for k in range(20_000)]).to_report())
     monitor._on_planner_status(fake)
-    assert monitor.decoded == [] and monitor.events.counts["size"] == 1 and monitor.tracker.open_move is None
-    assert "over the 18432 bytes of 1 joint(s): not decoded" in monitor.last_event_refusal
+    assert monitor.decoded == [] and monitor.core.events.counts["size"] == 1 and monitor.core.open_move is None
+    assert "over the 18432 bytes of 1 joint(s): not decoded" in monitor.core.last_event_refusal
     monitor._on_planner_status(wire(started().to_report()))  # the real one is taken
-    assert monitor.tracker.open_move is not None and monitor.tracker.open_move.move_id == 1
+    assert monitor.core.open_move is not None and monitor.core.open_move.move_id == 1
 
 
 def test_a_three_joint_fake_on_a_one_joint_monitor_is_refused_before_the_tracker(monitor):
     monitor._on_planner_status(wire(started(joints=("x", "y", "z")).to_report()))
-    assert monitor.events.counts["joints"] == 1 and monitor.tracker.open_move is None and monitor.rejected == 0
+    assert monitor.core.events.counts["joints"] == 1 and monitor.core.open_move is None and monitor.rejected == 0
 
 
 def test_events_while_another_node_publishes_planner_status_are_refused(monitor):
     monitor._endpoints_of = lambda topic: PLANNER + [Endpoint("intruder", "/", (2,) * 16)]
     monitor._on_planner_status(wire(started().to_report()))
-    assert monitor.decoded == [] and monitor.events.counts["publisher"] == 1 and monitor.tracker.open_move is None
-    assert "/intruder" in monitor.last_event_refusal
+    assert monitor.decoded == [] and monitor.core.events.counts["publisher"] == 1 and monitor.core.open_move is None
+    assert "/intruder" in monitor.core.last_event_refusal
     monitor._heartbeat()  # the count is in the heartbeat (no exception on the way)
 
 
@@ -119,8 +119,8 @@ def test_a_forged_move_finished_cannot_overwrite_the_real_counts(monitor):
     monitor._on_planner_status(wire(finished(7, late=661)))
     monitor._on_planner_status(wire(finished(7, late=0)))  # a forgery after the real one
     monitor._on_planner_status(wire(finished(8, late=0)))  # of a move not being measured
-    assert monitor._move_facts[7]["late_ticks"] == "661" and 8 not in monitor._move_facts
-    assert monitor.events.counts["finished_again"] == 1 and monitor.events.counts["finished_other_move"] == 1
+    assert monitor.core._facts[7]["late_ticks"] == "661" and 8 not in monitor.core._facts
+    assert monitor.core.events.counts["finished_again"] == 1 and monitor.core.events.counts["finished_other_move"] == 1
 
 
 def test_a_flood_of_forgeries_costs_neither_decoding_nor_logging(monitor):
@@ -138,7 +138,7 @@ def test_a_flood_of_forgeries_costs_neither_decoding_nor_logging(monitor):
     fake = wire(started(joints=[f"joint{k}" for k in range(20_000)]).to_report())
     for _ in range(100):
         monitor._on_planner_status(fake)
-    assert monitor.events.counts["size"] == 100 and monitor.decoded == [] and len(warnings) == 1
+    assert monitor.core.events.counts["size"] == 100 and monitor.decoded == [] and len(warnings) == 1
 
 
 def test_refusals_are_logged_once_a_period():

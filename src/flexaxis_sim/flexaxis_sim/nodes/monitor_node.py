@@ -1,8 +1,9 @@
 """The monitor node: measures every move and records every topic to a rosbag2 MCAP.
 
-It subscribes to setpoints and encoder samples with sensor-data (best-effort) QoS,
-cuts them into moves with :class:`~flexaxis_sim.measure.move_tracker.MoveTracker` (the same
-code ``flexaxis analyze`` runs on a recording), and publishes one
+It subscribes to setpoints and measured positions (the flexaxis stream, or ``feedback_topic``) with
+sensor-data (best-effort) QoS and hands every message, with the planner's and the axis's events,
+to :class:`~flexaxis_sim.measure.monitor_core.MonitorCore` (the same core ``flexaxis analyze``
+feeds from a recording; the bag records the core's settings), and publishes one
 ``diagnostic_msgs/DiagnosticArray`` per move on ``flexaxis/move_report``. Every
 message it sees is written as received, as raw CDR, to a bag directory under
 ``output_dir`` (see :mod:`flexaxis_sim.bag.writer`); topics that appear later on the
@@ -31,7 +32,6 @@ planner back (ticks 24 ms late).
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -43,10 +43,10 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from flexaxis_msgs_py import message_cdr, qos, topics
-from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint, encode_joint_state, header_stamp_ns
+from flexaxis_msgs_py.cdr import encode_joint_state, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, reports_from_msg, reports_to_msg
-from flexaxis_msgs_py.moves import MONITOR_STATUS_NAME, MOVE_FINISHED, OVERRUN_KEYS, move_start_from_report
+from flexaxis_msgs_py.moves import MONITOR_STATUS_NAME
 from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard, PublisherChange
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
@@ -57,11 +57,9 @@ from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
 from flexaxis_msgs_py.trust import Endpoint, Throttle, check_node_name, full_node_name, publisher_refusal
 from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
-from flexaxis_sim.measure.feedback import FeedbackResampler
-from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker, late_grace_for
-from flexaxis_sim.measure.planner_events import PlannerEventGate
-from flexaxis_sim.measure.stream_check import StreamCheck
-from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS, RECORDED_SETTINGS
+from flexaxis_sim.measure.monitor_core import MonitorCore, MonitorSettings
+from flexaxis_sim.measure.move_tracker import MoveResult
+from flexaxis_sim.nodes.monitor_params import MONITOR_PARAMS
 
 NOT_RECORDED = {"/rosout", "/parameter_events"}
 SERVO_TOPICS = (topics.SETPOINT, topics.JOINT_STATES, topics.LOAD_STATES)
@@ -81,21 +79,16 @@ class MonitorNode(Node):
         super().__init__("monitor", **kwargs)
         self._throttled_log = ThrottledLog(self.get_logger())  # lines on paths hit at servo rate
         self.params = ParameterSet(MONITOR_PARAMS)
-        self.params.on_accepted = self._configure_tracker
+        self.params.on_accepted = self._configure
         config = self.params.declare(self)
         self.realtime = RealtimeSetup(config, self.get_logger())
-        self._move_facts: dict[int, dict[str, str]] = {}  # move id -> late ticks, bridged setpoints (realtime pacing)
-        self._with_facts = config["pacing"] == "realtime"
-        period_ns = round(1e9 / config["servo_rate_hz"])
-        self.setpoint_check = StreamCheck(period_ns)
-        self.encoder_check = StreamCheck(period_ns)
-        self.tracker = MoveTracker(period_ns, late_grace_ns=late_grace_for(config["pacing"]))
-        self._configure_tracker(config)
+        feedback_topic = self.resolve_topic_name(config["feedback_topic"]) if config["feedback_topic"] else ""
+        self._resolved = {"feedback_topic": feedback_topic}
+        self.core = MonitorCore(MonitorSettings.from_config(config, **self._resolved), on_problem=self._on_problem,
+                                on_refusal=self._on_refusal)
         self.reports_sent = 0
-        self.rejected = 0
+        self.node_rejected = 0  # messages a callback failed on outside the core
         self.planner_node = full_node_name(check_node_name("planner_node", config["planner_node"]), self.get_namespace())
-        self.events = PlannerEventGate(_joint_names(config["joints"]))
-        self.last_event_refusal = ""
         self._refusal_log = Throttle(1.0)
 
         name = config["bag_name"] or datetime.now().strftime("flexaxis_%Y%m%d_%H%M%S")
@@ -105,7 +98,7 @@ class MonitorNode(Node):
             max_duration_s=config["max_duration_s"] or None,
             background_flush=True,
         )
-        self._record_settings(config)
+        self._record_settings()
         self.get_logger().info(f"recording to {self.bag.path}")
         self.report_topic = self.resolve_topic_name(topics.MOVE_REPORT)
         self.report_pub = GuardedPublisher(self.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.REPORT_QOS), "report")
@@ -122,18 +115,15 @@ class MonitorNode(Node):
         self._added: set[str] = {self.report_topic, self.progress_topic, self.status_topic}
         self._recorders: list[Any] = []
         measured = topics.LOAD_STATES if config["measure"] == "load" else topics.JOINT_STATES
-        self.feedback = None
         handlers = {
             topics.SETPOINT: self._on_setpoint,
             measured: self._on_measured,
             topics.PLANNER_STATUS: self._on_planner_status,
             topics.AXIS_STATUS: self._on_axis_status,
         }
-        if config["feedback_topic"]:  # a robot's JointState instead of the flexaxis streams
+        if feedback_topic:  # a robot's JointState instead of the flexaxis streams
             del handlers[measured]
-            self.feedback = FeedbackResampler(period_ns)
-            feedback_topic = self.resolve_topic_name(config["feedback_topic"])
-            self._subscribe(feedback_topic, "sensor_msgs/msg/JointState", qos.monitoring_qos(config["pacing"]), self._on_feedback)
+            self._subscribe(feedback_topic, "sensor_msgs/msg/JointState", qos.monitoring_qos(config["pacing"]), self._on_measured)
         for topic, type_name in topics.TYPES.items():
             if topic == topics.MOVE_REPORT:
                 continue
@@ -153,16 +143,19 @@ class MonitorNode(Node):
     def _contract_qos(topic: str) -> QoSProfile:
         return qos.GOAL_QOS if topic == topics.GOAL else qos.STATUS_QOS
 
-    def _configure_tracker(self, config: dict[str, Any]) -> None:
-        self.tracker.settle_s = config["settle_s"]
-        self.tracker.band_m = config["band_m"]
-        self.tracker.metric_options = {"kv": config["kv"], "kfv": config["kfv"]}
-        if hasattr(self, "bag"):  # a change at run time: the bag says what measured the later moves
-            self._record_settings(config)
+    @property
+    def rejected(self) -> int:
+        """Messages ignored: undecodable, breaking the contract, or failing a callback."""
+        return self.core.rejected + self.node_rejected
 
-    def _record_settings(self, config: dict[str, Any]) -> None:
-        for name in RECORDED_SETTINGS:
-            self.bag.set_custom_data(f"monitor.{name}", str(config[name]))
+    def _configure(self, config: dict[str, Any]) -> None:
+        """A parameter change at run time: the core measures the later moves with it, the bag says so."""
+        self.core.configure(MonitorSettings.from_config(config, **self._resolved))
+        self._record_settings()
+
+    def _record_settings(self) -> None:
+        for key, value in self.core.settings.recorded().items():
+            self.bag.set_custom_data(key, value)
 
     # --- recording ----------------------------------------------------------------------
     def _subscribe(self, topic: str, type_name: str, profile: QoSProfile, handler: Any = None) -> None:
@@ -178,6 +171,7 @@ class MonitorNode(Node):
                 if servo:
                     self._progress(topic, data)
             except Exception as exc:  # noqa: BLE001 - any failure on one message is reported, never fatal
+                self.node_rejected += 1
                 self._reject(topic, exc)
             self.realtime.gc.after_tick()
 
@@ -202,7 +196,7 @@ class MonitorNode(Node):
 
     def _discover(self) -> None:
         """Subscribe to topics that appeared on the graph since the last look (and collect between moves)."""
-        if self.tracker.open_move is None:
+        if self.core.open_move is None:
             self.realtime.gc.between_moves()
         for topic, types in self.get_topic_names_and_types():
             hidden = any(token.startswith("_") for token in topic.split("/"))  # as `ros2 bag record -a`: e.g. a node's participant probe
@@ -239,15 +233,11 @@ class MonitorNode(Node):
         values: dict[str, Any] = {"event": "heartbeat", "reports_sent": self.reports_sent, "rejected": self.rejected,
                                   "recording_dropped": self.bag.dropped, **self.one_graph.values(),
                                   **publish_values([self.report_pub, self.progress_pub, self.status_pub])}
-        for name, check in (("setpoint", self.setpoint_check), ("measured", self.encoder_check)):
-            values.update({f"{name}_{key}": value for key, value in check.as_values().items()})
-        values.update(self.events.as_values())
-        if self.last_event_refusal:
-            values["last_event_refusal"] = self.last_event_refusal
+        values.update(self.core.as_values())
         lost = values["setpoint_lost"] + values["measured_lost"]
-        refused = sum(self.events.counts.values())
+        refused = sum(self.core.events.counts.values())
         level = "error" if self._recording_fault or self.one_graph.watch.count else "warn" if lost or self.rejected or refused else "ok"
-        message = "recording suspended" if self._recording_fault else "measuring" if self.tracker.open_move else "idle"
+        message = "recording suspended" if self._recording_fault else "measuring" if self.core.open_move else "idle"
         self.status_pub.publish(reports_to_msg([Report(MONITOR_STATUS_NAME, message, level, "", values)]))
 
     def _on_other_publisher(self, change: PublisherChange) -> None:
@@ -263,120 +253,66 @@ class MonitorNode(Node):
         now = time.monotonic_ns()
         if watch.check(now) != SILENT:
             return
-        open_move = self.tracker.open_move
+        open_move = self.core.open_move
         self.get_logger().error(
             f"no measurement for {watch.silent_for_s(now):.2f} s while setpoints arrive: the axis is gone"
             + (f"; reporting move {open_move.move_id} with what arrived" if open_move is not None else "")
         )
-        self._publish(self.tracker.finish())
+        self._publish(self.core.finish())
 
     def _on_setpoint(self, data: bytes) -> None:
         self._last_setpoint_ns = time.monotonic_ns()
-        if self.feedback is not None and self.feedback.phase_ns is None:
-            try:
-                sample = decode_setpoint(data)
-                self.feedback.set_grid(sample.stamp_ns, sample.joint_names)
-            except ContractError:
-                pass
-        self._on_servo(data, decode_setpoint, self.setpoint_check, self.tracker.add_setpoint, "setpoint")
-
-    def _on_feedback(self, data: bytes) -> None:
-        """A robot's JointState: joints by name, resampled onto the setpoint grid, then measured."""
-        self.measure_watch.heard(time.monotonic_ns())
-        try:
-            samples = self.feedback.add(decode_joint_state(data))
-        except ValueError as exc:  # ContractError included
-            self._reject("feedback", exc)
-            return
-        for sample in samples:
-            self.encoder_check.observe(sample.stamp_ns)
-            self._publish(self.tracker.add_encoder(sample))
+        self._publish(self.core.setpoint(data))
 
     def _on_measured(self, data: bytes) -> None:
+        """The flexaxis measured stream, or the feedback topic's JointState (the core resamples it)."""
         self.measure_watch.heard(time.monotonic_ns())
-        self._on_servo(data, decode_joint_state, self.encoder_check, self.tracker.add_encoder, "measured position")
-
-    def _on_servo(self, data: bytes, decode: Any, check: StreamCheck, add: Any, what: str) -> None:
-        try:
-            sample = decode(data)
-        except ContractError as exc:
-            self._reject(what, exc)
-            return
-        if check is self.setpoint_check:
-            self.events.saw_joints(sample.joint_names)
-        check.observe(sample.stamp_ns)
-        self._publish(add(sample))
+        self._publish(self.core.measured(data))
 
     def _on_planner_status(self, data: bytes) -> None:
-        """The planner's events, checked before any work (``measure/planner_events``): size, publisher, joints, the move."""
-        too_big = self.events.size_refusal(len(data))
-        if too_big is not None:
-            self._refuse_event("size", too_big)
-            return
-        not_planner = publisher_refusal(self._endpoints_of(topics.PLANNER_STATUS), self.planner_node)
-        if not_planner is not None:
-            self._refuse_event("publisher", f"planner status not from {self.planner_node}: {not_planner}")
-            return
-        self.events.taken += 1
-        try:
-            for report in reports_from_msg(deserialize_message(data, DiagnosticArray)):
-                move = move_start_from_report(report)
-                if move is not None:
-                    refused = self.events.start_refusal(move)
-                    if refused is not None:
-                        self._refuse_event("joints", refused)
-                        continue
-                    self._publish(self.tracker.start(move))
-                elif report.values.get("event") == MOVE_FINISHED:
-                    refusal = self.events.finished_refusal(report.values, self.tracker.open_move)
-                    if refusal is not None:
-                        self._refuse_event(*refusal)
-                        continue
-                    self._remember(report.values.get("finished_move_id"), {k: report.values[k] for k in OVERRUN_KEYS if k in report.values})
-        except ContractError as exc:
-            self._reject("planner_status", exc)
+        """The planner's events, checked by the core before any work (``measure/planner_events``); the publisher here."""
+        self._publish(self.core.planner_status(data, self._decode_reports, self._publisher_refusal))
+
+    def _publisher_refusal(self) -> str | None:
+        """Why a planner status is not the planner's (another node publishes there), or None."""
+        refusal = publisher_refusal(self._endpoints_of(topics.PLANNER_STATUS), self.planner_node)
+        return None if refusal is None else f"planner status not from {self.planner_node}: {refusal}"
 
     def _endpoints_of(self, topic: str) -> list[Endpoint]:
         """The publishers of ``topic`` as the graph names them."""
         return [Endpoint(i.node_name, i.node_namespace, tuple(i.endpoint_gid))
                 for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))]
 
-    def _refuse_event(self, code: str, reason: str) -> None:
-        """A planner event not taken: counted by reason, logged (throttled), named in the heartbeat."""
-        self.events.refuse(code)
-        self.last_event_refusal = brief(f"planner event refused ({code}): {reason}")
-        if self._refusal_log.due(time.monotonic_ns()):
-            self.get_logger().warning(self.last_event_refusal)
-
     def _on_axis_status(self, data: bytes) -> None:
         try:
-            for report in reports_from_msg(deserialize_message(data, DiagnosticArray)):
-                if report.values.get("event") == "move_bridged":
-                    self._remember(report.values.get("bridged_move_id"), {"bridged_setpoints": report.values["bridged_setpoints"]})
-        except (ContractError, KeyError) as exc:
+            reports = self._decode_reports(data)
+        except ContractError as exc:
+            self.node_rejected += 1
             self._reject("axis_status", exc)
-
-    def _remember(self, move_id: Any, facts: dict[str, Any]) -> None:
-        """Facts of a move from the other nodes, added to its report (the last 16 moves kept)."""
-        try:
-            key = int(move_id)
-        except (TypeError, ValueError):
             return
-        self._move_facts[key] = {**self._move_facts.get(key, {}), **{k: str(v) for k, v in facts.items()}}
-        while len(self._move_facts) > 16:
-            self._move_facts.pop(next(iter(self._move_facts)))
+        self.core.axis_status(reports)
+
+    @staticmethod
+    def _decode_reports(data: bytes) -> list[Report]:
+        return reports_from_msg(deserialize_message(data, DiagnosticArray))
+
+    def _on_refusal(self, reason: str) -> None:
+        """A planner event the core did not take: logged (throttled); counted and named in the heartbeat by the core."""
+        if self._refusal_log.due(time.monotonic_ns()):
+            self.get_logger().warning(reason)
+
+    def _on_problem(self, kind: str, exc: Exception) -> None:
+        self._reject(kind, exc)
 
     def _reject(self, what: str, exc: Exception) -> None:
-        self.rejected += 1
+        """A message ignored (counted by the core or in ``node_rejected``): logged, throttled."""
         self.last_rejection = brief(f"{what} message ignored: {type(exc).__name__}: {exc}")
         self._throttled_log.warning("rejected", self.last_rejection)
 
     def _publish(self, results: list[MoveResult]) -> None:
         if not results:
             return
-        reports = [r.to_report() for r in results]
-        if self._with_facts:
-            reports = [replace(r, values={**r.values, **self._move_facts.get(int(r.values.get("move_id", -1)), {})}) for r in reports]
+        reports = self.core.reports(results)
         msg = reports_to_msg(reports, time.time_ns())
         self.report_pub.publish(msg)
         self.bag.write(self.report_topic, message_cdr.serialize(msg), time.time_ns())
@@ -388,24 +324,14 @@ class MonitorNode(Node):
         """Report the open move with what arrived, write the loss counts, finish the bag."""
         if self.bag.closed:
             return
-        self._publish(self.tracker.finish())
-        for name, check in (("setpoint", self.setpoint_check), ("measured", self.encoder_check)):
+        self._publish(self.core.finish())
+        for name, check in (("setpoint", self.core.setpoint_check), ("measured", self.core.measured_check)):
             for key, value in check.as_values().items():
                 self.bag.set_custom_data(f"{name}_{key}", str(value))
         self.bag.set_custom_data("monitor_rejected", str(self.rejected))
         self.bag.close()
         self.get_logger().info(f"bag closed: {self.bag.path}")
         self.realtime.gc.stop()
-
-
-def _joint_names(value: Any) -> list[str] | None:
-    """The ``joints`` parameter: None for [''] (the setpoint stream's) or a list of names (ValueError otherwise)."""
-    names = [value] if isinstance(value, str) else list(value or [""])
-    if names == [""]:
-        return None
-    if not all(isinstance(n, str) and n for n in names):
-        raise ValueError(f"joints must be a list of joint names, got {str(value)[:80]}")
-    return names
 
 
 def main(argv: list[str] | None = None) -> int:
