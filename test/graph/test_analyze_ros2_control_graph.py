@@ -34,7 +34,11 @@ def test_analyze_reproduces_the_monitor_on_a_ros2_control_bag(flexaxis_graph, co
     assert analysis.topics.measured.endswith("/joint_states") and "flexaxis/" not in analysis.topics.measured
     assert analysis.settings["joints"] == list(graph.joints)
     (recomputed,) = analysis.moves
-    assert math.isfinite(recomputed.values["residual_vibration_m"]), recomputed.values
+    assert recomputed.matches_monitor is True, (recomputed.mismatches, recomputed.values, live.message)
+    if not math.isfinite(parse_report_values(live.values)["residual_vibration_m"]):  # analyze agreed; nothing more to show
+        pytest.xfail(f"the monitor lost the axis's joint_states live (the known ros2_control loss): {live.message}; "
+                     f"recorded {analysis.message_counts}")
+    assert math.isfinite(recomputed.values["residual_vibration_m"]), (recomputed.values, live.message)
     assert recomputed.matches_monitor is True, recomputed.mismatches
     assert compare_values(recomputed.values, parse_report_values(live.values)) == ()
     recorded = analysis.streams["measured"]["recorded"]
