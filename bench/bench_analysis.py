@@ -6,7 +6,7 @@ test/analysis/analysis_bags.py). Peers measured in the same run, best of ``repea
 
 - read: iterate every message of the bag (BagReader), no decoding;
 - decode: read the servo topics and decode every setpoint and position (the CDR codec);
-- analyze: :func:`analyze_bag`, which also feeds the monitor's MoveTracker and measures each move;
+- analyze: :func:`analyze_bag`, which also feeds the monitor's core (MonitorCore) and measures each move;
 - outputs: :func:`write_outputs` without figures (summary.json, report.md, table), and the time of
   one per-move figure and of the by-law figure.
 

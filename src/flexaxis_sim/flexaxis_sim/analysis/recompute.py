@@ -42,7 +42,7 @@ from flexaxis_sim.bag.messages import deserialize_reports
 from flexaxis_sim.bag.metadata import bag_custom_data, declared_topics
 from flexaxis_sim.bag.reader import BagError, BagReader, open_bag
 from flexaxis_sim.bag.topics import NoFlexaxisTopicsError, TopicSet, find_topics
-from flexaxis_sim.measure.monitor_core import MonitorCore
+from flexaxis_sim.measure.monitor_core import MonitorCore, MonitorSettings
 from flexaxis_sim.measure.move_tracker import MoveResult
 
 __all__ = ["analyze_bag"]
@@ -98,62 +98,71 @@ def _topics(declared: Mapping[str, str], settings: dict[str, Any], notes: list[s
     return topics
 
 
+class _Recording:
+    """What one pass over a bag gives beside the core's moves: samples, reports, counts, the plant, problems."""
+
+    def __init__(self, settings: MonitorSettings) -> None:
+        self.streams = {"setpoint": SampleStream(), "measured": SampleStream()}
+        self.moves_started: list[MoveStart] = []
+        self.core = MonitorCore(settings, on_problem=self.on_problem, on_sample=self.on_sample,
+                                on_start=self.moves_started.append)
+        self.results: list[MoveResult] = []
+        self.reports: list[tuple[str, dict[str, Any]]] = []
+        self.counts: Counter[str] = Counter()
+        self.problems: list[str] = []
+        self.bad_status = 0
+        self.plant, self.kfv = "unknown", None
+
+    def on_problem(self, kind: str, exc: Exception) -> None:
+        if kind == "planner_status_undecodable":
+            self.bad_status += 1
+        elif kind == "planner_status":
+            self.problems.append(f"planner status ignored: {exc}")
+        elif kind == "move":
+            self.problems.append(f"a move could not be measured: {exc}")
+
+    def on_sample(self, stream: str, sample: Setpoint | EncoderSample) -> None:
+        self.streams[stream].add(sample.stamp_ns, sample.joint_names, sample.position)
+
+    def read(self, bag: BagReader, topics: TopicSet) -> None:
+        """Every message in file order: the servo streams and planner events to the core, the rest kept."""
+        core = self.core
+        for message in bag.messages(topics.wanted):
+            self.counts[message.topic] += 1
+            if message.topic == topics.setpoint:
+                self.results += core.setpoint(message.data)
+            elif message.topic == topics.measured:
+                self.results += core.measured(message.data)
+            elif message.topic == topics.planner_status:
+                self.results += core.planner_status(message.data, lambda data: deserialize_reports(data, message.type_name))
+            else:
+                statuses = _statuses(message.data, message.type_name)
+                if statuses is None:
+                    self.bad_status += 1
+                elif message.topic == topics.move_report:
+                    self.reports.extend((s.hardware_id, parse_report_values(s.values)) for s in statuses
+                                        if s.name == MOVE_REPORT_NAME)
+                elif message.topic == topics.axis_status:
+                    core.axis_status(statuses)
+                    self.plant = next((str(s.values["model"]) for s in statuses if s.values.get("model")), self.plant)
+                    self.kfv = next((float(s.values["kfv"]) for s in statuses if _is_number(s.values.get("kfv"))), self.kfv)
+        self.results += core.finish()
+
+    def all_problems(self, bag: BagReader) -> list[str]:
+        problems = list(bag.problems) + self.problems
+        undecodable = Counter({name: 0 for name in ("setpoint", "measured position")})
+        for kind, name in _STREAM_PROBLEMS.items():
+            undecodable[name] += self.core.problems[kind]
+        problems += [f"{count} {name} messages could not be decoded and were skipped" for name, count in undecodable.items() if count]
+        if self.bad_status:
+            problems.append(f"{self.bad_status} diagnostic messages could not be decoded and were skipped")
+        return problems
+
+
 def _run(bag: BagReader, topics: TopicSet, settings: dict[str, Any], custom: dict[str, str], notes: list[str],
          keep_samples: bool) -> Analysis:
-    core_settings = monitor_settings(settings)
-    period_ns = core_settings.period_ns
-    streams = {"setpoint": SampleStream(), "measured": SampleStream()}
-    extra_problems: list[str] = []
-    bad_status = 0
-
-    def on_problem(kind: str, exc: Exception) -> None:
-        nonlocal bad_status
-        if kind == "planner_status_undecodable":
-            bad_status += 1
-        elif kind == "planner_status":
-            extra_problems.append(f"planner status ignored: {exc}")
-        elif kind == "move":
-            extra_problems.append(f"a move could not be measured: {exc}")
-
-    def on_sample(stream: str, sample: Setpoint | EncoderSample) -> None:
-        streams[stream].add(sample.stamp_ns, sample.joint_names, sample.position)
-
-    moves_started: list[MoveStart] = []
-    core = MonitorCore(core_settings, on_problem=on_problem, on_sample=on_sample, on_start=moves_started.append)
-    results: list[MoveResult] = []
-    reports: list[tuple[str, dict[str, Any]]] = []
-    counts: Counter[str] = Counter()
-    plant, kfv = "unknown", None
-
-    for message in bag.messages(topics.wanted):
-        counts[message.topic] += 1
-        if message.topic == topics.setpoint:
-            results += core.setpoint(message.data)
-        elif message.topic == topics.measured:
-            results += core.measured(message.data)
-        elif message.topic == topics.planner_status:
-            results += core.planner_status(message.data, lambda data: deserialize_reports(data, message.type_name))
-        else:
-            statuses = _statuses(message.data, message.type_name)
-            if statuses is None:
-                bad_status += 1
-            elif message.topic == topics.move_report:
-                reports.extend((s.hardware_id, parse_report_values(s.values)) for s in statuses if s.name == MOVE_REPORT_NAME)
-            elif message.topic == topics.axis_status:
-                core.axis_status(statuses)
-                plant = next((str(s.values["model"]) for s in statuses if s.values.get("model")), plant)
-                kfv = next((float(s.values["kfv"]) for s in statuses if _is_number(s.values.get("kfv"))), kfv)
-    results += core.finish()
-
-    problems = list(bag.problems) + extra_problems
-    undecodable = Counter({name: 0 for name in ("setpoint", "measured position")})
-    for kind, name in _STREAM_PROBLEMS.items():
-        undecodable[name] += core.problems[kind]
-    for name, count in undecodable.items():
-        if count:
-            problems.append(f"{count} {name} messages could not be decoded and were skipped")
-    if bad_status:
-        problems.append(f"{bad_status} diagnostic messages could not be decoded and were skipped")
+    recording = _Recording(monitor_settings(settings))
+    recording.read(bag, topics)
     measured_what = f"measured positions ({settings['feedback_topic']})" if settings["feedback_topic"] else "measured positions"
     for what, topic in (("setpoints", topics.setpoint), (measured_what, topics.measured),
                         ("planner events", topics.planner_status)):
@@ -161,27 +170,26 @@ def _run(bag: BagReader, topics: TopicSet, settings: dict[str, Any], custom: dic
             notes.append(f"no {what} topic in the bag")
     if topics.move_report is None:
         notes.append("the bag holds no monitor move reports; nothing to compare with")
-    if kfv is None:
-        kfv = plant_kfv(custom)
+    kfv = recording.kfv if recording.kfv is not None else plant_kfv(custom)
     if kfv is None:
         notes.append(f"neither the axis status nor the bag states the plant's kfv; stating the nominal axis's {NOMINAL_KFV!r}")
         kfv = NOMINAL_KFV
-
     analysis = Analysis(
         path=bag.path,
         files=list(bag.files),
         topics=topics,
         settings=settings,
-        message_counts=dict(counts),
-        problems=problems,
+        message_counts=dict(recording.counts),
+        problems=recording.all_problems(bag),
         notes=notes,
-        plant=plant,
+        plant=recording.plant,
         plant_kfv=kfv,
         custom_data=custom,
-        streams=_stream_counts(core, custom),
+        streams=_stream_counts(recording.core, custom),
     )
     analysis.moves, analysis.unmatched_reports = _moves(
-        results, reports, streams["setpoint"], streams["measured"], moves_started, settings, period_ns, keep_samples
+        recording.results, recording.reports, recording.streams["setpoint"], recording.streams["measured"],
+        recording.moves_started, settings, recording.core.settings.period_ns, keep_samples
     )
     return analysis
 
