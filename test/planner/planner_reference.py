@@ -1,8 +1,19 @@
-"""Independent references for the planner tests: eq. (1) simulated with scipy, and a residual fit.
+"""Independent references for the planner tests: eq. (1) simulated exactly, the residual as a projection, LP bounds.
 
-The simulation discretises the continuous transfer function exactly for inputs that are
-linear between samples (first-order hold) and runs it as second-order sections; it
-shares no code with flexaxis_planner or flexaxis_sim.
+The simulation writes eq. (1) as a state space in physical coordinates (motor lag q, load
+position x, scaled load rate), discretises it exactly for inputs that are linear between
+samples (first-order hold) and runs the oscillatory mode's own modal coordinate, a
+first-order complex recursion. The residual is that coordinate's distance from its rest
+value once the reference stops: a projection of the exact discrete state onto the mode,
+with no transfer-function round trip and no fit. It shares no code with flexaxis_planner
+or flexaxis_sim.
+
+Round-off: each step of the recursion rounds at eps·|z| (z ~ the move's distance), so the
+state after N steps carries about sqrt(N)·eps·D, and the rest value's 1 − e^{λΔt} carries
+eps/|λΔt| relative (4e-14 at 9.8 Hz and 0.1 ms): about 1e-13 of the move in all, where
+tf2ss → cont2discrete → zpk2sos → sosfilt and a fit left 1e-8 of it (the z-domain
+polynomials of a near-identity discrete system cancel to (ωΔt)³ ≈ 2e-7, and their round-off
+varied with the platform).
 """
 
 from __future__ import annotations
@@ -10,59 +21,68 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal
+from scipy import linalg, signal
 
 
-def eq1_transfer(frequency_hz: float, damping_ratio: float, kv: float | None = None,
-                 kfv: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """x/x_ref of eq. (1); kv=None drops the servo factor (the bare mode)."""
-    w = 2.0 * math.pi * frequency_hz
-    num = np.array([2.0 * damping_ratio / w, 1.0])
-    den = np.array([1.0 / w**2, 2.0 * damping_ratio / w, 1.0])
-    if kv is not None:
-        num = np.polymul(num, [kfv / kv, 1.0])
-        den = np.polymul(den, [1.0 / kv, 1.0])
-    return num, den
+def eq1_state_space(frequency_hz: float, damping_ratio: float, kv: float | None = None,
+                    kfv: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C) of eq. (1), x/x_ref = (k_fv s/k_v + 1)/(s/k_v + 1) · (2ζs/ω + 1)/(s²/ω² + 2ζs/ω + 1).
 
-
-def simulate(num: np.ndarray, den: np.ndarray, t: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Response to u on the uniform grid t (zero initial state), exact for piecewise-linear u."""
-    dt = float(t[1] - t[0])
-    a, b, c, d = signal.tf2ss(np.trim_zeros(np.asarray(num, dtype=float), "f"), den)
-    ad, bd, cd, dd, _ = signal.cont2discrete((a, b, c, d), dt, method="foh")
-    sos = signal.zpk2sos(*signal.ss2zpk(ad, bd, cd, dd))
-    return signal.sosfilt(sos, u)
-
-
-def residual_amplitude(t: np.ndarray, error: np.ndarray, t_f: float, frequency_hz: float, damping_ratio: float,
-                       kv: float | None = None, periods: float = 4.0, reference_time: float | None = None) -> float:
-    """Amplitude of the mode's oscillation in ``error`` after t_f, by least squares on the known poles.
-
-    Basis: e^{−στ}cos(ω_d τ), e^{−στ}sin(ω_d τ) and, with a servo loop, e^{−k_v τ}, with
-    τ = t − reference_time (default t_f); the amplitude is that of the oscillation at τ = 0.
+    Motor y = k_fv·u + q with q' = −k_v q + k_v (1 − k_fv) u (kv=None: y = u, the bare mode);
+    load x' = ω r + 2ζω y, r' = ω (y − x) − 2ζ x' (r = (x' − 2ζω y)/ω, so no derivative of y
+    enters). Every entry is of the order of ω or k_v: the realisation is well scaled.
     """
     w = 2.0 * math.pi * frequency_hz
-    sigma, wd = damping_ratio * w, w * math.sqrt(1.0 - damping_ratio**2)
-    ref = t_f if reference_time is None else reference_time
-    sel = (t >= t_f) & (t <= t_f + periods / frequency_hz)
-    tau = t[sel] - ref
-    cols = [np.exp(-sigma * tau) * np.cos(wd * tau), np.exp(-sigma * tau) * np.sin(wd * tau)]
-    if kv is not None:
-        cols.append(np.exp(-kv * (t[sel] - t_f)))
-    coef, *_ = np.linalg.lstsq(np.stack(cols, axis=1), error[sel], rcond=None)
-    return float(math.hypot(coef[0], coef[1]))
+    z = damping_ratio
+    # load block: states (x, r), input y
+    a_load = np.array([[0.0, w], [-w, -2.0 * z * w]])
+    b_load = np.array([2.0 * z * w, w * (1.0 - 4.0 * z * z)])
+    if kv is None:
+        return a_load, b_load[:, None], np.array([[1.0, 0.0]])
+    a = np.zeros((3, 3))
+    a[0, 0] = -kv
+    a[1:, 0] = b_load          # y's q part drives the load
+    a[1:, 1:] = a_load
+    b = np.concatenate([[kv * (1.0 - kfv)], kfv * b_load])[:, None]
+    return a, b, np.array([[0.0, 1.0, 0.0]])
+
+
+def mode_coordinate(position: np.ndarray, dt: float, frequency_hz: float, damping_ratio: float,
+                    kv: float | None = None, kfv: float = 0.0) -> tuple[complex, complex, complex]:
+    """(λ, z_N − z*, c): the mode's pole, its modal coordinate's offset from rest at the last sample, its output gain.
+
+    ``position`` is sampled at k·dt, linear between samples, and at rest on its last value
+    from there on (the system starts at rest on position[0]). The load's oscillation after
+    the last sample is 2·Re(c·(z_N − z*)·e^{λτ}).
+    """
+    a, b, c_out = eq1_state_space(frequency_hz, damping_ratio, kv, kfv)
+    poles, vectors = np.linalg.eig(a)
+    k = int(np.argmax(poles.imag))        # the pair's upper pole
+    lam = complex(poles[k])
+    left = np.linalg.inv(vectors)[k]       # row k of V⁻¹: the projection onto the mode
+    g = complex(left @ b[:, 0])            # z' = λ z + g u
+    c = complex(c_out[0] @ vectors[:, k])  # x's part of the mode
+    # exact first-order hold over one step: [e^{λh}, φ1, φ2] from the exponential of an augmented matrix
+    row = linalg.expm(np.array([[lam * dt, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]], dtype=complex))[0]
+    e, phi1, phi2 = row
+    u = np.asarray(position, dtype=float) - float(position[0])
+    drive = g * dt * ((phi1 - phi2) * u[:-1] + phi2 * u[1:])   # z_{k+1} = e z_k + drive_k
+    zeta_n = signal.lfilter([1.0], [1.0, -e], drive)[-1] if drive.size else 0.0
+    rest = -g * u[-1] / lam                # the coordinate at rest on the last value
+    return lam, complex(zeta_n - rest), c
 
 
 def law_residual(position: np.ndarray, dt: float, t_f: float, frequency_hz: float, damping_ratio: float = 0.0,
-                 kv: float | None = None, kfv: float = 0.0, periods: float = 4.0,
-                 reference_time: float | None = None) -> float:
-    """Residual amplitude (m) left by a sampled reference on eq. (1): simulate, then fit after t_f."""
-    tail = int(math.ceil((periods + 0.5) / frequency_hz / dt))
-    x_ref = np.concatenate([position, np.full(tail, position[-1])])
-    t = np.arange(x_ref.size) * dt
-    num, den = eq1_transfer(frequency_hz, damping_ratio, kv, kfv)
-    x = simulate(num, den, t, x_ref - x_ref[0]) + x_ref[0]
-    return residual_amplitude(t, x_ref - x, t_f, frequency_hz, damping_ratio, kv, periods, reference_time)
+                 kv: float | None = None, kfv: float = 0.0, reference_time: float | None = None) -> float:
+    """Residual amplitude (m) a sampled reference leaves on eq. (1): the mode's oscillation after it stops.
+
+    ``position`` ends on the first sample at rest (at or after ``t_f``); the amplitude is that of
+    the free oscillation e^{−σ(t − t_ref)} cos(ω_d t + φ) at t_ref = ``reference_time`` (default t_f).
+    """
+    lam, offset, c = mode_coordinate(position, dt, frequency_hz, damping_ratio, kv, kfv)
+    t_last = (np.asarray(position).shape[0] - 1) * dt
+    ref = t_f if reference_time is None else reference_time
+    return float(2.0 * abs(c * offset) * math.exp(lam.real * (ref - t_last)))
 
 
 def zero_vibration_bound(distance: float, max_velocity: float, max_acceleration: float, max_jerk: float | None,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from planner_reference import eq1_transfer, residual_amplitude, shortest_band_shaper_s, simulate
+from planner_reference import law_residual, shortest_band_shaper_s
 
 from flexaxis_planner.filters import ImpulseShaper, identity_filter, residual_ratio, standard_residual
 from flexaxis_planner.filters.shaper_design import ei_family, ei_family_undamped
@@ -146,14 +146,15 @@ def test_residual_ratio_matches_simulation(name, ratio, zeta):
     design, true = 9.8, 9.8 * ratio
     shaper = make_shaper(name, design, zeta)
     dt = 2e-5
-    t = np.arange(int(1.2 / dt)) * dt
-    num, den = eq1_transfer(true, zeta)
     amps = []
     for s in (identity_filter(), shaper):
-        u = _shaped_ramp(s, t, 0.3)
-        err = u - simulate(num, den, t, u)
-        amps.append(residual_amplitude(t, err, 0.3 + s.duration_s, true, zeta, reference_time=0.0))
-    assert amps[1] / amps[0] == pytest.approx(residual_ratio(shaper, true, zeta), abs=2e-4, rel=2e-3)
+        t_f = 0.3 + s.duration_s
+        t = np.arange(int(math.ceil(t_f / dt)) + 1) * dt  # up to the first sample at rest
+        amps.append(law_residual(_shaped_ramp(s, t, 0.3), dt, t_f, true, zeta, reference_time=0.0))
+    # Both moves are sampled alike (the sampling's sinc² cancels, the reference's round-off is 1e-13 of the move);
+    # a corner of the ramp between two samples (a velocity step |A_i|·1 m/s) adds up to ω·|A_i|·Δt²/12 ≈ 2e-9 m,
+    # two per impulse (UM-ZV: 6 in all), against an unshaped residual of 2.7e-2 m: at most 5e-7 of the ratio.
+    assert amps[1] / amps[0] == pytest.approx(residual_ratio(shaper, true, zeta), abs=1e-6)
 
 
 # Klipper's shaper_defs.py (D. Butyugin), curve fits of Singhose's damped EI family at V = 5 %, in the

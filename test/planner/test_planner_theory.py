@@ -21,12 +21,26 @@ F = 9.8
 DT = 1e-4
 BIG_V = 100.0  # velocity limit that never binds
 
+# Tolerances of every closed form against the simulation. The simulated reference (planner_reference) is exact
+# for the samples joined linearly, up to round-off of about 1e-13 of the move; joining the samples linearly
+# carries the mode at sinc²(ωΔt/2) of the continuous law (1 − 3.2e-6 at 9.8 Hz and 0.1 ms: `sampled`), and a
+# knot between two samples (a step of the acceleration or the jerk) adds at most ω·|Δa|·Δt³/12 ≈ 2e-11 m. So
+# each closed form, times sinc², holds to 1e-6 relative, or to 1e-10 m where it is at (or near) an exact zero.
+REL = 1e-6
+ABS_M = 1e-10
+
+
+def sampled(closed: float, frequency_hz: float = F) -> float:
+    """The closed form's residual as the samples joined linearly carry it: × sinc²(ωΔt/2)."""
+    x = math.pi * frequency_hz * DT
+    return closed * (math.sin(x) / x) ** 2
+
 
 @pytest.mark.parametrize("distance", [0.05, 0.3, 0.9, 2.0])
 def test_bangbang_sinc_squared(distance):
     tr = plan("bangbang", 0.0, distance, Limits(BIG_V, 4.0), dt=DT)
     sim = law_residual(tr.position, DT, tr.duration_s, F) / distance
-    assert sim == pytest.approx(theory.bangbang_residual_ratio(tr.duration_s, F), rel=1e-4, abs=1e-7)
+    assert sim == pytest.approx(sampled(theory.bangbang_residual_ratio(tr.duration_s, F)), rel=REL, abs=ABS_M / distance)
 
 
 @pytest.mark.parametrize("distance, v_max", [(0.9, 1.0), (0.9, 1.5), (2.0, 0.7)])
@@ -34,7 +48,8 @@ def test_trapezoid_residual_amplitude(distance, v_max):
     tr = plan("bangbang", 0.0, distance, Limits(v_max, 4.0), dt=DT)
     base = size_bangbang(distance, v_max, 4.0)
     sim = law_residual(tr.position, DT, tr.duration_s, F)
-    assert sim == pytest.approx(theory.trapezoid_residual_amplitude(4.0, base.plateau_s, base.coast_s, F), rel=1e-4, abs=1e-10)
+    closed = theory.trapezoid_residual_amplitude(4.0, base.plateau_s, base.coast_s, F)
+    assert sim == pytest.approx(sampled(closed), rel=REL, abs=ABS_M)
 
 
 def _smooth_with_duration(law: str, tau: float, distance: float = 0.5):
@@ -52,7 +67,7 @@ def test_smooth_law_closed_forms(law, formula, tau):
     tr = _smooth_with_duration(law, tau)
     assert tr.duration_s * F == pytest.approx(tau, rel=1e-12)
     sim = law_residual(tr.position, DT, tr.duration_s, F) / 0.5
-    assert sim == pytest.approx(formula(tr.duration_s, F), rel=2e-4, abs=2e-7)
+    assert sim == pytest.approx(sampled(formula(tr.duration_s, F)), rel=REL, abs=ABS_M / 0.5)
 
 
 def test_printed_eq2_is_wrong_where_the_corrected_form_holds():
@@ -60,7 +75,7 @@ def test_printed_eq2_is_wrong_where_the_corrected_form_holds():
     printed = abs(math.sin(math.pi * tau / 2) / (math.pi * tau * (tau**2 - 1)))
     tr = _smooth_with_duration("sine", 1.0)
     sim = law_residual(tr.position, DT, tr.duration_s, F) / 0.5
-    assert sim == pytest.approx(0.5, rel=1e-3)
+    assert sim == pytest.approx(sampled(0.5), rel=REL)
     assert printed > 1e4 * sim
 
 
@@ -74,11 +89,8 @@ def test_eq5_jerk_law_in_the_servo_loop(kv, kfv, distance, tj_scale):
     assert tr.duration_s == pytest.approx(theory.jerk_law_cycle_time(tj, ta, tv), rel=1e-12)
     sim = law_residual(tr.position, DT, tr.duration_s, F, 0.0, kv, kfv)
     closed = theory.jerk_law_residual_amplitude(acc, tj, ta, tv, F, math.inf if kv is None else kv, kfv)
-    # The simulated reference runs the move through tf2ss -> cont2discrete -> zpk2sos -> sosfilt and a fit: its
-    # round-off is about 1e-8 of the distance moved, and it varies with the platform's BLAS and SIMD kernels
-    # (2.8497e-7 m against 2.8316e-7 m on a 0.3 m move on one x86-64 CPU, 2.8316e-7 on another). Residuals near
-    # 1e-6 of the move are compared to that floor, the others to 0.1 %.
-    assert sim == pytest.approx(closed, rel=1e-3, abs=5e-8 * distance)
+    # (0.3 m, 1.6/F: a residual of 1e-6 of the move, held to 1e-6 of itself: the reference's round-off is 1e-13.)
+    assert sim == pytest.approx(sampled(closed), rel=REL, abs=ABS_M)
 
 
 @pytest.mark.parametrize("tj_scale", [0.5, 0.9, 1.0, 1.4, 2.0, 2.5])
@@ -90,7 +102,8 @@ def test_jerk_law_follows_sinc_relative_to_its_base(tj_scale):
     r_base = law_residual(base.derivative(t, 0), DT, base.end_time, F)
     r = law_residual(tr.position, DT, tr.duration_s, F)
     x = 2 * math.pi * F * tj / 2
-    assert r / r_base == pytest.approx(abs(math.sin(x) / x), abs=2e-5)
+    # both sampled alike (sinc² cancels); the jerk steps between samples: ω·|Δa|·Δt³/12 ≈ 2e-11 m of r ≥ 2e-5 m
+    assert r / r_base == pytest.approx(abs(math.sin(x) / x), abs=1e-6)
     assert abs(Box(tj).transfer(2j * math.pi * F)) == pytest.approx(abs(math.sin(x) / x), abs=1e-14)
 
 
@@ -117,7 +130,7 @@ def test_zv_zvd_closed_loop_formulas(name, closed, ratio, kv, kfv):
     base = size_bangbang(0.9, BIG_V, 4.0)
     unshaped = theory.trapezoid_residual_amplitude(4.0, base.plateau_s, base.coast_s, f_true)
     sim = law_residual(tr.position, DT, tr.duration_s, f_true, 0.0, kv, kfv)
-    assert sim == pytest.approx(closed(unshaped, f_true, F, kv, kfv), rel=1e-3, abs=1e-9)
+    assert sim == pytest.approx(sampled(closed(unshaped, f_true, F, kv, kfv), f_true), rel=REL, abs=ABS_M)
 
 
 @pytest.mark.parametrize("ratio", [0.7, 0.9, 1.15, 1.6])
@@ -152,7 +165,7 @@ def test_cycle_times(distance, zeta):
     assert theory.bangbang_cycle_time(distance, 4.0) == pytest.approx(traj.duration, rel=1e-9)
     for name, formula in (("zv", theory.zv_cycle_time), ("zvd", theory.zvd_cycle_time)):
         tr = plan(name, 0.0, distance, lim, Mode(F, zeta), 1e-5)
-        assert formula(distance, 4.0, F, zeta) == pytest.approx(_reached(tr), abs=1.5e-5)
+        assert formula(distance, 4.0, F, zeta) == pytest.approx(_reached(tr), abs=1.5e-5)  # the 1e-5 s grid
     t1 = 0.5 / (F * math.sqrt(1 - zeta**2))
     printed_zv = 0.5 * (math.sqrt(16 * distance / 4.0) - t1)
     assert abs(printed_zv - theory.zv_cycle_time(distance, 4.0, F, zeta)) > 0.04
