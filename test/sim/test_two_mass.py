@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from sim_moves import trapezoid
 
+import flexaxis_sim.plant.two_mass as two_mass
 from flexaxis_sim.measure.identification import identify_mode
 from flexaxis_sim.plant import (
     AxisParameters,
@@ -45,6 +47,36 @@ def test_tune_transmission_reproduces_defaults_and_other_modes() -> None:
     assert closed_loop_mode(other) == pytest.approx((14.0, 0.03), rel=1e-7)
     with pytest.raises(ValueError, match="damping_ratio"):
         tune_transmission(9.8, 0.001)  # the velocity loop alone already damps more
+
+
+def test_tune_transmission_holds_against_the_poles_round_off(monkeypatch) -> None:
+    """Another platform's rounding scatters the computed mode by about the pole's round-off (2.5e-13 relative for
+    this loop, two_mass._pole_round_off): a valid request is still tuned, an invalid one still refused."""
+    exact = two_mass.closed_loop_mode
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+
+        def rounded(axis, stiffness_scale=1.0, rng=rng):
+            f, z = exact(axis, stiffness_scale)
+            e = rng.uniform(-1.0, 1.0, 2) * 2e-13
+            return f * (1.0 + e[0]), z * (1.0 + e[1])
+
+        monkeypatch.setattr(two_mass, "closed_loop_mode", rounded)
+        for f, zeta in [(9.8, 0.0132), (14.0, 0.03), (6.0, 0.05)]:
+            # 1e-8: the solver's 1e-9 on f/f0 − 1 and 10·(ζ − ζ0), far above the 2e-13 scatter
+            assert exact(tune_transmission(f, zeta)) == pytest.approx((f, zeta), rel=1e-8)
+        with pytest.raises(ValueError, match="damping_ratio 0.001 is below"):
+            tune_transmission(9.8, 0.001)
+
+
+def test_tune_transmission_accepts_the_loops_own_damping() -> None:
+    """At the damping the velocity loop alone gives (c = 0), the computed c lands within round-off of 0 on either
+    side: the configuration is valid and tuned with c = 0 (on either side of zero, not refused)."""
+    undamped = replace(TwoMassParameters(), damping_ns_per_m=0.0)
+    f, zeta = closed_loop_mode(undamped)
+    tuned = tune_transmission(f, zeta)
+    assert tuned.damping_ns_per_m == pytest.approx(0.0, abs=1e-6)  # N·s/m, of 26.6 at the defaults
+    assert tuned.stiffness_n_per_m == pytest.approx(undamped.stiffness_n_per_m, rel=1e-8)
 
 
 @pytest.mark.parametrize("scale", [0.7, 1.0, 1.3])

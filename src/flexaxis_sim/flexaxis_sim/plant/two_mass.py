@@ -59,6 +59,7 @@ from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
 
 from flexaxis_msgs_py.checks import (
@@ -232,14 +233,35 @@ def closed_loop_matrices(
 _OUTPUT_MATRIX = np.array([[1.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0]])
 
 
-def _lightest_pair(a: np.ndarray) -> tuple[float, float]:
+def _lightest_pole(a: np.ndarray) -> complex:
     poles = np.linalg.eigvals(a)
     pairs = poles[poles.imag > 0]
     if pairs.size == 0:
         raise ValueError("the closed loop has no oscillatory mode")
     zetas = -pairs.real / np.abs(pairs)
-    pole = pairs[int(np.argmin(zetas))]
+    return complex(pairs[int(np.argmin(zetas))])
+
+
+def _lightest_pair(a: np.ndarray) -> tuple[float, float]:
+    pole = _lightest_pole(a)
     return float(abs(pole) / (2.0 * math.pi)), float(-pole.real / abs(pole))
+
+
+def _pole_round_off(a: np.ndarray) -> float:
+    """Relative error of the lightest pole as eigvals computes it, from the computation itself.
+
+    LAPACK balances A (exact power-of-two scaling) and reduces it with a backward error of about
+    n·eps·‖B‖ (B the balanced matrix); a simple pole moves by that over its condition number
+    s = |yᴴx| (unit left and right eigenvectors): n·eps·‖B‖ / (s·|λ|). For the default loop this
+    is 2e-13 (‖A‖ = 2.5e10 unbalanced, 1.1e4 balanced); platforms that round differently scatter
+    the pole, f/f0 − 1 and ζ − ζ0 by about that much.
+    """
+    balanced, _ = scipy.linalg.matrix_balance(a, permute=False)
+    poles, left, right = scipy.linalg.eig(balanced, left=True, right=True)
+    k = int(np.argmin(np.abs(poles - _lightest_pole(a))))
+    s = abs(np.vdot(left[:, k], right[:, k])) / (np.linalg.norm(left[:, k]) * np.linalg.norm(right[:, k]))
+    eps = np.finfo(float).eps
+    return float(a.shape[0] * eps * np.linalg.norm(balanced, 2) / (max(s, eps) * abs(poles[k])))
 
 
 def closed_loop_mode(axis: TwoMassAxis | TwoMassParameters, stiffness_scale: float = 1.0) -> tuple[float, float]:
@@ -276,14 +298,22 @@ def tune_transmission(
         return np.array([f / frequency_hz - 1.0, (z - damping_ratio) * 10.0 + min(x[1], 0.0)])
 
     c0 = 2 * damping_ratio * math.sqrt(k0 * base.load_mass_kg) / 1e3
-    solution = scipy.optimize.fsolve(residual, np.array([0.0, c0]), xtol=1e-13, full_output=True)
-    x = solution[0]
-    if solution[2] != 1 or np.max(np.abs(residual(x))) > 1e-9 or x[1] < 0:
+    # fsolve's own verdict (ier) is not used: with xtol at the eigenvalues' round-off it may stop "not making
+    # good progress" (ier 5) on a root, depending on how the platform rounds. The root is judged by its residual
+    # and the sign of c, each against 1e-9 or, if larger, a margin over the round-off of the pole they come from.
+    x = scipy.optimize.fsolve(residual, np.array([0.0, c0]), xtol=1e-13, full_output=True)[0]
+    tuned = replace(base, stiffness_n_per_m=k0 * math.exp(x[0]), damping_ns_per_m=max(x[1], 0.0) * 1e3)
+    round_off = _pole_round_off(closed_loop_matrices(tuned, tuned.stiffness_n_per_m)[0])
+    tolerance = max(1e-9, 100.0 * round_off)  # the damping condition is scaled by 10: its error too
+    if np.max(np.abs(residual(x))) <= tolerance and x[1] >= -tolerance:
+        return tuned  # c within the tolerance below 0 is c = 0: the loop alone gives the damping asked for
+    if x[1] < 0:
         raise ValueError(
             f"damping_ratio {damping_ratio!r} is below what the velocity loop alone gives at {frequency_hz!r} Hz; "
             "raise velocity_gain_nms_per_rad or damping_ratio"
         )
-    return replace(base, stiffness_n_per_m=k0 * math.exp(x[0]), damping_ns_per_m=x[1] * 1e3)
+    raise ValueError(f"no transmission stiffness and damping put the closed-loop mode at frequency_hz {frequency_hz!r}, "
+                     f"damping_ratio {damping_ratio!r} with this loop")
 
 
 def stiffness_for_mode(frequency_hz: float, parameters: TwoMassParameters | None = None) -> float:
