@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 PKGS   := src/flexaxis_msgs_py src/flexaxis_planner src/flexaxis_sim
 PKG_FILES := $(foreach p,$(PKGS),$(p)/setup.py $(p)/setup.cfg $(p)/package.xml)
 
-.PHONY: demo test test-core test-graph bench soak clean
+.PHONY: demo test test-core test-graph test-variants bench soak clean
 
 # DDS on this host only, in a domain of its own unless the caller chose one;
 # single-threaded BLAS (small matrices, 2 cores).
@@ -34,6 +34,10 @@ test-core: $(STAMP)
 
 test-graph: $(STAMP)
 	$(PY) -m pytest test -m graph
+
+# The non-graph suite under other OpenBLAS core types and without numpy's AVX2/FMA3 and AVX-512 kernels.
+test-variants: $(STAMP)
+	PYTHON=$(PY) bash test/platform_variants.sh
 
 bench: $(STAMP)
 	$(PY) bench/run_all.py
