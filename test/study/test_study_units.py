@@ -33,7 +33,13 @@ def test_exact_residual_matches_a_scipy_simulation(spec, kfv):
     simulated, _ = simulate_move(ref.position, ref.duration_s, SC.dt, SC.frequency_hz, SC.damping_ratio, SC.kv, kfv)
     exact = float(law_residual_amplitude(spec.base_profile(scenario), spec.filter(scenario), SC.frequency_hz,
                                          SC.damping_ratio, SC.kv, kfv))
-    assert exact == pytest.approx(simulated, rel=2e-3, abs=1e-9)
+    # Each setpoint held for dt carries the mode at |(1 − e^{−pΔt})/(pΔt)| of the continuous law (1 + 2.5e-4
+    # here: half a period's delay on a damped mode, and sinc(ωΔt/2)). Beyond that: the knots between two 1 ms
+    # samples, at most ω·|Δa|·Δt³/12 ≈ 2e-8 m each, deterministic (2.4e-6 of the residual at most in these
+    # cases), and the reference's round-off, 1e-13 of the move (study_reference). Hence 1e-5 relative.
+    p = SC.frequency_hz * 2 * math.pi * complex(-SC.damping_ratio, math.sqrt(1 - SC.damping_ratio**2))
+    hold = abs((1 - np.exp(-p * SC.dt)) / (p * SC.dt))
+    assert simulated == pytest.approx(exact * hold, rel=1e-5)
 
 
 def test_base_reference_is_the_law_without_its_filter():
