@@ -38,6 +38,18 @@ def test_combinations_that_used_to_crash_the_axis(changes, text):
     assert reason is not None and text in reason, reason
 
 
+@pytest.mark.parametrize("frequency", [1.0, 9.8, 97.3])
+def test_an_undamped_reduced_mode_is_accepted_and_runs(frequency):
+    """damping_ratio 0 is in its declared range [0, 1): the undamped mode's poles sit on the imaginary axis, within
+    their computation's round-off of it, not to its right; the stepper keeps its amplitude (no growth)."""
+    changes = {"model": "reduced", "damping_ratio": [0.0], "frequency_hz": [frequency]}
+    assert axis_reason(**changes) is None
+    config = {**AXIS_DEFAULTS, **changes}
+    stepper = build_axis_model(config, config["joints"])[0].stepper(1e-3, initial_position=0.0)
+    out = [float(np.ravel(stepper.step(1e-3))[0]) for _ in range(3000)]
+    assert max(map(abs, out[1000:])) <= 1.01 * max(map(abs, out[:1000])) + 1e-12  # 1 %: the ZOH grid's peaks
+
+
 @settings(max_examples=60, deadline=None)
 @given(model=st.sampled_from(["two_mass", "reduced"]), kv=st.floats(1e-2, 1e4), kfv=st.floats(0.0, 2.0),
        scale=st.floats(1e-3, 100.0), frequency=st.floats(0.1, 1e4), rate=st.sampled_from([250.0, 1000.0, 4000.0]))

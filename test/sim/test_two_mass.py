@@ -20,7 +20,7 @@ from flexaxis_sim.plant import (
     closed_loop_mode,
     tune_transmission,
 )
-from flexaxis_sim.plant.lti import ZohSystem
+from flexaxis_sim.plant.lti import ZohSystem, poles_with_round_off
 
 DT = 1e-3
 
@@ -77,6 +77,20 @@ def test_tune_transmission_accepts_the_loops_own_damping() -> None:
     tuned = tune_transmission(f, zeta)
     assert tuned.damping_ns_per_m == pytest.approx(0.0, abs=1e-6)  # N·s/m, of 26.6 at the defaults
     assert tuned.stiffness_n_per_m == pytest.approx(undamped.stiffness_n_per_m, rel=1e-8)
+
+
+def test_poles_with_round_off_bound_what_rounding_moves() -> None:
+    """The margin covers a pole's computed distance from where it is (an undamped pair on the imaginary axis, in a
+    badly scaled similar matrix) and stays a round-off: far below the poles the checks must tell apart."""
+    w = 2 * math.pi * 9.8
+    scale = np.diag([1.0, 1e4, 1e-3, 1.0])
+    a = scale @ np.array([[0, w, 0, 0], [-w, 0, 1.0, 0], [0, 0, -14.0, 0], [0, 0, 3.0, -40.0]]) @ np.linalg.inv(scale)
+    poles, errors = poles_with_round_off(a)
+    for p, e in zip(poles, errors):
+        exact = min([1j * w, -1j * w, -14.0, -40.0], key=lambda q: abs(q - p))
+        assert abs(p - exact) <= e <= 1e-12 * abs(exact)
+    default = two_mass.closed_loop_matrices(TwoMassParameters(), TwoMassParameters().stiffness_n_per_m)[0]
+    assert two_mass._pole_round_off(default) < 1e-12  # 2.5e-13: the margin tune_transmission allows is 100x this
 
 
 @pytest.mark.parametrize("scale", [0.7, 1.0, 1.3])

@@ -12,6 +12,7 @@ from flexaxis_msgs_py.pacing import PACINGS
 from flexaxis_msgs_py.runtime.parameters import Param, per_joint
 from flexaxis_msgs_py.runtime.realtime import REALTIME_PARAMS
 from flexaxis_sim.nodes.setpoint_guard import PhysicalBounds
+from flexaxis_sim.plant.lti import poles_with_round_off
 from flexaxis_sim.plant.nominal import AxisParameters
 
 NOMINAL = AxisParameters()
@@ -98,9 +99,11 @@ def check_axis_config(config: dict[str, Any]) -> None:
     physical_bounds(config, joints)
     jerk_limit(config, joints)
     for joint, model in zip(joints, build_axis_model(config, joints)):
-        poles = np.linalg.eigvals(model.continuous_model()[0])
-        worst = poles[int(np.argmax(poles.real))]
-        if not worst.real < 0:
+        # unstable: a pole to the right of the imaginary axis by more than its computation's round-off (an
+        # undamped mode, ζ = 0, sits on the axis and may come out at +1e-15 rad/s on some platform)
+        poles, round_off = poles_with_round_off(model.continuous_model()[0])
+        worst = poles[int(np.argmax(poles.real - round_off))]
+        if not np.all(poles.real <= round_off):
             raise ValueError(
                 f"the closed loop of joint {joint!r} is unstable with model {config['model']}, kv {config['kv']:g}, "
                 f"kfv {config['kfv']:g} (pole at {worst.real:.4g}{worst.imag:+.4g}j rad/s): lower kv"

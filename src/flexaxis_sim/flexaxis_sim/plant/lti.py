@@ -27,6 +27,7 @@ same order, so the batch and the streaming paths agree bit for bit.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +47,22 @@ def zoh_discretize(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray,
     bd = phi[:n, n:].copy()
     bd[:, ~np.any(b != 0.0, axis=0)] = 0.0  # an input that does not enter stays exactly out
     return phi[:n, :n], bd
+
+
+def poles_with_round_off(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The poles of A and, for each, how far (rad/s) their computation may have moved it.
+
+    LAPACK balances A (an exact power-of-two scaling) and reduces it with a backward error of
+    about n·eps·‖B‖ (B the balanced matrix); a simple pole moves by that over its condition
+    number s = |yᴴx| (unit left and right eigenvectors), a double one by up to sqrt(n·eps)·‖B‖.
+    A decision on a computed pole (stable, oscillatory) holds only beyond this margin: within
+    it, platforms that round differently decide differently.
+    """
+    balanced, _ = scipy.linalg.matrix_balance(np.asarray(a, dtype=float), permute=False)
+    poles, left, right = scipy.linalg.eig(balanced, left=True, right=True)
+    s = np.abs(np.sum(np.conj(left) * right, axis=0)) / (np.linalg.norm(left, axis=0) * np.linalg.norm(right, axis=0))
+    n, eps, norm = balanced.shape[0], np.finfo(float).eps, float(np.linalg.norm(balanced, 2))
+    return poles, np.minimum(n * eps * norm / np.maximum(s, eps), math.sqrt(n * eps) * norm)
 
 
 def _terms(row: np.ndarray, skip_before: int = 0) -> tuple[tuple[int, float], ...]:

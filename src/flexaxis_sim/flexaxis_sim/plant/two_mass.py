@@ -59,7 +59,6 @@ from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 import scipy.optimize
 
 from flexaxis_msgs_py.checks import (
@@ -69,7 +68,7 @@ from flexaxis_msgs_py.checks import (
     require_positive,
 )
 from flexaxis_msgs_py.mode_description import JointModes
-from flexaxis_sim.plant.lti import zoh_discretize
+from flexaxis_sim.plant.lti import poles_with_round_off, zoh_discretize
 from flexaxis_sim.plant.model import AxisModel, AxisStepper
 from flexaxis_sim.plant.nominal import DEFAULT_SERVO_PERIOD_S, AxisParameters
 from flexaxis_sim.plant.reduced import ReducedModel
@@ -248,20 +247,12 @@ def _lightest_pair(a: np.ndarray) -> tuple[float, float]:
 
 
 def _pole_round_off(a: np.ndarray) -> float:
-    """Relative error of the lightest pole as eigvals computes it, from the computation itself.
-
-    LAPACK balances A (exact power-of-two scaling) and reduces it with a backward error of about
-    n·eps·‖B‖ (B the balanced matrix); a simple pole moves by that over its condition number
-    s = |yᴴx| (unit left and right eigenvectors): n·eps·‖B‖ / (s·|λ|). For the default loop this
-    is 2e-13 (‖A‖ = 2.5e10 unbalanced, 1.1e4 balanced); platforms that round differently scatter
-    the pole, f/f0 − 1 and ζ − ζ0 by about that much.
-    """
-    balanced, _ = scipy.linalg.matrix_balance(a, permute=False)
-    poles, left, right = scipy.linalg.eig(balanced, left=True, right=True)
+    """Relative error of the lightest pole as eigvals computes it (:func:`poles_with_round_off`): 2.5e-13 for
+    the default loop, whose ‖A‖ is 2.5e10 unbalanced and 1.1e4 balanced. Platforms that round differently
+    scatter the pole, so f/f0 − 1 and ζ − ζ0, by about that much."""
+    poles, errors = poles_with_round_off(a)
     k = int(np.argmin(np.abs(poles - _lightest_pole(a))))
-    s = abs(np.vdot(left[:, k], right[:, k])) / (np.linalg.norm(left[:, k]) * np.linalg.norm(right[:, k]))
-    eps = np.finfo(float).eps
-    return float(a.shape[0] * eps * np.linalg.norm(balanced, 2) / (max(s, eps) * abs(poles[k])))
+    return float(errors[k] / abs(poles[k]))
 
 
 def closed_loop_mode(axis: TwoMassAxis | TwoMassParameters, stiffness_scale: float = 1.0) -> tuple[float, float]:
