@@ -61,14 +61,14 @@ def test_a_move_started_of_other_joints_is_refused_and_the_setpoints_name_them()
 def test_a_move_finished_counts_once_and_only_for_the_move_being_measured():
     gate = PlannerEventGate(["x"])
     move = started(move_id=4)
-    assert gate.finished_refusal({"finished_move_id": "4"}, None)[0] == "finished_other_move"  # idle
-    assert gate.finished_refusal({"finished_move_id": "3"}, move)[0] == "finished_other_move"
-    assert gate.finished_refusal({"finished_move_id": "x" * 10_000}, move)[0] == "finished_other_move"
-    assert gate.finished_refusal({"finished_move_id": "4"}, move) is None
-    code, reason = gate.finished_refusal({"finished_move_id": "4"}, move)
+    assert gate.finished_refusal({"finished_move_id": "4"}, [])[0] == "finished_other_move"  # idle
+    assert gate.finished_refusal({"finished_move_id": "3"}, [move])[0] == "finished_other_move"
+    assert gate.finished_refusal({"finished_move_id": "x" * 10_000}, [move])[0] == "finished_other_move"
+    assert gate.finished_refusal({"finished_move_id": "4"}, [move]) is None
+    code, reason = gate.finished_refusal({"finished_move_id": "4"}, [move])
     assert code == "finished_again" and "the first one's counts stay" in reason
     # a restarted planner's move 4 (another start) is a move of its own
-    assert gate.finished_refusal({"finished_move_id": "4"}, started(move_id=4, start_ns=5 * 10**9)) is None
+    assert gate.finished_refusal({"finished_move_id": "4"}, [started(move_id=4, start_ns=5 * 10**9)]) is None
 
 
 @pytest.fixture

@@ -22,7 +22,7 @@ the core the same way.
 
 from __future__ import annotations
 
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -49,6 +49,9 @@ RECORDED = ("kv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz", "f
 """The settings a bag records, in this order (``nodes/monitor_params.RECORDED_SETTINGS``)."""
 FACTS_KEPT = 16
 """Moves whose facts from the other nodes (late ticks, bridged setpoints) are kept for their report."""
+REPORT_HOLD_NS = 4_000_000_000
+"""How long (wall time) a realtime move report waits for the planner's move_finished of its move: a reliable
+status lost on the way is sent again at the writer's next heartbeat (Fast DDS's period: 3 s)."""
 
 
 def parse_joints(value: Any) -> tuple[str, ...] | None:
@@ -127,6 +130,8 @@ class MonitorCore:
         self._on_refusal = on_refusal  # a planner event not taken: the node logs it
         self._on_start = on_start  # a move taken: analyze cuts its figure's samples at the next one
         self._facts: dict[int, dict[str, str]] = {}
+        self._held: deque[tuple[MoveResult, int]] = deque()  # realtime reports waiting for their move_finished
+        self._idle_after = -1  # move id of the last planner status saying it stands still, since the last move_started
 
     @property
     def open_move(self) -> MoveStart | None:
@@ -135,6 +140,11 @@ class MonitorCore:
     @property
     def rejected(self) -> int:
         return sum(self.problems.values())
+
+    @property
+    def holding(self) -> bool:
+        """Move reports are waiting for the planner's move_finished (:meth:`reports`)."""
+        return bool(self._held)
 
     def configure(self, settings: MonitorSettings) -> None:
         """New measurement settings at run time (settle_s, band_m, kv: the moves opened from now on)."""
@@ -208,14 +218,17 @@ class MonitorCore:
                         continue
                     if self._on_start is not None:
                         self._on_start(move)
+                    self._idle_after = -1
                     results += self._guarded(self.tracker.start, move)
                 elif report.values.get("event") == MOVE_FINISHED:
-                    refusal = self.events.finished_refusal(report.values, self.open_move)
+                    refusal = self.events.finished_refusal(report.values, self._awaiting_finish())
                     if refusal is not None:
                         self._refuse(*refusal)
                         continue
                     self._remember(report.values.get("finished_move_id"),
                                    {k: report.values[k] for k in OVERRUN_KEYS if k in report.values})
+                if report.values.get("moving") == "false":
+                    self._idle_after = max(self._idle_after, _int_or(report.values.get("move_id"), -1))
         except ContractError as exc:
             self._problem("planner_status", exc)
         return results
@@ -235,13 +248,30 @@ class MonitorCore:
         return self._guarded(self.tracker.finish)
 
     # --- what goes out -------------------------------------------------------------------
-    def reports(self, results: Sequence[MoveResult]) -> list[Report]:
-        """The move reports of ``results``; in realtime pacing with the facts the other nodes sent of the move."""
-        reports = [r.to_report() for r in results]
+    def reports(self, results: Sequence[MoveResult], now_ns: int, flush: bool = False) -> list[Report]:
+        """The move reports due at ``now_ns`` (monotonic), ``results`` added to those waiting, in order.
+
+        In realtime pacing a report carries the facts the other nodes sent of its move, and waits for the planner's
+        move_finished (its late ticks) until a later planner status says the planner stands still (statuses come in
+        order), REPORT_HOLD_NS at most, or ``flush``. Other pacings report at once, without facts."""
         if self.settings.pacing != "realtime":
-            return reports
-        return [replace(r, values={**r.values, **self._facts.get(int(r.values.get("move_id", -1)), {})})
-                for r in reports]
+            return [r.to_report() for r in results]
+        self._held.extend((r, now_ns + REPORT_HOLD_NS) for r in results)
+        due: list[Report] = []
+        while self._held and (flush or now_ns >= self._held[0][1] or self._finished(self._held[0][0].move)):
+            report = self._held.popleft()[0].to_report()
+            facts = self._facts.get(int(report.values.get("move_id", -1)), {})
+            due.append(replace(report, values={**report.values, **facts}))
+        return due
+
+    def _finished(self, move: MoveStart) -> bool:
+        """The planner's move_finished of ``move`` was taken, or cannot come any more."""
+        return "late_ticks" in self._facts.get(move.move_id, {}) or self._idle_after >= move.move_id
+
+    def _awaiting_finish(self) -> list[MoveStart]:
+        """The moves a move_finished may be of: the one being measured, and those whose report waits for it."""
+        held = [result.move for result, _ in self._held]
+        return ([] if self.open_move is None else [self.open_move]) + held
 
     def as_values(self) -> dict[str, Any]:
         """The loss counts of both streams and the planner events taken and refused (the heartbeat's)."""
@@ -292,3 +322,10 @@ class MonitorCore:
         self._facts[key] = {**self._facts.get(key, {}), **{k: str(v) for k, v in facts.items()}}
         while len(self._facts) > FACTS_KEPT:
             self._facts.pop(next(iter(self._facts)))
+
+
+def _int_or(value: Any, default: int) -> int:
+    try:
+        return int(str(value))
+    except ValueError:
+        return default

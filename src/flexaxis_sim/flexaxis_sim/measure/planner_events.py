@@ -73,19 +73,23 @@ class PlannerEventGate:
             return f"move {move.move_id} names joints [{names[:120]}], the monitor measures {list(self.joints)}"
         return None
 
-    def finished_refusal(self, values: Mapping[str, Any], open_move: MoveStart | None) -> tuple[str, str] | None:
-        """(code, reason) of a move_finished not to be used, or None (it is then marked: the first is the only one)."""
+    def finished_refusal(self, values: Mapping[str, Any], moves: Sequence[MoveStart]) -> tuple[str, str] | None:
+        """(code, reason) of a move_finished not to be used, or None (it is then marked: the first is the only one).
+
+        ``moves``: the move being measured and those whose report waits for their move_finished (a preempted move's
+        comes just after the next move's move_started)."""
         raw = values.get("finished_move_id")
         try:
             move_id = int(str(raw))
         except ValueError:
             return "finished_other_move", f"move_finished names no move ({str(raw)[:40]!r})"
-        if open_move is None or move_id != open_move.move_id:
-            return "finished_other_move", (f"move_finished of move {move_id}, not of the move being measured "
-                                           f"({'none' if open_move is None else open_move.move_id})")
-        if (move_id, open_move.start_ns) in self._finished:
+        move = next((m for m in moves if m.move_id == move_id), None)
+        if move is None:
+            return "finished_other_move", (f"move_finished of move {move_id}, not of a move being measured "
+                                           f"({', '.join(str(m.move_id) for m in moves) or 'none'})")
+        if (move_id, move.start_ns) in self._finished:
             return "finished_again", f"a second move_finished of move {move_id}: the first one's counts stay"
-        self._finished.add((move_id, open_move.start_ns))
+        self._finished.add((move_id, move.start_ns))
         self.last_finished = move_id
         while len(self._finished) > 64:
             self._finished.discard(min(self._finished, key=lambda k: k[1]))

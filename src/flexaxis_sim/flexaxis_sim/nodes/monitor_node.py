@@ -20,9 +20,10 @@ still arrive (the axis died), the open move is reported at once with what arrive
 its lost samples named, instead of waiting for a window that will never fill.
 
 In realtime pacing each move report also carries the planner's late ticks of that move
-(:data:`~flexaxis_msgs_py.moves.OVERRUN_KEYS`, from its ``move_finished`` event) and the
-setpoints the axis bridged (``bridged_setpoints``, from its ``move_bridged`` event) when
-those came before the report (lockstep has no tick grid to be late against and loses
+(:data:`~flexaxis_msgs_py.moves.OVERRUN_KEYS`, from its ``move_finished`` event: the report
+waits for it, 4 s at most, as a status lost on the way comes again only at the writer's
+next heartbeat) and the setpoints the axis bridged (``bridged_setpoints``, from its
+``move_bridged`` event) when those came before the report (lockstep has no tick grid to be late against and loses
 nothing, and its reports stay the same from run to run). The monitor takes the ``realtime.*`` options like the
 other nodes; run it at a real-time priority below theirs (fifo 40 under 50), so it never
 preempts them: left at SCHED_OTHER beside busy processes it starves and, measured, holds the
@@ -246,7 +247,9 @@ class MonitorNode(Node):
 
     # --- measuring ----------------------------------------------------------------------
     def _check_measurements(self) -> None:
-        """The axis is gone when setpoints went on arriving for the whole timeout after the last measurement."""
+        """Reports whose wait is over go out; the axis is gone when setpoints went on arriving for the whole timeout
+        after the last measurement."""
+        self._publish([])
         watch, last_setpoint = self.measure_watch, self._last_setpoint_ns
         if watch.silent or watch.last_ns is None or last_setpoint is None or last_setpoint - watch.last_ns < watch.timeout_ns:
             return
@@ -309,22 +312,25 @@ class MonitorNode(Node):
         self.last_rejection = brief(f"{what} message ignored: {type(exc).__name__}: {exc}")
         self._throttled_log.warning("rejected", self.last_rejection)
 
-    def _publish(self, results: list[MoveResult]) -> None:
-        if not results:
+    def _publish(self, results: list[MoveResult], flush: bool = False) -> None:
+        """The move reports due now (the core holds a realtime one for its planner's move_finished), sent and recorded."""
+        if not results and not self.core.holding:
             return
-        reports = self.core.reports(results)
+        reports = self.core.reports(results, time.monotonic_ns(), flush)
+        if not reports:
+            return
         msg = reports_to_msg(reports, time.time_ns())
         self.report_pub.publish(msg)
         self.bag.write(self.report_topic, message_cdr.serialize(msg), time.time_ns())
         self.reports_sent += 1
-        for result in results:
-            self.get_logger().info(result.to_report().message)
+        for report in reports:
+            self.get_logger().info(report.message)
 
     def close(self) -> None:
         """Report the open move with what arrived, write the loss counts, finish the bag."""
         if self.bag.closed:
             return
-        self._publish(self.core.finish())
+        self._publish(self.core.finish(), flush=True)
         for name, check in (("setpoint", self.core.setpoint_check), ("measured", self.core.measured_check)):
             for key, value in check.as_values().items():
                 self.bag.set_custom_data(f"{name}_{key}", str(value))
