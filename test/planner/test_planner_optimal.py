@@ -10,6 +10,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import example, given, settings
@@ -143,6 +145,7 @@ def test_modes_per_joint_must_match_the_joints():
 @example(distance=2.0, v=0.2, a=10.0, jerk=5.0, f=30.0, z=0.2, robust=True, sign=1.0)
 @example(distance=2.0, v=3.0, a=0.5, jerk=500.0, f=2.0, z=0.0, robust=True, sign=-1.0)
 @example(distance=0.001, v=1.0, a=4.0, jerk=None, f=2.0, z=0.0, robust=True, sign=-1.0)  # short move, slow mode
+@example(distance=1.9, v=0.2, a=2.44, jerk=304.0, f=2.0, z=0.0, robust=True, sign=1.0)  # bang-bang cancels: the floor alone
 def test_never_breaks_a_limit_and_cancels_the_mode(distance, v, a, jerk, f, z, robust, sign):
     law = "optimal_robust" if robust else "optimal"
     lim = Limits(v, a, jerk)
@@ -158,7 +161,23 @@ def test_never_breaks_a_limit_and_cancels_the_mode(distance, v, a, jerk, f, z, r
     assert traj.position[-1] == 0.1 + sign * distance and traj.velocity[-1] == 0.0
     if fallback is None:  # a fallback law cancels the mode by its own design, tested with it
         bang = plan("bangbang", 0.1, 0.1 + sign * distance, Limits(v, a), dt=DT)
-        assert held_residual(traj.position, DT, f, z) <= 1e-6 * held_residual(bang.position, DT, f, z) + 1e-10 * distance  # round-off floor
+        floor = 128 * np.finfo(float).eps * end_position_terms(traj, jerk is not None)
+        assert held_residual(traj.position, DT, f, z) <= 1e-6 * held_residual(bang.position, DT, f, z) + floor
+
+
+def end_position_terms(traj, jerk_limited: bool) -> float:
+    """Σ|Δj_k|(T−t_k)³/6 (or Σ|Δa_k|(T−t_k)²/2 without a jerk limit): the absolute terms of the end position of a
+    profile made of knots, whose round-off sets the last sample's step (``KnotProfile.closed`` cancels it there).
+
+    A long, jerk-limited move has terms 1e6 times its distance (1.9 m, 9.8 s, 304 m/s³: 1.9e6), so the held residual's
+    floor is a few ulps of them (measured 0.15-4.8 eps·S); 128 eps·S is the sum's worst case over ~128 knots.
+    With bang-bang cancelling the mode by itself (T_f a whole number of periods) only this floor is left."""
+    t = np.arange(traj.position.size) * DT
+    if jerk_limited:
+        jumps, power = np.abs(np.diff(np.concatenate([[0.0], traj.jerk]))), 3
+    else:
+        jumps, power = np.abs(np.diff(np.concatenate([[0.0], traj.acceleration]))), 2
+    return float(np.sum(jumps * (t[-1] - t) ** power) / math.factorial(power))
 
 
 def test_falls_back_with_a_reason():
