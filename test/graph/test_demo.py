@@ -29,11 +29,18 @@ MOVE_KEYS = {
 }
 
 
-def run_demo(out: Path) -> tuple[subprocess.CompletedProcess, Path, float]:
+QUIET_TIMEOUT_S = 280.0
+LOAD_SLOWDOWN = 4.0
+"""Lockstep waits for every sample, so load only slows the demo: beside one hog per core its processes get part of
+the CPU (measured 1.4 times the quiet time, 261 s against 189 s; on a CI machine over 1.6 times, past a fixed 300 s
+bound, with 185 s quiet); the bound allows four times the quiet run."""
+
+
+def run_demo(out: Path, timeout_s: float = QUIET_TIMEOUT_S) -> tuple[subprocess.CompletedProcess, Path, float]:
     started = time.monotonic()
     result = subprocess.run(
         [sys.executable, "-m", "flexaxis_planner.cli", "demo", "--laws", ",".join(LAWS), "--out", str(out)],
-        capture_output=True, text=True, timeout=300,
+        capture_output=True, text=True, timeout=timeout_s,
     )
     assert result.returncode == 0, result.stderr[-3000:]
     (run_dir,) = [p for p in out.iterdir() if p.is_dir()]
@@ -97,10 +104,12 @@ def test_demo_learns_the_mistuned_axes_and_shapes_each_joint_of_the_machine(quie
         assert len({machine[(law, "per_joint", j)]["duration_s"] for j in "xyz"}) == 1  # finishing together
 
 
+@pytest.mark.timeout(LOAD_SLOWDOWN * QUIET_TIMEOUT_S + 60)
 def test_demo_under_cpu_load_equals_the_quiet_run_bit_for_bit(quiet_demo, tmp_path):
     _, quiet_dir, quiet_s = quiet_demo
-    with CpuHogs(max_s=600) as hogs:
-        _, loaded_dir, loaded_s = run_demo(tmp_path)
+    bound_s = LOAD_SLOWDOWN * quiet_s
+    with CpuHogs(max_s=bound_s + 30) as hogs:
+        _, loaded_dir, loaded_s = run_demo(tmp_path, timeout_s=bound_s)
         assert hogs.running() == hogs.count  # the load lasted the whole run
     quiet = json.loads((quiet_dir / "summary.json").read_text())["moves"]
     loaded = json.loads((loaded_dir / "summary.json").read_text())["moves"]
