@@ -113,7 +113,7 @@ def test_a_fast_replay_into_a_realtime_monitor_slows_down_to_it_and_loses_nothin
     second, _ = start_graph({**realtime, "monitor": {**REPLAYED, "settle_s": SETTLE_S, "bag_name": "fast"}}, nodes=("monitor",))
     result = flexaxis("replay", bag_path, "--fast", "--wait-s", "20")
     assert result.returncode == 0 and "Traceback" not in result.stderr, result.stdout + result.stderr
-    assert "paced on the monitor's progress" in result.stdout and "warning" not in result.stderr
+    assert "paced on the monitor's progress" in result.stdout and "warning" not in result.stderr, result.stdout + result.stderr
     assert "the live monitor reproduced all 2 recorded move report(s)" in result.stdout
     assert second.stop()["monitor"] == 0
     # what the fresh monitor reported, as it recorded it (its own reports are in its bag)
@@ -145,7 +145,8 @@ def test_a_fast_replay_into_a_realtime_monitor_slows_down_to_it_and_loses_nothin
     found = re.search(r"node monitor is gone: its DDS liveliness lapsed .* its last heartbeat is ([0-9.]+) s old", err)
     assert found, out + err
     # named soon after the kill (its lease lapses 0.5 s after it; the heartbeat may already have been late, the
-    # monitor busy with the stream), the replay's exit included
+    # monitor busy with the stream), the replay's exit included: measured 0.54-0.84 s on a quiet machine since the player
+    # goes on past a progress standing still (PROGRESS_NUDGE_S; 3.35 s was measured before)
     # (gone means its DDS liveliness lapsed and its process is not alive: `flexaxis move` and the replay wait for
-    # a node that is only late; 3.35 s was measured on a quiet machine)
-    assert time.monotonic() - killed < 5.0
+    # a node that is only late)
+    assert time.monotonic() - killed < 3.0, out + err

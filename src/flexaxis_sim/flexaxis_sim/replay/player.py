@@ -48,6 +48,10 @@ PROGRESS_WINDOW_S = 0.25
 """Recorded time the player may run ahead of the monitor's progress (a quarter of a best-effort queue at 1 kHz)."""
 PROGRESS_STALL_S = 5.0
 """Progress standing still this long while the player waits on it: the pacing stops."""
+PROGRESS_NUDGE_S = 0.25
+"""Progress standing still this long while the player waits on it: one more window goes out. The progress is the
+oldest of the streams' latest stamps, so a stream whose last samples have not reached the monitor holds it back
+for as long as nothing more is sent (seen: a stream's last 50 samples arrived 5 s late, when the player sent on)."""
 SPIN_EVERY = 100
 """Messages between two looks at the callbacks (progress, reports, the monitor's heartbeat) when nothing waits."""
 
@@ -82,6 +86,8 @@ class PlayResult:
     """Time spent waiting for the monitor's progress."""
     pacing_stalled: bool = False
     """The progress stood still for PROGRESS_STALL_S: the rest went out unpaced."""
+    nudges: int = 0
+    """Times the progress stood still for PROGRESS_NUDGE_S and one more window went out."""
 
     @property
     def total(self) -> int:
@@ -118,6 +124,8 @@ class BagPlayer:
             node.create_subscription(DiagnosticArray, self.report_topic, self._on_report, qos.REPORT_QOS)
         self.progress_topic = node.resolve_topic_name(topic_names.MONITOR_PROGRESS)
         self.progress_ns: int | None = None  # the monitor's latest progress stamp
+        self._progress_moved_s = time.monotonic()  # when it last changed
+        self._nudged_ns = 0  # a stamp the player went on from without the monitor's word (PROGRESS_NUDGE_S)
         node.create_subscription(message_class("sensor_msgs/msg/JointState"), topic_names.MONITOR_PROGRESS,
                                  self._on_progress, qos.PROGRESS_QOS, raw=True)
         self.monitor_watch = PeerWatch(node, "monitor")
@@ -135,9 +143,11 @@ class BagPlayer:
 
     def _on_progress(self, data: bytes) -> None:
         try:
-            self.progress_ns = header_stamp_ns(data)
+            stamp = header_stamp_ns(data)
         except ContractError:
             return
+        if stamp != self.progress_ns:
+            self.progress_ns, self._progress_moved_s = stamp, time.monotonic()
 
     def _spin(self, seconds: float) -> None:
         """Handle callbacks for up to ``seconds``; raises NodeGone if the monitor died."""
@@ -155,16 +165,19 @@ class BagPlayer:
         return self.node.count_publishers(self.progress_topic) > 0
 
     def _await_progress(self, stamp_ns: int, first_ns: int, result: PlayResult) -> float:
-        """Wait until ``stamp_ns`` is within PROGRESS_WINDOW_S of the monitor's progress; returns the seconds waited."""
+        """Wait until ``stamp_ns`` is within PROGRESS_WINDOW_S of the monitor's progress (or of where the player
+        last went on without it, PROGRESS_NUDGE_S); returns the seconds waited."""
         window = round(PROGRESS_WINDOW_S * 1e9)
-        start = changed = time.monotonic()
-        seen = self.progress_ns
-        while stamp_ns - max(first_ns, self.progress_ns or first_ns) > window:
+        start = time.monotonic()
+        while stamp_ns - max(first_ns, self.progress_ns or first_ns, self._nudged_ns) > window:
             self._spin(0.002)
-            if self.progress_ns != seen:
-                seen, changed = self.progress_ns, time.monotonic()
-            elif time.monotonic() - changed > PROGRESS_STALL_S:
+            now = time.monotonic()
+            if now - self._progress_moved_s > PROGRESS_STALL_S:
                 result.pacing_stalled = True
+                break
+            if now - max(start, self._progress_moved_s) > PROGRESS_NUDGE_S:
+                self._nudged_ns = stamp_ns
+                result.nudges += 1
                 break
         return time.monotonic() - start
 
@@ -210,6 +223,7 @@ class BagPlayer:
         result.paced = self.monitor_paces()
         first_ns: int | None = None  # the first servo stamp sent
         baseline = Counter(self.live_reports)  # reports latched before the replay do not count
+        self._progress_moved_s = time.monotonic()  # a progress standing still is counted from the first message
         pending: set[tuple[str, str]] = set()
         names = list(self.topics) + ([self.report_topic] if use_reports else [])
         start = time.monotonic()

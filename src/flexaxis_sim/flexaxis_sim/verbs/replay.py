@@ -95,7 +95,7 @@ def _play(args: argparse.Namespace, bag: BagReader, chosen: list[ReplayTopic], r
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
-    from flexaxis_sim.replay.player import PROGRESS_STALL_S, PROGRESS_WINDOW_S, BagPlayer
+    from flexaxis_sim.replay.player import PROGRESS_NUDGE_S, PROGRESS_STALL_S, PROGRESS_WINDOW_S, BagPlayer
     from flexaxis_sim.replay.verify import replay_differences, too_fast_warning
 
     stop = {"now": False}
@@ -136,7 +136,8 @@ def _play(args: argparse.Namespace, bag: BagReader, chosen: list[ReplayTopic], r
                   + (f", {result.report_timeouts} timed out" if result.report_timeouts else ""))
         if result.paced:
             print(f"flexaxis replay: paced on the monitor's progress (at most {PROGRESS_WINDOW_S:g} s ahead), "
-                  f"waited {result.paced_s:.3f} s for it")
+                  f"waited {result.paced_s:.3f} s for it"
+                  + (f"; went on {result.nudges} time(s) when it stood still {PROGRESS_NUDGE_S:g} s" if result.nudges else ""))
         if result.pacing_stalled:
             print(f"flexaxis replay: the monitor's progress stood still for {PROGRESS_STALL_S:g} s; the rest went out "
                   "unpaced", file=sys.stderr)
