@@ -253,7 +253,8 @@ class MonitorCore:
 
         In realtime pacing a report carries the facts the other nodes sent of its move, and waits for the planner's
         move_finished (its late ticks) until a later planner status says the planner stands still (statuses come in
-        order), REPORT_HOLD_NS at most, or ``flush``. Other pacings report at once, without facts."""
+        order), REPORT_HOLD_NS at most, or ``flush`` (the axis gone, the end of the run). Other pacings report at once,
+        without facts."""
         if self.settings.pacing != "realtime":
             return [r.to_report() for r in results]
         self._held.extend((r, now_ns + REPORT_HOLD_NS) for r in results)

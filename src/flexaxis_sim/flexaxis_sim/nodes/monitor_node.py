@@ -261,7 +261,7 @@ class MonitorNode(Node):
             f"no measurement for {watch.silent_for_s(now):.2f} s while setpoints arrive: the axis is gone"
             + (f"; reporting move {open_move.move_id} with what arrived" if open_move is not None else "")
         )
-        self._publish(self.core.finish())
+        self._publish(self.core.finish(), flush=True)  # at once: the planner's move_finished comes only at T_f
 
     def _on_setpoint(self, data: bytes) -> None:
         self._last_setpoint_ns = time.monotonic_ns()
