@@ -13,7 +13,7 @@ import pytest
 from flexaxis_msgs_py.checks import ContractError
 from flexaxis_msgs_py.convert import Report
 from flexaxis_msgs_py.moves import MOVE_REPORT_NAME
-from flexaxis_msgs_py.trust import Endpoint, check_node_name, full_node_name, publisher_refusal
+from flexaxis_msgs_py.trust import Endpoint, KnownParticipants, check_node_name, full_node_name, publisher_refusal
 from flexaxis_planner.retune import RetuneSettings
 from flexaxis_planner.ros.planner_params import joint_modes, retune_changes
 from flexaxis_planner.ros.retune_reports import (
@@ -158,6 +158,21 @@ MONITOR = Endpoint("monitor", "/", (1,) * 16)
 def test_a_report_is_taken_only_while_the_monitor_alone_publishes(endpoints, refused):
     reason = publisher_refusal(endpoints, "/monitor")
     assert reason is None if refused is None else refused in reason
+
+
+def test_an_unnamed_endpoint_of_the_trusted_nodes_participant_is_its_own_and_no_other():
+    """The graph names an endpoint's node only once its discovery info arrived: after a SIGSTOP beside CPU hogs the
+    monitor saw the planner's status writer unnamed for two minutes and refused every event of the move."""
+    unnamed = Endpoint("_NODE_NAME_UNKNOWN_", "_NODE_NAMESPACE_UNKNOWN_", MONITOR.gid)
+    stranger = Endpoint("_NODE_NAME_UNKNOWN_", "_NODE_NAMESPACE_UNKNOWN_", (1,) * 12 + (9,) * 4)  # same participant
+    other = Endpoint("_NODE_NAME_UNKNOWN_", "_NODE_NAMESPACE_UNKNOWN_", (2,) * 16)
+    known = KnownParticipants()
+    assert "other than /monitor" in publisher_refusal([unnamed], "/monitor", known)  # never seen named: refused
+    assert publisher_refusal([MONITOR], "/monitor", known) is None  # seen named once ...
+    assert publisher_refusal([unnamed], "/monitor", known) is None  # ... its participant's unnamed writer is its
+    assert "2 publishers on the topic claim" in publisher_refusal([unnamed, stranger], "/monitor", known)
+    assert "other than /monitor" in publisher_refusal([unnamed, other], "/monitor", known)
+    assert "other than /cell2/monitor" in publisher_refusal([unnamed], "/cell2/monitor", known)  # per trusted name
 
 
 def test_node_names_resolve_in_the_planners_namespace():

@@ -20,7 +20,12 @@ from dataclasses import dataclass
 
 from flexaxis_msgs_py.checks import ContractError
 
-__all__ = ["Endpoint", "Throttle", "check_node_name", "full_node_name", "publisher_refusal"]
+__all__ = ["Endpoint", "KnownParticipants", "Throttle", "check_node_name", "full_node_name", "publisher_refusal"]
+
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
+"""The node name the graph gives an endpoint whose node's discovery info has not arrived yet."""
+PARTICIPANT_BYTES = 12
+"""Leading bytes of an endpoint gid that name its DDS participant (the RTPS GUID prefix)."""
 
 _NAME = re.compile(r"/?([A-Za-z_][A-Za-z0-9_]*/)*[A-Za-z_][A-Za-z0-9_]*")
 
@@ -53,12 +58,32 @@ def full_node_name(name: str, namespace: str) -> str:
     return f"{namespace.rstrip('/')}/{name}"
 
 
-def publisher_refusal(endpoints: Iterable[Endpoint], trusted: str) -> str | None:
+class KnownParticipants:
+    """The DDS participants (gid prefixes) each trusted node was seen publishing from, for :func:`publisher_refusal`.
+
+    The graph lists an endpoint as ``_NODE_NAME_UNKNOWN_`` until its node's discovery info arrives: on a busy
+    machine, after a SIGSTOP, that took minutes, and every planner event was refused meanwhile. An unnamed endpoint
+    of a participant already seen as the trusted node is that node's (one participant per ROS context)."""
+
+    def __init__(self) -> None:
+        self._seen: dict[str, set[tuple[int, ...]]] = {}
+
+    def named(self, endpoints: Iterable[Endpoint], trusted: str) -> list[Endpoint]:
+        """``endpoints``, learning the trusted node's participants, its unnamed ones given its name."""
+        endpoints = list(endpoints)
+        seen = self._seen.setdefault(trusted, set())
+        seen |= {e.gid[:PARTICIPANT_BYTES] for e in endpoints if e.node == trusted and len(e.gid) >= PARTICIPANT_BYTES}
+        return [Endpoint(trusted, "", e.gid) if e.node_name == UNKNOWN_NODE and e.gid[:PARTICIPANT_BYTES] in seen
+                else e for e in endpoints]
+
+
+def publisher_refusal(endpoints: Iterable[Endpoint], trusted: str, known: KnownParticipants | None = None) -> str | None:
     """Why a message on a topic with these publishers cannot be taken as the ``trusted`` node's, or None.
 
-    ``trusted``: the full node name (:func:`full_node_name`).
+    ``trusted``: the full node name (:func:`full_node_name`); ``known``: the participants seen as it (an unnamed
+    endpoint of one is its).
     """
-    endpoints = list(endpoints)
+    endpoints = list(endpoints) if known is None else known.named(endpoints, trusted)
     others = sorted({e.node for e in endpoints if e.node != trusted})
     if others:
         listed = ", ".join(others[:3]) + (f" and {len(others) - 3} more" if len(others) > 3 else "")

@@ -30,10 +30,8 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-PARTICIPANT_BYTES = 12
-"""Leading bytes of an endpoint gid that name its DDS participant (the RTPS GUID prefix)."""
-UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
-"""What the graph gives as the node name of an endpoint whose node it does not know yet."""
+from flexaxis_msgs_py.trust import PARTICIPANT_BYTES, UNKNOWN_NODE
+
 PROBE_WAIT_S = 0.5
 """How long :func:`own_participant` looks for its probe publisher in the graph."""
 UNNAMED_LOOKS = 4

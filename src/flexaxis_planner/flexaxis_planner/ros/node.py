@@ -82,7 +82,7 @@ from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
-from flexaxis_msgs_py.trust import Endpoint, Throttle, full_node_name, publisher_refusal
+from flexaxis_msgs_py.trust import Endpoint, KnownParticipants, Throttle, full_node_name, publisher_refusal
 from flexaxis_planner.filters.shapers import import_designs
 from flexaxis_planner.laws import Motion
 from flexaxis_planner.ros.outputs import ControllerOutputs
@@ -206,6 +206,7 @@ class PlannerNode(Node):
         self.tick = 0  # setpoints sent so far
         self._latest_goal: JointTrajectory | None = None
         self._planned_moves = MoveRecord()  # the moves planned here: only their reports may retune, once each
+        self._known_participants = KnownParticipants()  # the monitor's, for its unnamed endpoints (trust)
         self._retune_refusals = RefusalCounts()
         self._refusal_log = Throttle(1.0)
         self._reject_log = Throttle(1.0)
@@ -544,7 +545,7 @@ class PlannerNode(Node):
             return
         monitor = full_node_name(settings[0].monitor_node, self.get_namespace())
         publishers = self._report_publishers()
-        not_monitor = publisher_refusal(publishers, monitor)
+        not_monitor = publisher_refusal(publishers, monitor, self._known_participants)
         if not_monitor is not None:  # one refusal per message: nothing in it is read
             self._refuse(Refusal("publisher", f"move report not from {monitor}: {not_monitor}"), started)
             return

@@ -14,6 +14,7 @@ from rclpy.event_handler import QoSLivelinessChangedInfo, SubscriptionEventCallb
 from rclpy.node import Node
 
 from flexaxis_msgs_py import qos, topics
+from flexaxis_msgs_py.trust import UNKNOWN_NODE
 from flexaxis_sim.graph.liveness import Liveness, NodeGone, fastdds_pid16, process_state
 
 STATUS_TOPICS = {"planner": topics.PLANNER_STATUS, "monitor": topics.MONITOR_STATUS}
@@ -49,17 +50,22 @@ class PeerWatch:
         self.liveness.liveliness(info.alive_count > 0, time.monotonic())
 
     def _learn_pids(self) -> None:
-        """The pids (low 16 bits) of the node's status writers, from their Fast DDS gids (none elsewhere)."""
+        """The pids (low 16 bits) of the node's status writers, from their Fast DDS gids (none elsewhere).
+
+        A writer whose node the graph does not name yet (its discovery lags on a busy machine) counts as the node's:
+        another program's pid only makes a dead node look late, never a live one gone."""
         own = [bytes(i.endpoint_gid) for i in self._node.get_subscriptions_info_by_topic(self._topic)
                if i.node_name == self._node.get_name()]
         for info in self._node.get_publishers_info_by_topic(self._topic):
-            if info.node_name == self.name and own:
+            if info.node_name in (self.name, UNKNOWN_NODE) and own:
                 pid = fastdds_pid16(bytes(info.endpoint_gid), own[0], os.getpid())
                 if pid is not None:
                     self._pids.add(pid)
 
     def process(self) -> str | None:
         """The state of the node's process on this host ("running", "stopped", "exited"), None if unknown."""
+        if not self._pids:
+            self._learn_pids()  # the first heartbeat came before the graph named its writer
         if not self._pids:
             return None
         states = {process_state(pid, own_pid=os.getpid()) for pid in self._pids}

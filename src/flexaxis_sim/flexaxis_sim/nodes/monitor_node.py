@@ -55,7 +55,7 @@ from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
-from flexaxis_msgs_py.trust import Endpoint, Throttle, check_node_name, full_node_name, publisher_refusal
+from flexaxis_msgs_py.trust import Endpoint, KnownParticipants, Throttle, check_node_name, full_node_name, publisher_refusal
 from flexaxis_sim.bag.messages import message_class
 from flexaxis_sim.bag.writer import BagWriter
 from flexaxis_sim.measure.monitor_core import MonitorCore, MonitorSettings
@@ -110,6 +110,7 @@ class MonitorNode(Node):
         self.one_graph = OwnTopicsGuard(self, [self.report_topic, self.progress_topic, self.status_topic], DiagnosticArray,
                                         self._on_other_publisher)
         self._servo_last: dict[str, int] = {}
+        self._known_participants = KnownParticipants()  # the planner's, for its unnamed endpoints (trust)
         self._servo_count = 0
         self.bag.add_topic(self.report_topic, topics.TYPES[topics.MOVE_REPORT], qos.REPORT_QOS)
         self._recorded: dict[str, str] = {}
@@ -278,7 +279,7 @@ class MonitorNode(Node):
 
     def _publisher_refusal(self) -> str | None:
         """Why a planner status is not the planner's (another node publishes there), or None."""
-        refusal = publisher_refusal(self._endpoints_of(topics.PLANNER_STATUS), self.planner_node)
+        refusal = publisher_refusal(self._endpoints_of(topics.PLANNER_STATUS), self.planner_node, self._known_participants)
         return None if refusal is None else f"planner status not from {self.planner_node}: {refusal}"
 
     def _endpoints_of(self, topic: str) -> list[Endpoint]:
