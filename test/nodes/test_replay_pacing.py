@@ -39,16 +39,27 @@ def progress(player: BagPlayer, stamp_ns: int) -> None:
 def test_a_progress_standing_still_lets_one_more_window_out_and_pacing_goes_on(player):
     window = round(PROGRESS_WINDOW_S * 1e9)
     result = PlayResult()
+    spins = []
+    real_spin = player._spin
+    player._spin = lambda seconds: spins.append(seconds) or real_spin(seconds)
+
+    def waits(stamp_ns: int) -> int:
+        """How many times the player spun waiting before ``stamp_ns`` could go out."""
+        before = len(spins)
+        player._await_progress(stamp_ns, FIRST, result)
+        return len(spins) - before
+
     progress(player, FIRST)
-    assert player._await_progress(FIRST + window, FIRST, result) < 0.05  # within the window: no wait
+    assert waits(FIRST + window) == 0  # within the window: goes out at once
     ahead = FIRST + window + MS
-    waited = player._await_progress(ahead, FIRST, result)
-    assert waited >= 0.05 and result.nudges == 1 and not result.pacing_stalled
+    started = time.monotonic()
+    assert waits(ahead) > 0
+    assert time.monotonic() - started >= 0.05 and result.nudges == 1 and not result.pacing_stalled
     # the player went on from there: one more window without a word from the monitor
-    assert player._await_progress(ahead + window, FIRST, result) < 0.05 and result.nudges == 1
+    assert waits(ahead + window) == 0 and result.nudges == 1
     # the monitor's progress moves again: the pacing follows it
     progress(player, ahead + window)
-    assert player._await_progress(ahead + 2 * window, FIRST, result) < 0.05
+    assert waits(ahead + 2 * window) == 0
     assert result.nudges == 1 and not result.pacing_stalled
 
 
