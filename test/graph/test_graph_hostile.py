@@ -54,9 +54,14 @@ def goal(names, targets, stamp_ns=0) -> JointTrajectory:
 
 
 def test_a_goal_flood_neither_starves_the_servo_stream_nor_loses_the_latest_goal(start_graph):
+    """Measured where the stream is made and where it is used: the planner's own tick lateness and the
+    axis's count of lost setpoints (this client, the flooder, is itself too busy to time the stream)."""
     _, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zv"}}, nodes=("axis", "planner"))
     streams = Streams(client)
-    client.spin_until(lambda: len(streams.setpoints) > 200, 10.0)
+    client.spin_until(lambda: len(streams.setpoints) > 200 and client.axis_statuses, 10.0)
+    axis_before = dict(client.axis_statuses[-1].values)
+    beats = [r.values for r in client.statuses if r.values.get("event") == "heartbeat"]
+    worst_before = float(beats[-1]["worst_lateness_s"]) if beats else 0.0  # the node's life: its start too
     sent, end = 0, time.monotonic() + 3.0
     while time.monotonic() < end:  # ~2 kHz of goals, alternating targets; this client keeps receiving
         for _ in range(10):
@@ -65,17 +70,26 @@ def test_a_goal_flood_neither_starves_the_servo_stream_nor_loses_the_latest_goal
         batch_end = time.monotonic() + 0.005
         while time.monotonic() < batch_end:
             client.executor.spin_once(timeout_sec=0.001)
+    seen = len(client.axis_statuses), len(client.statuses)
     last = client.send_goal(["x"], [0.77])  # the latest wins, answered in time
-    client.spin_until(lambda: False, 1.0)
-    stamps = np.array([s[0] for s in streams.setpoints], dtype=np.int64)
-    arrivals = np.array([s[4] for s in streams.setpoints], dtype=np.int64)
-    lag_s = ((arrivals - arrivals[0]) - (stamps - stamps[0])) / 1e9
-    # before: no setpoint for 8.8 s of a 10 s flood at 1 kHz, 2 s late afterwards
-    assert lag_s.max() - np.median(lag_s[:200]) < 0.5, f"setpoints up to {lag_s.max():.2f} s late during {sent} goals"
-    assert np.all(np.diff(stamps) == 1_000_000)
     assert last.targets[0] == pytest.approx(0.77)
-    client.spin_until(lambda: any(int(r.values.get("goals_superseded", 0)) > 0 for r in client.statuses), 2.0)
-    assert sent > 1000 and any(int(r.values.get("goals_superseded", 0)) > 0 for r in client.statuses)
+
+    def after_flood() -> tuple[list[dict], list[dict]]:
+        """Axis statuses and planner heartbeats received after the flood, but for the first of each (it may
+        have been sent before the flood's end)."""
+        axis = [r.values for r in client.axis_statuses[seen[0]:] if "lost" in r.values][1:]
+        beats = [r.values for r in client.statuses[seen[1]:] if r.values.get("event") == "heartbeat"][1:]
+        return axis, beats
+
+    assert client.spin_until(lambda: all(after_flood()), 10.0), "no axis status or planner heartbeat after the flood"
+    axis, planner = (values[-1] for values in after_flood())
+    # before: no setpoint for 8.8 s of a 10 s flood at 1 kHz, 2 s late afterwards
+    worst = float(planner["worst_lateness_s"])
+    assert worst < 0.5 or worst == worst_before, f"the planner sent a tick {worst:.2f} s late during {sent} goals"
+    for key in ("lost", "streams_lost"):
+        assert int(axis[key]) == int(axis_before[key]), (key, axis_before[key], axis[key], sent)
+    assert int(axis["received"]) > int(axis_before["received"]) + 2000  # most of the 3 s flood at 1 kHz, none lost
+    assert sent > 1000 and int(planner["goals_superseded"]) > 0
 
 
 names = st.one_of(st.just(["x"]), st.lists(st.text(max_size=8), max_size=3), st.just(["x" * 100_000]))

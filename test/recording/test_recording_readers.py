@@ -71,14 +71,18 @@ def recorded(tmp_path_factory):
     published: list[JointState] = []
     with Graph(params_file=tmp / "params.yaml", log_dir=tmp / "logs") as graph:
         with GraphClient("readers_test") as client:
+            subscriptions = []
             for topic, decode in SERVO.items():
                 def keep(data: bytes, topic=topic, decode=decode) -> None:
                     received[topic][decode(data).stamp_ns] = bytes(data)
 
-                client.node.create_subscription(JointState if "states" in topic else _trajectory(), topic, keep,
-                                                qos.monitoring_qos("lockstep"), raw=True)
+                kind = JointState if "states" in topic else _trajectory()
+                subscriptions.append(client.node.create_subscription(kind, topic, keep, qos.monitoring_qos("lockstep"),
+                                                                     raw=True))
             probe = client.node.create_publisher(JointState, PROBE_TOPIC, 10)
             client.wait_for_nodes(timeout_s=30.0)
+            # the nodes' streams reach each other; the test's own subscriptions must have matched too
+            assert client.spin_until(lambda: all(s.get_publisher_count() for s in subscriptions), timeout_s=30.0)
             move = client.send_goal(["x"], [0.3])
             deadline = time.monotonic() + 3.0  # the monitor subscribes to new topics once a second
             while time.monotonic() < deadline or len(published) < 5:
@@ -154,9 +158,11 @@ def test_recorded_bytes_are_what_went_over_dds(recorded):
     bag, received, published = recorded
     messages = list(open_bag(bag))
     for topic, decode in SERVO.items():
-        stamps = {decode(bytes(m.data)).stamp_ns: bytes(m.data) for m in messages if m.topic == topic}
+        first, last = min(received[topic]), max(received[topic])  # the test's subscription matched late
+        stamps = {stamp: data for stamp, data in ((decode(bytes(m.data)).stamp_ns, bytes(m.data))
+                                                  for m in messages if m.topic == topic) if first <= stamp <= last}
         common = stamps.keys() & received[topic].keys()
-        assert len(common) > 0.9 * len(stamps) > 500 or topic == "/flexaxis/load_states"
+        assert len(common) > 0.9 * len(stamps) > 500, (topic, len(common), len(stamps))
         for stamp in common:
             assert stamps[stamp] == received[topic][stamp]
     probes = [bytes(m.data) for m in messages if m.topic == PROBE_TOPIC]
