@@ -25,12 +25,14 @@ from flexaxis_sim.bag.bounded_yaml import YamlLimitError, load_bounded_yaml
 from flexaxis_sim.bag.reader import ReadLimits
 
 PEAK_RSS_BYTES = 300 * 1024 * 1024
-WALL_S = 30.0
+CPU_S = 30.0
+"""CPU seconds a verb may spend on a hostile file (a sound 2-move recording takes about 2 s, mostly imports)."""
 MOVES = [Move("zvd", 0.9), Move("jerk", 0.1)]
 
 
-def run_measured(*args: str, timeout: float = 60.0) -> tuple[subprocess.CompletedProcess, int, float]:
-    """The command in a subprocess: its result, its own peak RSS in bytes (os.wait4) and wall time."""
+def run_measured(*args: str, timeout: float = 120.0) -> tuple[subprocess.CompletedProcess, int, float]:
+    """The command in a subprocess: its result, its own peak RSS in bytes and CPU time in seconds (os.wait4:
+    what the file made it do, which a busy machine does not inflate as it does the wall time)."""
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
         start = time.monotonic()
@@ -46,11 +48,11 @@ def run_measured(*args: str, timeout: float = 60.0) -> tuple[subprocess.Complete
                 pytest.fail(f"{args[0]} {args[1]} did not finish within {timeout:g} s")
             time.sleep(0.02)
         proc.returncode = os.waitstatus_to_exitcode(status)  # reaped here, not by Popen
-        wall = time.monotonic() - start
+        cpu = usage.ru_utime + usage.ru_stime
         out.seek(0)
         err.seek(0)
         result = subprocess.CompletedProcess(args, proc.returncode, out.read(), err.read())
-    return result, usage.ru_maxrss * 1024, wall
+    return result, usage.ru_maxrss * 1024, cpu
 
 
 @pytest.fixture(scope="module")
@@ -105,9 +107,9 @@ def assert_short_and_clean(result: subprocess.CompletedProcess, codes: tuple[int
 def test_hostile_recording(name, verb, probes, tmp_path):
     extra = (["--out", str(tmp_path / "out"), "--no-figures"] if verb == "analyze"
              else ["--fast", "--wait-s", "0", "--delay-s", "0", "--report-timeout-s", "0"])
-    result, peak, wall = run_measured(verb, str(probes[name]), *extra)
+    result, peak, cpu = run_measured(verb, str(probes[name]), *extra)
     assert_short_and_clean(result, (0,) if name in READABLE else (1, 2))
-    assert wall < WALL_S, f"{name}: {wall:.1f} s"
+    assert cpu < CPU_S, f"{name}: {cpu:.1f} CPU s"
     assert peak < PEAK_RSS_BYTES, f"{name}: peak RSS {peak / 2**20:.0f} MiB"
     assert not (probes[name].parent / f"{probes[name].name}-ran").exists()
 

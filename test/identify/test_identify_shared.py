@@ -44,7 +44,8 @@ def test_a_cut_off_flexaxis_bag_is_read_by_the_tolerant_reader(tmp_path: Path, c
     from flexaxis_planner.cli import main
 
     moves = [Move("bangbang", 0.4), Move("zv", 0.8), Move("jerk", 0.2), Move("zvd", 0.6)]
-    recording = write_recording(tmp_path / "bag", moves)
+    # chunks by size alone: chunked by wall time, as the monitor is, the cut would fall elsewhere on a busy machine
+    recording = write_recording(tmp_path / "bag", moves, writer_options={"chunk_size": 20_000, "chunk_interval_s": 1e9})
     whole = identify_recording(recording.path).joints["x"].moves
     file = next(recording.path.glob("*.mcap"))
     data = file.read_bytes()
@@ -53,7 +54,7 @@ def test_a_cut_off_flexaxis_bag_is_read_by_the_tolerant_reader(tmp_path: Path, c
     assert ident.reader == "tolerant" and ident.moves_from == "planner events"
     assert any("cut off" in p for p in ident.problems)
     kept = ident.joints["x"].moves
-    assert 1 <= len(kept) < len(moves)
+    assert 1 <= len(kept) < len(moves), len(kept)
     for move, before in zip(kept[:-1], whole):  # the moves read whole give the same numbers as before
         assert move.modes[0].frequency_hz == before.modes[0].frequency_hz
     assert kept[-1].modes[0].frequency_hz == pytest.approx(9.8, rel=1e-6)  # the last one may be cut

@@ -14,7 +14,7 @@ from rclpy.serialization import serialize_message
 from flexaxis_msgs_py.convert import Report, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart
 from flexaxis_msgs_py.trust import Endpoint
-from flexaxis_sim.measure.planner_events import EVENT_BYTES_PER_JOINT, PlannerEventGate, max_event_bytes
+from flexaxis_sim.measure.planner_events import EVENT_BYTES_PER_JOINT, START_WINDOW_NS, PlannerEventGate, max_event_bytes
 
 PLANNER = [Endpoint("planner", "/", (1,) * 16)]
 
@@ -47,15 +47,34 @@ def test_the_cap_holds_every_real_planner_status_with_room_and_no_20000_joint_fa
     assert fake > 100 * max_event_bytes(1)
 
 
+def reason(refusal: tuple[str, str] | None) -> str:
+    assert refusal is not None
+    return refusal[1]
+
+
 def test_a_move_started_of_other_joints_is_refused_and_the_setpoints_name_them():
     gate = PlannerEventGate()
-    assert "before the monitor knows its joints" in gate.start_refusal(started())
+    assert "before the monitor knows its joints" in reason(gate.start_refusal(started()))
     gate.saw_joints(("x",))
     gate.saw_joints(("a", "b"))  # the first stream seen names them
     assert gate.start_refusal(started()) is None
-    assert "the monitor measures ['x']" in gate.start_refusal(started(joints=("x", "y", "z")))
-    assert "the monitor measures ['x']" in gate.start_refusal(started(joints=("y",)))
+    assert "the monitor measures ['x']" in reason(gate.start_refusal(started(joints=("x", "y", "z"))))
+    assert "the monitor measures ['x']" in reason(gate.start_refusal(started(joints=("y",))))
     assert PlannerEventGate(["y", "x"]).start_refusal(started(joints=("x", "y"))) is not None  # order counts
+
+
+def test_a_move_started_must_start_on_a_tick_of_the_setpoint_stream_near_it():
+    gate, period = PlannerEventGate(["x"]), 1_000_000
+    last = 1_798_000_000_123_000_000  # the stream's grid is the planner's, any phase
+    for ticks in (0, 1, -1, 250, -3000, START_WINDOW_NS // period, -(START_WINDOW_NS // period)):
+        assert gate.start_refusal(started(start_ns=last + ticks * period), last, period) is None, ticks
+    for offset in (1, period // 2, period - 1, 7 * period + 40_123):  # the soak's fake: the wall clock's ns
+        code, text = gate.start_refusal(started(start_ns=last + offset), last, period)
+        assert code == "off_stream" and "off the setpoint stream's 1000000 ns grid" in text
+    for ticks in (START_WINDOW_NS // period + 1, -(START_WINDOW_NS // period) - 1, 10**9):
+        code, text = gate.start_refusal(started(start_ns=last + ticks * period), last, period)
+        assert code == "off_stream" and "beyond the 10 s" in text
+    assert gate.start_refusal(started(start_ns=last + 3), None, period) is None  # no stream yet: not judged
 
 
 def test_a_move_finished_counts_once_and_only_for_the_move_being_measured():
@@ -147,3 +166,17 @@ def test_refusals_are_logged_once_a_period():
     throttle = Throttle(1.0)
     assert [throttle.due(t) for t in (0, 500_000_000, 999_999_999, 1_000_000_000, 1_500_000_000)] == \
         [True, False, False, True, False]
+
+
+def test_a_move_started_stamped_off_the_stream_opens_no_move(monitor):
+    """The soak's fake move_started while idle was stamped with the wall clock: a move that never happened."""
+    from flexaxis_msgs_py.cdr import encode_setpoint
+
+    last = 1_798_000_000_123_000_000
+    monitor._on_setpoint(encode_setpoint(last, ("x",), [0.0], [0.0], [0.0]))
+    monitor._on_planner_status(wire(started(move_id=999999, start_ns=last + 7_000_123).to_report()))
+    assert monitor.core.events.counts["off_stream"] == 1 and monitor.core.open_move is None
+    assert "off the setpoint stream's 1000000 ns grid" in monitor.core.last_event_refusal
+    monitor._on_planner_status(wire(started(move_id=3, start_ns=last + 7_000_000).to_report()))
+    assert monitor.core.open_move is not None and monitor.core.open_move.move_id == 3
+    monitor._heartbeat()

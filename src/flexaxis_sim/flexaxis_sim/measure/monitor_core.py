@@ -118,6 +118,7 @@ class MonitorCore:
         self.settings = settings
         period_ns = settings.period_ns
         self.setpoint_check = StreamCheck(period_ns)
+        self.last_setpoint_ns: int | None = None
         self.measured_check = StreamCheck(period_ns)
         self.tracker = MoveTracker(period_ns, settle_s=settings.settle_s, band_m=settings.band_m, kv=settings.kv,
                                    late_grace_ns=late_grace_for(settings.pacing))
@@ -165,6 +166,7 @@ class MonitorCore:
             self.feedback.set_grid(sample.stamp_ns, sample.joint_names)
         self.events.saw_joints(sample.joint_names)
         self.setpoint_check.observe(sample.stamp_ns)
+        self.last_setpoint_ns = sample.stamp_ns  # the latest received, in order or not (a restarted planner's grid)
         self._sample("setpoint", sample)
         return self._guarded(self.tracker.add_setpoint, sample)
 
@@ -212,9 +214,9 @@ class MonitorCore:
             for report in reports:
                 move = move_start_from_report(report)
                 if move is not None:
-                    refused = self.events.start_refusal(move)
+                    refused = self.events.start_refusal(move, self.last_setpoint_ns, self.setpoint_check.period_ns)
                     if refused is not None:
-                        self._refuse("joints", refused)
+                        self._refuse(*refused)
                         continue
                     if self._on_start is not None:
                         self._on_start(move)
