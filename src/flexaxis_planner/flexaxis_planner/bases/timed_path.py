@@ -1,0 +1,195 @@
+"""A path someone else timed, as a base (DESIGN.md, "Timed paths and command streams"). Pure numpy.
+
+A timed ``JointTrajectory`` (two or more points, ``time_from_start`` strictly increasing) is interpolated
+the way joint_trajectory_controller does (:func:`~flexaxis_planner.outputs.jtc.jtc_interpolate`: quintic
+when the points carry p, v and a, cubic with p and v, linear with p alone), from the state held when it
+arrived (time 0), and sampled at the servo period; after its last point it holds it. Each joint then goes
+through its law's filter as a causal FIR (:func:`~flexaxis_planner.filters.stream.filter_taps`), on p, v
+and a alike (a linear filter commutes with d/dt), so the same arithmetic runs offline and online.
+
+- :func:`timed_path` checks the points (one reason, naming the field or point) and :func:`path_refusal`
+  the interpolation against the stroke and the limits (naming the first point at fault);
+- :func:`sample_path` is the base, :func:`shape_path` the shaped stream, longer by the filter (its delay
+  line holding the start state before the path);
+- :func:`path_deviation` is what shaping costs: with t_c the filter's mean delay (Σ n·taps[n]·dt), the
+  largest |y_j(t) − x_j(t − t_c,j)| per joint and its joint-space norm (Klipper's "smoothing" compares
+  the same two: the shaped toolpath and the given one, the shaper centred), the distance by which each
+  point is passed (the nearest shaped sample, joint space) and the time the filter adds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from flexaxis_planner.envelope import Envelope
+from flexaxis_planner.filters.stream import StreamingFilter
+from flexaxis_planner.outputs.jtc import TrajectoryPoints, jtc_interpolate
+
+__all__ = ["PathDeviation", "TimedPath", "path_deviation", "path_refusal", "sample_path", "shape_path", "timed_path"]
+
+MAX_POINTS = 100_000
+"""Points a timed path may carry (a 10 s path at 10 kHz): more is refused before any work."""
+MAX_DURATION_S = 3600.0
+"""The longest timed path, s (its samples are held in memory at the servo rate)."""
+START_TOLERANCE_M = 1e-9
+"""A first point at time 0 must be where the axis is to within this, m (else JTC would jump)."""
+
+
+@dataclass(frozen=True)
+class TimedPath:
+    """The given points, the interpolation their fields ask for, and the state (p, v, a) held at time 0."""
+
+    points: TrajectoryPoints
+    interpolation: str
+    start: np.ndarray  # (3, J)
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.points.times[-1])
+
+    @property
+    def joints_count(self) -> int:
+        return int(self.points.positions.shape[1])
+
+    def at(self, t: np.ndarray) -> np.ndarray:
+        """(len(t), 3, J): p, v, a at times ``t`` (s from the path's start); before time 0, the start state."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        before = None
+        points = self.points
+        if points.times[0] > 0.0:
+            before = (0.0, self.start[0], self.start[1], self.start[2])
+        p, v, a = jtc_interpolate(points, np.maximum(t, 0.0), interpolation=self.interpolation, before=before)
+        out = np.stack([p, v, a], axis=1)
+        out[t < 0.0] = self.start
+        return out
+
+
+def _matrix(field: str, values: object, rows: int, joints: int) -> np.ndarray:
+    array = np.asarray(values, dtype=float)
+    if array.shape != (rows, joints):
+        raise ValueError(f"{field} must have {rows} point(s) of {joints} joint(s), got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        bad = int(np.argwhere(~np.isfinite(array))[0][0])
+        raise ValueError(f"{field} of point {bad} must be finite")
+    return array
+
+
+def timed_path(times_s: Sequence[float], positions: object, velocities: object | None = None,
+               accelerations: object | None = None, *, start: object) -> TimedPath:
+    """The checked path: ValueError naming the rule broken (times, the fields' shapes, finite values, the start).
+
+    ``start``: (3, J) p, v, a held when the path arrived. Accelerations without velocities are refused (JTC
+    would ignore them)."""
+    times = np.asarray(times_s, dtype=float).reshape(-1)
+    if times.size < 2 or times.size > MAX_POINTS:
+        raise ValueError(f"a timed path has 2 to {MAX_POINTS} points, got {times.size}")
+    if not np.all(np.isfinite(times)) or times[0] < 0.0:
+        raise ValueError("time_from_start must be finite and >= 0 s at every point")
+    step = np.diff(times)
+    if np.any(step <= 0.0):
+        bad = int(np.argmax(step <= 0.0)) + 1
+        raise ValueError(f"time_from_start must increase strictly: point {bad} at {times[bad]:g} s "
+                         f"follows {times[bad - 1]:g} s")
+    if times[-1] > MAX_DURATION_S:
+        raise ValueError(f"time_from_start of the last point must be at most {MAX_DURATION_S:g} s, got {times[-1]:g} s")
+    state = np.asarray(start, dtype=float)
+    joints = state.shape[-1] if state.ndim == 2 else 0
+    if state.shape != (3, joints) or joints < 1 or not np.all(np.isfinite(state)):
+        raise ValueError(f"start must be a finite (3, joints) state, got shape {state.shape}")
+    p = _matrix("positions", positions, times.size, joints)
+    if accelerations is not None and velocities is None:
+        raise ValueError("accelerations without velocities: give both, or velocities alone, or positions alone")
+    v = np.zeros_like(p) if velocities is None else _matrix("velocities", velocities, times.size, joints)
+    a = np.zeros_like(p) if accelerations is None else _matrix("accelerations", accelerations, times.size, joints)
+    kind = "linear" if velocities is None else "cubic" if accelerations is None else "quintic"
+    if times[0] == 0.0 and np.max(np.abs(p[0] - state[0])) > START_TOLERANCE_M:
+        raise ValueError(f"the first point is at 0 s but {np.max(np.abs(p[0] - state[0])):.3g} m from where the axis "
+                         "is: give it a time_from_start > 0 s")
+    if np.any(v[-1] != 0.0) or np.any(a[-1] != 0.0):
+        raise ValueError("the last point must be at rest (velocities and accelerations 0): JTC holds it")
+    return TimedPath(TrajectoryPoints(times, p, v, a), kind, state.copy())
+
+
+def sample_path(path: TimedPath, dt: float) -> np.ndarray:
+    """(n, 3, J): the interpolated path at t_k = k·dt, k = 0 … ⌈T/dt⌉ (the last sample holds the last point)."""
+    count = int(math.ceil(path.duration_s / dt - 1e-9)) + 1
+    return path.at(np.arange(count) * dt)
+
+
+def _point_of(path: TimedPath, t: float) -> int:
+    """The point that ends the segment holding time ``t`` (a segment [t_i, t_i+1), as JTC samples it)."""
+    return int(min(np.searchsorted(path.points.times, t, side="right"), path.points.times.size - 1))
+
+
+def path_refusal(path: TimedPath, samples: np.ndarray, envelope: Envelope, dt: float) -> str | None:
+    """Why the interpolated path leaves the stroke or the limits (the first point at fault), or None.
+
+    The samples' fields are checked, and their continuity (|Δp| ≤ v_max·dt, |Δv| ≤ a_max·dt): a linear path's
+    corners jump in velocity, from the start state too)."""
+    if envelope.violation(samples, dt, before=path.start) is None:
+        return None
+    low, high = 0, samples.shape[0] - 1
+    while low < high:  # the shortest prefix samples[:k + 1] that leaves the envelope
+        mid = (low + high) // 2
+        if envelope.violation(samples[:mid + 1], dt, before=path.start) is None:
+            low = mid + 1
+        else:
+            high = mid
+    text = envelope.violation(samples[:low + 1], dt, before=path.start)
+    point = _point_of(path, low * dt)
+    hint = " (positions alone: JTC's linear interpolation jumps in velocity at every point)" \
+        if path.interpolation == "linear" and "velocity" in str(text) else ""
+    return f"point {point} at {path.points.times[point]:g} s: {text}{hint}"
+
+
+def shape_path(samples: np.ndarray, taps: Sequence[np.ndarray], before: np.ndarray | None = None) -> np.ndarray:
+    """(n + L − 1, 3, J): each joint's p, v and a through its FIR ``taps[j]`` (L the longest), the path's
+    last sample held until every filter has settled. ``before`` (3, J): the state the delay line holds from
+    before the path (the path's start state, at rest: p0, 0, 0); default the first sample's."""
+    n, _, joints = samples.shape
+    if len(taps) != joints:
+        raise ValueError(f"taps must give one FIR per joint ({joints}), got {len(taps)}")
+    length = max(len(t) for t in taps)
+    held = np.concatenate([samples, np.repeat(samples[-1:], length - 1, axis=0)])
+    out = np.empty_like(held)
+    history = samples[0] if before is None else np.asarray(before, dtype=float)
+    for j, joint_taps in enumerate(taps):
+        fir = StreamingFilter(np.asarray(joint_taps, dtype=float))
+        for field in range(3):
+            out[:, field, j] = fir.filter_offline(held[:, field, j], initial=float(history[field, j]))
+    return out
+
+
+@dataclass(frozen=True)
+class PathDeviation:
+    """What shaping costs a path (module docstring): metres and seconds."""
+
+    per_joint_m: np.ndarray
+    joint_space_m: float
+    points_passed_m: np.ndarray
+    added_s: float
+
+
+def path_deviation(path: TimedPath, shaped: np.ndarray, taps: Sequence[np.ndarray], dt: float) -> PathDeviation:
+    """Deviation of the shaped path ``shaped`` (from :func:`shape_path`) from ``path`` (module docstring)."""
+    t = np.arange(shaped.shape[0]) * dt
+    delays = np.array([float(np.arange(len(k)) @ np.asarray(k, dtype=float)) * dt for k in taps])
+    given = np.stack([path.at(t - delay)[:, 0, j] for j, delay in enumerate(delays)], axis=1)
+    error = shaped[:, 0, :] - given
+    positions = shaped[:, 0, :]
+    passed = np.array([_distance_to_polyline(point, positions) for point in path.points.positions])
+    return PathDeviation(np.max(np.abs(error), axis=0), float(np.max(np.linalg.norm(error, axis=1))), passed,
+                         (max(len(k) for k in taps) - 1) * dt)
+
+
+def _distance_to_polyline(point: np.ndarray, line: np.ndarray) -> float:
+    """Joint-space distance from ``point`` to the polyline through the rows of ``line``."""
+    start, step = line[:-1], np.diff(line, axis=0)
+    length2 = np.einsum("ij,ij->i", step, step)
+    s = np.clip(np.einsum("ij,ij->i", point - start, step) / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
+    nearest = start + s[:, None] * step
+    return float(np.min(np.linalg.norm(nearest - point, axis=1))) if len(line) > 1 else float(np.linalg.norm(line[0] - point))
