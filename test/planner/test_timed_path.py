@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from flexaxis_planner.bases.timed_path import path_deviation, path_refusal, sample_path, shape_path, timed_path
+from flexaxis_planner.bases.timed_path import mean_delay_s, path_deviation, path_refusal, sample_path, shape_path, timed_path
 from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.filters.shapers import make_shaper
-from flexaxis_planner.filters.stream import filter_taps
+from flexaxis_planner.outputs.jtc import jtc_interpolate
 
 DT = 1e-3
 REST = np.zeros((3, 1))
@@ -49,65 +49,75 @@ def test_quintic_points_of_a_quintic_reproduce_it_from_the_held_state():
         np.testing.assert_allclose(samples[:, field, 0], exact, rtol=0, atol=1e-12)
 
 
-def test_a_grid_aligned_zv_is_the_mean_of_the_path_and_the_path_half_a_period_later():
+def test_the_knot_bases_are_jtcs_interpolation():
     path = via_path()
-    zv = make_shaper("zv", 10.0, 0.0)  # impulses at 0 and 50 ms: on the 1 ms grid, amplitudes 1/2
-    taps = filter_taps(zv, DT)
-    samples = sample_path(path, DT)
-    shaped = shape_path(samples, [taps, taps], path.start)
+    t = np.arange(0, 2.0, 1e-3)
+    p, v, a = jtc_interpolate(path.points, t, interpolation="cubic", before=(0.0, *path.start))
+    samples = path.at(t)
+    # the knots carry a Taylor state across 5 points of O(1) values: round-off ~1e-15
+    for field, expected in enumerate((p, v, a)):
+        np.testing.assert_allclose(samples[:, field], expected, rtol=0, atol=1e-12)
+
+
+def test_zv_is_the_weighted_sum_of_the_path_and_the_path_half_a_damped_period_later():
+    path = via_path()
+    zv = make_shaper("zv", 9.8, 0.0132)
+    shaped = shape_path(path, [zv, zv], DT)
     t = np.arange(shaped.shape[0]) * DT
-    expected = 0.5 * path.at(t) + 0.5 * path.at(t - 0.05)
+    expected = sum(amp * path.at(t - at) for amp, at in zip(zv.amplitudes, zv.times))
     np.testing.assert_allclose(shaped, expected, rtol=0, atol=1e-12)
-    deviation = path_deviation(path, shaped, [taps, taps], DT)
-    direct = np.abs(0.5 * path.at(t)[:, 0] + 0.5 * path.at(t - 0.05)[:, 0] - path.at(t - 0.025)[:, 0])
+    assert mean_delay_s(zv) == pytest.approx(float(zv.amplitudes @ zv.times), rel=1e-12)
+    deviation = path_deviation(path, shaped, [zv, zv], DT)
+    direct = np.abs(expected[:, 0] - path.at(t - float(zv.amplitudes @ zv.times))[:, 0])
     np.testing.assert_allclose(deviation.per_joint_m, direct.max(axis=0), rtol=1e-12)
-    assert deviation.added_s == pytest.approx(0.05)
+    assert deviation.added_s == pytest.approx(zv.duration_s)
     assert np.all(deviation.points_passed_m <= deviation.joint_space_m + 1e-9)  # via points within the deviation
-    assert 0.0 < deviation.joint_space_m < 0.6 * 0.05  # under the distance the path covers in the filter's time
+    assert 0.0 < deviation.joint_space_m < 0.6 * zv.duration_s  # under the distance covered in the filter's time
 
 
-@pytest.mark.parametrize(("law", "bound"), [("zv", 0.02), ("zvd", 0.02), ("ei", None)])
-def test_the_shaped_path_leaves_the_filters_share_of_the_unshaped_residual(law, bound):
-    """Independent reference: the mode driven by each commanded acceleration (scipy's lsim, exact for an input
-    linear between samples), the residual amplitude from the state after both have ended. A linear filter
-    scales the residual by |Σ taps[n]·e^(−p·n·dt)| at the mode's pole p: at most 2 % for ZV and ZVD; for EI
-    its design tolerance V = 5 %, which compares with the unshaped residual at the same instant as
-    V·e^(ζω·t_N) (t_N the shaper's duration), and 1 % for the taps' linear fractional delays."""
-    frequency, zeta = 9.8, 0.0132
+@pytest.mark.parametrize("law", ["zv", "zvd", "ei"])
+@pytest.mark.parametrize("true_hz", [9.8, 8.5])
+def test_the_shaped_path_leaves_the_filter_ratio_of_the_unshaped_residual(law, true_hz):
+    """Independent reference: the mode's residual after an acceleration a(t) that has ended is
+    |∫ a(τ)·e^(−pτ) dτ| up to a common factor (p the mode's pole), integrated here by adaptive quadrature
+    between the breakpoints of the shaped acceleration. A linear filter scales it by |F(p)|/F(0): at the
+    tuned mode under 2 % for ZV and ZVD, and for EI its tolerance V = 5 % as a ratio at the same instant,
+    V·e^(ζω·t_N)."""
+    from scipy.integrate import quad
+
+    design_hz, zeta = 9.8, 0.0132
     path = via_path()
-    shaper = make_shaper(law, frequency, zeta)
-    taps = filter_taps(shaper, DT)
-    omega = 2 * np.pi * frequency
-    if bound is None:
-        bound = 0.05 * np.exp(zeta * omega * shaper.duration_s) * 1.01
-    base = sample_path(path, DT)
-    shaped = shape_path(base, [taps, taps], path.start)
-    mode = signal.lti([[0, 1], [-omega**2, -2 * zeta * omega]], [[0], [-1]], [[1, 0]], [[0]])
-    wd = omega * np.sqrt(1 - zeta**2)
-    pole = -zeta * omega + 1j * wd
-    fir_ratio = abs(np.sum(taps * np.exp(-pole * np.arange(taps.size) * DT)))
+    shaper = make_shaper(law, design_hz, zeta)
+    omega = 2 * np.pi * true_hz
+    pole = complex(-zeta * omega, omega * np.sqrt(1 - zeta**2))
+    breaks = np.unique(np.concatenate([[0.0], path.points.times]))
+    shifted = np.unique(np.concatenate([breaks + at for at in shaper.times]))
 
-    def residual(acceleration: np.ndarray) -> float:
-        # one sample of the rest before the path: the input ramps from it over the first period, as the FIR's
-        # delay line (which holds the start state) assumes for every delayed copy
-        padded = np.concatenate([[0.0], acceleration, np.zeros(shaped.shape[0] - acceleration.size + 10)])
-        _, _, state = signal.lsim(mode, padded, np.arange(padded.size) * DT)
-        q, dq = state[-1]
-        return float(np.hypot(q, (dq + zeta * omega * q) / wd))
+    def residual(acceleration, edges) -> float:
+        total = 0j
+        for lo, hi in zip(edges[:-1], edges[1:]):  # smooth pieces (quad's nodes are inside each)
+            for part, take in ((1, np.real), (1j, np.imag)):
+                value, _ = quad(lambda t: take(acceleration(t) * np.exp(-pole * t)), lo, hi,
+                                epsabs=1e-13, epsrel=1e-11, limit=200)
+                total += part * value
+        return abs(total)
 
+    expected = float(shaper.residual_ratio(true_hz, zeta))
     for j in range(2):
-        ratio = residual(shaped[:, 2, j]) / residual(base[:, 2, j])
-        # the two residuals are ~1e-3 and ~1e-5 of states lsim integrates to ~1e-12: 1e-5 relative is wide
-        assert ratio == pytest.approx(fir_ratio, rel=1e-5), (law, j)
-        assert ratio <= bound, (law, j, ratio)
+        base, shaped = path.bases[j], shaper.prepare(path.bases[j])
+        ratio = residual(lambda t: shaped.derivative(t, 2), shifted) / residual(lambda t: base.derivative(t, 2), breaks)
+        # quadrature of O(1) smooth pieces to 1e-11 relative, 1e-13 absolute, against residuals of ~1e-2
+        assert ratio == pytest.approx(expected, rel=1e-6, abs=1e-9), (law, j)
+        if true_hz == design_hz:
+            assert ratio <= (0.02 if law != "ei" else 0.05 * np.exp(zeta * omega * shaper.duration_s) * (1 + 1e-9))
 
 
 def test_a_positive_filter_keeps_the_path_within_its_peaks():
     path = via_path()
-    base = sample_path(path, DT)
+    base = shape_path(path, [None, None], DT)
     for law in ("zv", "zvd", "ei", "si"):
-        taps = filter_taps(make_shaper(law, 9.8, 0.0132), DT)
-        shaped = shape_path(base, [taps, taps], path.start)
+        shaper = make_shaper(law, 9.8, 0.0132)
+        shaped = shape_path(path, [shaper, shaper], DT)
         for field in (1, 2):
             assert np.all(np.abs(shaped[:, field]).max(axis=0) <= np.abs(base[:, field]).max(axis=0) + 1e-12), law
         assert envelope(2).violation(shaped, DT) is None

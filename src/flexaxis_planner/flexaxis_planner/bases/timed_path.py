@@ -1,20 +1,21 @@
 """A path someone else timed, as a base (DESIGN.md, "Timed paths and command streams"). Pure numpy.
 
 A timed ``JointTrajectory`` (two or more points, ``time_from_start`` strictly increasing) is interpolated
-the way joint_trajectory_controller does (:func:`~flexaxis_planner.outputs.jtc.jtc_interpolate`: quintic
-when the points carry p, v and a, cubic with p and v, linear with p alone), from the state held when it
-arrived (time 0), and sampled at the servo period; after its last point it holds it. Each joint then goes
-through its law's filter as a causal FIR (:func:`~flexaxis_planner.filters.stream.filter_taps`), on p, v
-and a alike (a linear filter commutes with d/dt), so the same arithmetic runs offline and online.
+the way joint_trajectory_controller does (:func:`~flexaxis_planner.outputs.jtc.segment_coefficients`:
+quintic when the points carry p, v and a, cubic with p and v, linear with p alone) from the state held
+when it arrived (time 0, at rest); after its last point it holds it. That interpolation is a piecewise
+polynomial, so each joint's base is a :class:`~flexaxis_planner.bases.knots.KnotProfile` (at every point
+the jumps of its derivatives 0…5) and its law's filter shapes it exactly, as every other base
+(``Filter.prepare``): p_j(t) = (h_j * b_j)(t).
 
 - :func:`timed_path` checks the points (one reason, naming the field or point) and :func:`path_refusal`
-  the interpolation against the stroke and the limits (naming the first point at fault);
-- :func:`sample_path` is the base, :func:`shape_path` the shaped stream, longer by the filter (its delay
-  line holding the start state before the path);
-- :func:`path_deviation` is what shaping costs: with t_c the filter's mean delay (Σ n·taps[n]·dt), the
-  largest |y_j(t) − x_j(t − t_c,j)| per joint and its joint-space norm (Klipper's "smoothing" compares
+  the sampled interpolation against the stroke and the limits (naming the first point at fault);
+- :func:`path_bases` gives the bases, :func:`shape_path` samples the shaped path (p, v, a) at the servo
+  period until every filter has ended;
+- :func:`path_deviation` is what shaping costs: with t_c the filter's mean delay (∫τ h(τ)dτ = T − H₂(T)),
+  the largest |y_j(t) − x_j(t − t_c,j)| per joint and its joint-space norm (Klipper's "smoothing" compares
   the same two: the shaped toolpath and the given one, the shaper centred), the distance by which each
-  point is passed (the nearest shaped sample, joint space) and the time the filter adds.
+  point is passed (joint space, to the polyline of the shaped samples) and the time the filter adds.
 """
 
 from __future__ import annotations
@@ -22,14 +23,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.envelope import Envelope
-from flexaxis_planner.filters.stream import StreamingFilter
-from flexaxis_planner.outputs.jtc import TrajectoryPoints, jtc_interpolate
+from flexaxis_planner.filters.filter import Filter
+from flexaxis_planner.outputs.jtc import TrajectoryPoints, segment_coefficients
 
-__all__ = ["PathDeviation", "TimedPath", "path_deviation", "path_refusal", "sample_path", "shape_path", "timed_path"]
+__all__ = ["PathDeviation", "TimedPath", "mean_delay_s", "path_bases", "path_deviation", "path_refusal", "sample_path",
+           "shape_path", "timed_path"]
 
 MAX_POINTS = 100_000
 """Points a timed path may carry (a 10 s path at 10 kHz): more is refused before any work."""
@@ -58,14 +62,11 @@ class TimedPath:
     def at(self, t: np.ndarray) -> np.ndarray:
         """(len(t), 3, J): p, v, a at times ``t`` (s from the path's start); before time 0, the start state."""
         t = np.asarray(t, dtype=float).reshape(-1)
-        before = None
-        points = self.points
-        if points.times[0] > 0.0:
-            before = (0.0, self.start[0], self.start[1], self.start[2])
-        p, v, a = jtc_interpolate(points, np.maximum(t, 0.0), interpolation=self.interpolation, before=before)
-        out = np.stack([p, v, a], axis=1)
-        out[t < 0.0] = self.start
-        return out
+        return np.stack([np.stack([b.derivative(t, r) for b in self.bases], axis=1) for r in range(3)], axis=1)
+
+    @cached_property
+    def bases(self) -> list[KnotProfile]:
+        return path_bases(self)
 
 
 def _matrix(field: str, values: object, rows: int, joints: int) -> np.ndarray:
@@ -111,7 +112,42 @@ def timed_path(times_s: Sequence[float], positions: object, velocities: object |
                          "is: give it a time_from_start > 0 s")
     if np.any(v[-1] != 0.0) or np.any(a[-1] != 0.0):
         raise ValueError("the last point must be at rest (velocities and accelerations 0): JTC holds it")
+    if np.any(state[1:] != 0.0):
+        raise ValueError("a timed path starts from rest (the state held has v = a = 0)")
     return TimedPath(TrajectoryPoints(times, p, v, a), kind, state.copy())
+
+
+def path_bases(path: TimedPath) -> list[KnotProfile]:
+    """Each joint's interpolation as knots: at t = 0 and at every point, the jumps of derivatives 0…5 from
+    the polynomial on its left (the start state, then each segment) to the one on its right (each segment,
+    then the held last point)."""
+    points = path.points
+    times = np.concatenate(([0.0], points.times)) if points.times[0] > 0.0 else points.times
+    rows = [np.concatenate(([path.start[k]], getattr(points, name)))[-times.size:]
+            for k, name in enumerate(("positions", "velocities", "accelerations"))]
+    if path.interpolation != "quintic":
+        rows[2] = np.zeros_like(rows[2])
+    if path.interpolation == "linear":
+        rows[1] = np.zeros_like(rows[1])
+    span = np.diff(times)
+    c = segment_coefficients(tuple(r[:-1] for r in rows), tuple(r[1:] for r in rows), span, path.interpolation)
+    degree = len(c) - 1
+    # right derivatives d^r = r!·c_r at each segment's start, left ones from the segment's end τ = span
+    right = np.stack([math.factorial(r) * c[r] for r in range(degree + 1)])  # (r, segments, J)
+    left = np.stack([sum(math.factorial(k) / math.factorial(k - r) * c[k] * span[:, None] ** (k - r)
+                         for k in range(r, degree + 1)) for r in range(degree + 1)])
+    bases = []
+    for j in range(path.joints_count):
+        knots = [(float(times[0]), r, float(right[r, 0, j])) for r in range(1, degree + 1)]
+        knots += [(float(times[0]), 0, float(right[0, 0, j] - path.start[0, j]))]
+        for i in range(1, times.size):
+            after = right[:, i, j] if i < span.size else np.zeros(degree + 1)
+            held = 0.0 if i < span.size else float(rows[0][-1, j])
+            for r in range(degree + 1):
+                jump = (after[r] if i < span.size or r > 0 else held) - left[r, i - 1, j]
+                knots.append((float(times[i]), r, float(jump)))
+        bases.append(KnotProfile.build(float(path.start[0, j]), knots))
+    return bases
 
 
 def sample_path(path: TimedPath, dt: float) -> np.ndarray:
@@ -146,22 +182,23 @@ def path_refusal(path: TimedPath, samples: np.ndarray, envelope: Envelope, dt: f
     return f"point {point} at {path.points.times[point]:g} s: {text}{hint}"
 
 
-def shape_path(samples: np.ndarray, taps: Sequence[np.ndarray], before: np.ndarray | None = None) -> np.ndarray:
-    """(n + L − 1, 3, J): each joint's p, v and a through its FIR ``taps[j]`` (L the longest), the path's
-    last sample held until every filter has settled. ``before`` (3, J): the state the delay line holds from
-    before the path (the path's start state, at rest: p0, 0, 0); default the first sample's."""
-    n, _, joints = samples.shape
-    if len(taps) != joints:
-        raise ValueError(f"taps must give one FIR per joint ({joints}), got {len(taps)}")
-    length = max(len(t) for t in taps)
-    held = np.concatenate([samples, np.repeat(samples[-1:], length - 1, axis=0)])
-    out = np.empty_like(held)
-    history = samples[0] if before is None else np.asarray(before, dtype=float)
-    for j, joint_taps in enumerate(taps):
-        fir = StreamingFilter(np.asarray(joint_taps, dtype=float))
-        for field in range(3):
-            out[:, field, j] = fir.filter_offline(held[:, field, j], initial=float(history[field, j]))
-    return out
+def shape_path(path: TimedPath, filters: Sequence[Filter | None], dt: float) -> np.ndarray:
+    """(n, 3, J): p, v, a of each joint's base through its filter (None: unshaped), at t_k = k·dt until the
+    path's end plus the longest filter's duration."""
+    if len(filters) != path.joints_count:
+        raise ValueError(f"filters must give one filter per joint ({path.joints_count}), got {len(filters)}")
+    end = path.duration_s + max((f.duration_s for f in filters if f is not None), default=0.0)
+    t = np.arange(int(math.ceil(end / dt - 1e-9)) + 1) * dt
+    shaped = [b if f is None else f.prepare(b) for b, f in zip(path.bases, filters)]
+    return np.stack([np.stack([s.derivative(t, r) for s in shaped], axis=1) for r in range(3)], axis=1)
+
+
+def mean_delay_s(filt: Filter | None) -> float:
+    """t_c = ∫ τ h(τ) dτ: after the filter's end its ramp response is H₂(t) = t − t_c."""
+    if filt is None:
+        return 0.0
+    end = filt.duration_s
+    return float(end - filt.ramp_response(2, np.array([end]))[0])
 
 
 @dataclass(frozen=True)
@@ -174,16 +211,14 @@ class PathDeviation:
     added_s: float
 
 
-def path_deviation(path: TimedPath, shaped: np.ndarray, taps: Sequence[np.ndarray], dt: float) -> PathDeviation:
-    """Deviation of the shaped path ``shaped`` (from :func:`shape_path`) from ``path`` (module docstring)."""
+def path_deviation(path: TimedPath, shaped: np.ndarray, filters: Sequence[Filter | None], dt: float) -> PathDeviation:
+    """Deviation of the shaped samples ``shaped`` (from :func:`shape_path`) from ``path`` (module docstring)."""
     t = np.arange(shaped.shape[0]) * dt
-    delays = np.array([float(np.arange(len(k)) @ np.asarray(k, dtype=float)) * dt for k in taps])
-    given = np.stack([path.at(t - delay)[:, 0, j] for j, delay in enumerate(delays)], axis=1)
+    given = np.stack([path.at(t - mean_delay_s(f))[:, 0, j] for j, f in enumerate(filters)], axis=1)
     error = shaped[:, 0, :] - given
-    positions = shaped[:, 0, :]
-    passed = np.array([_distance_to_polyline(point, positions) for point in path.points.positions])
-    return PathDeviation(np.max(np.abs(error), axis=0), float(np.max(np.linalg.norm(error, axis=1))), passed,
-                         (max(len(k) for k in taps) - 1) * dt)
+    passed = np.array([_distance_to_polyline(point, shaped[:, 0, :]) for point in path.points.positions])
+    added = max((f.duration_s for f in filters if f is not None), default=0.0)
+    return PathDeviation(np.max(np.abs(error), axis=0), float(np.max(np.linalg.norm(error, axis=1))), passed, added)
 
 
 def _distance_to_polyline(point: np.ndarray, line: np.ndarray) -> float:

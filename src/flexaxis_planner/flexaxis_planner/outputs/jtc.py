@@ -29,7 +29,7 @@ import numpy as np
 from flexaxis_msgs_py.checks import require_choice, require_positive
 from flexaxis_planner.laws import Motion
 
-__all__ = ["INTERPOLATIONS", "TrajectoryPoints", "jtc_interpolate", "trajectory_points"]
+__all__ = ["INTERPOLATIONS", "TrajectoryPoints", "jtc_interpolate", "segment_coefficients", "trajectory_points"]
 
 INTERPOLATIONS = ("quintic", "cubic", "linear")
 
@@ -71,27 +71,31 @@ def trajectory_points(motion: Motion, rate_hz: float, from_s: float = 0.0) -> Tr
     return TrajectoryPoints(times, np.reshape(p, shape), np.reshape(v, shape), np.reshape(a, shape))
 
 
+def segment_coefficients(start: tuple[np.ndarray, np.ndarray, np.ndarray], end: tuple[np.ndarray, np.ndarray, np.ndarray],
+                         span: np.ndarray, kind: str) -> list[np.ndarray]:
+    """c_k of p(τ) = Σ c_k τ^k on JTC segments of length ``span`` (n,) from start to end (p, v, a), each (n, J):
+    two for ``linear``, four for ``cubic``, six for ``quintic`` (module docstring)."""
+    (p0, v0, a0), (p1, v1, a1) = start, end
+    span = span[:, None]
+    delta = p1 - p0
+    if kind == "linear":
+        return [p0, delta / span]
+    if kind == "cubic":
+        return [p0, v0, (3.0 * delta - (2.0 * v0 + v1) * span) / span**2, (-2.0 * delta + (v0 + v1) * span) / span**3]
+    return [p0, v0, 0.5 * a0,
+            (20.0 * delta - (8.0 * v1 + 12.0 * v0) * span - (3.0 * a0 - a1) * span**2) / (2.0 * span**3),
+            (-30.0 * delta + (14.0 * v1 + 16.0 * v0) * span + (3.0 * a0 - 2.0 * a1) * span**2) / (2.0 * span**4),
+            (12.0 * delta - 6.0 * (v1 + v0) * span + (a1 - a0) * span**2) / (2.0 * span**5)]
+
+
 def _segment(start: tuple[np.ndarray, np.ndarray, np.ndarray], end: tuple[np.ndarray, np.ndarray, np.ndarray],
              span: np.ndarray, tau: np.ndarray, kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """p, v, a of one kind of JTC segment at local times ``tau``; start/end (p, v, a) are (n, J)."""
-    (p0, v0, a0), (p1, v1, a1) = start, end
-    span = span[:, None]
+    c = segment_coefficients(start, end, span, kind)
     tau = tau[:, None]
-    delta = p1 - p0
-    if kind == "linear":
-        slope = delta / span
-        return p0 + slope * tau, slope, np.zeros_like(slope)
-    if kind == "cubic":
-        c = [p0, v0, (3.0 * delta - (2.0 * v0 + v1) * span) / span**2,
-             (-2.0 * delta + (v0 + v1) * span) / span**3]
-    else:
-        c = [p0, v0, 0.5 * a0,
-             (20.0 * delta - (8.0 * v1 + 12.0 * v0) * span - (3.0 * a0 - a1) * span**2) / (2.0 * span**3),
-             (-30.0 * delta + (14.0 * v1 + 16.0 * v0) * span + (3.0 * a0 - 2.0 * a1) * span**2) / (2.0 * span**4),
-             (12.0 * delta - 6.0 * (v1 + v0) * span + (a1 - a0) * span**2) / (2.0 * span**5)]
     position = sum(ck * tau**k for k, ck in enumerate(c))
     velocity = sum(k * ck * tau ** (k - 1) for k, ck in enumerate(c) if k >= 1)
-    acceleration = sum(k * (k - 1) * ck * tau ** (k - 2) for k, ck in enumerate(c) if k >= 2)
+    acceleration = sum(k * (k - 1) * ck * tau ** (k - 2) for k, ck in enumerate(c) if k >= 2) + 0.0 * position
     return position, velocity, acceleration
 
 
