@@ -1,0 +1,140 @@
+"""A stream of position commands (teleoperation, a servo loop) as a base: held, limited, shaped. Pure numpy.
+
+Commands arrive at any rate (typically 100-1000 Hz) and are taken at the next servo tick:
+
+1. **Hold** (a first-order hold, one command period late): on command c_n the input x ramps from where it
+   is to c_n over T̂, the last interval between two commands (1 tick to ``MAX_HOLD_S``), then holds. A
+   stream that stays within the limits is thus the commands' linear interpolation, one period late; at the
+   servo rate, the commands themselves one tick late.
+2. **Limits** (a bounded-acceleration tracker): during a ramp x's velocity aims at the ramp's slope; once
+   the ramp has ended (the stream stopped, or a command is late) at the speed from which it still stops on
+   the command in whole ticks, v ≤ a·dt·n with a·dt²·n(n+1)/2 ≤ |c − x| (and never past it in one tick).
+   Always: |v| ≤ v_max, and the speed from which it stops inside the stroke the same way; the velocity
+   changes by at most a_max·dt a tick, and x integrates it (x_k = x_{k−1} + v_k·dt, v_k = v_{k−1} + a_k·dt),
+   so x's v and a are exactly its backward differences. A stream that stops faster than a_max allows is
+   overshot by x's stopping distance, inside the stroke, then rejoined at rest without overshoot. A
+   positive filter keeps the output within these peaks.
+3. **Shaping**: each joint's p, v and a through its filter's FIR (:mod:`~flexaxis_planner.filters.stream`),
+   its delay line holding the start at rest: the output lags x by the filter's mean delay, and has settled
+   one filter length after x stops.
+
+A command that is not finite, has the wrong length or lies outside the stroke is refused (the reason
+returned and counted by kind); x keeps tracking the last good one. No command for ``stale_after_s``:
+:meth:`CommandStream.stale` (for the status); the output settles where the last command put it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from flexaxis_msgs_py.checks import require_positive
+from flexaxis_planner.envelope import POSITION_TOLERANCE_M, Envelope
+from flexaxis_planner.filters.stream import StreamingFilter
+
+__all__ = ["CommandStream", "COMMAND_REFUSALS", "MAX_HOLD_S"]
+
+MAX_HOLD_S = 0.1
+"""The longest ramp one command starts, s: a stream slower than 10 Hz is followed as steps, at the limits."""
+COMMAND_REFUSALS = ("malformed", "not_finite", "out_of_stroke")
+SNAP_M = 1e-12
+"""x within this of its command, at a speed that covers no more in a tick, is put on it at rest (round-off)."""
+
+
+class CommandStream:
+    """Commands in (:meth:`command`), one shaped setpoint (p, v, a) out per servo tick (:meth:`step`)."""
+
+    def __init__(self, envelope: Envelope, dt: float, taps: Sequence[np.ndarray], start: Sequence[float],
+                 stale_after_s: float = 0.5) -> None:
+        self.envelope = envelope
+        self.dt = require_positive("dt", dt)
+        self.stale_after_ticks = max(1, round(require_positive("stale_after_s", stale_after_s) / self.dt))
+        joints = len(envelope.joints)
+        if len(taps) != joints:
+            raise ValueError(f"taps must give one FIR per joint ({joints}), got {len(taps)}")
+        held = np.asarray(start, dtype=float)
+        if held.shape != (joints,) or envelope.violation(np.stack([held, 0 * held, 0 * held])[None], None):
+            raise ValueError(f"start must be one position per joint inside the stroke, got {held.tolist()}")
+        self.position, self.velocity, self.acceleration = held.copy(), np.zeros(joints), np.zeros(joints)
+        self.target, self.slope = held.copy(), np.zeros(joints)
+        self.ramp_end = 0  # the tick at which x's ramp to the target ends
+        self.filters = [[StreamingFilter(np.asarray(t, dtype=float), initial=value) for value in (held[j], 0.0, 0.0)]
+                        for j, t in enumerate(taps)]
+        self.tick = 0
+        self.accepted = 0
+        self.refused = dict.fromkeys(COMMAND_REFUSALS, 0)
+        self._arrivals: list[int] = []
+
+    # --- commands ------------------------------------------------------------------------
+    def command(self, positions: Sequence[float]) -> str | None:
+        """Take a command (one position per joint) at the current tick; the reason it is refused, or None."""
+        joints = self.envelope.joints
+        try:
+            values = np.asarray(positions, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            return self._refuse("malformed", "a command must be one number per joint")
+        if values.size != len(joints):
+            return self._refuse("malformed", f"a command has {values.size} value(s), the stream {len(joints)} joint(s)")
+        if not np.all(np.isfinite(values)):
+            return self._refuse("not_finite", "a command must be finite")
+        outside = (values < self.envelope.low - POSITION_TOLERANCE_M) | (values > self.envelope.high + POSITION_TOLERANCE_M)
+        if np.any(outside):
+            j = int(np.argmax(outside))
+            return self._refuse("out_of_stroke", f"command {values[j]:.6g} m of joint {joints[j]!r} is outside the "
+                                f"stroke [{self.envelope.low[j]:g}, {self.envelope.high[j]:g}] m")
+        self._arrivals = (self._arrivals + [self.tick])[-2:]
+        span = self._arrivals[1] - self._arrivals[0] if len(self._arrivals) == 2 else 1
+        span = min(max(span, 1), max(1, round(MAX_HOLD_S / self.dt)))
+        self.target = values
+        self.slope = (values - self.position) / (span * self.dt)
+        self.ramp_end = self.tick + span
+        self.accepted += 1
+        return None
+
+    def _refuse(self, code: str, reason: str) -> str:
+        self.refused[code] += 1
+        return reason
+
+    def stale(self) -> bool:
+        """No command for ``stale_after_s`` (or none yet)."""
+        return not self._arrivals or self.tick - self._arrivals[-1] >= self.stale_after_ticks
+
+    # --- servo ticks ---------------------------------------------------------------------
+    def _stoppable(self, distance: np.ndarray) -> np.ndarray:
+        """The largest speed from which x stops within ``distance`` at a_max in whole ticks: braking a·dt a tick
+        from v = a·dt·n + r covers dt·((n+1)·r + a·dt·n(n+1)/2), which is ``distance`` for the n with
+        a·dt²·n(n+1)/2 ≤ distance and r = the rest spread over the n + 1 ticks."""
+        a_dt = self.envelope.max_acceleration * self.dt
+        n = np.floor((np.sqrt(1.0 + 8.0 * distance / (a_dt * self.dt)) - 1.0) / 2.0)
+        rest = (distance - a_dt * self.dt * n * (n + 1) / 2.0) / (self.dt * (n + 1))
+        return a_dt * n + np.maximum(rest, 0.0)
+
+    def step(self) -> np.ndarray:
+        """Advance one servo tick: (3, J) shaped p, v, a."""
+        env, dt = self.envelope, self.dt
+        error = self.target - self.position
+        if self.tick < self.ramp_end:
+            desired = self.slope
+        else:  # at rest on the command, at the speed that still stops on it
+            desired = np.sign(error) * np.minimum(np.abs(error) / dt, self._stoppable(np.abs(error)))
+        room = np.where(desired > 0, env.high - self.position, self.position - env.low)  # to the stroke's end ahead
+        bound = np.minimum(env.max_velocity, self._stoppable(np.maximum(room, 0.0)))
+        desired = np.clip(desired, -bound, bound)
+        acceleration = np.clip((desired - self.velocity) / dt, -env.max_acceleration, env.max_acceleration)
+        self.velocity = self.velocity + acceleration * dt
+        self.position = self.position + self.velocity * dt
+        self.acceleration = acceleration
+        landed = (self.tick + 1 >= self.ramp_end) & (np.abs(self.target - self.position) <= SNAP_M) \
+            & (np.abs(self.velocity) <= SNAP_M / dt)
+        self.position = np.where(landed, self.target, self.position)  # round-off's last ulps: exactly on it
+        self.velocity = np.where(landed, 0.0, self.velocity)
+        self.tick += 1
+        state = (self.position, self.velocity, self.acceleration)
+        return np.array([[fields[k].push(float(state[k][j])) for j, fields in enumerate(self.filters)] for k in range(3)])
+
+    @property
+    def held(self) -> bool:
+        """x is at its command and at rest."""
+        return bool(np.all(self.position == self.target) and np.all(self.velocity == 0.0))
+
