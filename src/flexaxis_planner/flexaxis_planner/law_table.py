@@ -13,7 +13,7 @@ A row (``Law``) says, for one law:
 - ``takes_tolerance``, ``takes_band``: the design takes a residual tolerance, an insensitivity band (SI);
 - ``positive``: the filter's impulses (kernel) are all positive, so the output keeps the base's v, a limits;
 - ``robust``: the design holds over a band of frequencies, not only at the mode (EI family, SI, ZVD, ZVDD and
-  the robust optimal law);
+  ``optimal_robust``; not ``optimal``, whose zero residual at the nominal mode is the most fragile of all);
 - ``uses_mode``: the modes enter the law (not the bang-bang, not the smooth laws);
 - ``cycle_time``: T_f in closed form (``theory``), ``(distance, v_max, a_max, filter, design_mode) -> s``, or None;
 - ``closed_form_residual``: the paper's closed form of the residual over the bang-bang's,
@@ -32,7 +32,7 @@ import numpy as np
 
 from flexaxis_msgs_py.checks import require_choice, require_int, require_positive
 from flexaxis_planner import theory
-from flexaxis_planner.bases.plans import BANG_BANG, OPTIMAL, SPACED_BANG_BANG, BaseKind, OptimalBase, SmoothBase
+from flexaxis_planner.bases.plans import BANG_BANG, OPTIMAL, OPTIMAL_BAND, SPACED_BANG_BANG, BaseKind, SmoothBase
 from flexaxis_planner.bases.smooth import SMOOTH_LAWS
 from flexaxis_planner.filters import Filter, box_for_mode, damped_box_for_mode
 from flexaxis_planner.filters.shapers import make_shaper, shaper_options
@@ -156,7 +156,8 @@ _ROWS: tuple[Law, ...] = (
     *(Law(name, SmoothBase(SMOOTH_LAWS[name]), "smooth", uses_mode=False) for name in ("sine", "square_sine", "minjerk")),
     Law("damped_jerk", SPACED_BANG_BANG, "damped_box", _box_filter(True), _JERK_OPTIONS),
     Law("optimal", OPTIMAL, "optimal", options=_OPTIMAL_OPTIONS, fallback="zv"),
-    Law("optimal_robust", OptimalBase(robust=True), "optimal", options=_OPTIMAL_OPTIONS, fallback="zvd", robust=True),
+    Law("optimal_robust", OPTIMAL_BAND, "optimal", options=("tolerance", "band_fraction", "band_hz", *_OPTIMAL_OPTIONS),
+        fallback="si", takes_tolerance=True, takes_band=True, robust=True),
 )
 
 LAWS: dict[str, Law] = {row.name: row for row in _ROWS}

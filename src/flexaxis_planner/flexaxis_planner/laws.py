@@ -167,13 +167,17 @@ def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[L
 
     def fallback(fallback_limits: list[Limits], reason: str) -> Motion:
         fallback_modes: Any = PerJoint(optimal_modes) if shared is None else optimal_modes
-        motion = build_motion(row.fallback, start, target, fallback_limits, fallback_modes, {})  # type: ignore[arg-type]
+        # the fallback keeps the options it shares with the law (the band law's tolerance and band for SI)
+        kept = {k: v for k, v in options.items() if k in law_row(row.fallback).options}
+        motion = build_motion(row.fallback, start, target, fallback_limits, fallback_modes, kept)  # type: ignore[arg-type]
         motion.law = law
         motion.metadata["fallback"] = {"law": row.fallback, "reason": reason}
         return motion
 
+    mode_options = ([shared.mode_options()] * len(tunings) if shared is not None
+                    else [t.mode_options() for t in tunings])
     job = PlanJob(law, start, target, distances, limits, filters, shared is not None, meta, first.options,
-                  optimal_modes, sample_period_s, fallback)
+                  optimal_modes, sample_period_s, fallback, mode_options)
     return row.base.plan(job)
 
 

@@ -38,13 +38,14 @@ import numpy as np
 import ruckig
 from scipy import sparse
 
+from flexaxis_planner.band_residual import CHECK_FREQUENCIES, band_frequencies, held_residual, residual_of_steps
 from flexaxis_planner.bases.bangbang import size_bangbang
 from flexaxis_planner.bases.highs_lp import solve_lp
 from flexaxis_planner.bases.jerk_limited import ruckig_move
 from flexaxis_planner.bases.knots import KnotProfile, ramp
 from flexaxis_planner.machine import Limits
 
-__all__ = ["OptimalProfile", "zero_vibration_profile", "peak_scale", "interval_moments", "interval_edges", "poles_of", "within_limits",
+__all__ = ["BandLimit", "band_check", "OptimalProfile", "zero_vibration_profile", "peak_scale", "interval_moments", "interval_edges", "poles_of", "within_limits",
            "JointModes", "joint_poles", "ZeroVibrationMove", "plan_zero_vibration"]
 
 MARGIN = 1e-5
@@ -230,9 +231,27 @@ def _sampled_rows(poles: Sequence[complex], edges: np.ndarray, order: int, robus
     return out
 
 
+def _cut_rows(cuts: Sequence[tuple[complex, float]], edges: np.ndarray, order: int) -> np.ndarray:
+    """Rows r on the levels with r·x = Re(e^{−jθ} z) for each cut (p, θ), a_max·R(ω) = |z| (``band_residual``).
+
+    z = Σ_k x_k e^{p(T − t_k)} ∫_0^{h_k} e^{−pτ} dτ, times p for accelerations (order 2: the jumps of a
+    piecewise-constant acceleration; order 3: x are the jerks). Each cut is an outer face of |z| ≤ bound.
+    """
+    h = np.diff(edges)
+    t = edges[:-1]
+    p = np.array([c[0] for c in cuts], dtype=complex)
+    theta = np.array([c[1] for c in cuts], dtype=float)
+    z = np.exp(p[:, None] * (float(edges[-1]) - t[None, :])) * (1.0 - np.exp(-p[:, None] * h[None, :])) / p[:, None]
+    if order == 2:
+        z = z * p[:, None]
+    return (np.exp(-1j * theta)[:, None] * z).real
+
+
 def peak_scale(distance: float, edges: np.ndarray, max_velocity: float, max_acceleration: float,
                max_jerk: float | None, poles: Sequence[complex], *, robust: bool = False,
-               sample_period_s: float | None = None, margin: float = MARGIN) -> tuple[float, OptimalProfile | None]:
+               sample_period_s: float | None = None, margin: float = MARGIN,
+               cuts: Sequence[tuple[complex, float]] = (), cut_bound: float = 0.0
+               ) -> tuple[float, OptimalProfile | None]:
     """s*(T): the smallest s such that a zero-vibration base on ``edges`` (0 … T) fits in s·(limits).
 
     Every condition but the distance is homogeneous (rest, zero residual, |x| ≤ cap), so
@@ -242,7 +261,8 @@ def peak_scale(distance: float, edges: np.ndarray, max_velocity: float, max_acce
     s*(T) ≤ 1; s* is non-increasing in T (resting first keeps the residual zero). Returns s*
     and, when s* ≤ 1, the base (the LP's solution scaled by s*). With ``sample_period_s`` the
     residual conditions are those of the held samples (``_sampled_rows``), else of the
-    continuous profile (``_residual_rows``).
+    continuous profile (``_residual_rows``). ``cuts`` (p, θ) bound the residual instead of zeroing it:
+    |Re(e^{−jθ} z(p))| ≤ ``cut_bound`` (``_cut_rows``; homogeneous too, as the bound is a fraction of a_max).
     """
     edges = np.asarray(edges, dtype=float)
     h = np.diff(edges)
@@ -255,8 +275,11 @@ def peak_scale(distance: float, edges: np.ndarray, max_velocity: float, max_acce
     order = 2 if max_jerk is None else 3
     vm = max_velocity * (1.0 - margin)
     am = max_acceleration * (1.0 - margin)
-    res = (_residual_rows(poles, edges, order, robust) if sample_period_s is None
-           else _sampled_rows(poles, edges, order, robust, sample_period_s))
+    if not poles:
+        res = np.zeros((0, n if order == 2 else 2 * n + 1))
+    else:
+        res = (_residual_rows(poles, edges, order, robust) if sample_period_s is None
+               else _sampled_rows(poles, edges, order, robust, sample_period_s))
     k = np.arange(n)
     if order == 2:
         # x = [a_0..a_{N−1}, v_0..v_N]; v_{k+1} − v_k − h_k a_k = 0; p(T) = Σ h_k(v_k + v_{k+1})/2
@@ -282,9 +305,14 @@ def peak_scale(distance: float, edges: np.ndarray, max_velocity: float, max_acce
         pos[iv:iv + n] = h
         caps = np.concatenate([np.full(n, jm), [0.0], np.full(n - 1, am), [0.0], [0.0], v_caps[1:n], [0.0]])
     res_full = np.hstack([res, np.zeros((res.shape[0], nv - res.shape[1]))])
-    if not np.all(np.isfinite(res_full)) or not np.all(np.isfinite(dyn.data)):
+    cut = np.zeros((0, n)) if not cuts else _cut_rows(cuts, edges, order)
+    cut_scale = np.max(np.abs(cut), axis=1, initial=0.0) if cuts else np.zeros(0)
+    cut = cut / np.where(cut_scale > 0.0, cut_scale, 1.0)[:, None]
+    cut_full = np.hstack([cut, np.zeros((cut.shape[0], nv - n))])
+    if (not np.all(np.isfinite(res_full)) or not np.all(np.isfinite(dyn.data))
+            or not np.all(np.isfinite(cut_full))):
         return math.inf, None
-    a_eq = sparse.vstack([dyn, sparse.csr_matrix(res_full)]).tocsc()
+    a_eq = sparse.vstack([dyn, sparse.csr_matrix(res_full), sparse.csr_matrix(cut_full)]).tocsc()
     # the levels split x_k = x⁺_k − x⁻_k (both in [0, cap]): a small L1 term on them (weight
     # SMOOTHING·h_k/T per cap) picks the calmest of the many optimal vertices (no chattering
     # levels while coasting); it biases D* by ≤ SMOOTHING·|D*|.
@@ -296,10 +324,18 @@ def peak_scale(distance: float, edges: np.ndarray, max_velocity: float, max_acce
     bounds = np.column_stack([-np.concatenate([caps, caps[:n]]), np.concatenate([caps, caps[:n]])])
     bounds[:n, 0] = 0.0
     bounds[nv:, 0] = 0.0
+    if cuts:  # one slack per cut row: row·x − s = 0, |s| ≤ bound (scaled with its row)
+        k = cut.shape[0]
+        first = a_eq.shape[0] - k
+        slack = sparse.csc_matrix((-np.ones(k), (first + np.arange(k), np.arange(k))), shape=(a_eq.shape[0], k))
+        a_eq = sparse.hstack([a_eq, slack]).tocsc()
+        cost = np.concatenate([cost, np.zeros(k)])
+        b = float(cut_bound) / np.where(cut_scale > 0.0, cut_scale, 1.0)
+        bounds = np.vstack([bounds, np.column_stack([-b, b])])
     x = solve_lp(cost, a_eq, np.zeros(a_eq.shape[0]), bounds)
     if x is None:
         return math.inf, None
-    levels = x[:n] - x[nv:]
+    levels = x[:n] - x[nv:nv + n]
     reach = sign * float(pos[:n] @ levels + pos[n:] @ x[n:nv])  # D*(T)
     if not reach > 1e-12 * abs(d):
         return math.inf, None
@@ -400,6 +436,13 @@ def zero_vibration_profile(distance: float, max_velocity: float, max_acceleratio
         return peak_scale(distance, grid(T), max_velocity, max_acceleration, max_jerk, poles, robust=robust,
                           sample_period_s=sample_period_s)
 
+    return _root(f, lower_s, upper_s, first_guess_s, relative_tolerance, max_iterations)
+
+
+def _root(f: Callable[[float], tuple[float, OptimalProfile | None]], lower_s: float, upper_s: float,
+          first_guess_s: float | None = None, relative_tolerance: float = 1e-3,
+          max_iterations: int = 30) -> OptimalProfile | None:
+    """The root search of ``zero_vibration_profile`` on any s*(T) = ``f(T)`` (its docs)."""
     lo, hi = float(lower_s), float(upper_s)
     points: list[tuple[float, float]] = []
     best: OptimalProfile | None = None
@@ -526,6 +569,142 @@ def _held(prof: OptimalProfile | None, distance: float, max_velocity: float, max
     return fixed
 
 
+@dataclass(frozen=True)
+class BandLimit:
+    """The band-robust condition of one joint: R(ω) ≤ ``tolerance`` (``band_residual``, in units of
+    a_max/ω²) at every frequency of each (low_hz, high_hz, damping_ratio) band."""
+
+    bands: tuple[tuple[float, float, float], ...]
+    tolerance: float
+
+    def poles(self, frequencies_hz: np.ndarray, damping_ratio: float) -> np.ndarray:
+        w = 2.0 * math.pi * np.asarray(frequencies_hz, dtype=float)
+        return w * complex(-damping_ratio, math.sqrt(1.0 - damping_ratio**2))
+
+
+BAND_SLACK = 1e-3
+"""The dense check's slack: every checked frequency within ``tolerance``·(1 + BAND_SLACK)."""
+CUT_BOUND = 0.99
+"""The cuts bound |z| by this fraction of the tolerance: between two faces |z| may exceed it by 1/cos(half
+the angle between them), which the check's slack then absorbs after fewer rounds (costs ~1e-4 of T)."""
+MAX_CUT_ROUNDS = 12
+_DIRECTIONS = tuple(math.pi * k / 6.0 for k in range(6))
+"""The first cuts at each LP frequency: the 12-gon around |z| ≤ bound (each row is two-sided)."""
+_LEARNED: dict[tuple[BandLimit, int], tuple[tuple[complex, float], ...]] = {}
+"""The cuts the dense check added on the last move of a band and order: valid for any move (each is an outer
+face of the same circle), so the next move starts with them and usually passes its first check."""
+_LEARNED_MAX = 64
+
+
+def _first_cuts(band: BandLimit, duration_s: float) -> list[tuple[complex, float]]:
+    """Octagon cuts at frequencies spaced Δω·T ≤ π/3 over each band (9 to 81 per band)."""
+    cuts: list[tuple[complex, float]] = []
+    for lo, hi, z in band.bands:
+        count = int(min(max(math.ceil(2.0 * math.pi * (hi - lo) * duration_s / (math.pi / 3.0)) + 1, 9), 81))
+        for p in band.poles(np.linspace(lo, hi, count), z):
+            cuts += [(complex(p), th) for th in _DIRECTIONS]
+    return cuts
+
+
+def _sampled_positions(prof: OptimalProfile, sample_period_s: float) -> np.ndarray:
+    """The positions the servo streams: x(min(k·dt, T)), k = 0..⌈T/dt⌉ (the last one the target)."""
+    count = int(math.ceil(prof.duration_s / sample_period_s - 1e-9)) + 1
+    t = np.minimum(np.arange(count) * sample_period_s, prof.duration_s)
+    return prof.profile(0.0).derivatives(t, 1)[0]
+
+
+def band_check(prof: OptimalProfile, band: BandLimit, max_acceleration: float, sample_period_s: float | None,
+               count: int = CHECK_FREQUENCIES) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """R over each band at ``count`` frequencies: (frequencies_hz, R, damping_ratio) per band; of the held
+    samples at ``sample_period_s``, else of the continuous profile (the jumps of its levels)."""
+    out = []
+    if sample_period_s is not None:
+        x = _sampled_positions(prof, sample_period_s)
+    jumps = np.diff(np.concatenate([[0.0], prof.levels, [0.0]]))
+    for lo, hi, z in band.bands:
+        f = band_frequencies((lo, hi), count)
+        if sample_period_s is not None:
+            r = held_residual(x, sample_period_s, f, z, max_acceleration)
+        else:
+            r = residual_of_steps(prof.edges, jumps, prof.order, f, z, max_acceleration, end_s=prof.duration_s)
+        out.append((f, r, z))
+    return out
+
+
+def _new_cuts(prof: OptimalProfile, band: BandLimit, checked: list[tuple[np.ndarray, np.ndarray, float]],
+              max_acceleration: float) -> list[tuple[complex, float]]:
+    """A cut at each local maximum of R above the tolerance, facing the residual's phase there."""
+    cuts = []
+    for f, r, z in checked:
+        over = np.flatnonzero(r > band.tolerance * (1.0 + BAND_SLACK))
+        peaks = [i for i in over if (i == 0 or r[i] >= r[i - 1]) and (i == r.size - 1 or r[i] >= r[i + 1])]
+        for i in peaks:
+            p = complex(band.poles(f[i], z))
+            row = _cut_rows([(p, 0.0)], prof.edges, prof.order)[0] + 1j * _cut_rows([(p, 0.5 * math.pi)],
+                                                                                 prof.edges, prof.order)[0]
+            phase = float(np.angle(row @ prof.levels))  # z = c·x with c = Re(c) + j·Im(c): the face at arg z
+            cuts.append((p, phase))
+    return cuts
+
+
+def _passes(checked: list[tuple[np.ndarray, np.ndarray, float]], tolerance: float) -> bool:
+    return all(float(np.max(r)) <= tolerance * (1.0 + BAND_SLACK) for _, r, _ in checked)
+
+
+@lru_cache(maxsize=512)
+def _band_limited(distance: float, max_velocity: float, max_acceleration: float, max_jerk: float | None,
+                  band: BandLimit, intervals: int, sample_period_s: float | None,
+                  duration_s: float | None = None) -> tuple[OptimalProfile | None, float]:
+    """One joint's shortest base (or the base of exactly ``duration_s``) with R ≤ tolerance over the band.
+
+    The LP bounds R at finitely many (frequency, direction) cuts; the planned move (its held samples at
+    ``sample_period_s``) is then checked at ``CHECK_FREQUENCIES`` frequencies per band, and every local
+    maximum over tolerance·(1 + BAND_SLACK) adds the cut facing its residual, until the check passes (at most
+    ``MAX_CUT_ROUNDS`` rounds). Cuts only remove profiles that break the bound, so the shortest duration is kept.
+    Returns the base (None: none found) and the lower bound.
+    """
+    lower = _lower_bound_s(distance, max_velocity, max_acceleration, max_jerk)
+    order = 2 if max_jerk is None else 3
+    edge_poles = [complex(p) for lo, hi, z in band.bands for p in band.poles(np.array([lo, hi]), z)]
+    slowest = max(1.0 / lo for lo, _, _ in band.bands)
+    upper = lower + 1.5 * slowest
+    grid = _grid_for(distance, max_velocity, max_acceleration, max_jerk, edge_poles, True, intervals)
+    key = (band, order)
+    cuts = _first_cuts(band, upper) + list(_LEARNED.get(key, ()))
+    learned: list[tuple[complex, float]] = []
+    bound = band.tolerance * max_acceleration * CUT_BOUND
+
+    def at(T: float) -> tuple[float, OptimalProfile | None]:
+        return peak_scale(distance, grid(T), max_velocity, max_acceleration, max_jerk, (), cuts=cuts,
+                          cut_bound=bound)
+
+    prof: OptimalProfile | None = None
+    T = duration_s
+    for _ in range(MAX_CUT_ROUNDS):
+        if T is not None:
+            prof = at(T)[1]
+        if prof is None:
+            if duration_s is not None:
+                return None, lower
+            if T is None:
+                prof = _root(at, lower, upper, lower + FIRST_GUESS_ROBUST * slowest)
+            else:  # the cuts added made T infeasible: the shortest is longer (cuts only remove profiles)
+                prof = _root(at, T, max(upper, 1.25 * T), T * (1.0 + 2e-3))
+            if prof is None:
+                return None, lower
+        T = prof.duration_s
+        checked = band_check(prof, band, max_acceleration, sample_period_s)
+        if _passes(checked, band.tolerance):
+            if learned:
+                _LEARNED[key] = tuple((list(_LEARNED.get(key, ())) + learned)[-_LEARNED_MAX:])
+            return prof, lower
+        added = _new_cuts(prof, band, checked, max_acceleration)
+        cuts += added
+        learned += added
+        prof = None
+    return None, lower
+
+
 JointModes = Sequence[tuple[float, float]] | Sequence[Sequence[tuple[float, float]]]
 """(frequency_hz, damping_ratio) pairs shared by every joint, or one list of such pairs per joint."""
 
@@ -552,16 +731,33 @@ def joint_poles(modes: JointModes, joints: int) -> list[tuple[complex, ...]]:
 
 
 def plan_zero_vibration(distances: Sequence[float], limits: Sequence[Limits], modes: JointModes,
-                        *, robust: bool, intervals: int, sample_period_s: float | None) -> ZeroVibrationMove:
+                        *, robust: bool, intervals: int, sample_period_s: float | None,
+                        bands: Sequence[BandLimit] | None = None) -> ZeroVibrationMove:
     """Every joint's shortest zero-vibration base, all stretched to the slowest joint's duration.
 
     ``modes``: pairs (frequency_hz, damping_ratio) shared by every joint, or one list of pairs
-    per joint (each joint's residual is then zero at its own modes). A joint that is not the
-    slowest is solved again at the common duration (feasible: resting first keeps its residual
-    zero). ``failure`` names what went wrong, if anything.
+    per joint (each joint's residual is then zero at its own modes). ``bands``, one per joint: each
+    joint's residual is bounded over its bands instead (``BandLimit``, ``_band_limited``; ``modes`` and
+    ``robust`` are then unused). A joint that is not the slowest is solved again at the common duration
+    (feasible: resting first keeps its residual). ``failure`` names what went wrong, if anything.
     """
     start = time.perf_counter()
-    poles = joint_poles(modes, len(distances))
+    if bands is not None and len(bands) != len(distances):
+        raise ValueError(f"bands must hold one BandLimit per joint ({len(distances)}), got {len(bands)}")
+    poles = joint_poles(modes, len(distances)) if bands is None else [()] * len(distances)
+    what = "zero-vibration" if bands is None else "band-limited"
+
+    def shortest(j: int) -> tuple[OptimalProfile | None, float]:
+        if bands is None:
+            return _shortest(1.0, *unit[j], poles[j], robust, intervals, sample_period_s)  # type: ignore[misc]
+        return _band_limited(1.0, *unit[j], bands[j], intervals, sample_period_s)  # type: ignore[misc]
+
+    def at_duration(j: int, duration_s: float) -> OptimalProfile | None:
+        if bands is None:
+            return _at_duration(1.0, duration_s, *unit[j], poles[j], robust, intervals,  # type: ignore[misc]
+                                sample_period_s)
+        return _band_limited(1.0, *unit[j], bands[j], intervals, sample_period_s, duration_s)[0]  # type: ignore[misc]
+
     # every joint is solved for a unit distance with its limits divided by |D| (the LP is then well
     # scaled for any distance), and its levels multiplied by D afterwards
     unit = [None if d == 0.0 else (float(lim.max_velocity) / abs(d), float(lim.max_acceleration) / abs(d),
@@ -569,7 +765,7 @@ def plan_zero_vibration(distances: Sequence[float], limits: Sequence[Limits], mo
             for d, lim in zip(distances, limits)]
     moving = [j for j, d in enumerate(distances) if d != 0.0]
     try:
-        solved = {j: _shortest(1.0, *unit[j], poles[j], robust, intervals, sample_period_s) for j in moving}  # type: ignore[misc]
+        solved = {j: shortest(j) for j in moving}
     except ProgrammeTooLarge as exc:
         return ZeroVibrationMove([], 0.0, 0.0, time.perf_counter() - start, str(exc))
     except OverflowError:  # the limits over a vanishing distance overflow the unit scaling
@@ -579,7 +775,7 @@ def plan_zero_vibration(distances: Sequence[float], limits: Sequence[Limits], mo
     failed = [j for j in moving if solved[j][0] is None]
     if failed:
         return ZeroVibrationMove([], 0.0, 0.0, time.perf_counter() - start,
-                                 f"no zero-vibration profile found for joint(s) {failed} within the limits")
+                                 f"no {what} profile found for joint(s) {failed} within the limits")
     duration = max((solved[j][0].duration_s for j in moving), default=0.0)  # type: ignore[union-attr]
     bound = max((solved[j][1] for j in moving), default=0.0)
     profiles: list[OptimalProfile | None] = [None] * len(distances)
@@ -587,12 +783,12 @@ def plan_zero_vibration(distances: Sequence[float], limits: Sequence[Limits], mo
         prof = solved[j][0]
         if prof is not None and prof.duration_s != duration:
             try:
-                prof = _at_duration(1.0, duration, *unit[j], poles[j], robust, intervals, sample_period_s)  # type: ignore[misc]
+                prof = at_duration(j, duration)
             except ProgrammeTooLarge as exc:
                 return ZeroVibrationMove([], 0.0, 0.0, time.perf_counter() - start, str(exc))
             if prof is None:
                 return ZeroVibrationMove([], 0.0, 0.0, time.perf_counter() - start,
-                                         f"joint {j} has no zero-vibration profile at the common duration "
+                                         f"joint {j} has no {what} profile at the common duration "
                                          f"{duration:.6g} s")
         d = float(distances[j])
         profiles[j] = OptimalProfile(prof.edges, prof.order, prof.levels * d, d)  # type: ignore[union-attr]

@@ -30,18 +30,20 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_msgs_py.checks import require_int, require_positive
+from flexaxis_msgs_py.checks import require_int, require_positive, require_tolerance
 from flexaxis_planner.bases.bangbang import BangBang, size_bangbang, stretch_bangbang
 from flexaxis_planner.bases.jerk_limited import ruckig_move, ruckig_move_finishing
 from flexaxis_planner.bases.knots import KnotProfile
-from flexaxis_planner.bases.optimal import plan_zero_vibration
+from flexaxis_planner.bases.optimal import BandLimit, plan_zero_vibration
 from flexaxis_planner.bases.smooth import SmoothLaw, SmoothMove
 from flexaxis_planner.filters import Cascade, Filter, ImpulseShaper
+from flexaxis_planner.filters.shapers import DEFAULT_TOLERANCE, si_band
 from flexaxis_planner.machine import Limits
 from flexaxis_planner.motion import JointPlan, Motion, base_end_s
 
 __all__ = ["PlanJob", "ReplanJob", "BaseKind", "BangBangBase", "SpacedBangBangBase", "JerkLimitedBase",
-           "SmoothBase", "OptimalBase", "BASE_KINDS", "BANG_BANG", "SPACED_BANG_BANG", "OPTIMAL",
+           "SmoothBase", "OptimalBase", "BASE_KINDS", "BANG_BANG", "SPACED_BANG_BANG", "OPTIMAL", "OPTIMAL_BAND",
+           "band_limits",
            "Followed", "max_window_variation", "OPTIMAL_INTERVALS"]
 
 OPTIMAL_INTERVALS = 60
@@ -68,6 +70,8 @@ class PlanJob:
     modes: list[Any]
     sample_period_s: float | None
     fallback: Callable[[list[Limits], str], Motion] | None = None
+    mode_options: list[list[dict[str, Any]]] | None = None
+    """Each joint's options per mode (``JointTuning.mode_options``: the SI band of a mode table included)."""
 
     @property
     def jerk_limited(self) -> bool:
@@ -573,16 +577,33 @@ class SmoothBase(JerkLimitedBase):
         return [KnotProfile.concatenate(p.initial, [p.delayed(t_p)]) for p in profiles]
 
 
+def band_limits(job: PlanJob) -> list[BandLimit]:
+    """Each joint's ``BandLimit``: ``tolerance`` and the band (``band_hz`` or ± ``band_fraction``, as for SI)
+    around each of its modes, from its options per mode; each error names the option and its range."""
+    joints = [list(job.modes)] * len(job.distances) if job.shared else job.modes
+    out = []
+    for j, modes in enumerate(joints):
+        opts = job.mode_options[j] if job.mode_options is not None else [job.options] * len(modes)
+        tolerances = {require_tolerance("tolerance", o.get("tolerance", DEFAULT_TOLERANCE)) for o in opts}
+        bands = tuple((*si_band(m.frequency_hz, o.get("band_hz"), o.get("band_fraction")), float(m.damping_ratio))
+                      for m, o in zip(modes, opts))
+        out.append(BandLimit(bands, min(tolerances)))
+    return out
+
+
 class OptimalBase(BaseKind):
-    """The minimum-duration zero-vibration bases of the LP (``bases.optimal``), unfiltered; the held samples at
-    the servo period are corrected to zero residual too. No profile found (or planned over ``time_budget_s``):
-    the law's fallback, with the reason in ``metadata["fallback"]``. Replanned as the bang-bang (second order)
-    or, jerk-limited, as Ruckig's base (third order)."""
+    """The minimum-duration bases of the LP (``bases.optimal``), unfiltered: zero residual at every mode (the
+    held samples at the servo period corrected to zero residual too), or with ``band`` the residual
+    (``band_residual``) within the tolerance over a band around every mode, checked on the held samples.
+    No profile found (or planned over ``time_budget_s``): the law's fallback, with the reason in
+    ``metadata["fallback"]``. Replanned as the bang-bang (second order) or, jerk-limited, as Ruckig's base
+    (third order)."""
 
     kind = "optimal"
 
-    def __init__(self, robust: bool = False) -> None:
+    def __init__(self, robust: bool = False, band: bool = False) -> None:
         self.robust = robust
+        self.band = band
 
     def plan(self, job: PlanJob) -> Motion:
         modes, options, meta, law = job.modes, job.options, job.meta, job.law
@@ -597,8 +618,9 @@ class OptimalBase(BaseKind):
             limits = [Limits(lim.max_velocity, lim.max_acceleration) for lim in limits]
         pairs: list[Any] = [[(m.frequency_hz, m.damping_ratio) for m in jm] if isinstance(jm, list)
                             else (jm.frequency_hz, jm.damping_ratio) for jm in modes]
+        bands = band_limits(job) if self.band else None
         move = plan_zero_vibration([float(d) for d in job.distances], limits, pairs, robust=self.robust,
-                                   intervals=intervals, sample_period_s=job.sample_period_s)
+                                   intervals=intervals, sample_period_s=job.sample_period_s, bands=bands)
         failure = move.failure
         if failure is None and budget is not None and move.planning_time_s > budget:
             failure = f"planning took {move.planning_time_s:.3g} s, over time_budget_s = {budget:g} s"
@@ -612,6 +634,9 @@ class OptimalBase(BaseKind):
         meta.update(base=kind, base_duration_s=move.duration_s, filter_duration_s=0.0, needs_headroom=False,
                     promises=promises, filter="none", lower_bound_s=move.lower_bound_s, intervals=intervals,
                     planning_time_s=move.planning_time_s, held_period_s=job.sample_period_s)
+        if bands is not None:
+            meta["bands"] = [{"bands_hz": [[lo, hi] for lo, hi, _ in b.bands], "tolerance": b.tolerance}
+                             for b in bands]
         # a replan mid-move (second order, streamer) keeps to the acceleration this move uses
         used = [float(np.max(np.abs(b.derivatives(np.asarray(b.times), 3)[2]))) if b.times.size else 0.0
                 for b in bases]
@@ -639,6 +664,7 @@ JERK_LIMITED = JerkLimitedBase()
 SMOOTH = SmoothBase()
 OPTIMAL = OptimalBase()
 OPTIMAL_JERK_LIMITED = _OptimalJerkLimited()
+OPTIMAL_BAND = OptimalBase(band=True)
 BASE_KINDS: dict[str, BaseKind] = {k.kind: k for k in (BANG_BANG, SPACED_BANG_BANG, JERK_LIMITED, SMOOTH, OPTIMAL,
                                                        OPTIMAL_JERK_LIMITED)}
 """Every base kind by the name a ``Motion`` carries: what replans it."""
