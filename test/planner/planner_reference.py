@@ -143,3 +143,61 @@ def shortest_band_shaper_s(band_hz: tuple[float, float], tolerance: float, dampi
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
     return hi
+
+
+def band_residual_reference(position: np.ndarray, dt: float, frequencies_hz: np.ndarray, damping_ratio: float,
+                            max_acceleration: float) -> np.ndarray:
+    """The held samples' residual after the move over a_max/(ω·ω_d), at each frequency: ``held_residual`` (the
+    staircase's closed form) times ω²/a_max, one frequency at a time."""
+    return np.array([held_residual(position, dt, f, damping_ratio) * (2 * math.pi * f) ** 2 / max_acceleration
+                     for f in np.atleast_1d(frequencies_hz)])
+
+
+def band_bound(distance: float, max_velocity: float, max_acceleration: float, bands: list[tuple[float, float, float]],
+               tolerance: float, *, nodes: int = 200, frequencies: int = 61, sides: int = 24,
+               lower: float, upper: float, relative_tolerance: float = 2e-4) -> float:
+    """Shortest rest-to-rest duration whose residual stays within ``tolerance``·a_max/(ω·ω_d) over the bands.
+
+    Formulated apart from the planner: velocity node values (a piecewise constant, no jerk limit), the
+    residual ω·|∫ v(t) e^{p(T−t)} dt|·ω/a_max (rest to rest: ∫ a e^{−pt} = p∫ v e^{−pt}) by 6-point
+    Gauss-Legendre quadrature per interval, |·| bounded on the ``sides``-gon *around* the circle
+    (Re(z e^{−jθ}) ≤ tol: a relaxation, so the result is a lower bound up to the discretisation) at
+    ``frequencies`` points per band, plain bisection on feasibility (HiGHS through scipy's linprog).
+    """
+    from scipy.optimize import linprog
+
+    gx, gw = np.polynomial.legendre.leggauss(6)
+    theta = 2.0 * math.pi * np.arange(sides) / sides
+
+    def feasible(T: float) -> bool:
+        n = nodes
+        h = T / n
+        tq = ((np.arange(n)[:, None] + (gx[None, :] + 1) / 2) * h).ravel()
+        wq = np.tile(gw * h / 2, n)
+        frac = (gx + 1) / 2
+        hat = np.zeros((tq.size, n + 1))
+        for k in range(n):
+            hat[k * 6:(k + 1) * 6, k] = 1 - frac
+            hat[k * 6:(k + 1) * 6, k + 1] = frac
+        ub = []
+        for lo, hi, z in bands:
+            w = 2 * math.pi * np.linspace(lo, hi, frequencies)
+            p = w * complex(-z, math.sqrt(1 - z * z))
+            rows = (np.exp(p[:, None] * (T - tq[None, :])) * wq[None, :]) @ hat * (w**2 / max_acceleration)[:, None]
+            ub += [(rows * np.exp(-1j * th)).real for th in theta]
+        trap = np.full(n + 1, h)
+        trap[[0, -1]] = h / 2
+        diff = (np.eye(n + 1, k=1) - np.eye(n + 1))[:n] / h
+        a_ub = np.vstack([diff, -diff, *ub])
+        b_ub = np.concatenate([np.full(2 * n, max_acceleration), np.full(a_ub.shape[0] - 2 * n, tolerance)])
+        bounds = [(0, 0)] + [(-max_velocity, max_velocity)] * (n - 1) + [(0, 0)]
+        out = linprog(np.zeros(n + 1), A_ub=a_ub, b_ub=b_ub, A_eq=trap[None, :] / distance, b_eq=[1.0],
+                      bounds=bounds, method="highs")
+        return out.status == 0
+
+    lo, hi = lower, upper
+    assert feasible(hi)
+    while hi - lo > relative_tolerance * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
+    return hi

@@ -1,6 +1,6 @@
 """One linear programme solved by HiGHS (``highspy``), warm-started from the last basis of its shape.
 
-min c·x subject to A_eq·x = b_eq and column bounds. The zero-vibration root
+min c·x subject to A_eq·x = b_eq (some rows ranged instead) and column bounds. The zero-vibration root
 search solves a run of LPs of one shape whose data change smoothly with the duration (and,
 per unit distance, little from one move to the next): the optimal basis of the previous
 one is a good start for the next (dual simplex, about a third of the iterations). The
@@ -37,8 +37,12 @@ def _solver() -> highspy.Highs:
 
 
 def solve_lp(cost: np.ndarray, a_eq: np.ndarray | spmatrix, b_eq: np.ndarray, bounds: np.ndarray, *,
-             warm: bool = True) -> np.ndarray | None:
-    """The optimal x (``bounds``: one (lower, upper) row per column), or None when HiGHS finds no optimum."""
+             warm: bool = True, ranged: np.ndarray | None = None) -> np.ndarray | None:
+    """The optimal x (``bounds``: one (lower, upper) row per column), or None when HiGHS finds no optimum.
+
+    ``ranged``: (lower, upper) of the last ``len(ranged)`` rows, which are then inequalities (lower ≤ row·x ≤
+    upper) instead of equalities to ``b_eq``.
+    """
     a = csc_matrix(a_eq)
     rows, cols = a.shape
     lp = highspy.HighsLp()
@@ -46,7 +50,12 @@ def solve_lp(cost: np.ndarray, a_eq: np.ndarray | spmatrix, b_eq: np.ndarray, bo
     lp.col_cost_ = np.asarray(cost, dtype=float)
     lp.col_lower_ = np.ascontiguousarray(bounds[:, 0], dtype=float)
     lp.col_upper_ = np.ascontiguousarray(bounds[:, 1], dtype=float)
-    lp.row_lower_ = lp.row_upper_ = np.asarray(b_eq, dtype=float)
+    row_lower = np.array(b_eq, dtype=float)
+    row_upper = row_lower.copy()
+    if ranged is not None and len(ranged):
+        row_lower[rows - len(ranged):] = ranged[:, 0]
+        row_upper[rows - len(ranged):] = ranged[:, 1]
+    lp.row_lower_, lp.row_upper_ = row_lower, row_upper
     lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
     lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = cols, rows
     lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = a.indptr, a.indices, a.data
@@ -61,7 +70,7 @@ def solve_lp(cost: np.ndarray, a_eq: np.ndarray | spmatrix, b_eq: np.ndarray, bo
         if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
             if basis is not None:  # a stale start should never decide the answer: once more from scratch
                 _BASES.pop(key, None)
-                return solve_lp(cost, a_eq, b_eq, bounds, warm=False)
+                return solve_lp(cost, a_eq, b_eq, bounds, warm=False, ranged=ranged)
             return None
         _BASES[key] = h.getBasis()
         return np.array(h.getSolution().col_value, dtype=float)

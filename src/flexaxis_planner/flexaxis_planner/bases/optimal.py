@@ -324,18 +324,14 @@ def peak_scale(distance: float, edges: np.ndarray, max_velocity: float, max_acce
     bounds = np.column_stack([-np.concatenate([caps, caps[:n]]), np.concatenate([caps, caps[:n]])])
     bounds[:n, 0] = 0.0
     bounds[nv:, 0] = 0.0
-    if cuts:  # one slack per cut row: row·x − s = 0, |s| ≤ bound (scaled with its row)
-        k = cut.shape[0]
-        first = a_eq.shape[0] - k
-        slack = sparse.csc_matrix((-np.ones(k), (first + np.arange(k), np.arange(k))), shape=(a_eq.shape[0], k))
-        a_eq = sparse.hstack([a_eq, slack]).tocsc()
-        cost = np.concatenate([cost, np.zeros(k)])
+    ranged = None
+    if cuts:  # the cut rows are ranged: |row·x| ≤ bound (scaled with its row)
         b = float(cut_bound) / np.where(cut_scale > 0.0, cut_scale, 1.0)
-        bounds = np.vstack([bounds, np.column_stack([-b, b])])
-    x = solve_lp(cost, a_eq, np.zeros(a_eq.shape[0]), bounds)
+        ranged = np.column_stack([-b, b])
+    x = solve_lp(cost, a_eq, np.zeros(a_eq.shape[0]), bounds, ranged=ranged)
     if x is None:
         return math.inf, None
-    levels = x[:n] - x[nv:nv + n]
+    levels = x[:n] - x[nv:]
     reach = sign * float(pos[:n] @ levels + pos[n:] @ x[n:nv])  # D*(T)
     if not reach > 1e-12 * abs(d):
         return math.inf, None
