@@ -1,10 +1,12 @@
-"""The time-optimal zero-vibration laws (``optimal``, ``optimal_robust``) against independent references.
+"""The time-optimal laws ``optimal`` (zero residual at the modes) and ``optimal_robust`` (the residual within a
+tolerance over a band around every mode) against independent references.
 
-- the bound: a programme formulated apart (node values of a piecewise-linear velocity or
+- the bound: programmes formulated apart (node values of a piecewise-linear velocity or
   acceleration, Gauss-Legendre residual integrals, plain bisection on feasibility,
-  ``planner_reference.zero_vibration_bound``), and the paper's move numbers of the issue;
+  ``planner_reference.zero_vibration_bound`` and ``band_bound``), and the paper's move numbers of the issues;
 - the residual: eq. (1) simulated with scipy (first-order hold) and fitted after T_f
-  (``law_residual``), and the closed-form staircase residual of the held samples;
+  (``law_residual``), and the closed-form staircase residual of the held samples (``held_residual``,
+  ``band_residual_reference`` over a band);
 - the limits: sampled and knot values, over random moves and limits.
 """
 
@@ -16,9 +18,10 @@ import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
-from planner_reference import held_residual, law_residual, zero_vibration_bound
+from planner_reference import band_bound, band_residual_reference, held_residual, law_residual, zero_vibration_bound
 
 from flexaxis_planner.bases.optimal import plan_zero_vibration
+from flexaxis_planner.joint_tuning import PerJoint
 from flexaxis_planner.laws import plan
 from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.streamer import SetpointStreamer
@@ -31,19 +34,17 @@ DT = 1e-3
 @pytest.fixture(scope="module")
 def bounds() -> dict[tuple[str, float | None], float]:
     out = {}
-    for law, robust in (("optimal", False), ("optimal_robust", True)):
-        for jerk in (None, 100.0):
-            out[(law, jerk)] = zero_vibration_bound(0.9, 2.0, 4.0, jerk, [(9.8, 0.0132)], robust,
-                                                    lower=0.9, upper=1.2)
+    for jerk in (None, 100.0):
+        out[("optimal", jerk)] = zero_vibration_bound(0.9, 2.0, 4.0, jerk, [(9.8, 0.0132)], False,
+                                                      lower=0.9, upper=1.2)
     return out
 
 
 def test_independent_bound_matches_the_issue(bounds):
     assert bounds[("optimal", None)] == pytest.approx(0.951, abs=1e-3)
-    assert bounds[("optimal_robust", None)] == pytest.approx(0.9755, abs=1e-3)
 
 
-@pytest.mark.parametrize("law", ["optimal", "optimal_robust"])
+@pytest.mark.parametrize("law", ["optimal"])
 @pytest.mark.parametrize("jerk", [None, 100.0])
 def test_duration_within_half_a_percent_of_the_bound(bounds, law, jerk):
     traj = plan(law, 0.0, 0.9, Limits(2.0, 4.0, jerk), MODE, dt=DT)
@@ -53,7 +54,7 @@ def test_duration_within_half_a_percent_of_the_bound(bounds, law, jerk):
     assert traj.duration_s >= traj.metadata["lower_bound_s"]
 
 
-@pytest.mark.parametrize("law", ["optimal", "optimal_robust"])
+@pytest.mark.parametrize("law", ["optimal"])
 @pytest.mark.parametrize("jerk", [None, 100.0])
 def test_residual_in_simulation_is_zero_at_the_design_mode(law, jerk):
     lim = Limits(2.0, 4.0, jerk)
@@ -66,15 +67,90 @@ def test_residual_in_simulation_is_zero_at_the_design_mode(law, jerk):
     assert held_residual(traj.position, DT, 9.8, 0.0132) < 1e-6 * held_residual(bang.position, DT, 9.8, 0.0132)
 
 
-def test_robust_law_has_zero_frequency_derivative():
-    """Off the design mode the plain law's residual grows like δ, the robust one's like δ²."""
+def _band(fraction: float = 0.2, mode: Mode = MODE) -> list[tuple[float, float, float]]:
+    return [(mode.frequency_hz * (1 - fraction), mode.frequency_hz * (1 + fraction), mode.damping_ratio)]
+
+
+def _worst(position: np.ndarray, bands: list[tuple[float, float, float]], a_max: float, count: int = 241) -> float:
+    """The independent staircase residual over each band, ``count`` uniform frequencies (edges included)."""
+    return max(float(np.max(band_residual_reference(position, DT, np.linspace(lo, hi, count), z, a_max)))
+               for lo, hi, z in bands)
+
+
+def test_the_plain_optimal_law_is_fragile_off_its_mode():
+    """What ``optimal``'s docs say: zero residual at the mode, and 5 % off it more than ZV leaves (the issue's table)."""
     plain = plan("optimal", 0.0, 0.9, PAPER, MODE, dt=DT)
-    robust = plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT)
-    r = {d: (held_residual(plain.position, DT, 9.8 * (1 + d), 0.0132),
-             held_residual(robust.position, DT, 9.8 * (1 + d), 0.0132)) for d in (0.01, 0.02)}
-    assert r[0.02][0] / r[0.01][0] == pytest.approx(2.0, rel=0.1)
-    assert r[0.02][1] / r[0.01][1] == pytest.approx(4.0, rel=0.1)
-    assert r[0.02][1] < 0.2 * r[0.02][0]
+    zv = plan("zv", 0.0, 0.9, PAPER, MODE, dt=DT)
+    assert _worst(plain.position, _band(0.05), 4.0) > 5 * _worst(zv.position, _band(0.05), 4.0)
+
+
+@pytest.mark.parametrize("jerk", [None, 100.0])
+@pytest.mark.parametrize("options", [{}, {"tolerance": 0.134}, {"tolerance": 0.026, "band_fraction": 0.1}])
+def test_robust_law_holds_the_tolerance_over_the_band_on_the_streamed_samples(jerk, options):
+    """The issue's check: 241 frequencies across the band, each within the tolerance with 1e-3 slack, computed
+    apart from the planner on the samples as streamed (fails on main: the option tolerance was unknown, and the
+    zero-derivative law leaves 2.6 over ±20 %)."""
+    lim = Limits(2.0, 4.0, jerk)
+    traj = plan("optimal_robust", 0.0, 0.9, lim, MODE, dt=DT, **options)
+    assert "fallback" not in traj.metadata
+    tol = options.get("tolerance", 0.05)
+    assert _worst(traj.position, _band(options.get("band_fraction", 0.2)), 4.0) <= tol * (1 + 1e-3)
+    assert np.max(np.abs(traj.velocity)) <= 2.0 * (1 + 1e-9) and np.max(np.abs(traj.acceleration)) <= 4.0 * (1 + 1e-9)
+    if jerk is not None:
+        assert np.max(np.abs(np.diff(traj.acceleration))) <= jerk * DT * (1 + 1e-9)
+    assert traj.position[-1] == 0.9 and traj.velocity[-1] == 0.0
+    # the shortest move within the bound: shorter than SI and ZVD, longer than the zero-residual law
+    assert traj.duration_s < plan("si", 0.0, 0.9, lim, MODE, dt=DT).duration_s
+    assert traj.duration_s > plan("optimal", 0.0, 0.9, lim, MODE, dt=DT).duration_s
+
+
+@pytest.mark.parametrize(("shaper", "fraction"), [("si", 0.2), ("ei", 0.2), ("zvd", 0.1)])
+def test_at_a_shapers_own_band_residual_the_robust_law_is_five_percent_shorter(shaper, fraction):
+    """The issue's numbers: SI's (EI's) worst residual over ±20 %, ZVD's over ±10 %: at least 5 % less time."""
+    shaped = plan(shaper, 0.0, 0.9, PAPER, MODE, dt=DT)
+    worst = _worst(shaped.position, _band(fraction), 4.0)
+    ours = plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT, tolerance=worst, band_fraction=fraction)
+    assert _worst(ours.position, _band(fraction), 4.0) <= worst * (1 + 1e-3)
+    assert ours.duration_s <= 0.95 * shaped.duration_s
+
+
+def test_robust_law_is_within_half_a_percent_of_an_independent_bound():
+    """``band_bound`` relaxes the circle to a 16-gon around it at 41 frequencies (a lower bound up to its own
+    discretisation: 120 velocity nodes, 7.9 ms); the planner's ~70 intervals and its 1e-3 root bracket add less
+    than 0.5 % (the issue's bound)."""
+    ours = plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT, tolerance=0.134)
+    bound = band_bound(0.9, 2.0, 4.0, _band(0.2), 0.134, nodes=120, frequencies=41, sides=16, lower=0.95,
+                       upper=1.1, relative_tolerance=1e-3)
+    assert bound * 0.995 <= ours.duration_s <= bound * 1.005
+
+
+def test_robust_law_options_are_checked_and_named():
+    with pytest.raises(ValueError, match="tolerance"):
+        plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT, tolerance=1.5)
+    with pytest.raises(ValueError, match="band_fraction"):
+        plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT, band_fraction=0.0)
+    with pytest.raises(ValueError, match="band_hz"):
+        plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT, band_hz=(1.0, 2.0))
+    with pytest.raises(ValueError, match="either band_hz or band_fraction"):
+        plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT, band_hz=(9.0, 11.0), band_fraction=0.1)
+    with pytest.raises(ValueError, match="intervals"):
+        plan("optimal", 0.0, 0.9, PAPER, MODE, dt=DT, tolerance=0.1)
+
+
+def test_robust_law_band_hz_and_per_joint_tolerances_finish_together():
+    modes = [MODE, Mode(15.0, 0.02)]
+    traj = plan("optimal_robust", [0.0, 0.2], [0.9, -0.1], Limits([2.0, 1.0], [4.0, 3.0]), PerJoint(modes), dt=DT,
+                tolerance=[0.1, 0.05])
+    assert traj.position.shape[1] == 2 and "fallback" not in traj.metadata
+    np.testing.assert_array_equal(traj.position[-1], [0.9, -0.1])
+    alone = [plan("optimal_robust", s, g, Limits(v, a), m, dt=DT, tolerance=t).duration_s
+             for s, g, v, a, m, t in ((0.0, 0.9, 2.0, 4.0, modes[0], 0.1), (0.2, -0.1, 1.0, 3.0, modes[1], 0.05))]
+    assert traj.duration_s == pytest.approx(max(alone), abs=1.5 * DT)
+    assert _worst(traj.position[:, 0], _band(0.2, modes[0]), 4.0) <= 0.1 * (1 + 1e-3)
+    assert _worst(traj.position[:, 1], _band(0.2, modes[1]), 3.0) <= 0.05 * (1 + 1e-3)
+    narrow = plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT, band_hz=(9.3, 10.3))
+    assert _worst(narrow.position, [(9.3, 10.3, 0.0132)], 4.0) <= 0.05 * (1 + 1e-3)
+    assert narrow.duration_s < plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT).duration_s
 
 
 def test_multi_joint_moves_finish_together_each_without_residual():
@@ -159,7 +235,9 @@ def test_never_breaks_a_limit_and_cancels_the_mode(distance, v, a, jerk, f, z, r
         assert np.max(np.abs(traj.jerk)) <= jerk * (1 + 1e-9)
         assert np.max(np.abs(np.diff(traj.acceleration))) <= jerk * DT * (1 + 1e-9)
     assert traj.position[-1] == 0.1 + sign * distance and traj.velocity[-1] == 0.0
-    if fallback is None:  # a fallback law cancels the mode by its own design, tested with it
+    if fallback is None and robust:  # within the tolerance over ±20 % on the streamed samples
+        assert _worst(traj.position, _band(0.2, Mode(f, z)), a) <= 0.05 * (1 + 1e-3)
+    elif fallback is None:  # a fallback law cancels the mode by its own design, tested with it
         bang = plan("bangbang", 0.1, 0.1 + sign * distance, Limits(v, a), dt=DT)
         floor = 128 * np.finfo(float).eps * end_position_terms(traj, jerk is not None)
         assert held_residual(traj.position, DT, f, z) <= 1e-6 * held_residual(bang.position, DT, f, z) + floor
@@ -187,9 +265,15 @@ def test_falls_back_with_a_reason():
     assert slow.duration_s == pytest.approx(plan("zv", 0.0, 0.9, PAPER, MODE, dt=DT).duration_s)
     # a mode at the servo rate: every held sample looks the same to it (z = e^{-p·dt} = 1), so the
     # held residual is the distance itself and no profile cancels it at any duration
-    none = plan("optimal_robust", 0.0, 0.9, PAPER, Mode(1.0 / DT, 0.0), dt=DT)
-    assert none.metadata["fallback"]["law"] == "zvd"
+    none = plan("optimal", 0.0, 0.9, PAPER, Mode(1.0 / DT, 0.0), dt=DT)
+    assert none.metadata["fallback"]["law"] == "zv"
     assert "no zero-vibration profile" in none.metadata["fallback"]["reason"]
+    # the robust law falls back on SI with its own tolerance and band
+    slow = plan("optimal_robust", 0.0, 0.9, PAPER, MODE, dt=DT, time_budget_s=1e-9, tolerance=0.1, band_fraction=0.3)
+    assert slow.metadata["fallback"]["law"] == "si"
+    si = plan("si", 0.0, 0.9, PAPER, MODE, dt=DT, tolerance=0.1, band_fraction=0.3)
+    assert slow.duration_s == si.duration_s
+    np.testing.assert_array_equal(slow.position, si.position)
 
 
 def test_bad_options_are_named():
@@ -234,5 +318,5 @@ def test_a_move_needing_a_huge_programme_falls_back_instead_of_filling_the_memor
 
 def test_a_vanishing_move_falls_back_with_a_reason():
     tr = plan("optimal_robust", 0.0, 2e-177, Limits(2.0, 4.0, 100.0), Mode(9.8, 0.0132), 1e-3)
-    assert tr.metadata["fallback"] == {"law": "zvd", "reason": "a 2e-177 m move is too short for the programme's scaling"}
+    assert tr.metadata["fallback"] == {"law": "si", "reason": "a 2e-177 m move is too short for the programme's scaling"}
     assert np.all(np.isfinite(tr.position))

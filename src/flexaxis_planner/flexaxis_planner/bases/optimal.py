@@ -68,6 +68,8 @@ def _sparse_rows(rows: int, cols: int, entries: Sequence[tuple[np.ndarray, int |
 class ProgrammeTooLarge(ValueError):
     """The move needs more than MAX_INTERVALS intervals."""
 """The root search's first duration: the lower bound plus this many mode periods."""
+MAX_CUT_ENTRIES = 100_000
+"""Intervals × residual bounds a band programme may have (its bound rows are dense): beyond, the law falls back."""
 
 
 @dataclass(frozen=True)
@@ -270,6 +272,9 @@ def peak_scale(distance: float, edges: np.ndarray, max_velocity: float, max_acce
     if n > MAX_INTERVALS:
         raise ProgrammeTooLarge(f"the programme needs {n} intervals on {float(edges[-1]):.4g} s, more than "
                                 f"{MAX_INTERVALS} (a long move, a fast mode or a tight jerk limit)")
+    if cuts and n * len(cuts) > MAX_CUT_ENTRIES:
+        raise ProgrammeTooLarge(f"the band programme needs {n} intervals × {len(cuts)} residual bounds, more than "
+                                f"{MAX_CUT_ENTRIES} entries (a long move against the mode period or a tight jerk limit)")
     T = float(edges[-1])
     d = float(distance)
     order = 2 if max_jerk is None else 3
