@@ -8,7 +8,12 @@
   j_max = 100 m/s³, over the independent bound (``test/planner/planner_reference``: a
   programme formulated apart, finer discretisation, plain bisection);
 - residual after the move on the project's plant simulation (eq. (1), ``ReducedModel``,
-  k_v 14, k_fv 1), fitted by the project's metrics with the mode known, over bang-bang's.
+  k_v 14, k_fv 1), fitted by the project's metrics with the mode known, over bang-bang's;
+- the band-robust law ``optimal_robust``: the frontier (T_f against the worst residual over ±20 % of the
+  mode, ``band_residual``, in units of a_max/ω², 241 frequencies, on the streamed samples) with every
+  shaper's point beside it; at SI's (EI's) own worst residual over ±20 % and ZVD's over ±10 %, the
+  duration over the shaper's and over an independent bound (``planner_reference.band_bound``: velocity
+  nodes, Gauss-Legendre integrals, a 24-gon around the circle at 61 frequencies, bisection).
 
 Run: ``.venv/bin/python bench/bench_optimal.py [--moves N] [--hogs N]`` (``--hogs``: that many
 bounded CPU hogs, ``flexaxis_sim.graph.load.CpuHogs``, run beside it).
@@ -26,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flexaxis_planner.band_residual import worst_band_residual
 from flexaxis_planner.bases import highs_lp
 from flexaxis_planner.bases import optimal as optimal_base
 from flexaxis_planner.laws import plan
@@ -35,7 +41,8 @@ from flexaxis_sim.measure.metrics import move_metrics
 from flexaxis_sim.plant.reduced import ReducedModel
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test" / "planner"))
-from planner_reference import zero_vibration_bound  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))
+from planner_reference import band_bound, zero_vibration_bound  # noqa: E402
 
 DISTANCE = 0.9
 DT = 1e-3
@@ -46,6 +53,7 @@ def _clear(bases: bool = False) -> None:
     """Forget planned moves (and with ``bases`` the LP's warm-start bases too: a first move ever)."""
     optimal_base._shortest.cache_clear()
     optimal_base._at_duration.cache_clear()
+    optimal_base._band_limited.cache_clear()
     if bases:
         highs_lp._BASES.clear()
 
@@ -116,7 +124,7 @@ def bound_and_residual() -> list[dict[str, float | str | None]]:
     rows: list[dict[str, float | str | None]] = []
     bang = plan("bangbang", 0.0, DISTANCE, Limits(2.0, 4.0), dt=DT)
     bang_residual = _residual(bang.position, bang.duration_s)
-    for law, robust in (("optimal", False), ("optimal_robust", True)):
+    for law, robust in (("optimal", False),):
         for jerk in (None, 100.0):
             traj = plan(law, 0.0, DISTANCE, Limits(2.0, 4.0, jerk), MODE, DT)
             bound = zero_vibration_bound(DISTANCE, 2.0, 4.0, jerk, [(9.8, 0.0132)], robust, lower=0.9, upper=1.2)
@@ -124,6 +132,62 @@ def bound_and_residual() -> list[dict[str, float | str | None]]:
                          "ratio": traj.duration_s / bound,
                          "residual_over_bangbang": _residual(traj.position, traj.duration_s) / bang_residual})
     return rows
+
+
+FRONTIER_TOLERANCES = (0.01, 0.02, 0.03, 0.05, 0.08, 0.134, 0.2, 0.35, 0.6)
+POINT_LAWS = ("bangbang", "zv", "zvd", "zvdd", "mzv", "ei", "2hump_ei", "si", "optimal", "jerk")
+
+
+def _band(fraction: float) -> list[tuple[float, float, float]]:
+    return [(MODE.frequency_hz * (1 - fraction), MODE.frequency_hz * (1 + fraction), MODE.damping_ratio)]
+
+
+def band_frontier(fraction: float = 0.2) -> tuple[list[dict[str, float]], list[dict[str, float | str]]]:
+    """The paper's move: optimal_robust's (T_f, worst residual) per tolerance, and every other law's point."""
+    curve = []
+    for tol in FRONTIER_TOLERANCES:
+        tr = plan("optimal_robust", 0.0, DISTANCE, Limits(2.0, 4.0), MODE, DT, tolerance=tol, band_fraction=fraction)
+        curve.append({"tolerance": tol, "duration_s": tr.duration_s,
+                      "worst": worst_band_residual(tr.position, DT, _band(fraction), 4.0),
+                      "fallback": tr.metadata.get("fallback", {}).get("law")})
+    points: list[dict[str, float | str]] = []
+    for law in POINT_LAWS:
+        tr = plan(law, 0.0, DISTANCE, Limits(2.0, 4.0), MODE, DT)
+        points.append({"law": law, "duration_s": tr.duration_s,
+                       "worst": worst_band_residual(tr.position, DT, _band(fraction), 4.0)})
+    return curve, points
+
+
+def band_comparison() -> list[dict[str, float | str]]:
+    """At each shaper's own worst band residual: optimal_robust's duration over the shaper's and the bound."""
+    rows: list[dict[str, float | str]] = []
+    for shaper, fraction in (("si", 0.2), ("ei", 0.2), ("zvd", 0.1)):
+        shaped = plan(shaper, 0.0, DISTANCE, Limits(2.0, 4.0), MODE, DT)
+        worst = worst_band_residual(shaped.position, DT, _band(fraction), 4.0)
+        ours = plan("optimal_robust", 0.0, DISTANCE, Limits(2.0, 4.0), MODE, DT, tolerance=worst,
+                    band_fraction=fraction)
+        bound = band_bound(DISTANCE, 2.0, 4.0, _band(fraction), worst, lower=0.95, upper=1.1)
+        rows.append({"shaper": shaper, "fraction": fraction, "tolerance": worst, "shaper_s": shaped.duration_s,
+                     "ours_s": ours.duration_s, "ours_worst": worst_band_residual(ours.position, DT, _band(fraction), 4.0),
+                     "bound_s": bound, "shorter": 1.0 - ours.duration_s / shaped.duration_s,
+                     "over_bound": ours.duration_s / bound - 1.0})
+    return rows
+
+
+def robust_planning_ms(moves: int) -> dict[str, float]:
+    """optimal_robust on the paper's move: median cold (caches cleared, learned cuts kept), and cached."""
+    cold = []
+    for _ in range(moves):
+        _clear()
+        start = time.perf_counter()
+        plan("optimal_robust", 0.0, DISTANCE, Limits(2.0, 4.0), MODE, DT)
+        cold.append(time.perf_counter() - start)
+    warm = []
+    for _ in range(moves):
+        start = time.perf_counter()
+        plan("optimal_robust", 0.0, DISTANCE, Limits(2.0, 4.0), MODE, DT)
+        warm.append(time.perf_counter() - start)
+    return {"cold_ms": statistics.median(cold) * 1e3, "cached_ms": statistics.median(warm) * 1e3}
 
 
 def main() -> None:
@@ -154,6 +218,21 @@ def main() -> None:
         jerk = "none" if row["max_jerk"] is None else f"{row['max_jerk']:g}"
         print(f"  {row['law']:<15} j_max {jerk:>5}: T {row['duration_s']:.4f} s, bound {row['bound_s']:.4f} s, "
               f"ratio {row['ratio']:.4f}, residual / bang-bang {row['residual_over_bangbang']:.2e}")
+    robust = robust_planning_ms(args.moves)
+    print(f"optimal_robust on the {DISTANCE * 1e3:.0f} mm move: median cold {robust['cold_ms']:.1f} ms, "
+          f"cached {robust['cached_ms']:.3f} ms")
+    curve, points = band_frontier()
+    print("frontier over ±20 % (worst residual in a_max/omega^2 on the streamed samples, 241 frequencies):")
+    for c in curve:
+        note = f" (fell back on {c['fallback']})" if c["fallback"] else ""
+        print(f"  optimal_robust tolerance {c['tolerance']:<6g} T_f {c['duration_s']:.4f} s, worst {c['worst']:.4f}{note}")
+    for pnt in points:
+        print(f"  {pnt['law']:<14} T_f {pnt['duration_s']:.4f} s, worst {pnt['worst']:.4f}")
+    print("at the shaper's own worst band residual (bound: planner_reference.band_bound):")
+    for r in band_comparison():
+        print(f"  {r['shaper']:<4} ±{r['fraction'] * 100:.0f} %: tolerance {r['tolerance']:.4f}, {r['shaper']} "
+              f"{r['shaper_s']:.4f} s, optimal_robust {r['ours_s']:.4f} s (worst {r['ours_worst']:.4f}), "
+              f"{100 * r['shorter']:.1f} % shorter; bound {r['bound_s']:.4f} s, {100 * r['over_bound']:+.2f} % over it")
     if not math.isfinite(times["cold_ms[optimal]"]):
         raise SystemExit(1)
 

@@ -36,11 +36,12 @@ def test_every_law_is_one_row_and_the_name_lists_are_views_of_the_table():
     assert set(laws.SHAPER_LAWS) == {n for n, r in LAWS.items() if r.family == "shaper"}
     assert set(laws.JERK_LAWS) == {"jerk", "damped_jerk"}
     assert set(laws.SMOOTH_LAW_NAMES) == {"sine", "square_sine", "minjerk"}
-    assert laws.OPTIMAL_LAWS == {"optimal": "zv", "optimal_robust": "zvd"}
+    assert laws.OPTIMAL_LAWS == {"optimal": "zv", "optimal_robust": "si"}
     for name, row in LAWS.items():
         assert laws.law_options(name) == row.options
         assert (row.filter is None) == (laws.law_filter(name, [MODE], {}) is None)
-    assert [n for n, r in LAWS.items() if r.takes_tolerance] == ["ei", "2hump_ei", "3hump_ei", "si"]
+    assert [n for n, r in LAWS.items() if r.takes_tolerance] == ["ei", "2hump_ei", "3hump_ei", "si", "optimal_robust"]
+    assert [n for n, r in LAWS.items() if r.takes_band] == ["si", "optimal_robust"]
     assert [n for n, r in LAWS.items() if not r.positive] == ["um_zv"]
     with pytest.raises(ValueError, match="law must be one of"):
         law_row("zvx")
