@@ -27,6 +27,7 @@ setup(
         # Verbs of the `flexaxis` command; other packages add their own.
         "flexaxis.verbs": [
             "shaper = flexaxis_planner.verbs.shaper",
+            "law = flexaxis_planner.verbs.law",
         ],
     },
 )

@@ -52,3 +52,33 @@ def test_text_output(capsys):
 def test_errors(capsys, argv, message):
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+def _law(capsys, *argv):
+    assert main(["law", *argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_law_inspection_gives_the_duration_and_the_band_residual(capsys):
+    """`flexaxis law` (new): SI's worst residual over ±20 % on the paper's move (the issue's 0.134), and
+    optimal_robust at that tolerance shorter by at least 5 % and within it (fails on main: no such verb)."""
+    si = _law(capsys, "si", "--frequency", "9.8", "--damping", "0.0132")
+    assert si["band_hz"] == pytest.approx([9.8 * 0.8, 9.8 * 1.2])
+    assert si["worst_residual"] == pytest.approx(0.134, abs=2e-3)
+    ours = _law(capsys, "optimal_robust", "--frequency", "9.8", "--damping", "0.0132",
+                "--tolerance", str(si["worst_residual"]))
+    assert ours["worst_residual"] <= si["worst_residual"] * (1 + 1e-3)
+    assert ours["duration_s"] <= 0.95 * si["duration_s"] and ours["fallback"] is None
+    assert main(["law", "zv", "--frequency", "9.8", "--band", "9", "10.5"]) == 0
+    assert "worst residual over 9.0000 .. 10.5000 Hz" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["law", "zz", "--frequency", "9.8"], "law must be one of"),
+    (["law", "zv", "--frequency", "9.8", "--tolerance", "0.1"], "--tolerance applies to the laws that take one"),
+    (["law", "si", "--frequency", "9.8", "--band", "10", "12"], "band_hz must contain the nominal frequency"),
+    (["law", "zv", "--frequency", "9.8", "--velocity", "-1"], "velocity"),
+])
+def test_law_errors_are_named(capsys, argv, message):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err

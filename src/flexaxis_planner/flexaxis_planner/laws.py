@@ -21,12 +21,19 @@ bases (``bases/plans.py``), its filter factory, options and fallback; ``build_mo
 - ``damped_jerk``: the same with the damped box (T_j = k/f_d, zeros on the damped poles);
 - smooth laws ``sine``, ``square_sine``, ``minjerk``: the shortest duration that respects
   v_max, a_max (and j_max if given);
-- ``optimal``, ``optimal_robust``: the minimum-duration profile with zero residual at every
-  mode (robust: also zero derivative with respect to the frequency) under v_max, a_max
-  (and j_max), from a linear programme on N equal intervals (``bases.optimal``), unfiltered;
-  the held samples at the servo period are corrected to zero residual too. When no profile
-  is found (or planning takes longer than the option ``time_budget_s``) the law falls back
-  to ``zv`` (``zvd`` for the robust law) and says why in ``metadata["fallback"]``.
+- ``optimal``: the minimum-duration profile with zero residual at every mode under v_max, a_max
+  (and j_max), from a linear programme on N intervals (``bases.optimal``), unfiltered; the held
+  samples at the servo period are corrected to zero residual too. It is **not robust**: 5 % off
+  the mode it leaves ten times ZV's residual (2.05 against 0.21 a_max/ω² on the paper's move);
+- ``optimal_robust``: the minimum-duration profile whose residual (``band_residual``: the amplitude
+  after the move over a_max/ω², which for a shaped acceleration step is the shaper's V) stays within
+  ``tolerance`` (default 0.05) at every frequency of a band around each mode (``band_hz``, or
+  ± ``band_fraction``, default 0.2, as for ``si``); the programme bounds it at finitely many
+  frequencies and the planned move, as streamed at the servo period, is checked at 241 frequencies
+  per band and tightened until each is within the tolerance (1e-3 slack). Jerk-limited with
+  ``max_jerk`` (piecewise-constant jerk). When no profile is found (or planning takes longer than the
+  option ``time_budget_s``, or the programme would be too large) the optimal laws fall back to ``zv``
+  (``si`` with the same tolerance and band for the robust law) and say why in ``metadata["fallback"]``.
 
 ``mode`` (``joint_tuning.ModeSpec``) is a ``Mode`` or a sequence of them, shared by every joint
 (several modes cascade one filter per mode), or one entry per joint: ``PerJoint([...])`` (each entry
@@ -200,8 +207,8 @@ def plan(law: str, start: Any, target: Any, limits: Limits, mode: ModeSpec = Non
     """Plan ``law`` from ``start`` to ``target`` (scalars, or 1-D arrays one per joint) and sample it at ``dt``.
 
     ``limits`` may hold per-joint arrays; ``mode`` (shared, or per joint: module docs) is required
-    by every filtered law. Options: ``tolerance`` (EI family, SI), ``band_hz``/``band_fraction``
-    (SI), ``jerk_multiple``/``jerk_time_s`` (jerk laws); all but ``jerk_time_s`` one value or one
+    by every filtered law. Options: ``tolerance`` (EI family, SI, optimal_robust), ``band_hz``/``band_fraction``
+    (SI, optimal_robust), ``jerk_multiple``/``jerk_time_s`` (jerk laws); all but ``jerk_time_s`` one value or one
     per joint. Raises ValueError on bad input.
     """
     law_row(law)
