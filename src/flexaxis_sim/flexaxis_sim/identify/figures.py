@@ -94,6 +94,7 @@ def residual_figure(rec: Recommendation, path: Path) -> Path:
     shown = [r for r in rows if r.verdict == "recommended"]
     shown += [r for r in rows if r.meets_tolerance and r not in shown][:_MAX_LAWS - 1]
     shown += sorted((r for r in rows if not r.meets_tolerance), key=lambda r: r.worst_residual)[:1]
+    shown = [r for r in shown if rec.filter_of(r) is not None]  # an unfiltered law (optimal_robust) has no V(f)
     for k, row in enumerate(shown):
         filt = rec.filter_of(row)
         v = filt.standard_residual(grid, rec.damping_ratio)  # V, as the recommendation judges it

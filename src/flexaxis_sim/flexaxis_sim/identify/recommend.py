@@ -8,7 +8,11 @@ over the unshaped move's with the same base). The planner node designs SI for th
 symmetric band f (1 +- insensitivity), so the band evaluated is the symmetric hull of the
 given one, which contains it. Each candidate's duration cost is the time its planned
 reference move (``plan``, 0 to ``distance_m`` under the limits) takes beyond the
-bang-bang move's. The recommendation is the fastest candidate whose worst residual over
+bang-bang move's. The band-robust optimal law (the table's optimal row that takes a band,
+``optimal_robust``) is a candidate too, planned on the reference move with the tolerance and
+the band; its worst residual is ``band_residual``'s on the planned move (the residual after the
+move over a_max/omega^2, at most the tolerance when it meets it: no more than a shaped step with
+V at the tolerance leaves). The recommendation is the fastest candidate whose worst residual over
 the band meets the tolerance.
 """
 
@@ -21,6 +25,9 @@ from pathlib import Path
 from typing import Any
 
 from flexaxis_msgs_py.checks import require_positive, require_tolerance
+from flexaxis_planner.band_residual import worst_band_residual
+from flexaxis_planner.bases.optimal import BAND_SLACK
+from flexaxis_planner.law_table import LAWS
 from flexaxis_planner.laws import law_filter, plan
 from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.tuning import Candidate, select_law
@@ -92,6 +99,16 @@ def recommend(joint: str, frequency_hz: float, damping_ratio: float, band_hz: tu
         duration = plan(candidate.law, 0.0, distance, limits, mode, dt, **candidate.options).duration_s
         verdict = "meets" if candidate.meets_tolerance else "fails"
         out.rows.append(replace(candidate, options=dict(candidate.options)).on_move(duration, duration - base, verdict))
+    for row in LAWS.values():
+        if row.family == "optimal" and row.takes_band:
+            opts = {"tolerance": tol, "band_fraction": x}
+            traj = plan(row.name, 0.0, distance, limits, mode, dt, **opts)
+            worst = worst_band_residual(traj.position, dt, [(band[0], band[1], z)], float(max_acceleration))
+            fallback = traj.metadata.get("fallback")
+            meets = worst <= tol * (1.0 + BAND_SLACK)
+            verdict = ("meets" if meets else "fails") + (f" (fell back on {fallback['law']})" if fallback else "")
+            out.rows.append(Candidate(row.name, opts, traj.duration_s - base, worst, meets, False).on_move(
+                traj.duration_s, traj.duration_s - base, verdict))
     feasible = [row for row in out.rows if row.meets_tolerance]
     best = min(feasible, key=lambda row: (row.duration_s, row.worst_residual))
     out.rows = [replace(r, verdict="recommended") if r is best else r for r in out.rows]
