@@ -71,9 +71,17 @@ def test_table_and_recommendation_files(bag: Path, tmp_path: Path, capsys) -> No
     options = {k: v for k, v in rec["recommended_options"].items()}
     filt = law_filter(planner["law"], [Mode(f, z)], options)
     grid = np.linspace(band[0], band[1], 401)
-    # the literature's V (relative to an impulse at the filter's end), as shapers are designed and selected
-    assert max(filt.standard_residual(g, z) for g in grid) <= planner["tolerance"] * (1 + 1e-6)
     limits = Limits(1.5, 5.0, 100.0)
+    if filt is not None:
+        # the literature's V (relative to an impulse at the filter's end), as shapers are designed and selected
+        assert max(filt.standard_residual(g, z) for g in grid) <= planner["tolerance"] * (1 + 1e-6)
+    else:  # the band-robust optimal law: its planned move's residual over a_max/ω², the staircase's closed form
+        x = plan(planner["law"], 0.0, 0.4, limits, Mode(f, z), 1e-3, **options).position
+        w = 2 * np.pi * np.linspace(band[0], band[1], 241)
+        p = w * complex(-z, np.sqrt(1 - z * z))
+        lag = (x.size - 1 - np.arange(x.size)) * 1e-3
+        r = np.abs(np.exp(p[:, None] * lag[None, :]) @ np.diff(x, prepend=x[0])) * w**2 / 5.0
+        assert r.max() <= planner["tolerance"] * (1 + 1e-3)
     best = plan(planner["law"], 0.0, 0.4, limits, Mode(f, z), 1e-3, **options).duration_s
     for row in rec["laws"]:
         if row["meets_tolerance"]:
