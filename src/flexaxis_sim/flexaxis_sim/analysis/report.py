@@ -22,7 +22,7 @@ import numpy as np
 
 from flexaxis_msgs_py.json_rules import json_safe
 from flexaxis_msgs_py.moves import REPORT_KEYS
-from flexaxis_sim.analysis.bound import move_bound_s, over_bound
+from flexaxis_sim.analysis.bound import band_residual_of, move_bound_s, over_bound
 from flexaxis_sim.analysis.compare import MATCH_ABS_TOL, MATCH_REL_TOL
 from flexaxis_sim.analysis.results import Analysis, MoveAnalysis
 
@@ -69,6 +69,7 @@ def move_entry(move: MoveAnalysis) -> dict[str, Any]:
         zero_vibration_bound_s=move_bound_s(move),
         duration_over_bound=over_bound(move, "duration_s"),
         cycle_time_over_bound=over_bound(move, "cycle_time_s"),
+        band_residual=band_residual_of(move),
         monitor=None if move.monitor is None else {k: move.monitor[k] for k in move.monitor},
         matches_monitor=move.matches_monitor,
         mismatches=list(move.mismatches),
@@ -141,6 +142,9 @@ def by_law(analysis: Analysis) -> list[dict[str, Any]]:
             # T_f and cycle time over the zero-vibration bound (law optimal), mean over the moves
             "duration_over_bound": _mean(over_bound(m, "duration_s") for m in moves),
             "cycle_time_over_bound": _mean(over_bound(m, "cycle_time_s") for m in moves),
+            # the worst residual over ±20 % of the planner's mode the recorded setpoints leave (a_max/ω²)
+            "band_residual": max((b for b in (band_residual_of(m) for m in moves) if math.isfinite(b)),
+                                 default=math.nan),
         }
         for law, moves in groups.items()
     ]
@@ -287,7 +291,8 @@ def _percent(value: Any) -> str:
 
 def _law_table(data: Mapping[str, Any], floor_m: float) -> list[str]:
     header = ["law", "moves", "settled", "cycle mean s", "cycle worst s", "cycle % of bang-bang",
-              "residual mean mm", "residual worst mm", "residual % of bang-bang", "T_f / bound", "cycle / bound"]
+              "residual mean mm", "residual worst mm", "residual % of bang-bang", "T_f / bound", "cycle / bound",
+              "band residual ±20 %"]
     rows = []
     for row in data["by_law"]:
         res, cyc = row["residual_vibration_m"], row["cycle_time_s"]
@@ -296,6 +301,7 @@ def _law_table(data: Mapping[str, Any], floor_m: float) -> list[str]:
             _percent(row["cycle_time_percent_of_bangbang"]), residual_mm(res["mean"], floor_m),
             residual_mm(res["max"], floor_m), _percent(row["residual_percent_of_bangbang"]),
             _num(row["duration_over_bound"], 1.0, 4), _num(row["cycle_time_over_bound"], 1.0, 4),
+            _num(row.get("band_residual"), 1.0, 3),
         ])
     return _markdown_table(header, rows)
 
@@ -350,7 +356,9 @@ def report_markdown(analysis: Analysis, data: Mapping[str, Any], figures: Mappin
             f"bang-bang's (the paper's reference); '-' without one. Residuals below the measurement floor "
             f"({floor_m * 1e3:.3g} mm, 1 % of the {analysis.settings['band_m'] * 1e3:g} mm band) read '< floor'. "
             "/ bound: the mean T_f (cycle time) over the zero-vibration bound, the T_f of law optimal for the "
-            "same distance, limits and planner mode (the shortest move without residual vibration).",
+            "same distance, limits and planner mode (the shortest move without residual vibration). Band "
+            "residual: the worst residual over ±20 % of the planner's mode that the recorded setpoints leave, in "
+            "units of a_max/ω² (one unshaped acceleration jump; a shaped step's V), at 241 frequencies.",
             "",
             *_law_table(data, floor_m),
         ]

@@ -111,7 +111,8 @@ def zero_vibration_bound_s(move: dict[str, Any]) -> float:
 
 
 def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> str:
-    """One row per law, one column group per case: T_f, residual, cycle time, lost samples; T_f over the bound."""
+    """One row per law, one column group per case: T_f, residual, cycle time, lost samples; T_f over the bound and
+    the band residual of the setpoints (``analysis.bound.band_residual_of``)."""
     laws = list(dict.fromkeys(m["law"] for m in moves))
     by_key = {(m["law"], m["case"] or m.get("joint")): m for m in moves}  # a one-joint move has no case label
     try:
@@ -120,8 +121,8 @@ def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> 
         bound = None
     cell = f"{'T_f s':>7} {'resid mm':>9} {'cycle s':>8} {'lost':>5}"
     width = len(cell)  # every group (case name, column names, values) is exactly this wide
-    head1 = f"{'law':<15}" + "".join(f" | {case:^{width}}" for case in cases) + f" | {'bound':>9}"
-    head2 = f"{'':<15}" + "".join(f" | {cell}" for _ in cases) + f" | {'T_f/bound':>9}"
+    head1 = f"{'law':<15}" + "".join(f" | {case:^{width}}" for case in cases) + f" | {'bound':>9} | {'band':>8}"
+    head2 = f"{'':<15}" + "".join(f" | {cell}" for _ in cases) + f" | {'T_f/bound':>9} | {'resid':>8}"
     lines = [head1, head2, "-" * len(head2)]
     for law in laws:
         row = f"{law:<15}"
@@ -134,7 +135,9 @@ def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> 
                     f"{_num(m['cycle_time_s'], 3, 8)} {int(m.get('lost_setpoints') or 0):>5}")
         durations = [by_key[(law, c)]["duration_s"] for c in cases if (law, c) in by_key]
         ratio = None if bound is None or not durations else float(durations[0]) / bound
-        row += f" | {_num(ratio, 4, 9)}"
+        band = [by_key[(law, c)].get("band_residual") for c in cases if (law, c) in by_key]
+        band = [float(b) for b in band if b is not None and math.isfinite(float(b))]
+        row += f" | {_num(ratio, 4, 9)} | {_num(max(band) if band else None, 3, 8)}"
         lines.append(row)
     needed = [(float(m["settle_window_needed_s"]), m["law"], m["case"]) for m in moves
               if m.get("settle_window_needed_s") is not None and math.isfinite(float(m["settle_window_needed_s"]))]
@@ -145,6 +148,8 @@ def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> 
     if bound is not None:
         lines.append(f"bound: the shortest move with zero residual at the planner's mode under the same limits "
                      f"(law optimal), T_f = {bound:.4f} s")
+    lines.append("band resid: the worst residual over ±20 % of the planner's mode the recorded setpoints leave, "
+                 "in a_max/omega^2")
     return "\n".join(lines)
 
 
