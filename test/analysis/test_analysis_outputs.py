@@ -223,3 +223,34 @@ def test_the_bound_lies_between_bang_bang_and_zv():
     assert bang < bound < bang + 0.5 / (9.8 * math.sqrt(1 - 0.0132**2))
     assert zero_vibration_bound_s(0.9, 2.0, 4.0, 0.0, 9.8, 0.0132) == bound  # max_jerk 0: no jerk limit
     assert math.isnan(zero_vibration_bound_s(0.9, 2.0, 4.0, None, math.nan, 0.0132))  # no mode, no bound
+
+
+def test_band_residual_of_a_recorded_move_reads_the_setpoints_at_their_last_step():
+    """The report's band column: the rest recorded after the move must not decay the residual (it is read at the
+    last setpoint that moves), and a lost setpoint counts as the previous one held (what the axis ran)."""
+    from types import SimpleNamespace
+
+    from flexaxis_planner.band_residual import held_residual
+    from flexaxis_planner.laws import plan
+    from flexaxis_planner.machine import Limits, Mode
+    from flexaxis_sim.analysis.bound import band_residual_of
+    from flexaxis_sim.analysis.samples import MoveSamples
+
+    x = plan("zv", 0.0, 0.9, Limits(2.0, 4.0), Mode(9.8, 0.0132), 1e-3).position
+    grid = np.linspace(9.8 * 0.8, 9.8 * 1.2, 241)
+    expected = float(np.max(held_residual(x, 1e-3, grid, 0.0132, 4.0)))
+    rest = np.concatenate([x, np.full(3000, x[-1])])
+    t = np.arange(rest.size) * 1e-3
+
+    def move(t, ref):
+        return SimpleNamespace(move=SimpleNamespace(frequency_hz=9.8, damping_ratio=0.0132),
+                               limit=lambda name: 4.0, samples=MoveSamples(t, ref, ref))
+
+    assert band_residual_of(move(t, rest)) == pytest.approx(expected, rel=1e-12)
+    assert expected == pytest.approx(0.761, abs=2e-3)  # ZV's over ±20 % (the issue's table)
+    keep = np.ones(rest.size, bool)
+    keep[400] = False  # lost: sample 399 held for two periods
+    held = rest.copy()
+    held[400] = held[399]
+    assert band_residual_of(move(t[keep], rest[keep])) == pytest.approx(
+        float(np.max(held_residual(held[:x.size], 1e-3, grid, 0.0132, 4.0))), rel=1e-12)
