@@ -174,6 +174,27 @@ def band_comparison() -> list[dict[str, float | str]]:
     return rows
 
 
+def demo_cases() -> list[dict[str, float | str]]:
+    """The demo's three stiffness cases offline (``TwoMassAxis``, stiffness ×0.7, ×1, ×1.3, the load's residual and
+    cycle time): SI at the demo's settings (tolerance 0.05, insensitivity 0.3) against optimal_robust over the
+    same ±30 % at tolerance 0.05 and 0.02."""
+    from flexaxis_sim.plant.two_mass import TwoMassAxis
+    from flexaxis_sim.study.measurement import measure
+    from flexaxis_sim.study.scenario import paper_scenario
+
+    sc = paper_scenario()
+    mode, limits = Mode(sc.frequency_hz, sc.damping_ratio), Limits(sc.max_velocity, sc.max_acceleration)
+    refs = {f"{law} {tol:g}": plan(law, 0.0, sc.distance_m, limits, mode, sc.dt, tolerance=tol, band_fraction=0.3)
+            for law, tol in (("si", 0.05), ("optimal_robust", 0.05), ("optimal_robust", 0.02))}
+    rows: list[dict[str, float | str]] = []
+    for scale in (0.7, 1.0, 1.3):
+        m, _ = measure([TwoMassAxis(stiffness_scale=scale)], list(refs.values()), sc, output="load")
+        for (name, ref), mm in zip(refs.items(), m[0]):
+            rows.append({"law": name, "stiffness_scale": scale, "duration_s": ref.duration_s,
+                         "residual_m": mm.residual_m, "cycle_time_s": mm.cycle_time_s})
+    return rows
+
+
 def robust_planning_ms(moves: int) -> dict[str, float]:
     """optimal_robust on the paper's move: median cold (caches cleared, learned cuts kept), and cached."""
     cold = []
@@ -233,6 +254,10 @@ def main() -> None:
         print(f"  {r['shaper']:<4} ±{r['fraction'] * 100:.0f} %: tolerance {r['tolerance']:.4f}, {r['shaper']} "
               f"{r['shaper_s']:.4f} s, optimal_robust {r['ours_s']:.4f} s (worst {r['ours_worst']:.4f}), "
               f"{100 * r['shorter']:.1f} % shorter; bound {r['bound_s']:.4f} s, {100 * r['over_bound']:+.2f} % over it")
+    print("the demo's stiffness cases offline (two-mass axis, load), band ±30 %:")
+    for r in demo_cases():
+        print(f"  {r['law']:<20} stiffness ×{r['stiffness_scale']:.1f}: T_f {r['duration_s']:.4f} s, "
+              f"residual {r['residual_m'] * 1e3:.4f} mm, cycle {r['cycle_time_s']:.3f} s")
     if not math.isfinite(times["cold_ms[optimal]"]):
         raise SystemExit(1)
 
