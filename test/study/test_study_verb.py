@@ -9,7 +9,7 @@ from flexaxis_sim.study.claims import CLAIM_EVALUATORS, VERDICTS
 from flexaxis_sim.study.report import parse_claims_table
 
 FIGURES = ("fig04_jerk_period_uncertainty", "fig07_shaper_robustness", "fig09_jerk_vs_a", "fig10_zvd_vs_a",
-           "fig11_law_comparison", "fig12_cycle_time", "fig_eq2_eq4_smooth_laws")
+           "fig11_law_comparison", "fig12_cycle_time", "fig_eq2_eq4_smooth_laws", "fig_band_frontier")
 
 
 def _png_size(data: bytes) -> tuple[int, int]:

@@ -202,7 +202,24 @@ def figure_smooth(numbers: dict[str, Any]) -> FigureData:
                       " factor 1). Each law lasts τ mode periods (its acceleration limit set to bind).", [sine, poly])
 
 
+def figure_band_frontier(numbers: dict[str, Any]) -> FigureData:
+    bf = numbers["band_frontier"]
+    pct = 100 * bf["band_fraction"]
+    series = [_theory(f"{_name(law)}: the shortest move for each tolerance (LP frontier)", f["worst"], f["duration_s"],
+                      law) for law, f in bf["frontier"].items()]
+    series += [_sim(_name(law), [p["worst"]], [p["duration_s"]], law) for law, p in bf["laws"].items()
+               if p["worst"] is not None and p["worst"] < 3.0]
+    panel = Panel(f"T_f against the worst residual over ±{pct:.0f} % of the mode",
+                  f"worst residual over ±{pct:.0f} %, a_max/ω²",
+                  "T_f, s", series, yscale="linear", legend_loc="outside")
+    return FigureData("fig_band_frontier", f"T_f against the band residual (±{pct:.0f} %)",
+                      "Every law on the paper's move: its duration against its worst residual over the band (241"
+                      " frequencies, the samples as streamed; flexaxis_planner.band_residual). Line: the band-robust"
+                      " optimal law swept over its tolerance, the shortest move for each worst residual; markers:"
+                      " every other law with its default options.", [panel])
+
+
 def build_figures(numbers: dict[str, Any]) -> list[FigureData]:
     """Every figure of the study, in the paper's order."""
     return [figure_04(numbers), figure_07(numbers), figure_09(numbers), figure_10(numbers), figure_11(numbers),
-            figure_12(numbers), figure_smooth(numbers)]
+            figure_12(numbers), figure_smooth(numbers), figure_band_frontier(numbers)]

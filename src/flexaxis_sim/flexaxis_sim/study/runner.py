@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from flexaxis_sim.study.band_frontier import sweep_band_frontier
 from flexaxis_sim.study.claims import Claim, evaluate_claims
 from flexaxis_sim.study.cycle_times import sweep_cycle_times
 from flexaxis_sim.study.design_sweep import shaper_robustness, sweep_design_ratio
@@ -53,6 +54,7 @@ def compute_numbers(scenario: Scenario, grid: StudyGrid, progress: Progress) -> 
         "band_robustness": band_robustness(scenario, grid, progress),
         "cycle_times": sweep_cycle_times(scenario, progress),
         "smooth_laws": sweep_smooth_laws(scenario, grid, progress),
+        "band_frontier": sweep_band_frontier(scenario, grid, progress),
     }
 
 
