@@ -55,7 +55,7 @@ EXPECTED_SCRIPTS = {
     "monitor": "flexaxis_sim.nodes.monitor_node:main",
     "flexaxis-monitor": "flexaxis_sim.nodes.monitor_node:main",
 }
-EXPECTED_VERBS = {"shaper", "launch", "move", "analyze", "replay", "study", "demo", "identify", "recommend"}
+EXPECTED_VERBS = {"shaper", "law", "launch", "move", "analyze", "replay", "study", "demo", "identify", "recommend"}
 
 
 def test_console_scripts_keep_their_names_and_load():
