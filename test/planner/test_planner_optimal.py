@@ -320,3 +320,21 @@ def test_a_vanishing_move_falls_back_with_a_reason():
     tr = plan("optimal_robust", 0.0, 2e-177, Limits(2.0, 4.0, 100.0), Mode(9.8, 0.0132), 1e-3)
     assert tr.metadata["fallback"] == {"law": "si", "reason": "a 2e-177 m move is too short for the programme's scaling"}
     assert np.all(np.isfinite(tr.position))
+
+
+def test_robust_law_plans_a_move_from_its_inputs_alone():
+    """The same move planned first, or after other moves of the same band, is the same to round-off (the LP's
+    warm-start basis may pick its vertex through another path: ~1e-15 of the move; an earlier version carried
+    cuts from move to move, which changed the move itself)."""
+    from flexaxis_planner.bases import optimal
+
+    def fresh(distance: float) -> np.ndarray:
+        return plan("optimal_robust", 0.0, distance, PAPER, MODE, dt=DT).position
+
+    optimal._band_limited.cache_clear()
+    first = fresh(0.9)
+    optimal._band_limited.cache_clear()
+    for other in (0.7, 0.8, 0.85):
+        fresh(other)
+    optimal._band_limited.cache_clear()
+    np.testing.assert_allclose(fresh(0.9), first, rtol=0, atol=1e-12)

@@ -591,10 +591,6 @@ the angle between them), which the check's slack then absorbs after fewer rounds
 MAX_CUT_ROUNDS = 12
 _DIRECTIONS = tuple(math.pi * k / 6.0 for k in range(6))
 """The first cuts at each LP frequency: the 12-gon around |z| ≤ bound (each row is two-sided)."""
-_LEARNED: dict[tuple[BandLimit, int], tuple[tuple[complex, float], ...]] = {}
-"""The cuts the dense check added on the last move of a band and order: valid for any move (each is an outer
-face of the same circle), so the next move starts with them and usually passes its first check."""
-_LEARNED_MAX = 64
 
 
 def _first_cuts(band: BandLimit, duration_s: float) -> list[tuple[complex, float]]:
@@ -665,14 +661,11 @@ def _band_limited(distance: float, max_velocity: float, max_acceleration: float,
     Returns the base (None: none found) and the lower bound.
     """
     lower = _lower_bound_s(distance, max_velocity, max_acceleration, max_jerk)
-    order = 2 if max_jerk is None else 3
     edge_poles = [complex(p) for lo, hi, z in band.bands for p in band.poles(np.array([lo, hi]), z)]
     slowest = max(1.0 / lo for lo, _, _ in band.bands)
     upper = lower + 1.5 * slowest
     grid = _grid_for(distance, max_velocity, max_acceleration, max_jerk, edge_poles, True, intervals)
-    key = (band, order)
-    cuts = _first_cuts(band, upper) + list(_LEARNED.get(key, ()))
-    learned: list[tuple[complex, float]] = []
+    cuts = _first_cuts(band, upper)  # from the move alone: a plan depends on its inputs, not on earlier plans
     bound = band.tolerance * max_acceleration * CUT_BOUND
 
     def at(T: float) -> tuple[float, OptimalProfile | None]:
@@ -696,12 +689,8 @@ def _band_limited(distance: float, max_velocity: float, max_acceleration: float,
         T = prof.duration_s
         checked = band_check(prof, band, max_acceleration, sample_period_s)
         if _passes(checked, band.tolerance):
-            if learned:
-                _LEARNED[key] = tuple((list(_LEARNED.get(key, ())) + learned)[-_LEARNED_MAX:])
             return prof, lower
-        added = _new_cuts(prof, band, checked, max_acceleration)
-        cuts += added
-        learned += added
+        cuts += _new_cuts(prof, band, checked, max_acceleration)
         prof = None
     return None, lower
 
