@@ -1,0 +1,230 @@
+"""A path someone else timed, as a base (DESIGN.md, "Timed paths and command streams"). Pure numpy.
+
+A timed ``JointTrajectory`` (two or more points, ``time_from_start`` strictly increasing) is interpolated
+the way joint_trajectory_controller does (:func:`~flexaxis_planner.outputs.jtc.segment_coefficients`:
+quintic when the points carry p, v and a, cubic with p and v, linear with p alone) from the state held
+when it arrived (time 0, at rest); after its last point it holds it. That interpolation is a piecewise
+polynomial, so each joint's base is a :class:`~flexaxis_planner.bases.knots.KnotProfile` (at every point
+the jumps of its derivatives 0…5) and its law's filter shapes it exactly, as every other base
+(``Filter.prepare``): p_j(t) = (h_j * b_j)(t).
+
+- :func:`timed_path` checks the points (one reason, naming the field or point) and :func:`path_refusal`
+  the sampled interpolation against the stroke and the limits (naming the first point at fault);
+- :func:`path_bases` gives the bases, :func:`shape_path` samples the shaped path (p, v, a) at the servo
+  period until every filter has ended;
+- :func:`path_deviation` is what shaping costs: with t_c the filter's mean delay (∫τ h(τ)dτ = T − H₂(T)),
+  the largest |y_j(t) − x_j(t − t_c,j)| per joint and its joint-space norm (Klipper's "smoothing" compares
+  the same two: the shaped toolpath and the given one, the shaper centred), the distance by which each
+  point is passed (joint space, to the polyline of the shaped samples) and the time the filter adds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from flexaxis_planner.bases.knots import KnotProfile
+from flexaxis_planner.envelope import Envelope
+from flexaxis_planner.filters.filter import Filter
+from flexaxis_planner.outputs.jtc import TrajectoryPoints, segment_coefficients
+
+__all__ = ["PathDeviation", "TimedPath", "mean_delay_s", "path_bases", "path_deviation", "path_refusal", "sample_path",
+           "shape_path", "timed_path"]
+
+MAX_POINTS = 100_000
+"""Points a timed path may carry (a 10 s path at 10 kHz): more is refused before any work."""
+MAX_DURATION_S = 3600.0
+"""The longest timed path, s (its samples are held in memory at the servo rate)."""
+START_TOLERANCE_M = 1e-9
+"""A first point at time 0 must be where the axis is to within this, m (else JTC would jump)."""
+
+
+@dataclass(frozen=True)
+class TimedPath:
+    """The given points, the interpolation their fields ask for, and the state (p, v, a) held at time 0."""
+
+    points: TrajectoryPoints
+    interpolation: str
+    start: np.ndarray  # (3, J)
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.points.times[-1])
+
+    @property
+    def joints_count(self) -> int:
+        return int(self.points.positions.shape[1])
+
+    def at(self, t: np.ndarray) -> np.ndarray:
+        """(len(t), 3, J): p, v, a at times ``t`` (s from the path's start); before time 0, the start state."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        return np.stack([np.stack([b.derivative(t, r) for b in self.bases], axis=1) for r in range(3)], axis=1)
+
+    @cached_property
+    def bases(self) -> list[KnotProfile]:
+        return path_bases(self)
+
+
+def _matrix(field: str, values: object, rows: int, joints: int) -> np.ndarray:
+    array = np.asarray(values, dtype=float)
+    if array.shape != (rows, joints):
+        raise ValueError(f"{field} must have {rows} point(s) of {joints} joint(s), got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        bad = int(np.argwhere(~np.isfinite(array))[0][0])
+        raise ValueError(f"{field} of point {bad} must be finite")
+    return array
+
+
+def timed_path(times_s: Sequence[float], positions: object, velocities: object | None = None,
+               accelerations: object | None = None, *, start: object) -> TimedPath:
+    """The checked path: ValueError naming the rule broken (times, the fields' shapes, finite values, the start).
+
+    ``start``: (3, J) p, v, a held when the path arrived. Accelerations without velocities are refused (JTC
+    would ignore them)."""
+    times = np.asarray(times_s, dtype=float).reshape(-1)
+    if times.size < 2 or times.size > MAX_POINTS:
+        raise ValueError(f"a timed path has 2 to {MAX_POINTS} points, got {times.size}")
+    if not np.all(np.isfinite(times)) or times[0] < 0.0:
+        raise ValueError("time_from_start must be finite and >= 0 s at every point")
+    step = np.diff(times)
+    if np.any(step <= 0.0):
+        bad = int(np.argmax(step <= 0.0)) + 1
+        raise ValueError(f"time_from_start must increase strictly: point {bad} at {times[bad]:g} s "
+                         f"follows {times[bad - 1]:g} s")
+    if times[-1] > MAX_DURATION_S:
+        raise ValueError(f"time_from_start of the last point must be at most {MAX_DURATION_S:g} s, got {times[-1]:g} s")
+    state = np.asarray(start, dtype=float)
+    joints = state.shape[-1] if state.ndim == 2 else 0
+    if state.shape != (3, joints) or joints < 1 or not np.all(np.isfinite(state)):
+        raise ValueError(f"start must be a finite (3, joints) state, got shape {state.shape}")
+    p = _matrix("positions", positions, times.size, joints)
+    if accelerations is not None and velocities is None:
+        raise ValueError("accelerations without velocities: give both, or velocities alone, or positions alone")
+    v = np.zeros_like(p) if velocities is None else _matrix("velocities", velocities, times.size, joints)
+    a = np.zeros_like(p) if accelerations is None else _matrix("accelerations", accelerations, times.size, joints)
+    kind = "linear" if velocities is None else "cubic" if accelerations is None else "quintic"
+    if times[0] == 0.0 and np.max(np.abs(p[0] - state[0])) > START_TOLERANCE_M:
+        raise ValueError(f"the first point is at 0 s but {np.max(np.abs(p[0] - state[0])):.3g} m from where the axis "
+                         "is: give it a time_from_start > 0 s")
+    if np.any(v[-1] != 0.0) or np.any(a[-1] != 0.0):
+        raise ValueError("the last point must be at rest (velocities and accelerations 0): JTC holds it")
+    if np.any(state[1:] != 0.0):
+        raise ValueError("a timed path starts from rest (the state held has v = a = 0)")
+    return TimedPath(TrajectoryPoints(times, p, v, a), kind, state.copy())
+
+
+def path_bases(path: TimedPath) -> list[KnotProfile]:
+    """Each joint's interpolation as knots: at t = 0 and at every point, the jumps of derivatives 0…5 from
+    the polynomial on its left (the start state, then each segment) to the one on its right (each segment,
+    then the held last point)."""
+    points = path.points
+    times = np.concatenate(([0.0], points.times)) if points.times[0] > 0.0 else points.times
+    rows = [np.concatenate(([path.start[k]], getattr(points, name)))[-times.size:]
+            for k, name in enumerate(("positions", "velocities", "accelerations"))]
+    if path.interpolation != "quintic":
+        rows[2] = np.zeros_like(rows[2])
+    if path.interpolation == "linear":
+        rows[1] = np.zeros_like(rows[1])
+    span = np.diff(times)
+    c = segment_coefficients(tuple(r[:-1] for r in rows), tuple(r[1:] for r in rows), span, path.interpolation)
+    degree = len(c) - 1
+    # right derivatives d^r = r!·c_r at each segment's start, left ones from the segment's end τ = span
+    right = np.stack([math.factorial(r) * c[r] for r in range(degree + 1)])  # (r, segments, J)
+    left = np.stack([sum(math.factorial(k) / math.factorial(k - r) * c[k] * span[:, None] ** (k - r)
+                         for k in range(r, degree + 1)) for r in range(degree + 1)])
+    bases = []
+    for j in range(path.joints_count):
+        knots = [(float(times[0]), r, float(right[r, 0, j])) for r in range(1, degree + 1)]
+        knots += [(float(times[0]), 0, float(right[0, 0, j] - path.start[0, j]))]
+        for i in range(1, times.size):
+            after = right[:, i, j] if i < span.size else np.zeros(degree + 1)
+            held = 0.0 if i < span.size else float(rows[0][-1, j])
+            for r in range(degree + 1):
+                jump = (after[r] if i < span.size or r > 0 else held) - left[r, i - 1, j]
+                knots.append((float(times[i]), r, float(jump)))
+        bases.append(KnotProfile.build(float(path.start[0, j]), knots))
+    return bases
+
+
+def sample_path(path: TimedPath, dt: float) -> np.ndarray:
+    """(n, 3, J): the interpolated path at t_k = k·dt, k = 0 … ⌈T/dt⌉ (the last sample holds the last point)."""
+    count = int(math.ceil(path.duration_s / dt - 1e-9)) + 1
+    return path.at(np.arange(count) * dt)
+
+
+def _point_of(path: TimedPath, t: float) -> int:
+    """The point that ends the segment holding time ``t`` (a segment [t_i, t_i+1), as JTC samples it)."""
+    return int(min(np.searchsorted(path.points.times, t, side="right"), path.points.times.size - 1))
+
+
+def path_refusal(path: TimedPath, samples: np.ndarray, envelope: Envelope, dt: float) -> str | None:
+    """Why the interpolated path leaves the stroke or the limits (the first point at fault), or None.
+
+    The samples' fields are checked, and their continuity (|Δp| ≤ v_max·dt, |Δv| ≤ a_max·dt): a linear path's
+    corners jump in velocity, from the start state too)."""
+    if envelope.violation(samples, dt, before=path.start) is None:
+        return None
+    low, high = 0, samples.shape[0] - 1
+    while low < high:  # the shortest prefix samples[:k + 1] that leaves the envelope
+        mid = (low + high) // 2
+        if envelope.violation(samples[:mid + 1], dt, before=path.start) is None:
+            low = mid + 1
+        else:
+            high = mid
+    text = envelope.violation(samples[:low + 1], dt, before=path.start)
+    point = _point_of(path, low * dt)
+    hint = " (positions alone: JTC's linear interpolation jumps in velocity at every point)" \
+        if path.interpolation == "linear" and "velocity" in str(text) else ""
+    return f"point {point} at {path.points.times[point]:g} s: {text}{hint}"
+
+
+def shape_path(path: TimedPath, filters: Sequence[Filter | None], dt: float) -> np.ndarray:
+    """(n, 3, J): p, v, a of each joint's base through its filter (None: unshaped), at t_k = k·dt until the
+    path's end plus the longest filter's duration."""
+    if len(filters) != path.joints_count:
+        raise ValueError(f"filters must give one filter per joint ({path.joints_count}), got {len(filters)}")
+    end = path.duration_s + max((f.duration_s for f in filters if f is not None), default=0.0)
+    t = np.arange(int(math.ceil(end / dt - 1e-9)) + 1) * dt
+    shaped = [b if f is None else f.prepare(b) for b, f in zip(path.bases, filters)]
+    return np.stack([np.stack([s.derivative(t, r) for s in shaped], axis=1) for r in range(3)], axis=1)
+
+
+def mean_delay_s(filt: Filter | None) -> float:
+    """t_c = ∫ τ h(τ) dτ: after the filter's end its ramp response is H₂(t) = t − t_c."""
+    if filt is None:
+        return 0.0
+    end = filt.duration_s
+    return float(end - filt.ramp_response(2, np.array([end]))[0])
+
+
+@dataclass(frozen=True)
+class PathDeviation:
+    """What shaping costs a path (module docstring): metres and seconds."""
+
+    per_joint_m: np.ndarray
+    joint_space_m: float
+    points_passed_m: np.ndarray
+    added_s: float
+
+
+def path_deviation(path: TimedPath, shaped: np.ndarray, filters: Sequence[Filter | None], dt: float) -> PathDeviation:
+    """Deviation of the shaped samples ``shaped`` (from :func:`shape_path`) from ``path`` (module docstring)."""
+    t = np.arange(shaped.shape[0]) * dt
+    given = np.stack([path.at(t - mean_delay_s(f))[:, 0, j] for j, f in enumerate(filters)], axis=1)
+    error = shaped[:, 0, :] - given
+    passed = np.array([_distance_to_polyline(point, shaped[:, 0, :]) for point in path.points.positions])
+    added = max((f.duration_s for f in filters if f is not None), default=0.0)
+    return PathDeviation(np.max(np.abs(error), axis=0), float(np.max(np.linalg.norm(error, axis=1))), passed, added)
+
+
+def _distance_to_polyline(point: np.ndarray, line: np.ndarray) -> float:
+    """Joint-space distance from ``point`` to the polyline through the rows of ``line``."""
+    start, step = line[:-1], np.diff(line, axis=0)
+    length2 = np.einsum("ij,ij->i", step, step)
+    s = np.clip(np.einsum("ij,ij->i", point - start, step) / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
+    nearest = start + s[:, None] * step
+    return float(np.min(np.linalg.norm(nearest - point, axis=1))) if len(line) > 1 else float(np.linalg.norm(line[0] - point))
