@@ -207,11 +207,21 @@ def figure_band_frontier(numbers: dict[str, Any]) -> FigureData:
     pct = 100 * bf["band_fraction"]
     series = [_theory(f"{_name(law)}: the shortest move for each tolerance (LP frontier)", f["worst"], f["duration_s"],
                       law) for law, f in bf["frontier"].items()]
-    series += [_sim(_name(law), [p["worst"]], [p["duration_s"]], law) for law, p in bf["laws"].items()
-               if p["worst"] is not None and p["worst"] < 3.0]
+    points: list[tuple[list[str], float, float]] = []  # laws at one spot (within 2 %) share a marker and a name
+    for law, p in bf["laws"].items():
+        if p["worst"] is None or not p["worst"] < 3.0:
+            continue
+        near = next((q for q in points if abs(q[1] / p["worst"] - 1) < 0.02 and abs(q[2] / p["duration_s"] - 1) < 0.02),
+                    None)
+        if near is None:
+            points.append(([law], p["worst"], p["duration_s"]))
+        else:
+            near[0].append(law)
+    series += [_sim(", ".join(_name(law) for law in laws), [worst], [duration], laws[0])
+               for laws, worst, duration in points]
     panel = Panel(f"T_f against the worst residual over ±{pct:.0f} % of the mode",
-                  f"worst residual over ±{pct:.0f} %, a_max/ω²",
-                  "T_f, s", series, yscale="linear", legend_loc="outside")
+                  f"worst residual over ±{pct:.0f} %, a_max/ω² (one unshaped acceleration jump = 1)",
+                  "T_f, s", series, yscale="linear", legend_loc="upper right", xscale="log", label_points=True)
     return FigureData("fig_band_frontier", f"T_f against the band residual (±{pct:.0f} %)",
                       "Every law on the paper's move: its duration against its worst residual over the band (241"
                       " frequencies, the samples as streamed; flexaxis_planner.band_residual). Line: the band-robust"

@@ -59,6 +59,8 @@ class Panel:
     ylim: tuple[float, float] | None = None
     xlim: tuple[float, float] | None = None
     legend_loc: str = "best"  # a matplotlib location, or "outside" (right of the axes)
+    xscale: str = "linear"
+    label_points: bool = False  # simulation markers named beside them, not in the legend
 
 
 @dataclass

@@ -29,7 +29,7 @@ def _color(series: Series, fallback: int) -> str:
     return _PALETTE.get(series.color_key, f"C{fallback % 10}")
 
 
-def _draw_series(ax, series: Series, k: int, categorical: bool, offset: float) -> None:
+def _draw_series(ax, series: Series, k: int, categorical: bool, offset: float, labelled: bool = False) -> None:
     x, y = _values(series.x), _values(series.y)
     color = _color(series, k)
     if series.kind == "trace":
@@ -42,7 +42,11 @@ def _draw_series(ax, series: Series, k: int, categorical: bool, offset: float) -
     else:
         hollow = series.style == "hollow"
         ax.plot(x + offset, y, ls="none", marker="s" if hollow else "o", ms=5 if hollow else 4, color=color,
-                markerfacecolor="none" if hollow else color, label=series.label)
+                markerfacecolor="none" if hollow else color, label="_nolegend_" if labelled else series.label)
+        if labelled:
+            for xi, yi in zip(x + offset, y):
+                ax.annotate(series.label, (xi, yi), xytext=(4, 3 if k % 2 else -10), textcoords="offset points",
+                            fontsize=7, color=color)  # above and below in turn: neighbours stay legible
 
 
 def _offsets(panel: Panel) -> dict[int, float]:
@@ -71,9 +75,11 @@ def _draw_panel(ax, panel: Panel) -> None:
     categorical = panel.categories is not None
     offsets = _offsets(panel)
     for k, series in enumerate(panel.series):
-        _draw_series(ax, series, k, categorical, offsets.get(k, 0.0))
+        _draw_series(ax, series, k, categorical, offsets.get(k, 0.0), panel.label_points)
     if panel.yscale == "log":
         ax.set_yscale("log", nonpositive="mask")
+    if panel.xscale == "log":
+        ax.set_xscale("log", nonpositive="mask")
     for x0, x1, label in panel.shaded_x:
         ax.axvspan(x0, x1, color="0.9", label=label)
     for x, label in panel.vlines:
