@@ -50,7 +50,7 @@ def _strings(value: object, path: str):
         yield path, value
 
 
-CASES = {"analyze", "shaper", "move", "identify", "recommend"}
+CASES = {"analyze", "shaper", "move", "identify", "recommend", "law"}
 
 
 def test_every_json_verb_has_a_case():
@@ -80,6 +80,15 @@ def test_shaper_json(args):
     assert isinstance(data["needs_headroom"], bool) and data["frequency_hz"] == 10.0
     lo, hi = data["band_hz"]
     assert lo < 10 < hi
+
+
+@pytest.mark.parametrize("args", [("zvd",), ("bangbang",), ("si", "--band", "8", "12")], ids=str)
+def test_law_json(args):
+    data = typed_json(flexaxis("law", *args, "--frequency", "9.8", "--damping", "0.0132", "--json"))
+    assert data["name"] == args[0] and isinstance(data["duration_s"], float) and data["duration_s"] > 0.9
+    lo, hi = data["band_hz"]
+    assert lo < 9.8 < hi and isinstance(data["frequencies"], int) and data["frequencies"] >= 200
+    assert isinstance(data["worst_residual"], float) and data["worst_residual"] >= 0.0
 
 
 @pytest.mark.graph
