@@ -14,7 +14,7 @@ from rclpy.serialization import serialize_message
 from flexaxis_msgs_py.convert import Report, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart
 from flexaxis_msgs_py.trust import Endpoint
-from flexaxis_sim.measure.planner_events import EVENT_BYTES_PER_JOINT, START_WINDOW_NS, PlannerEventGate, max_event_bytes
+from flexaxis_sim.measure.planner_events import EVENT_BYTES_PER_JOINT, PlannerEventGate, max_event_bytes
 
 PLANNER = [Endpoint("planner", "/", (1,) * 16)]
 
@@ -63,17 +63,15 @@ def test_a_move_started_of_other_joints_is_refused_and_the_setpoints_name_them()
     assert PlannerEventGate(["y", "x"]).start_refusal(started(joints=("x", "y"))) is not None  # order counts
 
 
-def test_a_move_started_must_start_on_a_tick_of_the_setpoint_stream_near_it():
+def test_a_move_started_must_start_on_a_tick_of_the_setpoint_stream():
     gate, period = PlannerEventGate(["x"]), 1_000_000
     last = 1_798_000_000_123_000_000  # the stream's grid is the planner's, any phase
-    for ticks in (0, 1, -1, 250, -3000, START_WINDOW_NS // period, -(START_WINDOW_NS // period)):
+    # any whole number of ticks away: a monitor stopped for a minute takes a real move long after its last setpoint
+    for ticks in (0, 1, -1, 250, -3000, 60_000, 10**7):
         assert gate.start_refusal(started(start_ns=last + ticks * period), last, period) is None, ticks
     for offset in (1, period // 2, period - 1, 7 * period + 40_123):  # the soak's fake: the wall clock's ns
         code, text = gate.start_refusal(started(start_ns=last + offset), last, period)
         assert code == "off_stream" and "off the setpoint stream's 1000000 ns grid" in text
-    for ticks in (START_WINDOW_NS // period + 1, -(START_WINDOW_NS // period) - 1, 10**9):
-        code, text = gate.start_refusal(started(start_ns=last + ticks * period), last, period)
-        assert code == "off_stream" and "beyond the 10 s" in text
     assert gate.start_refusal(started(start_ns=last + 3), None, period) is None  # no stream yet: not judged
 
 

@@ -8,9 +8,10 @@ The monitor node asks, in this order, before any other work on a message:
    ``planner_node`` alone publishes on the topic);
 3. for a ``move_started``, :meth:`PlannerEventGate.start_refusal`: its joints are the configured
    ones, by name and order (a 3-joint fake on a 1-joint graph raised an IndexError), and its start
-   stamp is a tick of the setpoint stream the monitor receives: on its grid (the last setpoint's
-   stamp plus a whole number of periods) and within ``START_WINDOW_NS`` of it (a fake stamped with
-   the wall clock, or far from the stream, made a report of a move that never happened);
+   stamp is on the grid of the setpoint stream the monitor receives (the last setpoint's stamp plus a
+   whole number of periods: a fake stamped with the wall clock made a report of a move that never
+   happened). How far from the last setpoint is not judged: a monitor stopped or starved for a while
+   takes a real move's start long after the last setpoint it handled;
 4. for a ``move_finished``, :meth:`PlannerEventGate.finished_refusal`: of the move being measured,
    and the first for it (a fake one replaced the real late-tick counts by zeros).
 
@@ -32,10 +33,6 @@ EVENT_BYTES_PER_JOINT = 2_048
 with two modes; tuning holds every mode of a joint, names up to 64 characters)."""
 UNKNOWN_JOINTS = 16
 """Joints the size cap allows while the monitor knows none yet (no ``joints`` parameter, no setpoint seen)."""
-START_WINDOW_NS = 10_000_000_000
-"""How far a move's start stamp may lie from the last setpoint the monitor received, either way: the
-monitor's view of the stream lags or leads the planner's events by its readers' backlogs (about a second
-of setpoint history, and a reliable resend waits for the writer's 3 s heartbeat)."""
 EVENT_REFUSALS = ("size", "publisher", "joints", "off_stream", "finished_other_move", "finished_again")
 
 
@@ -87,9 +84,6 @@ class PlannerEventGate:
         if offset % period_ns:
             return "off_stream", (f"move {move.move_id} starts at {move.start_ns} ns, off the setpoint stream's "
                                   f"{period_ns} ns grid ({offset % period_ns} ns past a tick)")
-        if abs(offset) > START_WINDOW_NS:
-            return "off_stream", (f"move {move.move_id} starts {offset / 1e9:+.3f} s from the last setpoint, "
-                                  f"beyond the {START_WINDOW_NS / 1e9:g} s the streams may drift apart")
         return None
 
     def finished_refusal(self, values: Mapping[str, Any], moves: Sequence[MoveStart]) -> tuple[str, str] | None:
