@@ -61,12 +61,16 @@ class TimedPath:
 
     def at(self, t: np.ndarray) -> np.ndarray:
         """(len(t), 3, J): p, v, a at times ``t`` (s from the path's start); before time 0, the start state."""
-        t = np.asarray(t, dtype=float).reshape(-1)
-        return np.stack([np.stack([b.derivative(t, r) for b in self.bases], axis=1) for r in range(3)], axis=1)
+        return _states(self.bases, np.asarray(t, dtype=float).reshape(-1))
 
     @cached_property
     def bases(self) -> list[KnotProfile]:
         return path_bases(self)
+
+
+def _states(profiles: Sequence[object], t: np.ndarray) -> np.ndarray:
+    """(len(t), 3, J): p, v, a of each joint's profile (a base, or a base through its filter) at ``t``."""
+    return np.stack([np.stack([b.derivative(t, r) for b in profiles], axis=1) for r in range(3)], axis=1)
 
 
 def _matrix(field: str, values: object, rows: int, joints: int) -> np.ndarray:
@@ -140,12 +144,10 @@ def path_bases(path: TimedPath) -> list[KnotProfile]:
     for j in range(path.joints_count):
         knots = [(float(times[0]), r, float(right[r, 0, j])) for r in range(1, degree + 1)]
         knots += [(float(times[0]), 0, float(right[0, 0, j] - path.start[0, j]))]
+        held = np.concatenate(([rows[0][-1, j]], np.zeros(degree)))  # after the last point: it, at rest
         for i in range(1, times.size):
-            after = right[:, i, j] if i < span.size else np.zeros(degree + 1)
-            held = 0.0 if i < span.size else float(rows[0][-1, j])
-            for r in range(degree + 1):
-                jump = (after[r] if i < span.size or r > 0 else held) - left[r, i - 1, j]
-                knots.append((float(times[i]), r, float(jump)))
+            after = right[:, i, j] if i < span.size else held
+            knots += [(float(times[i]), r, float(after[r] - left[r, i - 1, j])) for r in range(degree + 1)]
         bases.append(KnotProfile.build(float(path.start[0, j]), knots))
     return bases
 
@@ -189,8 +191,7 @@ def shape_path(path: TimedPath, filters: Sequence[Filter | None], dt: float) -> 
         raise ValueError(f"filters must give one filter per joint ({path.joints_count}), got {len(filters)}")
     end = path.duration_s + max((f.duration_s for f in filters if f is not None), default=0.0)
     t = np.arange(int(math.ceil(end / dt - 1e-9)) + 1) * dt
-    shaped = [b if f is None else f.prepare(b) for b, f in zip(path.bases, filters)]
-    return np.stack([np.stack([s.derivative(t, r) for s in shaped], axis=1) for r in range(3)], axis=1)
+    return _states([b if f is None else f.prepare(b) for b, f in zip(path.bases, filters)], t)
 
 
 def mean_delay_s(filt: Filter | None) -> float:
@@ -214,7 +215,7 @@ class PathDeviation:
 def path_deviation(path: TimedPath, shaped: np.ndarray, filters: Sequence[Filter | None], dt: float) -> PathDeviation:
     """Deviation of the shaped samples ``shaped`` (from :func:`shape_path`) from ``path`` (module docstring)."""
     t = np.arange(shaped.shape[0]) * dt
-    given = np.stack([path.at(t - mean_delay_s(f))[:, 0, j] for j, f in enumerate(filters)], axis=1)
+    given = np.stack([b.derivative(t - mean_delay_s(f), 0) for b, f in zip(path.bases, filters)], axis=1)
     error = shaped[:, 0, :] - given
     passed = np.array([_distance_to_polyline(point, shaped[:, 0, :]) for point in path.points.positions])
     added = max((f.duration_s for f in filters if f is not None), default=0.0)

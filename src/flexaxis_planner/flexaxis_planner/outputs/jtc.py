@@ -95,7 +95,7 @@ def _segment(start: tuple[np.ndarray, np.ndarray, np.ndarray], end: tuple[np.nda
     tau = tau[:, None]
     position = sum(ck * tau**k for k, ck in enumerate(c))
     velocity = sum(k * ck * tau ** (k - 1) for k, ck in enumerate(c) if k >= 1)
-    acceleration = sum(k * (k - 1) * ck * tau ** (k - 2) for k, ck in enumerate(c) if k >= 2) + 0.0 * position
+    acceleration = sum((k * (k - 1) * ck * tau ** (k - 2) for k, ck in enumerate(c) if k >= 2), np.zeros_like(position))
     return position, velocity, acceleration
 
 
