@@ -46,7 +46,7 @@ RCLPY_FREE = (
     + ["flexaxis_planner.ros", "flexaxis_planner.ros.planner_params", "flexaxis_planner.ros.pacing"]
     + [m for m in modules("flexaxis_sim") if within(m, [f"flexaxis_sim.{s}" for s in ("plant", "measure", "study", "analysis", "bag", "identify")])]
     + [f"flexaxis_msgs_py.{m}" for m in ("checks", "topics", "pacing", "stamps", "moves", "cdr", "convert", "runtime.parameters",
-                                          "runtime.publish", "runtime.silence", "runtime.one_graph")]
+                                          "runtime.publish", "runtime.silence", "runtime.one_graph", "runtime.backlog")]
     + [f"flexaxis_sim.{m}" for m in ("graph.compare_runs", "graph.liveness", "graph.load", "replay.verify")]
 )
 MUST_USE_RCLPY: frozenset[str] = frozenset()

@@ -121,3 +121,9 @@ def monitoring_qos(pacing: str) -> QoSProfile:
 
 def _by_pacing(pacing: str, realtime: QoSProfile) -> QoSProfile:
     return LOCKSTEP_QOS if require_pacing(pacing) == "lockstep" else realtime
+
+
+def backlog_limit(profile: QoSProfile) -> int | None:
+    """The bound of a :class:`~flexaxis_msgs_py.runtime.backlog.Backlog` that keeps what a reader of ``profile``
+    keeps: its depth for KEEP_LAST, None (everything) for KEEP_ALL."""
+    return profile.depth if profile.history == HistoryPolicy.KEEP_LAST else None

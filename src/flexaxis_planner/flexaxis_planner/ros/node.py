@@ -74,6 +74,7 @@ from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart
+from flexaxis_msgs_py.runtime.backlog import BatchedSubscription
 from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
@@ -250,7 +251,10 @@ class PlannerNode(Node):
                 JointState, topics.MONITOR_PROGRESS, self._on_monitor_progress, qos.PROGRESS_QOS, raw=True
             )
         else:  # realtime: the answers pace nothing, they only say the axis is there
-            self.create_subscription(JointState, topics.JOINT_STATES, self._on_answer, qos.monitoring_qos("realtime"), raw=True)
+            answers_qos = qos.monitoring_qos("realtime")
+            self.answers_sub = BatchedSubscription(
+                self, JointState, topics.JOINT_STATES, self._on_answer, answers_qos, qos.backlog_limit(answers_qos),
+                on_error=lambda exc: self.get_logger().error(f"an encoder answer failed: {type(exc).__name__}: {exc}"))
         self.create_timer(self.servo_clock.period_ns / NS_PER_S, self._on_timer)
         self.create_timer(topics.HEARTBEAT_PERIOD_S, self._heartbeat)
         self.create_timer(0.05, self._check_axis)

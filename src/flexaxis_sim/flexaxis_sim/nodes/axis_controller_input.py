@@ -28,6 +28,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos
 from flexaxis_msgs_py.cdr import encode_joint_state
+from flexaxis_msgs_py.runtime.backlog import BatchedSubscription
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
 from flexaxis_sim.nodes.drive_guard import REFUSED_DISCONTINUOUS, REFUSED_MALFORMED, REFUSED_SECOND_PUBLISHER, GuardMode, trajectory_refusal
@@ -57,7 +58,10 @@ class ControllerInput:
             self._origin_ns: int | None = None
             self._count = 0
             self.topic = f"{config['command_controller']}/commands"
-            node.create_subscription(Float64MultiArray, self.topic, self._on_command, qos.servo_qos(config["pacing"]))
+            command_qos = qos.servo_qos(config["pacing"])
+            self.command_sub = BatchedSubscription(
+                node, Float64MultiArray, self.topic, self._on_command, command_qos, qos.backlog_limit(command_qos),
+                on_error=lambda exc: node.refuse(REFUSED_MALFORMED, f"command failed: {type(exc).__name__}: {exc}"), raw=False)
         else:
             self.trajectory = TrajectoryInput(node.motor)
             self._next_tick: int | None = None

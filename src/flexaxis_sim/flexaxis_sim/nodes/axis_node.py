@@ -46,6 +46,7 @@ from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.mode_description import mode_params
 from flexaxis_msgs_py.moves import MOVE_FINISHED, MOVE_STARTED, PLANNER_STATUS_NAME
+from flexaxis_msgs_py.runtime.backlog import BatchedSubscription
 from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
@@ -99,7 +100,9 @@ class AxisNode(Node):
         self.declaration_pub = GuardedPublisher(
             self.create_publisher(DiagnosticArray, topics.AXIS_LIMITS, qos.DECLARATION_QOS), "declaration")
         if config["input"] == "flexaxis":
-            self.create_subscription(JointTrajectory, topics.SETPOINT, self._on_setpoint, servo_qos, raw=True)
+            self.setpoint_sub = BatchedSubscription(
+                self, JointTrajectory, topics.SETPOINT, self._on_setpoint, servo_qos, qos.backlog_limit(servo_qos),
+                on_error=lambda exc: self._reject(f"setpoint rejected: {type(exc).__name__}: {exc}"))
         else:
             self.controller_input = ControllerInput(self, config["input"], config)
         owned = [self.encoder_pub, self.load_pub, self.status_pub]

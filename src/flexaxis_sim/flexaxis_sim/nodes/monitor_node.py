@@ -48,6 +48,7 @@ from flexaxis_msgs_py.cdr import encode_joint_state, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import Report, reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import MONITOR_STATUS_NAME
+from flexaxis_msgs_py.runtime.backlog import BatchedSubscription
 from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard, PublisherChange
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
@@ -177,7 +178,12 @@ class MonitorNode(Node):
                 self._reject(topic, exc)
             self.realtime.gc.after_tick()
 
-        self._recorders.append(self.create_subscription(message_class(type_name), topic, on_message, profile, raw=True))
+        def on_error(exc: Exception) -> None:  # on_message catches everything; a last guard for a scheduled batch
+            self.node_rejected += 1
+            self._reject(topic, exc)
+
+        self._recorders.append(BatchedSubscription(self, message_class(type_name), topic, on_message, profile,
+                                                   qos.backlog_limit(profile), on_error))
 
     def _record(self, topic: str, type_name: str, data: bytes) -> None:
         if topic not in self._added:
