@@ -87,7 +87,7 @@ def probe(args: argparse.Namespace, out_dir: Path) -> dict:
             if args.intruder:
                 intruding = subprocess.Popen([sys.executable, str(Path(__file__).parent / "soak.py"), "intruder",
                                               "--seconds", str(args.duration_s + 60), "--count-file",
-                                              str(out_dir / "intruder.json")])
+                                              str(out_dir / "intruder.json"), "--only", args.intruder_only])
             t0 = time.monotonic()
             done = threading.Event()
 
@@ -158,6 +158,7 @@ def main() -> int:
     parser.add_argument("--pacing", choices=("realtime", "lockstep"), default="realtime")
     parser.add_argument("--nodes", default="planner,axis,monitor")
     parser.add_argument("--no-intruder", dest="intruder", action="store_false")
+    parser.add_argument("--intruder-only", default="", help="the intruder's forgery kinds, comma-separated (soak.py)")
     parser.add_argument("--no-goals", dest="goals", action="store_false")
     parser.add_argument("--no-parameter-changes", dest="parameter_changes", action="store_false")
     parser.add_argument("--param", action="append", default=[], help="NODE:NAME:=VALUE, a node parameter")

@@ -69,7 +69,8 @@ def growth_mb_per_h(samples: list[tuple[float, float]]) -> float:
 
 # --- the intruder (its own process) ---------------------------------------------------------------
 
-def intruder(seconds: float, count_file: Path) -> int:
+def intruder(seconds: float, count_file: Path, only: tuple[str, ...] = ()) -> int:
+    """The intruder's process; ``only``: the forgery kinds it sends (default: every kind)."""
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray, KeyValue
     from rclpy.executors import SingleThreadedExecutor
@@ -153,6 +154,7 @@ def intruder(seconds: float, count_file: Path) -> int:
                  edited(started, lambda s: (set_value(s, "joints", ",".join(f"j{i}" for i in range(20000))),
                                             set_value(s, "targets_m", ",".join(["0.5"] * 20000))))),
             ]
+        kinds = [k for k in kinds if not only or k[0] in only]
         if kinds:
             kind, pub, msg = random.choice(kinds)
             pub.publish(msg)
@@ -378,9 +380,10 @@ def main() -> int:
     intr = sub.add_parser("intruder")
     intr.add_argument("--seconds", type=float, required=True)
     intr.add_argument("--count-file", type=Path, required=True)
+    intr.add_argument("--only", default="", help="comma-separated forgery kinds to send (default: every kind)")
     args = parser.parse_args(sys.argv[1:] if len(sys.argv) > 1 and sys.argv[1] in ("run", "intruder") else ["run", *sys.argv[1:]])
     if args.role == "intruder":
-        return intruder(args.seconds, args.count_file)
+        return intruder(args.seconds, args.count_file, tuple(k for k in args.only.split(",") if k))
     out = args.out or Path(tempfile.mkdtemp(prefix="flexaxis_soak_"))
     out.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
