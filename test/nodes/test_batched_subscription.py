@@ -54,8 +54,9 @@ def overloaded(ros_context, batched: bool) -> dict:
         seen["last"] = msg.data
         time.sleep(HANDLE_S)  # a starved node's handler (the GIL released, so the publisher thread keeps its pace)
 
+    batched_sub = None
     if batched:
-        BatchedSubscription(sub_node, UInt64, topic, handler, qos, limit=qos.depth, on_error=pytest.fail, raw=False)
+        batched_sub = BatchedSubscription(sub_node, UInt64, topic, handler, qos, limit=qos.depth, on_error=pytest.fail, raw=False)
     else:
         sub_node.create_subscription(UInt64, topic, handler, qos)
     stop = threading.Event()
@@ -91,7 +92,8 @@ def overloaded(ros_context, batched: bool) -> dict:
         pub_node.destroy_node()
     (heap0, sent0, handled0), (heap1, sent1, handled1) = marks["warm"], marks["end"]
     lost = (sent1 - sent0) - (handled1 - handled0)
-    return {"lost": lost, "bytes_per_lost": (heap1 - heap0) / max(lost, 1), "handled": handled1 - handled0}
+    return {"lost": lost, "bytes_per_lost": (heap1 - heap0) / max(lost, 1), "handled": handled1 - handled0,
+            "batches": None if batched_sub is None else batched_sub.batches}
 
 
 def test_a_plain_subscription_leaves_native_memory_behind_per_sample_lost(ros_context):
@@ -104,5 +106,6 @@ def test_a_plain_subscription_leaves_native_memory_behind_per_sample_lost(ros_co
 def test_a_batched_subscription_keeps_the_native_heap_flat(ros_context):
     run = overloaded(ros_context, batched=True)
     assert run["lost"] > 2000, run
+    assert run["batches"] > 10, run  # the backlog was handled in scheduled batches, not only at once
     # An executor event is about 150 bytes; a tenth of that per lost sample would still be the leak, slower.
     assert run["bytes_per_lost"] < 15, run

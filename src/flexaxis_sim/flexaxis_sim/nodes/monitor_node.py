@@ -182,8 +182,9 @@ class MonitorNode(Node):
             self.node_rejected += 1
             self._reject(topic, exc)
 
-        self._recorders.append(BatchedSubscription(self, message_class(type_name), topic, on_message, profile,
-                                                   qos.backlog_limit(profile), on_error))
+        batched = BatchedSubscription(self, message_class(type_name), topic, on_message, profile, qos.backlog_limit(profile),
+                                      on_error)
+        self._recorders.append(batched.subscription)  # its callback takes what the reader holds into the backlog
 
     def _record(self, topic: str, type_name: str, data: bytes) -> None:
         if topic not in self._added:
