@@ -196,7 +196,9 @@ def test_move_waits_for_a_stopped_node_beside_cpu_hogs_and_says_it_was_late(star
                 victim_proc.send_signal(signal.SIGSTOP)
                 time.sleep(STOP_DURING_S)
             victim_proc.send_signal(signal.SIGCONT)
-            out, err = move.communicate(timeout=120)
+            # The verb waits --timeout per step plus the time a watched node was late, and the starved axis
+            # may lag its stream by tens of seconds beside the hogs: the bound is the verb's, with room.
+            out, err = move.communicate(timeout=300)
         finally:
             victim_proc.send_signal(signal.SIGCONT)
             if move.poll() is None:

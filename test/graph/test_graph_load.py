@@ -17,6 +17,7 @@ from flexaxis_sim.graph.load import CpuHogs
 pytestmark = pytest.mark.graph
 PERIOD_NS = 1_000_000
 STREAM_S = 20.0
+MOVES = 5
 
 
 def missing_in(stamps: list[int]) -> int:
@@ -26,12 +27,14 @@ def missing_in(stamps: list[int]) -> int:
 
 
 def test_realtime_streaming_under_cpu_load_counts_every_lost_sample(start_graph, bag_path):
-    with CpuHogs() as hogs:
+    with CpuHogs(max_s=300) as hogs:
         graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}, "monitor": {"settle_s": 0.5}})
         started, targets, reports = time.monotonic(), [0.6, 0.1], []
-        while time.monotonic() - started < STREAM_S:
+        # At least STREAM_S of streaming and at least MOVES reports: a starved graph takes longer per move,
+        # it is waited for (each report has its own time-out), never judged by how many fit in a fixed time.
+        while time.monotonic() - started < STREAM_S or len(reports) < MOVES:
             move = client.send_goal(["x"], [targets[len(reports) % 2]])
-            reports += client.wait_report(move, timeout_s=15)
+            reports += client.wait_report(move, timeout_s=30)
         assert hogs.running() == hogs.count
         client.watch = None  # the planner stops first, so that the axis's counts are final
         graph.processes["planner"].send_signal(signal.SIGTERM)
@@ -42,7 +45,6 @@ def test_realtime_streaming_under_cpu_load_counts_every_lost_sample(start_graph,
         codes = graph.stop(signal.SIGTERM)
     assert codes == {"planner": 0, "axis": 0, "monitor": 0}
     assert not graph.merged_params.exists()  # the merged parameter file goes with the graph
-    assert len(reports) >= 5
     # The monitor's loss counts equal what its recording shows missing, stream by stream.
     custom = yaml.safe_load((bag_path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["custom_data"]
     bag = open_bag(bag_path)
