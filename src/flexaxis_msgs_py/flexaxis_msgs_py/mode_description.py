@@ -5,6 +5,10 @@ Parameters (ROS parameters of both nodes, or one YAML file under ``/**``):
 - ``frequency_hz``, ``damping_ratio``: one value for every joint, or one per joint;
 - ``modes.<joint>.frequency_hz`` (list), ``modes.<joint>.damping_ratio`` (list, or one value): every
   mode of that joint, cascaded one filter per mode; given, they replace the two above for that joint;
+- ``modes.<joint>.participation`` (list, or one value): the simulated axis's share of the tool's motion
+  carried by each mode after the first (the first is the drive train's, the others structural modes of
+  the load), each in [0, 1], summing to at most 1; default ``DEFAULT_PARTICIPATION`` each. The planner
+  shapes every mode whatever its participation;
 - ``mode_table.<joint>.position`` (m, strictly increasing), ``mode_table.<joint>.frequency_hz``,
   ``mode_table.<joint>.damping_ratio`` (one value, or one per position): the joint's first mode as a
   function of position, interpolated linearly and held beyond the table's ends (a beam whose mode drops
@@ -22,16 +26,18 @@ from typing import Any
 
 import numpy as np
 
-from flexaxis_msgs_py.checks import require_damping, require_frequency
+from flexaxis_msgs_py.checks import require_damping, require_frequency, require_in_range
 from flexaxis_msgs_py.runtime.parameters import Param
 
 __all__ = ["ModeTable", "JointModes", "joint_modes_from_parameters", "mode_params",
-           "MAX_MODES", "MAX_TABLE"]
+           "MAX_MODES", "MAX_TABLE", "DEFAULT_PARTICIPATION"]
 
 MAX_MODES = 8
 """Modes a joint may have (one filter each)."""
 MAX_TABLE = 1000
 """Entries a position table may have."""
+DEFAULT_PARTICIPATION = 0.3
+"""Participation of a mode after the first when ``modes.<joint>.participation`` is not given."""
 
 FrequencyDamping = tuple[float, float]
 
@@ -55,6 +61,17 @@ def _dampings(name: str, value: Any, count: int) -> list[float]:
     if len(values) == 1:
         return values * count
     _check_count(name, values, count)
+    return values
+
+
+def _participations(name: str, value: Any, count: int) -> list[float]:
+    values = [require_in_range(name, v, 0.0, 1.0) for v in _values(name, value)]
+    if len(values) == 1:
+        values = values * count
+    _check_count(name, values, count)
+    total = math.fsum(values)
+    if total > 1.0 + 1e-12:
+        raise ValueError(f"{name} must sum to at most 1 (each mode's share of the tool's motion), got {total:g}")
     return values
 
 
@@ -123,11 +140,20 @@ class ModeTable:
 
 @dataclass(frozen=True)
 class JointModes:
-    """The modes of one joint: ``modes`` (each (frequency_hz, damping_ratio)), the first moved by ``table`` if any."""
+    """The modes of one joint: ``modes`` (each (frequency_hz, damping_ratio)), the first moved by ``table`` if any;
+    ``participation``: each later mode's share of the tool's motion (what the simulated axis rings with)."""
 
     joint: str
     modes: tuple[FrequencyDamping, ...]
     table: ModeTable | None = None
+    participation: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.participation and len(self.modes) > 1:
+            object.__setattr__(self, "participation", (DEFAULT_PARTICIPATION,) * (len(self.modes) - 1))
+        if len(self.participation) != len(self.modes) - 1:
+            raise ValueError(f"participation must hold one value per mode after the first ({len(self.modes) - 1}), "
+                             f"got {len(self.participation)}")
 
     def at(self, position_m: float) -> tuple[FrequencyDamping, ...]:
         """The joint's modes with the carriage at ``position_m``."""
@@ -143,6 +169,7 @@ class JointModes:
 _MODE_PARAM_TEXT = {
     "modes.{j}.frequency_hz": "Every mode of joint {j}, Hz (one filter per mode, cascaded); replaces frequency_hz for that joint.",
     "modes.{j}.damping_ratio": "Damping ratio of each mode of joint {j} (one value, or one per mode).",
+    "modes.{j}.participation": "Simulated axis: share of joint {j}'s tool motion carried by each mode after the first (structural modes of the load), each in [0, 1], summing to at most 1 (one value, or one per mode after the first; default 0.3).",
     "mode_table.{j}.position": "Positions of joint {j}'s mode table, m, strictly increasing.",
     "mode_table.{j}.frequency_hz": "Joint {j}'s first mode at each table position, Hz (interpolated, held beyond the ends).",
     "mode_table.{j}.damping_ratio": "Joint {j}'s first-mode damping ratio at each table position (one value, or one per position).",
@@ -179,14 +206,20 @@ def joint_modes_from_parameters(joints: Sequence[str], values: Mapping[str, Any]
     result = []
     for i, joint in enumerate(joints):
         f_name, z_name = f"modes.{joint}.frequency_hz", f"modes.{joint}.damping_ratio"
+        p_name = f"modes.{joint}.participation"
+        participation: list[float] = []
         if _given(values, f_name):
             freqs = _frequencies(f_name, values[f_name])
             if len(freqs) > MAX_MODES:
                 raise ValueError(f"{f_name} must hold 1 to {MAX_MODES} modes, got {len(freqs)}")
             damps = _dampings(z_name, values[z_name], len(freqs)) if _given(values, z_name) else [top_z[i]] * len(freqs)
             modes = tuple(zip(freqs, damps))
-        elif _given(values, z_name):
-            raise ValueError(f"{z_name} is given without {f_name}")
+            if _given(values, p_name):
+                if len(freqs) == 1:
+                    raise ValueError(f"{p_name} is given for a joint of one mode (it weighs the modes after the first)")
+                participation = _participations(p_name, values[p_name], len(freqs) - 1)
+        elif _given(values, z_name) or _given(values, p_name):
+            raise ValueError(f"{z_name if _given(values, z_name) else p_name} is given without {f_name}")
         else:
             modes = ((top_f[i], top_z[i]),)
         prefix = f"mode_table.{joint}"
@@ -201,5 +234,5 @@ def joint_modes_from_parameters(joints: Sequence[str], values: Mapping[str, Any]
             table = ModeTable.checked(prefix, values[table_names[0]], values[table_names[1]], damping)
         elif given[2]:
             raise ValueError(f"{table_names[2]} is given without {table_names[0]} and {table_names[1]}")
-        result.append(JointModes(joint, modes, table))
+        result.append(JointModes(joint, modes, table, tuple(participation)))
     return result

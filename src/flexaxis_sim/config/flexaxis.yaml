@@ -9,6 +9,11 @@
     pacing: realtime  # or lockstep: faster than real time, deterministic, nothing lost
     kv: 14.0
     kfv: 1.0
+    # Several modes of joint x (planner: one filter each, cascaded; axis: the first is the drive train's,
+    # the others structural modes of the load carrying `participation` of the tool's motion each):
+    # modes.x.frequency_hz: [9.8, 23.0]
+    # modes.x.damping_ratio: [0.0132, 0.02]
+    # modes.x.participation: [0.3]
     # On a real machine (README, "Deploying on a real machine"), for planner and axis:
     # realtime.scheduling_policy: "fifo"
     # realtime.priority: 50

@@ -25,7 +25,7 @@ AXIS_PARAMS = (
     Param("initial_position", [0.0], "Position at start, m.", per_joint=True),
     Param("pacing", "realtime", "Pacing of the planner (QoS of the servo topics: lockstep loses nothing).", choices=PACINGS, read_only=True),
     Param("model", "two_mass", "Plant: the two-mass axis in its cascaded loop, or the reduced model of eq. (1).", choices=MODELS),
-    Param("frequency_hz", [NOMINAL.frequency_hz], "Closed-loop mode, Hz (the two-mass axis: its stiffness is set for it). The mode description of flexaxis_msgs_py.mode_description, shared with the planner: modes.<joint>.frequency_hz (first mode) and mode_table.<joint>.* override it per joint.", low=0.0, low_open=True, high=1e4, per_joint=True, dynamic=True),
+    Param("frequency_hz", [NOMINAL.frequency_hz], "Closed-loop mode, Hz (the two-mass axis: its stiffness is set for it). The mode description of flexaxis_msgs_py.mode_description, shared with the planner: modes.<joint>.* (every mode rings: the first is the drive train's, the others structural modes of the load with their participation) and mode_table.<joint>.* override it per joint.", low=0.0, low_open=True, high=1e4, per_joint=True, dynamic=True),
     Param("damping_ratio", [NOMINAL.damping_ratio], "Damping ratio of the reduced model's mode (the two-mass axis's is its loop's).", low=0.0, high=1.0, high_open=True, per_joint=True, dynamic=True),
     Param("kv", NOMINAL.kv, "Position-loop gain, 1/s.", low=0.0, low_open=True, high=1e4),
     Param("kfv", NOMINAL.kfv, "Velocity feedforward fraction (1 = full).", low=0.0, high=2.0),
@@ -69,6 +69,7 @@ def jerk_limit(config: dict[str, Any], joints: Sequence[str]) -> np.ndarray | No
 def build_axis_model(config: dict[str, Any], joints: Sequence[str]) -> list[Any]:
     """One plant per joint from the node's configuration; ValueError names a bad parameter."""
     from flexaxis_sim.plant import ReducedModel, TwoMassAxis
+    from flexaxis_sim.plant.structure import structural_modes_of
     from flexaxis_sim.plant.two_mass import transmission_for
 
     def make(modes: JointModes, scale: float) -> Any:
@@ -76,7 +77,8 @@ def build_axis_model(config: dict[str, Any], joints: Sequence[str]) -> list[Any]
         if config["model"] == "reduced":
             if modes.table is not None:
                 raise ValueError(f"mode_table.{modes.joint}.* needs model two_mass (the reduced model has one mode)")
-            return ReducedModel(frequency * scale**0.5, damping, config["kv"], config["kfv"])
+            return ReducedModel(frequency * scale**0.5, damping, config["kv"], config["kfv"],
+                                structure=structural_modes_of(modes))
         parameters = transmission_for(modes, config["stiffness_variation"], kv=config["kv"], kfv=config["kfv"],
                                       coulomb_friction_n=config["coulomb_friction_n"])
         return TwoMassAxis(parameters, stiffness_scale=scale)

@@ -73,6 +73,13 @@ from flexaxis_sim.plant.model import AxisModel, AxisStepper
 from flexaxis_sim.plant.nominal import DEFAULT_SERVO_PERIOD_S, AxisParameters
 from flexaxis_sim.plant.reduced import ReducedModel
 from flexaxis_sim.plant.reference import TrajectoryBatch
+from flexaxis_sim.plant.structure import (
+    StructuralMode,
+    append_structure,
+    check_structure,
+    structural_modes_of,
+    structure_rest_state,
+)
 
 
 @dataclass(frozen=True)
@@ -107,6 +114,8 @@ class TwoMassParameters:
     stroke_min_m: float = 0.0
     stroke_max_m: float = 1.0
     stiffness_profile: tuple[tuple[float, float], ...] = ()
+    structural_modes: tuple[tuple[float, float, float], ...] = ()
+    """The load's structural modes, (frequency_hz, damping_ratio, participation) each (:mod:`.structure`)."""
 
     def __post_init__(self) -> None:
         for name in (
@@ -139,6 +148,12 @@ class TwoMassParameters:
                 require_positive("stiffness_profile factor", factor)
             if any(b <= a for a, b in zip(positions, positions[1:])):
                 raise ValueError(f"stiffness_profile positions must be strictly increasing, got {positions}")
+        check_structure(self.structural_modes)
+
+    @property
+    def structure(self) -> tuple[StructuralMode, ...]:
+        """The structural modes as :class:`~flexaxis_sim.plant.structure.StructuralMode`."""
+        return check_structure(self.structural_modes)
 
     def stiffness_points(self) -> tuple[np.ndarray, np.ndarray]:
         """(positions_m, factors) of the stiffness along the stroke; one point at mid-stroke when constant."""
@@ -230,6 +245,16 @@ def closed_loop_matrices(
 
 
 _OUTPUT_MATRIX = np.array([[1.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0]])
+
+
+def axis_matrices(p: TwoMassParameters, stiffness_n_per_m: float, saturated: bool = False
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C) of the whole axis: the drive's loop (:func:`closed_loop_matrices`) with the load's structural
+    modes appended (:func:`~flexaxis_sim.plant.structure.append_structure`); outputs [motor, tool]."""
+    a, b = closed_loop_matrices(p, stiffness_n_per_m, saturated)
+    if not p.structural_modes:
+        return a, b, _OUTPUT_MATRIX
+    return append_structure(a, b, _OUTPUT_MATRIX[0], _OUTPUT_MATRIX[1], p.structure)
 
 
 def _lightest_pole(a: np.ndarray) -> complex:
@@ -362,9 +387,10 @@ def transmission_for(modes: JointModes, stiffness_variation: float = 0.0, **over
     the nominal transmission at 9.8 Hz); the damping ratio is what the loop and the transmission's
     damping give there (the velocity loop alone damps a stiffer axis more than a description may ask).
     A position table becomes the stiffness profile of :func:`profile_for_table`; it excludes
-    ``stiffness_variation`` (its shorthand). The other modes of a joint are not simulated.
+    ``stiffness_variation`` (its shorthand). The joint's other modes are the load's structural modes, each with its
+    participation (:mod:`.structure`); they do not move along the stroke.
     """
-    base = replace(TwoMassParameters(), **overrides)
+    base = replace(TwoMassParameters(), structural_modes=structural_modes_of(modes), **overrides)
     if modes.first[0] != _NOMINAL.frequency_hz:
         base = replace(base, stiffness_n_per_m=stiffness_for_mode(modes.first[0], base))
     if modes.table is None:
@@ -398,7 +424,8 @@ class TwoMassAxis(AxisModel):
         positions, factors = self.parameters.stiffness_points()
         self._profile = (positions, factors * self.stiffness_n_per_m)
         stiffest = float(np.max(self._profile[1]))
-        self._highest_hz = max(self._mode[0], _lightest_pair(closed_loop_matrices(self.parameters, stiffest)[0])[0])
+        self._highest_hz = max(self._mode[0], _lightest_pair(closed_loop_matrices(self.parameters, stiffest)[0])[0],
+                               *(f for f, _, _ in self.parameters.structural_modes))
         self._tables: dict[float, _StepTables] = {}
 
     def __repr__(self) -> str:
@@ -411,7 +438,7 @@ class TwoMassAxis(AxisModel):
 
     @property
     def mode_frequency_hz(self) -> float:
-        """The highest closed-loop mode along the stroke (what the servo period must resolve)."""
+        """The highest mode along the stroke, structural modes included (what the servo period must resolve)."""
         return self._highest_hz
 
     def closed_loop_mode(self) -> tuple[float, float]:
@@ -433,13 +460,16 @@ class TwoMassAxis(AxisModel):
         return ReducedModel(f, z, self.parameters.kv, self.parameters.kfv)
 
     def continuous_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        a, b = closed_loop_matrices(self.parameters, self.stiffness_n_per_m)
-        return a, b[:, :3], _OUTPUT_MATRIX
+        a, b, c = axis_matrices(self.parameters, self.stiffness_n_per_m)
+        return a, b[:, :3], c
 
     def rest_state(self, position: np.ndarray) -> np.ndarray:
         position = np.asarray(position, dtype=float)
         zero = np.zeros_like(position)
-        return np.stack([position, zero, position, zero, zero, zero], axis=-1)
+        drive = np.stack([position, zero, position, zero, zero, zero], axis=-1)
+        if not self.parameters.structural_modes:
+            return drive
+        return np.concatenate([drive, structure_rest_state(position, self.parameters.structure)], axis=-1)
 
     def quantize_motor(self, motor: np.ndarray) -> np.ndarray:
         q = self.parameters.encoder_resolution_m
@@ -479,8 +509,8 @@ class TwoMassAxis(AxisModel):
 class _StepTables:
     """Exact ZOH steps [Ad | Bd] of the three loop modes, tabulated over the stiffness range.
 
-    A step maps z = [x (6 states), u (x_ref, v_ref, a_ref, F_friction, F_saturated)]
-    to the next state: x_next = G z with G = [Ad | Bd].
+    A step maps z = [x (n states: the drive's 6, then 2 per structural mode), u (x_ref, v_ref, a_ref,
+    F_friction, F_saturated)] to the next state: x_next = G z with G = [Ad | Bd].
     """
 
     def __init__(self, axis: TwoMassAxis, dt: float) -> None:
@@ -492,19 +522,21 @@ class _StepTables:
         self.k_low, self.k_high = float(np.min(stiffness)), float(np.max(stiffness))
         self.grid_size = 65 if self.k_high > self.k_low else 1
         grid = np.linspace(self.k_low, self.k_high, self.grid_size)
-        self.steps = np.empty((3, grid.size, _N_STATES, _N_STATES + 5))
+        n = self.n_states = _N_STATES + 2 * len(p.structural_modes)
+        self.tool_row = axis_matrices(p, self.k_low)[2][1] if p.structural_modes else None
+        self.steps = np.empty((3, grid.size, n, n + 5))
         for g, k in enumerate(grid):
             for mode in (_LINEAR, _SAT_POS, _SAT_NEG):
                 self.steps[mode, g] = self.step_matrix(mode, k, dt)
         self.step_deltas = np.diff(self.steps, axis=1)  # for linear interpolation in stiffness
         kx, ku = _command_gains(p)
-        self.command_gain = np.concatenate([kx, ku])
+        self.command_gain = np.concatenate([kx, np.zeros(n - _N_STATES), ku])
         self.force_limit = p.force_limit_n
         self.friction = p.coulomb_friction_n
 
     def step_matrix(self, mode: int, stiffness: float, h: float) -> np.ndarray:
         """[Ad | Bd] of ``mode`` over a time h at the given stiffness."""
-        a, b = closed_loop_matrices(self.parameters, stiffness, saturated=mode != _LINEAR)
+        a, b, _ = axis_matrices(self.parameters, stiffness, saturated=mode != _LINEAR)
         ad, bd = zoh_discretize(a, b, h)
         return np.hstack([ad, bd])
 
@@ -529,17 +561,18 @@ class _NonlinearCore:
     """
 
     _MAX_ITERATIONS = 60
-    _FRICTION = _N_STATES + 3
-    _SATURATED = _N_STATES + 4
 
     def __init__(self, tables: _StepTables, x0: np.ndarray) -> None:
         self._tables = tables
-        self._z = np.zeros(_N_STATES + 5)
+        self._n = n = tables.n_states
+        self._FRICTION = n + 3
+        self._SATURATED = n + 4
+        self._z = np.zeros(n + 5)
         self.reset(x0)
 
     def reset(self, x0: np.ndarray) -> None:
         self._z[:] = 0.0
-        self._z[:_N_STATES] = x0
+        self._z[:self._n] = x0
         self._mode = _LINEAR
 
     def _command(self, z: np.ndarray) -> float:
@@ -577,7 +610,8 @@ class _NonlinearCore:
         if math.isinf(tables.force_limit):
             return x_next
         gain = tables.command_gain
-        command_end = float(gain[:_N_STATES] @ x_next + gain[_N_STATES:] @ z[_N_STATES:])
+        n = self._n
+        command_end = float(gain[:n] @ x_next + gain[n:] @ z[n:])
         switched = self._mode_for(command_end, mode)
         if switched == mode:
             self._mode = mode
@@ -587,7 +621,7 @@ class _NonlinearCore:
         boundary = limit if (mode == _SAT_POS or switched == _SAT_POS) else -limit
         crossing = self._crossing_time(z, mode, boundary, command_end - boundary)
         z_cross = z.copy()
-        z_cross[:_N_STATES] = self._partial(mode, float(z[2]), crossing) @ z
+        z_cross[:self._n] = self._partial(mode, float(z[2]), crossing) @ z
         self._set_mode_input(z_cross, switched)
         self._mode = switched
         return self._partial(switched, float(z_cross[2]), tables.dt - crossing) @ z_cross
@@ -605,7 +639,7 @@ class _NonlinearCore:
             h = hi - f_hi * (hi - lo) / (f_hi - f_lo)
             if not lo < h < hi:
                 h = 0.5 * (lo + hi)
-            trial[:_N_STATES] = self._partial(mode, float(z[2]), h) @ z
+            trial[:self._n] = self._partial(mode, float(z[2]), h) @ z
             f_h = self._command(trial) - boundary
             if f_h == 0.0 or abs(f_h) <= 1e-9 * abs(boundary):
                 return h
@@ -623,8 +657,10 @@ class _NonlinearCore:
 
     def step(self, u: Any) -> tuple[float, float]:
         z = self._z
-        motor, load = float(z[0]), float(z[2])
-        z[_N_STATES:_N_STATES + 3] = u
+        n = self._n
+        tool = self._tables.tool_row
+        motor, load = float(z[0]), float(z[2]) if tool is None else float(tool @ z[:n])
+        z[n:n + 3] = u
         z[self._FRICTION] = 0.0
-        z[:_N_STATES] = self._advance(z)
+        z[:n] = self._advance(z)
         return motor, load
