@@ -119,8 +119,9 @@ def simulate(joints: list[JointTruth], targets: dict[str, list[float]], *, rest_
 def write_bag(path: Path, recorded: Recorded, *, storage: str = "mcap", topic: str = "/robot/joint_states",
               imu_topic: str | None = None, imu_joint: str | None = None, imu_noise: float = 0.0,
               order_seed: int = 0, extra_topics: dict[str, str] | None = None, seed: int = 3,
-              with_velocity: bool = False, messages: bool = True) -> Path:
-    """A rosbag2 bag written with rosbags' Writer; JointState joints in a shuffled order per message."""
+              with_velocity: bool = False, messages: bool = True, period_ns: int = 1_000_000) -> Path:
+    """A rosbag2 bag written with rosbags' Writer; JointState joints in a shuffled order per message, one
+    message every ``period_ns``."""
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     rng = np.random.default_rng(seed)
     order_rng = np.random.default_rng(order_seed)
@@ -140,7 +141,7 @@ def write_bag(path: Path, recorded: Recorded, *, storage: str = "mcap", topic: s
             writer.add_connection(name, kind, typestore=TYPESTORE)
         zero9 = np.zeros(9)
         for k, t in enumerate(recorded.t if messages else []):
-            stamp_ns = t0 + k * 1_000_000
+            stamp_ns = t0 + k * period_ns
             header = Header(stamp=Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000), frame_id="")
             if connection is not None:
                 order = order_rng.permutation(len(names)) if order_seed else np.arange(len(names))

@@ -220,7 +220,7 @@ def test_a_zv_cascade_tuned_to_both_modes_leaves_far_less_than_one_tuned_to_the_
 @pytest.mark.parametrize("changes, words", [
     ({"modes.x.participation": [0.6, 0.6], "modes.x.frequency_hz": [9.8, 23.0, 41.0], "modes.x.damping_ratio": 0.01},
      "modes.x.participation must sum to at most 1"),
-    ({"modes.x.participation": 1.5}, "modes.x.participation"),
+    ({"modes.x.participation": 1.5}, "modes.x.participation must be in [0, 1]"),
     ({"modes.x.participation": [0.1, 0.2]}, "modes.x.participation must hold 1 or 1 values"),
     ({"modes.x.frequency_hz": [9.8], "modes.x.damping_ratio": None}, "modes.x.participation is given for a joint of one mode"),
     ({"modes.x.frequency_hz": [9.8, 600.0]}, "servo_rate_hz 1000 is too slow"),

@@ -63,6 +63,8 @@ class Recommendation:
     reason: str = ""
     asked_band_hz: tuple[float, float] | None = None
     """The band as given (``--band`` or the identified uncertainty band)."""
+    modes: tuple[tuple[float, float], ...] = ()
+    """Every mode of the joint, (frequency_hz, damping_ratio), the judged one first: the planner file carries them all."""
 
     def filter_of(self, row: LawRow) -> Any:
         """The filter of a candidate (None for the unshaped bang-bang)."""
@@ -71,8 +73,12 @@ class Recommendation:
 
 def recommend(joint: str, frequency_hz: float, damping_ratio: float, band_hz: tuple[float, float], *,
               tolerance: float = 0.05, distance_m: float = 0.5, max_velocity: float = 1.0,
-              max_acceleration: float = 4.0, max_jerk: float = 100.0, dt: float = 1e-3) -> Recommendation:
-    """Every candidate's cost and worst residual over the band, and the fastest that meets ``tolerance``."""
+              max_acceleration: float = 4.0, max_jerk: float = 100.0, dt: float = 1e-3,
+              other_modes: tuple[tuple[float, float], ...] = ()) -> Recommendation:
+    """Every candidate's cost and worst residual over the band, and the fastest that meets ``tolerance``.
+
+    ``other_modes``: the joint's further modes (frequency_hz, damping_ratio), written to the planner file
+    beside the judged one (the planner cascades the law's filter over every mode)."""
     f = require_positive("frequency_hz", frequency_hz)
     z = min(max(float(damping_ratio), 0.0), 0.999) if math.isfinite(damping_ratio) else 0.0
     tol = require_tolerance("--tolerance", tolerance)
@@ -87,7 +93,8 @@ def recommend(joint: str, frequency_hz: float, damping_ratio: float, band_hz: tu
     mode = Mode(f, z)
     out = Recommendation(joint, f, z, band, x, tol, distance,
                          {"max_velocity": float(max_velocity), "max_acceleration": float(max_acceleration),
-                          "max_jerk": float(max_jerk)}, asked_band_hz=(low, high))
+                          "max_jerk": float(max_jerk)}, asked_band_hz=(low, high),
+                         modes=((f, z),) + tuple((require_positive("frequency_hz", fo), float(zo)) for fo, zo in other_modes))
     base = plan("bangbang", 0.0, distance, limits, mode, dt).duration_s
     out.rows.append(Candidate("bangbang", {}, 0.0, 1.0, False, False).on_move(base, 0.0, "unshaped reference"))
     try:
@@ -133,10 +140,16 @@ def planner_parameters(rec: Recommendation) -> dict[str, Any]:
     """The planner node's parameters that select the recommended law for this joint."""
     assert rec.recommended is not None
     row = rec.recommended
+    every = rec.modes[1:]
+    modes = {} if not every else {
+        f"modes.{rec.joint}.frequency_hz": [float(rec.frequency_hz)] + [float(f) for f, _ in every],
+        f"modes.{rec.joint}.damping_ratio": [float(rec.damping_ratio)] + [float(z) for _, z in every],
+    }
     return {
         "law": row.law,
         "frequency_hz": float(rec.frequency_hz),
         "damping_ratio": float(rec.damping_ratio),
+        **modes,
         "jerk_multiple": int(row.options.get("jerk_multiple", 1)),
         "tolerance": float(rec.tolerance),
         "insensitivity": float(rec.insensitivity),
@@ -153,6 +166,8 @@ def planner_yaml(rec: Recommendation) -> str:
         f"# band {rec.band_hz[0]:.4f}..{rec.band_hz[1]:.4f} Hz, tolerance {rec.tolerance:g}: "
         f"{rec.recommended.law if rec.recommended else 'none'} (worst residual "
         f"{rec.recommended.worst_residual if rec.recommended else math.nan:.4f}).",
+        *([f"# Every mode found: {', '.join(f'{f:.4f} Hz (zeta {z:.5f})' for f, z in rec.modes)}; the planner "
+           "cascades the law's filter over each (judged above on the first)."] if len(rec.modes) > 1 else []),
         "/**:",
         "  ros__parameters:",
         f"    joints: {_yaml_value([rec.joint])}",

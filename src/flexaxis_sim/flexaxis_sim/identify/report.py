@@ -51,6 +51,7 @@ def _recommendation_json(rec: Recommendation) -> dict[str, Any]:
         "asked_band_hz": None if rec.asked_band_hz is None else list(rec.asked_band_hz),
         "tolerance": rec.tolerance,
         "reference_move": {"distance_m": rec.distance_m, **rec.limits},
+        "modes": [{"frequency_hz": f, "damping_ratio": z} for f, z in rec.modes],
         "laws": [row.move_row() for row in rec.rows],
         "recommended": rec.recommended.law if rec.recommended else None,
         "recommended_options": rec.recommended.options if rec.recommended else None,
@@ -108,7 +109,7 @@ def _mode_line(name: str, moves: int, mode: JointMode | None, note: str) -> str:
     return (f"{name:<14} {moves:>5}  {mode.frequency_hz:>10.4f} {_num(mode.frequency_std_hz, '9.4f')} "
             f"{mode.damping_ratio:>9.5f} {mode.frequency_min_hz:>9.4f}..{mode.frequency_max_hz:<9.4f} "
             f"{_num(mode.damping_std, '8.5f')} {mode.moves:>8}  "
-            + ("varies over the stroke" if mode.varies_over_stroke else note))
+            + "; ".join(n for n in ("varies over the stroke" if mode.varies_over_stroke else note, mode.note) if n))
 
 
 def format_table(ident: Identification) -> str:

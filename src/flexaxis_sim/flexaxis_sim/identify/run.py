@@ -272,15 +272,16 @@ def _finish(ident: Identification, options: IdentifyOptions) -> Identification:
     """Combine each joint's moves; NoMoveError when no joint moved at all."""
     for result in ident.joints.values():
         found = [m for m in result.moves if m.modes]
-        modes = combine_moves(result.moves)
-        least = max(1, math.ceil(0.5 * len(found)))
-        result.modes = [m for m in modes if m.moves >= least]
+        result.modes = combine_moves(result.moves, min_moves=max(1, math.ceil(0.5 * len(found))))
         if not result.moved and not result.moves:
             result.note = "does not move"
         elif not result.moves:
             result.note = "no complete move (every move was cut short)" if result.cut_short else "no move found"
         elif not found:
-            result.note = "no mode found in the free responses: " + result.moves[0].note
+            below = [m for m in result.moves if m.note.startswith("below the noise")]
+            result.note = ("no mode found in the free responses: " +
+                           (below[0].note + (f" ({len(below)} of {len(result.moves)} moves)" if len(result.moves) > 1 else "")
+                            if below else result.moves[0].note))
     if not any(r.moves for r in ident.joints.values()):
         span = "" if options.t_from is None and options.t_to is None else \
             f" between {options.t_from or 0:g} s and {options.t_to if options.t_to is not None else math.inf:g} s"

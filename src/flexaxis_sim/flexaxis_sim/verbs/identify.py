@@ -96,7 +96,8 @@ def main(args: argparse.Namespace, verb: str = "identify") -> int:
                 recommendations.append(recommend(
                     name, mode.frequency_hz, mode.damping_ratio, args.band or mode.band_hz, tolerance=args.tolerance,
                     distance_m=args.distance, max_velocity=args.max_velocity,
-                    max_acceleration=args.max_acceleration, max_jerk=args.max_jerk))
+                    max_acceleration=args.max_acceleration, max_jerk=args.max_jerk,
+                    other_modes=tuple((m.frequency_hz, m.damping_ratio) for m in result.modes[1:])))
             except ValueError as exc:
                 return report_error(verb, f"{name}: {exc}")
     out = args.out if args.out is not None else default_out_dir(args.bag)
