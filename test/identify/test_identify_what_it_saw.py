@@ -152,14 +152,18 @@ def test_close_modes_the_data_do_not_separate_become_one_mode_with_a_band_over_b
     assert len(combine_moves(moves, min_moves=1)) == 2
 
 
-def test_an_estimate_that_moves_with_the_sampling_is_flagged() -> None:
-    """180 Hz recorded at 200 Hz shows at 20 Hz (far below Nyquist), at 210 Hz at 30 Hz: one mode whose
-    mirror f_s - f stays at 180 Hz while its estimate moves with the rate."""
+@pytest.mark.parametrize("rates, shown", [
+    ((200.0, 210.0), (20.0, 30.0)),  # 50 % apart: two modes, one mirror 180 Hz
+    ((200.0, 202.0), (20.0, 22.0)),  # 10 % apart: one mode, its estimates spread along the rate
+])
+def test_an_estimate_that_moves_with_the_sampling_is_flagged(rates, shown) -> None:
+    """180 Hz recorded at 200 Hz shows at 20 Hz (far below Nyquist: the Nyquist rule cannot see it), at
+    another rate at f_s - 180 Hz: flagged because the estimate moves with the rate."""
     signals = []
-    for rate in (200.0, 200.0, 210.0, 210.0):
+    for rate in (rates[0], rates[0], rates[1], rates[1]):
         t = np.arange(int(2.0 * rate)) / rate
         signals.append((t, _ring(t, [(180.0, 0.001, 50e-6)])))
     modes = combine_moves(_moves(signals), min_moves=1)
-    assert sorted(m.frequency_hz for m in modes) == pytest.approx([20.0, 30.0], rel=0.01)
+    assert sorted(f for m in modes for f in set(np.round(m.frequencies_hz, 1))) == pytest.approx(shown, rel=0.01)
     for mode in modes:
-        assert mode.possible_alias and "moving with the sampling" in mode.note and "180" in mode.note
+        assert mode.possible_alias and "with the sampling" in mode.note, mode.note

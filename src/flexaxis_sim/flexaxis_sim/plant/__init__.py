@@ -2,6 +2,8 @@
 
 - :class:`ReducedModel`: the paper's closed-loop model, eq. (1).
 - :class:`TwoMassAxis`: motor, transmission and load inside a cascaded P/PI loop.
+- :class:`StructuralMode`: a structural mode of the load beyond either model's own (``structure=`` of
+  :class:`ReducedModel`, ``structural_modes`` of :class:`TwoMassParameters`).
 - :class:`AxisParameters`: the nominal axis the nodes and the demo assume.
 - :func:`simulate_many`: many parameter sets (a frequency sweep) in one call.
 
@@ -26,6 +28,7 @@ _HOMES = {
     "ReducedModel": "reduced",
     "TrajectoryBatch": "reference",
     "simulate_many": "simulate",
+    "StructuralMode": "structure",
     "TwoMassAxis": "two_mass",
     "TwoMassParameters": "two_mass",
     "closed_loop_mode": "two_mass",
