@@ -14,7 +14,8 @@ and the tool, where the load is measured, is at
 p_i the fraction of the tool's motion carried by mode i (in [0, 1], summing to at most 1; y = y_d at
 rest). The structure's modal mass is taken small against the load's: it does not load the drive, so
 the drive's mode, its loop and the motor encoder are those of the joint without structure, and every
-structural pole is exactly -zeta_i omega_i +- j omega_i sqrt(1 - zeta_i^2).
+structural pole is exactly -zeta_i omega_i +- j omega_i sqrt(1 - zeta_i^2). They do not move along the
+stroke, nor with the axis node's ``stiffness_scale`` (the transmission's).
 
 Realisation of mode i (states r_i, r_i', as :class:`~flexaxis_sim.plant.reduced.ReducedModel`'s):
 r_i'' = -2 zeta_i omega_i r_i' - omega_i^2 r_i + omega_i^2 y_d, q_i = r_i + (2 zeta_i / omega_i) r_i'.
