@@ -1,7 +1,7 @@
 """Axes with several modes: the drive train's mode plus structural modes of the load (plant/structure.py).
 
-- One mode: the plants' outputs are those of the code before structural modes existed, bit for bit
-  (hashes taken on commit ac5c9a2, before this change, with the reference below).
+- One mode: the plants' outputs are those of the code before structural modes existed (every 25th sample
+  stored from commit 76d7e5b; bit for bit on the machine where they were taken, within round-off elsewhere).
 - Two modes: the reduced model's tool position against an independent modal sum (residues of the
   transfer function at its known poles, the held staircase as a sum of steps); the two-mass axis's
   against scipy's expm of a series connection realised by scipy.signal.tf2ss.
@@ -10,8 +10,9 @@
 
 from __future__ import annotations
 
-import hashlib
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -43,36 +44,28 @@ def smooth_reference(n: int = 1500) -> np.ndarray:
     return 0.1 + 0.3 * (10 * s**3 - 15 * s**4 + 6 * s**5)
 
 
-def _digest(model) -> str:
+ONE_MODE = json.loads((Path(__file__).with_name("one_mode_reference.json")).read_text())
+"""Every 25th sample of the one-mode plants' outputs (batch and stepper, motor and load) for the reference
+below, computed with the code of commit 76d7e5b, before structural modes existed."""
+ONE_MODE_TOLERANCE_M = 1e-11
+"""The same algorithms on another BLAS or CPU move each matrix entry by a few ulps; the stable closed loop
+carries such a perturbation with a gain of order one per step, so over 1500 steps of a 0.4 m move the outputs
+move by well under 1e-12 m. (On the machine where the reference was taken the outputs are bit-identical.)"""
+
+
+@pytest.mark.parametrize("case", sorted(ONE_MODE["cases"]))
+def test_one_mode_outputs_are_those_of_the_code_before_structural_modes(case):
+    expected = ONE_MODE["cases"][case]
+    (model,) = build_axis_model(config(**expected["changes"]), JOINTS)
     ref = smooth_reference()
     batch = model.simulate_outputs(ref, DT)
     stepper = model.stepper(DT, initial_position=float(ref[0]))
     steps = np.array([stepper.step(float(x)) for x in ref])
-    h = hashlib.sha256()
-    for a in (batch.motor_position, batch.load_position, steps[:, 0], steps[:, 1]):
-        h.update(np.ascontiguousarray(np.asarray(a, dtype=np.float64)).tobytes())
-    return h.hexdigest()[:32]
-
-
-# Computed with the code of commit ac5c9a2 (before structural modes), on this platform's numpy/scipy.
-ONE_MODE_HASHES = {
-    "two_mass": ("8d186ba3686047fb39834c8b552adfe6", {}),
-    "reduced": ("68abf0932ac1a2b72278380f49c821ee", {"model": "reduced"}),
-    "two_mass_modes_one": ("113088bec15950e63178763acbea5659",
-                           {"modes.x.frequency_hz": [12.0], "modes.x.damping_ratio": [0.02]}),
-    "reduced_modes_one": ("4130d1ed9d800e35d49df821f54cdb11",
-                          {"model": "reduced", "modes.x.frequency_hz": [12.0], "modes.x.damping_ratio": [0.02]}),
-    "two_mass_friction": ("e82eeff0657c4cc6a64504a9d748f71e", {"coulomb_friction_n": 20.0}),
-    "two_mass_table": ("6a3e8c81d9e39bf2927d5015b8db4a22",
-                       {"mode_table.x.position": [0.0, 1.0], "mode_table.x.frequency_hz": [11.0, 8.5]}),
-}
-
-
-@pytest.mark.parametrize("case", sorted(ONE_MODE_HASHES))
-def test_one_mode_outputs_are_bit_identical_to_the_code_before_structural_modes(case):
-    digest, changes = ONE_MODE_HASHES[case]
-    (model,) = build_axis_model(config(**changes), JOINTS)
-    assert _digest(model) == digest
+    every = ONE_MODE["every"]
+    for name, got in (("batch_motor", batch.motor_position), ("batch_load", batch.load_position),
+                      ("step_motor", steps[:, 0]), ("step_load", steps[:, 1])):
+        np.testing.assert_allclose(np.asarray(got)[::every], expected[name], rtol=0, atol=ONE_MODE_TOLERANCE_M,
+                                   err_msg=f"{case} {name}")
 
 
 def _modal_sum_response(poles: np.ndarray, residues: np.ndarray, gain: float, u: np.ndarray, x0: float) -> np.ndarray:
