@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from soak import STROKE, parameter_change  # noqa: E402
+from soak import STROKE, parameter_change, stop_world  # noqa: E402
 
 
 def memory_mb(pid: int) -> tuple[float, float]:
@@ -131,11 +131,7 @@ def probe(args: argparse.Namespace, out_dir: Path) -> dict:
             done.set()
             sampler.join()
         finally:
-            if intruding is not None:
-                intruding.send_signal(signal.SIGTERM)
-                intruding.wait(timeout=30)
-            client.close()
-            codes = graph.stop(signal.SIGTERM, timeout_s=30.0)
+            codes = stop_world(intruding, client, graph)
     finally:
         if hogs is not None:
             hogs.stop()

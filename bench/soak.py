@@ -253,6 +253,15 @@ def recorded(bag_path: Path) -> tuple[dict, set, dict]:
     return started, reported, beats
 
 
+def stop_world(intruding: subprocess.Popen | None, client: Any, graph: Any) -> dict[str, int]:
+    """The intruder first, then this client, then the nodes (SIGTERM, by process id); the nodes' exit codes."""
+    if intruding is not None:
+        intruding.send_signal(signal.SIGTERM)
+        intruding.wait(timeout=30)
+    client.close()
+    return graph.stop(signal.SIGTERM, timeout_s=30.0)
+
+
 def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
     from diagnostic_msgs.msg import DiagnosticArray
 
@@ -328,11 +337,7 @@ def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
             sampling.set()
             sampler.join()
         finally:
-            if intruding is not None:
-                intruding.send_signal(signal.SIGTERM)
-                intruding.wait(timeout=30)
-            client.close()
-            codes = graph.stop(signal.SIGTERM, timeout_s=30.0)
+            codes = stop_world(intruding, client, graph)
     bag = runs / "soak"
     started, reported, beats = recorded(bag)
     if monitor_beat:
