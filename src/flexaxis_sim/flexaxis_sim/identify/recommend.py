@@ -14,6 +14,20 @@ the band; its worst residual is ``band_residual``'s on the planned move (the res
 move over a_max/omega^2, at most the tolerance when it meets it: no more than a shaped step with
 V at the tolerance leaves). The recommendation is the fastest candidate whose worst residual over
 the band meets the tolerance.
+
+On a measured frequency response (``score_on_response``, ``flexaxis identify --sweep``): every
+filtered law of the law table, its filter designed for the modes found
+(cascaded, one per mode), scored on the measured response in the spirit of Klipper's shaper
+calibration: W = |G|² on the band's coherent bins (the position's response: the tolerance is on
+position) counts where it reaches Klipper's threshold max W / 20 (below it, e.g. G's quasi-static
+plateau 1/ω₁², is no resonance), and the remaining vibration is Σ V W / Σ W over those bins,
+V(f) = |F(−ζω + jω_d)| / F(0) the filter's residual for a mode at f with the lowest damping found.
+(Klipper subtracts the threshold from V W and W instead; on identified modes that zeroes every
+shaper tuned to them, so the rows would not differ.) The reference of every row is the unshaped
+move (V = 1 everywhere: 100 %, the ``bangbang`` row). A row's
+added time is its filter's duration (the delay it adds to any move; its smoothing). The
+recommendation is the shortest filter whose remaining vibration stays below ``margin`` times the
+tolerance.
 """
 
 from __future__ import annotations
@@ -24,21 +38,26 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from flexaxis_msgs_py.checks import require_positive, require_tolerance
+import numpy as np
+
+from flexaxis_msgs_py.checks import require_in_range, require_positive, require_tolerance
 from flexaxis_planner.band_residual import worst_band_residual
 from flexaxis_planner.bases.optimal import BAND_SLACK
 from flexaxis_planner.law_table import LAWS
 from flexaxis_planner.laws import law_filter, plan
 from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.tuning import Candidate, select_law
+from flexaxis_sim.identify.response import FrequencyResponse, ResponseMode
 
 __all__ = ["LawRow", "Recommendation", "recommend", "planner_parameters", "planner_yaml", "write_planner_yaml",
-           "MIN_INSENSITIVITY", "MAX_INSENSITIVITY"]
+           "MIN_INSENSITIVITY", "MAX_INSENSITIVITY", "LawScore", "score_on_response", "VIBRATION_REDUCTION"]
 
 MIN_INSENSITIVITY = 1e-3
 """The narrowest band half-width used (the planner's ``insensitivity`` must be > 0)."""
 MAX_INSENSITIVITY = 0.9
 """The planner's upper limit of ``insensitivity``."""
+VIBRATION_REDUCTION = 20.0
+"""Klipper's threshold: bins of the measured response below max W / VIBRATION_REDUCTION count as no resonance."""
 
 
 LawRow = Candidate
@@ -181,3 +200,52 @@ def planner_yaml(rec: Recommendation) -> str:
 def write_planner_yaml(rec: Recommendation, path: Path) -> Path:
     path.write_text(planner_yaml(rec), encoding="utf-8")
     return path
+
+
+@dataclass(frozen=True)
+class LawScore:
+    """A law's filter on the measured response: remaining vibration (fraction of unshaped), added time, curve."""
+
+    law: str
+    options: dict
+    remaining: float
+    added_time_s: float
+    residual_curve: np.ndarray = field(repr=False)
+    """V(f)|G(f)| on the response's bins (the unshaped curve is |G|); NaN when the law cannot be designed."""
+    meets: bool = False
+    note: str = ""
+
+
+def score_on_response(response: FrequencyResponse, modes: list[ResponseMode], *, tolerance: float = 0.05,
+                      margin: float = 0.8) -> tuple[list[LawScore], LawScore | None]:
+    """Every filtered law on the measured response (module docs), shortest filter first; and the recommended one."""
+    tol = require_tolerance("tolerance", tolerance)
+    keep = require_in_range("margin", margin, 0.0, 1.0, low_inclusive=False)
+    if not modes:
+        return [], None
+    use = response.in_band
+    f = response.frequency_hz
+    magnitude = np.where(use, np.abs(response.relative), 0.0)
+    weight = magnitude**2
+    weight = np.where(weight >= weight.max() / VIBRATION_REDUCTION, weight, 0.0)
+    total = float(np.sum(weight))
+    zeta = min(m.damping_ratio for m in modes)
+    design = [Mode(m.frequency_hz, m.damping_ratio) for m in modes]
+    rows = [LawScore("bangbang", {}, 1.0, 0.0, magnitude.copy(), 1.0 <= keep * tol, "unshaped: the reference")]
+    for row in LAWS.values():
+        if not row.filtered:
+            continue
+        options = {"tolerance": tol} if row.takes_tolerance else {}
+        try:
+            filt = law_filter(row.name, design, options)
+        except ValueError as exc:  # e.g. one damped box per cascade: the law cannot shape these modes
+            rows.append(LawScore(row.name, options, math.nan, math.nan, np.full(f.shape, np.nan), False, str(exc)))
+            continue
+        v = np.ones_like(f)
+        v[f > 0] = filt.residual_ratio(f[f > 0], zeta)
+        remaining = float(np.sum(v * weight) / total)
+        rows.append(LawScore(row.name, options, remaining, float(filt.duration_s), v * magnitude,
+                             remaining <= keep * tol))
+    rows.sort(key=lambda r: (math.isnan(r.added_time_s), r.added_time_s, r.remaining))
+    best = next((r for r in rows if r.meets), None)
+    return rows, best

@@ -1,14 +1,16 @@
-"""Frequency-response analysis of a recorded excitation: H1 with coherence, the modes, every law scored on it.
+"""Frequency-response analysis of a recorded excitation: H1 with coherence, and the modes in it.
 
 From an input u (the setpoint position) and an output y (the measured position) on one grid of
 period dt:
 
 - ``frequency_response``: Welch's estimates (Hann window, half-overlapping segments of 1 /
   ``resolution_hz`` seconds): H1 = P_uy / P_uu, the coherence γ² = |P_uy|² / (P_uu P_yy), and the
-  relative response G = (H1 − 1) / s² (s = j2πf): the position error per commanded
-  acceleration (s²). A mode of eq. (1) contributes −1 / (s² + 2ζωs + ω²) to G exactly (the servo
-  loop with full feedforward has H = 1 without it), a structural mode a complex multiple of
-  that, so G is a sum of second-order terms whatever the loop.
+  relative response G = (H1 e^{sτ} − 1) / s² (s = j2πf): the position error per commanded
+  acceleration (s²), τ = ``delay_s`` the transport delay of the recording (default half a period:
+  a setpoint held over its period, the servo's zero-order hold, lags its samples by dt/2; left in,
+  it adds −τ/s to G, 6 % of a 9.8 Hz mode's plateau at 5 Hz). A mode of eq. (1) contributes
+  −1 / (s² + 2ζωs + ω²) to G exactly (the servo loop with full feedforward has H = 1 without it),
+  a structural mode a complex multiple of that, so G is a sum of second-order terms.
 - ``fit_modes``: the modes of G: the strongest peak of |G| first, then, one at a time, the peak of
   what the fit leaves, every mode refitted jointly, G ≈ Σ R_i / (s² + 2ζ_iω_i s + ω_i²) + c,
   weighted by the H1 estimate's standard deviation √((1 − γ²) / (2 n γ²)) |H1| (n segments,
@@ -17,31 +19,22 @@ period dt:
   from the fit's covariance scaled by the reduced χ² (neighbouring Welch bins are correlated, so
   it is an estimate). Two modes closer than twice the resolution cannot be told apart by the data:
   they are reported as one, at the stronger's frequency, with a band that covers both.
-- ``score_laws``: every filtered law of the law table, its filter designed for the modes found
-  (cascaded, one per mode), scored on the measured response in the spirit of Klipper's shaper
-  calibration: the remaining vibration is Σ V(f) |G(f)|² / Σ |G(f)|² over the band's coherent bins,
-  V(f) = |F(−ζω + jω_d)| / F(0) the filter's residual for a mode at f with the lowest damping
-  found. The reference of every row is the unshaped move (V = 1 everywhere: 100 %). A row's
-  added time is its filter's duration (the delay it adds to any move; its smoothing). The
-  recommendation is the shortest filter whose remaining vibration stays below ``margin`` times the
-  tolerance.
+
+The laws are scored on this response by :func:`flexaxis_sim.identify.recommend.score_on_response`
+(the planner's law table is the recommendation's to import).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize, signal
 
-from flexaxis_msgs_py.checks import require_finite_array, require_in_range, require_positive, require_tolerance
-from flexaxis_planner.law_table import LAWS
-from flexaxis_planner.laws import law_filter
-from flexaxis_planner.machine import Mode
+from flexaxis_msgs_py.checks import require_finite_array, require_in_range, require_nonnegative, require_positive
 
-__all__ = ["FrequencyResponse", "ResponseMode", "LawScore", "frequency_response", "fit_modes", "score_laws",
-           "MIN_CHI2_DROP", "MIN_COHERENCE"]
+__all__ = ["FrequencyResponse", "ResponseMode", "frequency_response", "fit_modes", "MIN_CHI2_DROP", "MIN_COHERENCE"]
 
 MIN_COHERENCE = 0.5
 """Bins below this coherence carry no weight in the fit and the scores."""
@@ -70,7 +63,7 @@ class FrequencyResponse:
 
     @property
     def relative_sigma(self) -> np.ndarray:
-        """The standard deviation of G from H1's: √((1 − γ²)/(2 n γ²)) |H1| / ω²."""
+        """The standard deviation of G from H1's: √((1 − γ²)/(2 n γ²)) |H1| / ω² (per component)."""
         g2 = np.clip(self.coherence, 1e-12, 1.0 - 1e-9)
         omega2 = (2.0 * np.pi * np.maximum(self.frequency_hz, 1e-12)) ** 2
         return np.sqrt((1.0 - g2) / (2.0 * self.segments * g2)) * np.abs(self.h) / omega2
@@ -95,21 +88,8 @@ class ResponseMode:
                 "band_hz": list(self.band_hz), "peak_s2": self.peak, "note": self.note}
 
 
-@dataclass(frozen=True)
-class LawScore:
-    """A law's filter on the measured response: remaining vibration (fraction of unshaped), added time, curve."""
-
-    law: str
-    options: dict
-    remaining: float
-    added_time_s: float
-    residual_curve: np.ndarray = field(repr=False)
-    """V(f)|G(f)| on the response's bins (the unshaped curve is |G|)."""
-    meets: bool = False
-
-
 def frequency_response(input_m: np.ndarray, output_m: np.ndarray, dt: float, *, resolution_hz: float = 0.1,
-                       band_hz: tuple[float, float] | None = None) -> FrequencyResponse:
+                       band_hz: tuple[float, float] | None = None, delay_s: float | None = None) -> FrequencyResponse:
     """H1, coherence and G of ``output_m`` over ``input_m``; ``band_hz`` defaults to where the input carries
     at least 1 % of its peak power. ValueError naming the argument at fault."""
     u = require_finite_array("input_m", input_m)
@@ -117,6 +97,7 @@ def frequency_response(input_m: np.ndarray, output_m: np.ndarray, dt: float, *, 
     if u.shape != y.shape:
         raise ValueError(f"input_m and output_m must have one length (one grid), got {u.size} and {y.size}")
     period = require_positive("dt", dt)
+    delay = 0.5 * period if delay_s is None else require_nonnegative("delay_s", delay_s)
     record = u.size * period
     resolution = require_in_range("resolution_hz", resolution_hz, 4.0 / record, 0.5 / period)
     nperseg = int(round(1.0 / (resolution * period)))
@@ -127,8 +108,10 @@ def frequency_response(input_m: np.ndarray, output_m: np.ndarray, dt: float, *, 
         h = np.where(puu > 0, puy / puu, np.nan)
         coherence = np.where((puu > 0) & (pyy > 0), np.abs(puy) ** 2 / (puu * pyy), 0.0)
         s2 = -(2.0 * np.pi * f) ** 2
-        relative = np.where(f > 0, (h - 1.0) / s2, np.nan)
+        relative = np.where(f > 0, (h * np.exp(2j * np.pi * f * delay) - 1.0) / s2, np.nan)
     segments = 1 + (u.size - nperseg) // (nperseg - nperseg // 2)
+    if not puu.max() > 0.0:
+        raise ValueError("input_m carries no power: is it an excitation?")
     if band_hz is None:
         excited = f[(puu >= 0.01 * puu.max()) & (f > 0)]
         if excited.size == 0:
@@ -215,7 +198,7 @@ def fit_modes(response: FrequencyResponse, *, max_modes: int = MAX_MODES) -> lis
         best = trial
     if best is None:
         return []
-    return _merge_close(_modes_of(best), 2.0 * response.resolution_hz)
+    return _merge_close(_modes_of(best, response.resolution_hz), 2.0 * response.resolution_hz)
 
 
 def _significant(fit: _Fit, i: int) -> bool:
@@ -227,7 +210,8 @@ def _significant(fit: _Fit, i: int) -> bool:
     return abs(complex(p[2], p[3])) > 5.0 * math.sqrt(max(var, 0.0))
 
 
-def _modes_of(fit: _Fit) -> list[ResponseMode]:
+def _modes_of(fit: _Fit, resolution_hz: float) -> list[ResponseMode]:
+    """The fitted modes, each with the band f ± max(2σ, resolution): the data cannot place two modes within one bin."""
     out = []
     for i in range(fit.count):
         f, z, re, im = fit.params[4 * i: 4 * i + 4]
@@ -235,7 +219,8 @@ def _modes_of(fit: _Fit) -> list[ResponseMode]:
         sf = math.sqrt(max(cov[4 * i, 4 * i], 0.0))
         sz = math.sqrt(max(cov[4 * i + 1, 4 * i + 1], 0.0))
         w = 2.0 * math.pi * f
-        out.append(ResponseMode(float(f), float(z), sf, sz, (float(f - 2 * sf), float(f + 2 * sf)),
+        half = max(2.0 * sf, resolution_hz)
+        out.append(ResponseMode(float(f), float(z), sf, sz, (float(f - half), float(f + half)),
                                 abs(complex(re, im)) / (2.0 * z * w * w)))
     return sorted(out, key=lambda m: -m.peak)
 
@@ -254,32 +239,3 @@ def _merge_close(modes: list[ResponseMode], apart_hz: float) -> list[ResponseMod
         kept[kept.index(near)] = ResponseMode(near.frequency_hz, near.damping_ratio, near.frequency_sigma_hz,
                                               near.damping_sigma, band, near.peak, note)
     return kept
-
-
-def score_laws(response: FrequencyResponse, modes: list[ResponseMode], *, tolerance: float = 0.05,
-               margin: float = 0.8) -> tuple[list[LawScore], LawScore | None]:
-    """Every filtered law on the measured response (module docs), shortest filter first; and the recommended one."""
-    tol = require_tolerance("tolerance", tolerance)
-    keep = require_in_range("margin", margin, 0.0, 1.0, low_inclusive=False)
-    if not modes:
-        return [], None
-    use = response.in_band
-    f = response.frequency_hz
-    magnitude = np.where(use, np.abs(response.relative), 0.0)
-    weight = magnitude**2
-    zeta = min(m.damping_ratio for m in modes)
-    design = [Mode(m.frequency_hz, m.damping_ratio) for m in modes]
-    rows = []
-    for row in LAWS.values():
-        if not row.filtered:
-            continue
-        options = {"tolerance": tol} if row.takes_tolerance else {}
-        filt = law_filter(row.name, design, options)
-        v = np.ones_like(f)
-        v[f > 0] = filt.residual_ratio(f[f > 0], zeta)
-        remaining = float(np.sum(v * weight) / np.sum(weight))
-        rows.append(LawScore(row.name, options, remaining, float(filt.duration_s), v * magnitude,
-                             remaining <= keep * tol))
-    rows.sort(key=lambda r: (r.added_time_s, r.remaining))
-    best = next((r for r in rows if r.meets), None)
-    return rows, best
