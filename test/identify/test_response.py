@@ -117,12 +117,13 @@ def test_scores_follow_the_stated_measure_one_reference_for_all_rows():
 
 
 def test_bad_input_names_the_argument():
-    u = np.zeros(1000)
+    u = np.sin(np.arange(1000) * 0.3)
     with pytest.raises(ValueError, match="input_m and output_m must have one length"):
         frequency_response(u, np.zeros(999), DT)
     with pytest.raises(ValueError, match=r"resolution_hz must be in \[4, 500\]"):
         frequency_response(u, u, DT, resolution_hz=0.001)
     with pytest.raises(ValueError, match="output_m must contain only finite numbers"):
         frequency_response(u, np.full(1000, np.nan), DT)
+    still = np.full(1000, 0.2)  # a joint standing still, round-off aside
     with pytest.raises(ValueError, match="input_m carries no power"):
-        frequency_response(u, u, DT, resolution_hz=10.0)
+        frequency_response(still, still, DT, resolution_hz=10.0)

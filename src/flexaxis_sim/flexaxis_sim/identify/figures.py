@@ -9,10 +9,13 @@ Drawn with matplotlib's object API on the Agg canvas (no pyplot, no global state
 - ``residual_<joint>.png``: the filter ratio V(f) of the recommended law, the next
   fastest that meet the tolerance and the best that fails, the band shaded, the
   tolerance dashed.
+- ``sweep_<joint>.png`` (``--sweep``): the measured |H1| with the coherence, and the relative
+  response with each scored law's residual curve, the modes marked.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -22,9 +25,10 @@ from matplotlib.figure import Figure
 
 from flexaxis_sim.identify.recommend import Recommendation
 from flexaxis_sim.identify.run import JointResult
+from flexaxis_sim.identify.sweep import JointSweep
 from flexaxis_sim.measure.identification import fitted_response
 
-__all__ = ["file_label", "joint_figure", "residual_figure"]
+__all__ = ["file_label", "joint_figure", "residual_figure", "sweep_figure"]
 
 DPI = 100
 _MAX_MOVES = 4
@@ -113,5 +117,56 @@ def residual_figure(rec: Recommendation, path: Path) -> Path:
     ax.set_title(f"{rec.joint}: residual over frequency, tuned to {f:.3f} Hz")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    fig.savefig(path)
+    return path
+
+
+def sweep_figure(result: JointSweep, path: Path) -> Path:
+    """``sweep_<joint>.png``: top, the measured |H1| and the relative response |G| normalised, with the coherence;
+    bottom, |G| and each scored law's residual curve V(f)|G(f)|; the modes dashed with their band shaded."""
+    response = result.response
+    assert response is not None
+    fig = Figure(figsize=(10.5, 7.5), dpi=DPI)
+    FigureCanvasAgg(fig)
+    top, bottom = fig.add_axes((0.08, 0.57, 0.6, 0.36)), fig.add_axes((0.08, 0.08, 0.6, 0.38))
+    f = response.frequency_hz
+    show = (f >= response.band_hz[0]) & (f <= response.band_hz[1])
+    top.semilogy(f[show], np.abs(response.h[show]), color="C0", lw=1.2, label="|H1| = |measured / setpoint|")
+    coherence = top.twinx()
+    coherence.plot(f[show], response.coherence[show], color="0.55", lw=0.8, label="coherence")
+    coherence.set_ylim(0.0, 1.05)
+    coherence.set_ylabel("coherence")
+    top.set_ylabel("|H1|")
+    top.set_title(f"{result.name}: measured response to the sweep ({response.segments} Welch segments, "
+                  f"{response.resolution_hz:.3g} Hz bins)")
+    magnitude = np.abs(response.relative)
+    bottom.semilogy(f[show], magnitude[show], color="k", lw=2.0, label="unshaped |G| (the reference, 100 %)")
+    rows = [r for r in result.scores if r.law != "bangbang" and math.isfinite(r.remaining)]
+    shown = ([result.best] if result.best is not None else []) + \
+        [r for r in rows if r is not result.best][:_MAX_LAWS - 1]
+    floor = np.nanmax(magnitude[show]) * 1e-4 if np.any(show) else 1e-12
+    for k, row in enumerate(shown):
+        curve = np.maximum(row.residual_curve[show], floor)
+        label = f"{row.law}: {100 * row.remaining:.2f} %, +{1e3 * row.added_time_s:.0f} ms" + \
+            (" (recommended)" if row is result.best else "")
+        bottom.semilogy(f[show], curve, color=f"C{k + 1}", lw=2.0 if row is result.best else 0.9, label=label)
+    for axis in (top, bottom):
+        for mode in result.modes:
+            axis.axvspan(mode.band_hz[0], mode.band_hz[1], color="C3", alpha=0.12)
+            axis.axvline(mode.frequency_hz, color="C3", ls="--", lw=0.9)
+        axis.grid(alpha=0.3, which="both")
+        axis.set_xlim(response.band_hz)
+    for mode in result.modes:
+        top.text(mode.frequency_hz, 0.98, f" {mode.frequency_hz:.3f} Hz, ζ {mode.damping_ratio:.4f}", color="C3",
+                 va="top", ha="left", fontsize=8, transform=top.get_xaxis_transform())
+    lines = top.get_legend_handles_labels()
+    extra = coherence.get_legend_handles_labels()
+    top.legend(lines[0] + extra[0], lines[1] + extra[1], loc="upper left", bbox_to_anchor=(1.08, 1.0), fontsize=8)
+    bottom.set_ylim(bottom=floor)
+    bottom.set_xlabel("frequency [Hz]")
+    bottom.set_ylabel("|G| = |H1 − 1| / ω²  [s²]")
+    bottom.set_title("relative response and what each law's filter leaves of it (remaining vibration vs unshaped)",
+                     fontsize=10)
+    bottom.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.savefig(path)
     return path

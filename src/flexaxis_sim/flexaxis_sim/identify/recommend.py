@@ -50,7 +50,8 @@ from flexaxis_planner.tuning import Candidate, select_law
 from flexaxis_sim.identify.response import FrequencyResponse, ResponseMode
 
 __all__ = ["LawRow", "Recommendation", "recommend", "planner_parameters", "planner_yaml", "write_planner_yaml",
-           "MIN_INSENSITIVITY", "MAX_INSENSITIVITY", "LawScore", "score_on_response", "VIBRATION_REDUCTION"]
+           "MIN_INSENSITIVITY", "MAX_INSENSITIVITY", "LawScore", "score_on_response", "VIBRATION_REDUCTION",
+           "response_recommendation"]
 
 MIN_INSENSITIVITY = 1e-3
 """The narrowest band half-width used (the planner's ``insensitivity`` must be > 0)."""
@@ -249,3 +250,22 @@ def score_on_response(response: FrequencyResponse, modes: list[ResponseMode], *,
     rows.sort(key=lambda r: (math.isnan(r.added_time_s), r.added_time_s, r.remaining))
     best = next((r for r in rows if r.meets), None)
     return rows, best
+
+
+def response_recommendation(joint: str, modes: list[ResponseMode], best: LawScore | None, *, tolerance: float = 0.05,
+                            **reference: float) -> Recommendation:
+    """The planner file's recommendation from a measured response: ``recommend``'s table on the reference move
+    for the strongest mode (every mode carried), its recommended law the response's ``best`` (None if none)."""
+    first = modes[0]
+    rec = recommend(joint, first.frequency_hz, first.damping_ratio, first.band_hz, tolerance=tolerance,
+                    other_modes=tuple((m.frequency_hz, m.damping_ratio) for m in modes[1:]), **reference)
+    move_choice = rec.recommended.law if rec.recommended else "none"
+    rows = [replace(r, verdict="meets") if r.verdict == "recommended" else r for r in rec.rows]
+    if best is None:
+        return replace(rec, rows=rows, recommended=None,
+                       reason=f"no law leaves less than the margin times {tolerance:g} of the measured vibration")
+    row = Candidate(best.law, dict(best.options), best.added_time_s, best.remaining, True, False).on_move(
+        math.nan, math.nan, "recommended on the measured response")
+    return replace(rec, rows=rows, recommended=row,
+                   reason=f"the fastest law on the measured response (remaining vibration {100 * best.remaining:.2f} %); "
+                          f"on the reference move alone: {move_choice}")

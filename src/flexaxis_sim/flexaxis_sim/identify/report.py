@@ -1,4 +1,4 @@
-"""What ``flexaxis identify`` prints and writes: the table, ``identify.json``, the figures, the YAML.
+"""What ``flexaxis identify`` prints and writes: the table, ``identify.json``, the figures, the YAML (also ``--sweep``'s).
 
 JSON rule: numbers are numbers, booleans booleans; a number that is NaN (not measured:
 one move gives no spread) or infinite is null.
@@ -12,12 +12,16 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from flexaxis_sim.identify.figures import file_label, joint_figure, residual_figure
-from flexaxis_sim.identify.modes import JointMode
-from flexaxis_sim.identify.recommend import Recommendation, planner_parameters, write_planner_yaml
-from flexaxis_sim.identify.run import Identification
+import numpy as np
 
-__all__ = ["json_ready", "identification_json", "format_table", "format_recommendations", "write_outputs"]
+from flexaxis_sim.identify.figures import file_label, joint_figure, residual_figure, sweep_figure
+from flexaxis_sim.identify.modes import JointMode
+from flexaxis_sim.identify.recommend import LawScore, Recommendation, planner_parameters, write_planner_yaml
+from flexaxis_sim.identify.run import Identification
+from flexaxis_sim.identify.sweep import SweepIdentification
+
+__all__ = ["json_ready", "identification_json", "format_table", "format_recommendations", "write_outputs",
+           "sweep_json", "format_sweep", "write_sweep_outputs"]
 
 _UNITS = {"position": "m", "velocity": "m/s", "effort": "N", "acceleration": "m/s^2"}
 
@@ -174,5 +178,88 @@ def write_outputs(ident: Identification, out: Path, recommendations: list[Recomm
         if figures and rec.rows[1:]:
             files["figures"].append(str(residual_figure(rec, out / f"residual_{file_label(rec.joint)}.png")))
     data = identification_json(ident, recommendations, files)
+    (out / "identify.json").write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    return files
+
+
+def _score_json(row: LawScore) -> dict[str, Any]:
+    return {"law": row.law, "options": row.options, "remaining_vibration": row.remaining,
+            "added_time_s": row.added_time_s, "meets": row.meets, "note": row.note}
+
+
+def sweep_json(ident: SweepIdentification, recommendations: list[Recommendation], files: dict[str, Any] | None = None
+               ) -> dict[str, Any]:
+    """identify.json of ``--sweep`` (JSON rule in the module docstring)."""
+    joints = {}
+    for name, result in ident.joints.items():
+        response = result.response
+        joints[name] = {
+            "period_s": result.period_s,
+            "samples": result.samples,
+            "resolution_hz": response.resolution_hz if response else None,
+            "segments": response.segments if response else None,
+            "band_hz": list(response.band_hz) if response else None,
+            "median_coherence": float(np.median(response.coherence[response.in_band]))
+            if response is not None and np.any(response.in_band) else None,
+            "modes": [m.as_dict() for m in result.modes],
+            "laws": [_score_json(r) for r in result.scores],
+            "recommended": result.best.law if result.best else None,
+            "note": result.note,
+        }
+    out = {
+        "bag": str(ident.path),
+        "reader": ident.reader,
+        "analysis": "sweep",
+        "setpoint_topic": ident.setpoint_topic,
+        "topic": ident.topic,
+        "scores": "remaining vibration: sum V(f)|G(f)|^2 / sum |G(f)|^2 over the coherent bins reaching max/20, "
+                  "against the unshaped move (1.0) for every row",
+        "joints": joints,
+        "recommendations": {rec.joint: _recommendation_json(rec) for rec in recommendations},
+        "problems": ident.problems,
+    }
+    if files is not None:
+        out["files"] = files
+    return json_ready(out)
+
+
+def format_sweep(ident: SweepIdentification) -> str:
+    """Per joint: the modes, then every law's remaining vibration and added time."""
+    lines = [f"{ident.path} ({ident.reader} reader): {ident.setpoint_topic} -> {ident.topic}, frequency response"]
+    for name, result in ident.joints.items():
+        response = result.response
+        head = f"\n{name}:"
+        if response is not None:
+            head += (f" {response.band_hz[0]:.3g}..{response.band_hz[1]:.3g} Hz, {response.resolution_hz:.3g} Hz bins, "
+                     f"{response.segments} segments")
+        lines.append(head + (f"; {result.note}" if result.note else ""))
+        if result.modes:
+            lines.append(f"  {'f [Hz]':>10} {'f std':>8} {'zeta':>8} {'zeta std':>8} {'band [Hz]':>17}")
+        for m in result.modes:
+            lines.append(f"  {m.frequency_hz:>10.4f} {m.frequency_sigma_hz:>8.4f} {m.damping_ratio:>8.5f} "
+                         f"{m.damping_sigma:>8.5f} {m.band_hz[0]:>8.3f}..{m.band_hz[1]:<8.3f} {m.note}".rstrip())
+        if result.scores:
+            lines.append(f"  {'law':<12} {'remaining':>10} {'added [ms]':>10}  verdict (remaining vibration vs unshaped)")
+        for row in result.scores:
+            verdict = "recommended" if row is result.best else ("meets" if row.meets else "fails")
+            remaining = f"{100 * row.remaining:9.2f}%" if math.isfinite(row.remaining) else f"{'-':>10}"
+            added = _num(1e3 * row.added_time_s, "10.1f")
+            lines.append(f"  {row.law:<12} {remaining} {added:>10}  {row.note if row.note and not row.meets else verdict}")
+    return "\n".join(lines)
+
+
+def write_sweep_outputs(ident: SweepIdentification, out: Path, recommendations: list[Recommendation],
+                        figures: bool = True) -> dict[str, Any]:
+    """identify.json, per joint a figure, and per recommendation its planner YAML."""
+    out.mkdir(parents=True, exist_ok=True)
+    files: dict[str, Any] = {"json": str(out / "identify.json"), "figures": [], "params": {}}
+    if figures:
+        for name, result in ident.joints.items():
+            if result.response is not None:
+                files["figures"].append(str(sweep_figure(result, out / f"sweep_{file_label(name)}.png")))
+    for rec in recommendations:
+        if rec.recommended is not None:
+            files["params"][rec.joint] = str(write_planner_yaml(rec, out / f"planner_{file_label(rec.joint)}.yaml"))
+    data = sweep_json(ident, recommendations, files)
     (out / "identify.json").write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
     return files

@@ -97,6 +97,8 @@ def frequency_response(input_m: np.ndarray, output_m: np.ndarray, dt: float, *, 
     if u.shape != y.shape:
         raise ValueError(f"input_m and output_m must have one length (one grid), got {u.size} and {y.size}")
     period = require_positive("dt", dt)
+    if not np.ptp(u) > 1e-9 * max(float(np.max(np.abs(u))), 1e-3):
+        raise ValueError(f"input_m carries no power: it spans {np.ptp(u):.3g} m (is it an excitation?)")
     delay = 0.5 * period if delay_s is None else require_nonnegative("delay_s", delay_s)
     record = u.size * period
     resolution = require_in_range("resolution_hz", resolution_hz, 4.0 / record, 0.5 / period)
@@ -110,12 +112,10 @@ def frequency_response(input_m: np.ndarray, output_m: np.ndarray, dt: float, *, 
         s2 = -(2.0 * np.pi * f) ** 2
         relative = np.where(f > 0, (h * np.exp(2j * np.pi * f * delay) - 1.0) / s2, np.nan)
     segments = 1 + (u.size - nperseg) // (nperseg - nperseg // 2)
-    if not puu.max() > 0.0:
-        raise ValueError("input_m carries no power: is it an excitation?")
     if band_hz is None:
         excited = f[(puu >= 0.01 * puu.max()) & (f > 0)]
-        if excited.size == 0:
-            raise ValueError("input_m carries no power: is it an excitation?")
+        if excited.size < 2:
+            raise ValueError(f"input_m carries power in {excited.size} bin(s) only: give band_hz")
         band = (float(excited.min()), float(excited.max()))
     else:
         band = (require_positive("band_hz[0]", band_hz[0]), require_positive("band_hz[1]", band_hz[1]))

@@ -15,7 +15,8 @@ import numpy as np
 from flexaxis_sim.bag.foreign import Recording, decode
 from flexaxis_sim.bag.reader import BagError
 
-__all__ = ["JOINT_STATE", "IMU", "FIELDS", "AXES", "Signals", "pick_topic", "read_joint_states", "read_imu"]
+__all__ = ["JOINT_STATE", "IMU", "FIELDS", "AXES", "Signals", "pick_topic", "read_joint_states", "read_imu",
+           "JOINT_TRAJECTORY", "SETPOINT_TYPES", "read_setpoints"]
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 IMU = "sensor_msgs/msg/Imu"
@@ -138,3 +139,44 @@ def read_imu(recording: Recording, topic: str, axis: str) -> Signals:
         else:
             signals.skipped += 1
     return collector.finish(signals)
+
+
+JOINT_TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
+SETPOINT_TYPES = (JOINT_TRAJECTORY, JOINT_STATE)
+
+
+def read_setpoints(recording: Recording, topic: str, joints: list[str] | None = None) -> Signals:
+    """Commanded positions per joint: a JointTrajectory topic (each message's first point, stamped with its
+    header plus the point's time_from_start: the planner's setpoints, a JTC command) or a JointState topic."""
+    kind = recording.topics.get(topic)
+    if kind == JOINT_STATE:
+        return read_joint_states(recording, topic, "position", joints)
+    if kind != JOINT_TRAJECTORY:
+        raise ValueError(f"--setpoint-topic {topic} is a {kind} topic, not one of {', '.join(SETPOINT_TYPES)}")
+    signals = Signals(topic, "position")
+    collector = _Collector()
+    wanted = None if not joints else set(joints)
+    for _, log_ns, data in recording.messages([topic]):
+        signals.messages += 1
+        try:
+            message = decode(data, JOINT_TRAJECTORY)
+        except BagError:
+            signals.skipped += 1
+            continue
+        if not message.points:
+            signals.skipped += 1
+            continue
+        point = message.points[0]
+        offset = int(point.time_from_start.sec) * 1_000_000_000 + int(point.time_from_start.nanosec)
+        stamp = _stamp_ns(message.header) + offset
+        for name, value in zip(message.joint_names, np.asarray(point.positions, dtype=float).tolist()):
+            if wanted is not None and name not in wanted:
+                continue
+            if math.isfinite(value):
+                collector.add(name, stamp, log_ns + offset, value)
+            else:
+                signals.skipped += 1
+    collector.finish(signals)
+    if wanted is not None and not set(signals.series) & wanted:
+        raise ValueError(f"--joint {', '.join(sorted(wanted))}: not in {topic} (joints: {sorted(signals.series) or 'none'})")
+    return signals

@@ -18,7 +18,8 @@ from flexaxis_sim.verbs._common import report_damage, report_error
 
 DESCRIPTION = (
     "Identify the modes (frequency, damping, uncertainty) of each joint from the free response after each move "
-    "of any rosbag2 recording (.mcap, .db3, directory); --recommend: the law to use and its planner parameters."
+    "of any rosbag2 recording (.mcap, .db3, directory); --recommend: the law to use and its planner parameters; "
+    "--sweep: the frequency response of a recorded excitation, its modes and every law scored on it."
 )
 
 
@@ -51,6 +52,18 @@ def add_arguments(parser: argparse.ArgumentParser, recommend_default: bool = Fal
                         help="output directory (default: BAG/identify, or <name>_identify next to a file)")
     parser.add_argument("--json", action="store_true", help="print identify.json instead of the table")
     parser.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+    sweep = parser.add_argument_group("frequency response of a recorded sweep (--sweep)")
+    sweep.add_argument("--sweep", action="store_true",
+                       help="analyse a recorded excitation: H1 and coherence of --topic over the setpoints, its modes, "
+                            "every law scored on the measured response; writes the planner file of the fastest")
+    sweep.add_argument("--setpoint-topic", default=None, metavar="TOPIC",
+                       help="commanded positions, a JointTrajectory or JointState topic (default: flexaxis/setpoint)")
+    sweep.add_argument("--resolution", type=float, default=0.1, metavar="HZ",
+                       help="frequency resolution, Hz: Welch segments of 1/HZ s (default 0.1)")
+    sweep.add_argument("--delay", type=float, default=None, metavar="S",
+                       help="transport delay of the measurement after the setpoint, s (default: half a period, the hold)")
+    sweep.add_argument("--margin", type=float, default=0.8,
+                       help="a law is recommended when it leaves at most margin * tolerance (default 0.8)")
     group = parser.add_argument_group("recommendation")
     if not recommend_default:
         group.add_argument("--recommend", action="store_true",
@@ -68,11 +81,51 @@ def default_out_dir(bag: Path) -> Path:
     return bag / "identify" if bag.is_dir() else bag.with_name(f"{bag.stem}_identify")
 
 
+def _sweep_main(args: argparse.Namespace, verb: str) -> int:
+    """``--sweep``: the frequency response of a recorded excitation, its modes, the laws scored on it."""
+    from flexaxis_sim.identify.recommend import response_recommendation
+    from flexaxis_sim.identify.report import format_sweep, sweep_json, write_sweep_outputs
+    from flexaxis_sim.identify.sweep import SweepOptions, identify_sweep
+
+    options = SweepOptions(setpoint_topic=args.setpoint_topic, topic=args.topic, joints=tuple(args.joint or ()),
+                           t_from=args.t_from, t_to=args.t_to, resolution_hz=args.resolution, band_hz=args.band,
+                           delay_s=args.delay, tolerance=args.tolerance, margin=args.margin)
+    try:
+        ident = identify_sweep(args.bag, options)
+        recommendations = [
+            response_recommendation(name, result.modes, result.best, tolerance=args.tolerance, distance_m=args.distance,
+                                    max_velocity=args.max_velocity, max_acceleration=args.max_acceleration,
+                                    max_jerk=args.max_jerk)
+            for name, result in ident.joints.items() if result.modes]
+    except (ValueError, OSError) as exc:
+        return report_error(verb, str(exc))
+    except Exception as exc:  # never a traceback for a bad input: name what failed
+        return report_error(verb, f"cannot analyse {args.bag}: {type(exc).__name__}: {exc}")
+    out = args.out if args.out is not None else default_out_dir(args.bag)
+    try:
+        files = write_sweep_outputs(ident, out, recommendations, figures=not args.no_figures)
+    except (ValueError, OSError) as exc:
+        return report_error(verb, f"cannot write the outputs to {out}: {exc}")
+    if args.json:
+        print(json.dumps(sweep_json(ident, recommendations, files), indent=2, allow_nan=False))
+    else:
+        print(format_sweep(ident))
+        for joint, path in files["params"].items():
+            print(f"{joint}: planner parameters in {path} (flexaxis launch --params {path})")
+        print(f"\nwrote {files['json']} and {len(files['figures'])} figures")
+    if not any(r.modes for r in ident.joints.values()):
+        return report_error(verb, "no mode found in any joint's response: " +
+                            "; ".join(f"{n}: {r.note}" for n, r in ident.joints.items()))
+    return 0
+
+
 def main(args: argparse.Namespace, verb: str = "identify") -> int:
     from flexaxis_sim.identify.recommend import recommend
     from flexaxis_sim.identify.report import format_recommendations, format_table, identification_json, write_outputs
     from flexaxis_sim.identify.run import IdentifyOptions, identify_recording
 
+    if getattr(args, "sweep", False):
+        return _sweep_main(args, verb)
     if not args.max_hz > 0.1:
         return report_error(verb, f"--max-hz must be > 0.1 Hz, got {args.max_hz!r}")
     options = IdentifyOptions(topic=args.topic, joints=tuple(args.joint or ()), quantity=args.field, imu=args.imu,
