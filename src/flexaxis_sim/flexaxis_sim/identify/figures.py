@@ -161,7 +161,7 @@ def sweep_figure(result: JointSweep, path: Path) -> Path:
                  va="top", ha="left", fontsize=8, transform=top.get_xaxis_transform())
     lines = top.get_legend_handles_labels()
     extra = coherence.get_legend_handles_labels()
-    top.legend(lines[0] + extra[0], lines[1] + extra[1], loc="upper left", bbox_to_anchor=(1.08, 1.0), fontsize=8)
+    top.legend(lines[0] + extra[0], lines[1] + extra[1], loc="upper left", bbox_to_anchor=(1.13, 1.0), fontsize=8)
     bottom.set_ylim(bottom=floor)
     bottom.set_xlabel("frequency [Hz]")
     bottom.set_ylabel("|G| = |H1 − 1| / ω²  [s²]")
