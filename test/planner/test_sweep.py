@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from flexaxis_planner.bases.sweep import plan_sweep
+from flexaxis_planner.bases.sweep import plan_sweep, sweep_motion
+from flexaxis_planner.machine import Limits
 
 DT = 1e-3
 # a joint of the paper's size: 1 m/s, 10 m/s², 1000 m/s³, stroke [0, 0.5] m, standing at 0.2 m
@@ -120,3 +121,17 @@ def test_amplitude_scales_as_the_acceleration_bound_says():
     b = plan_sweep(0.2, **JOINT, start_frequency_hz=2.0, end_frequency_hz=40.0, duration_s=8.0).amplitude_m
     assert 3.5 < a / b < 4.5
     assert math.isclose(b, 10.0 / (2 * math.pi * 40.0) ** 2, rel_tol=0.15)
+
+
+def test_the_motion_samples_the_sweep_and_holds_the_other_joints():
+    profile = plan_sweep(0.2, start_frequency_hz=2.0, end_frequency_hz=40.0, duration_s=5.0, **JOINT)
+    motion = sweep_motion(profile, np.array([0.1, 0.2, 0.3]), 1, [Limits(1.0, 10.0)] * 3)
+    sampled, own = motion.sample(DT), profile.sample(DT)
+    assert sampled.t.size == own.t.size
+    assert np.array_equal(sampled.position[:, 1], own.p) and np.array_equal(sampled.acceleration[:, 1], own.a)
+    assert np.all(sampled.position[:, 0] == 0.1) and np.all(sampled.position[:, 2] == 0.3)
+    assert np.all(sampled.velocity[:, [0, 2]] == 0.0)
+    with pytest.raises(ValueError, match=r"positions\[1\] must be the sweep's centre 0.2 m"):
+        sweep_motion(profile, np.array([0.1, 0.25]), 1, [Limits(1.0, 10.0)] * 2)
+    with pytest.raises(ValueError, match=r"joint must be an integer in \[0, 1\]"):
+        sweep_motion(profile, np.array([0.1, 0.2]), 2, [Limits(1.0, 10.0)] * 2)

@@ -18,8 +18,10 @@ that is refused, as is an amplitude below ``min_amplitude_m``, an end frequency 
 the envelope's rise and fall.
 
 The profile answers ``derivative(t, order)`` and ``derivatives(t, count)`` like every base
-(``KnotProfile``, ``plans.Followed``), so a streamer can sample it; ``sample(dt)`` gives
-the servo-rate arrays.
+(``KnotProfile``, ``plans.Followed``); ``sample(dt)`` gives the servo-rate arrays, and
+``sweep_motion`` the unfiltered ``Motion`` of every joint (the others held where they stand)
+that a streamer samples like any law's. Its ``base_kind`` is ``"sweep"``: no base kind of
+``plans`` replans it yet (a preemption has to stop it first).
 """
 
 from __future__ import annotations
@@ -29,9 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flexaxis_msgs_py.checks import require_in_range, require_nonnegative, require_positive
+from flexaxis_msgs_py.checks import require_in_range, require_int, require_nonnegative, require_positive
+from flexaxis_planner.bases.knots import KnotProfile
+from flexaxis_planner.machine import Limits
+from flexaxis_planner.motion import JointPlan, Motion
 
-__all__ = ["SweepProfile", "SampledSweep", "plan_sweep", "sweep_derivative_bounds", "ENVELOPE_PEAKS"]
+__all__ = ["SweepProfile", "SampledSweep", "plan_sweep", "sweep_motion", "sweep_derivative_bounds", "ENVELOPE_PEAKS"]
 
 # max over [0, 1] of |s^(k)| for the quintic smoothstep s = 10τ³ − 15τ⁴ + 6τ⁵, k = 0..3:
 # s' = 30τ²(1−τ)² peaks at τ = 1/2; s'' = 60τ(1−τ)(1−2τ) at τ = (3 ± √3)/6; s''' = 60 − 360τ + 360τ² at τ = 0, 1.
@@ -216,3 +221,19 @@ def plan_sweep(
     else:
         amplitude = require_in_range("amplitude_m", amplitude_m, max(floor, 0.0), largest, low_inclusive=False)
     return SweepProfile(centre, amplitude, f0, f1, total, te)
+
+
+def sweep_motion(profile: SweepProfile, positions: np.ndarray, joint: int, limits: list[Limits]) -> Motion:
+    """The sweep of joint ``joint`` as an unfiltered one-move ``Motion`` of every joint, the others held at
+    ``positions``; starts and ends where it stands."""
+    start = np.array(positions, dtype=float)
+    index = require_int("joint", joint, 0, start.size - 1)
+    if start[index] != profile.center_m:
+        raise ValueError(f"positions[{index}] must be the sweep's centre {profile.center_m:g} m, got {start[index]:g}")
+    held = [JointPlan(KnotProfile.build(float(p), [])) for p in start]
+    held[index] = JointPlan(profile)
+    return Motion("sweep", start, start.copy(), profile.duration_s, list(limits), held, base_kind="sweep",
+                  base_duration_s=profile.duration_s,
+                  metadata={"sweep": {"joint": index, "start_frequency_hz": profile.start_hz,
+                                      "end_frequency_hz": profile.end_hz, "amplitude_m": profile.amplitude_m,
+                                      "envelope_s": profile.envelope_s}})
