@@ -28,7 +28,7 @@ def test_both_modes_within_two_percent_in_frequency_and_thirty_in_damping(two_mo
     for mode, (f, z) in zip(by_frequency, ((9.8, 0.013), (23.0, 0.02))):
         assert mode.frequency_hz == pytest.approx(f, rel=0.02)
         assert mode.damping_ratio == pytest.approx(z, rel=0.30)
-        assert mode.band_hz[0] < mode.frequency_hz < mode.band_hz[1]
+        assert mode.band_hz[0] <= f <= mode.band_hz[1]  # the band covers the true mode, bias included
         assert 0 < mode.frequency_sigma_hz < 0.02 * f and 0 < mode.damping_sigma < 0.3 * z
     assert modes[0].frequency_hz == pytest.approx(9.8, rel=0.02)  # strongest first
 

@@ -246,7 +246,7 @@ def score_on_response(response: FrequencyResponse, modes: list[ResponseMode], *,
         v[f > 0] = filt.residual_ratio(f[f > 0], zeta)
         remaining = float(np.sum(v * weight) / total)
         rows.append(LawScore(row.name, options, remaining, float(filt.duration_s), v * magnitude,
-                             remaining <= keep * tol))
+                             remaining <= keep * tol, "" if row.positive else "needs actuator headroom"))
     rows.sort(key=lambda r: (math.isnan(r.added_time_s), r.added_time_s, r.remaining))
     best = next((r for r in rows if r.meets), None)
     return rows, best

@@ -244,7 +244,8 @@ def format_sweep(ident: SweepIdentification) -> str:
             verdict = "recommended" if row is result.best else ("meets" if row.meets else "fails")
             remaining = f"{100 * row.remaining:9.2f}%" if math.isfinite(row.remaining) else f"{'-':>10}"
             added = _num(1e3 * row.added_time_s, "10.1f")
-            lines.append(f"  {row.law:<12} {remaining} {added:>10}  {row.note if row.note and not row.meets else verdict}")
+            note = row.note if not row.meets else (f"{verdict} ({row.note})" if row.note else verdict)
+            lines.append(f"  {row.law:<12} {remaining} {added:>10}  {note}")
     return "\n".join(lines)
 
 

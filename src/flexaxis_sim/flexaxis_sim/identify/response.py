@@ -16,8 +16,10 @@ period dt:
   weighted by the H1 estimate's standard deviation √((1 − γ²) / (2 n γ²)) |H1| (n segments,
   Bendat & Piersol); a new mode is kept when it lowers χ² by more than ``MIN_CHI2_DROP`` and its
   residue stands out of its uncertainty. Each mode's uncertainty (1σ, frequency and damping) is
-  from the fit's covariance scaled by the reduced χ² (neighbouring Welch bins are correlated, so
-  it is an estimate). Two modes closer than twice the resolution cannot be told apart by the data:
+  from the fit's covariance scaled by the reduced χ²: statistical only (neighbouring Welch bins are
+  correlated, and the bias of H1 at a sharp peak, leakage and a ringing that outlasts its segment's
+  input, is not in it: on a 60 s sweep at 0.1 Hz the 9.8 Hz mode comes out 0.04 % and its damping
+  3 % off, about 4σ). Each mode's band is f ± max(2σ, the resolution), which covers that. Two modes closer than twice the resolution cannot be told apart by the data:
   they are reported as one, at the stronger's frequency, with a band that covers both.
 
 The laws are scored on this response by :func:`flexaxis_sim.identify.recommend.score_on_response`
