@@ -109,7 +109,8 @@ def test_scores_follow_the_stated_measure_one_reference_for_all_rows():
     # robust shapers keep less on the measured response than ZV; every shaper far less than unshaped
     assert table["zvd"].remaining < table["zv"].remaining < 0.1
     assert best is not None and best.meets and best.remaining <= 0.8 * 0.05
-    assert best.added_time_s == min(r.added_time_s for r in rows if r.meets)
+    assert best.added_time_s == min(r.added_time_s for r in rows if r.meets and r.law != "um_zv")
+    assert table["um_zv"].note == "needs actuator headroom" and best.law != "um_zv"
     # tuned 20 % off, ZV leaves several times more of the measured vibration
     off = [ResponseMode(m.frequency_hz * 1.2, m.damping_ratio, 0.0, 0.0, (1.0, 2.0), m.peak)]
     detuned = {r.law: r for r in score_on_response(response, off)[0]}

@@ -26,8 +26,8 @@ V(f) = |F(−ζω + jω_d)| / F(0) the filter's residual for a mode at f with th
 shaper tuned to them, so the rows would not differ.) The reference of every row is the unshaped
 move (V = 1 everywhere: 100 %, the ``bangbang`` row). A row's
 added time is its filter's duration (the delay it adds to any move; its smoothing). The
-recommendation is the shortest filter whose remaining vibration stays below ``margin`` times the
-tolerance.
+recommendation is the shortest positive filter (as ``tuning.select_law``'s candidates: a negative
+impulse needs actuator headroom) whose remaining vibration stays below ``margin`` times the tolerance.
 """
 
 from __future__ import annotations
@@ -248,7 +248,7 @@ def score_on_response(response: FrequencyResponse, modes: list[ResponseMode], *,
         rows.append(LawScore(row.name, options, remaining, float(filt.duration_s), v * magnitude,
                              remaining <= keep * tol, "" if row.positive else "needs actuator headroom"))
     rows.sort(key=lambda r: (math.isnan(r.added_time_s), r.added_time_s, r.remaining))
-    best = next((r for r in rows if r.meets), None)
+    best = next((r for r in rows if r.meets and LAWS[r.law].positive), None)  # as select_law: positive impulses
     return rows, best
 
 
