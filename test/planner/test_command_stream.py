@@ -117,3 +117,17 @@ def test_bad_commands_are_refused_counted_and_change_nothing():
 def test_a_start_outside_the_stroke_is_refused():
     with pytest.raises(ValueError, match="inside the stroke"):
         CommandStream(envelope(), DT, [ZVD], [1.5])
+
+
+def test_a_stream_that_repeats_its_last_command_settles_on_it_without_ringing():
+    """Teleoperation repeats its last command: a 200 Hz ramp at 0.6 m/s that stops, then the same value, must come
+    to rest on it. Before the ramp's speed was capped each repeated command aimed a 5 ms ramp from where x had
+    overshot, and x rang around the command for ever (a limit cycle at a_max)."""
+    ticks = 3000
+    commands = {k: [min(0.2 + 0.6 * max(k - 50, 0) * DT, 0.5)] for k in range(0, ticks, 5)}
+    stream = CommandStream(envelope(), DT, [IDENTITY], [0.2])
+    out = run(stream, commands, ticks)
+    assert stream.held and out[-1, 0, 0] == 0.5
+    after = out[600:, 1, 0]  # the stream holds from tick 550 on: x turns back once at most
+    moving = after[np.abs(after) > 1e-9]  # the last ticks before the snap carry ~1e-13 m/s of round-off
+    assert np.count_nonzero(np.diff(np.sign(moving)) != 0) <= 1

@@ -3,7 +3,10 @@
 Commands arrive at any rate (typically 100-1000 Hz) and are taken at the next servo tick:
 
 1. **Hold** (a first-order hold, one command period late): on command c_n the input x ramps from where it
-   is to c_n over T̂, the last interval between two commands (1 tick to ``MAX_HOLD_S``), then holds. A
+   is to c_n over T̂, the last interval between two commands (1 tick to ``MAX_HOLD_S``), then holds. The ramp
+   is never faster than the commands' own speed |c_n − c_{n−1}|/T̂ plus the speed that still stops on c_n:
+   catching up a lag of a stream that holds cannot overshoot c_n (a stream that repeats its last command, as
+   teleoperation does, would otherwise ring around it, each ramp aimed from where the last one overshot). A
    stream that stays within the limits is thus the commands' linear interpolation, one period late; at the
    servo rate, the commands themselves one tick late.
 2. **Limits** (a bounded-acceleration tracker): during a ramp x's velocity aims at the ramp's slope; once
@@ -57,7 +60,7 @@ class CommandStream:
         if held.shape != (joints,) or envelope.violation(np.stack([held, 0 * held, 0 * held])[None], None):
             raise ValueError(f"start must be one position per joint inside the stroke, got {held.tolist()}")
         self.position, self.velocity, self.acceleration = held.copy(), np.zeros(joints), np.zeros(joints)
-        self.target, self.slope = held.copy(), np.zeros(joints)
+        self.target, self.slope, self.speed = held.copy(), np.zeros(joints), np.zeros(joints)
         self.ramp_end = 0  # the tick at which x's ramp to the target ends
         self.filters = [[StreamingFilter(np.asarray(t, dtype=float), initial=value) for value in (held[j], 0.0, 0.0)]
                         for j, t in enumerate(taps)]
@@ -67,25 +70,38 @@ class CommandStream:
         self._arrivals: list[int] = []
 
     # --- commands ------------------------------------------------------------------------
-    def command(self, positions: Sequence[float]) -> str | None:
-        """Take a command (one position per joint) at the current tick; the reason it is refused, or None."""
+    def check(self, positions: Sequence[float]) -> np.ndarray | tuple[str, str]:
+        """A command as one float per joint, or (kind, reason) of its refusal (kinds: :data:`COMMAND_REFUSALS`);
+        nothing counted. The size is judged before any value is read: bounded work whatever the message."""
         joints = self.envelope.joints
+        size = len(positions) if hasattr(positions, "__len__") else None
+        if size is not None and size != len(joints):
+            return "malformed", f"a command has {size} value(s), the stream {len(joints)} joint(s)"
         try:
             values = np.asarray(positions, dtype=float).reshape(-1)
         except (TypeError, ValueError):
-            return self._refuse("malformed", "a command must be one number per joint")
+            return "malformed", "a command must be one number per joint"
         if values.size != len(joints):
-            return self._refuse("malformed", f"a command has {values.size} value(s), the stream {len(joints)} joint(s)")
+            return "malformed", f"a command has {values.size} value(s), the stream {len(joints)} joint(s)"
         if not np.all(np.isfinite(values)):
-            return self._refuse("not_finite", "a command must be finite")
+            return "not_finite", "a command must be finite"
         outside = (values < self.envelope.low - POSITION_TOLERANCE_M) | (values > self.envelope.high + POSITION_TOLERANCE_M)
         if np.any(outside):
             j = int(np.argmax(outside))
-            return self._refuse("out_of_stroke", f"command {values[j]:.6g} m of joint {joints[j]!r} is outside the "
-                                f"stroke [{self.envelope.low[j]:g}, {self.envelope.high[j]:g}] m")
+            return "out_of_stroke", (f"command {values[j]:.6g} m of joint {joints[j]!r} is outside the "
+                                     f"stroke [{self.envelope.low[j]:g}, {self.envelope.high[j]:g}] m")
+        return values
+
+    def command(self, positions: Sequence[float]) -> str | None:
+        """Take a command (one position per joint) at the current tick; the reason it is refused, or None."""
+        checked = self.check(positions)
+        if isinstance(checked, tuple):
+            return self._refuse(*checked)
+        values = checked
         self._arrivals = (self._arrivals + [self.tick])[-2:]
         span = self._arrivals[1] - self._arrivals[0] if len(self._arrivals) == 2 else 1
         span = min(max(span, 1), max(1, round(MAX_HOLD_S / self.dt)))
+        self.speed = np.abs(values - self.target) / (span * self.dt)  # the commands' own speed
         self.target = values
         self.slope = (values - self.position) / (span * self.dt)
         self.ramp_end = self.tick + span
@@ -114,8 +130,9 @@ class CommandStream:
         """Advance one servo tick: (3, J) shaped p, v, a."""
         env, dt = self.envelope, self.dt
         error = self.target - self.position
-        if self.tick < self.ramp_end:
-            desired = self.slope
+        if self.tick < self.ramp_end:  # faster than the commands only by a speed that still stops on this one
+            cap = self.speed + self._stoppable(np.abs(error))
+            desired = np.clip(self.slope, -cap, cap)
         else:  # at rest on the command, at the speed that still stops on it
             desired = np.sign(error) * np.minimum(np.abs(error) / dt, self._stoppable(np.abs(error)))
         room = np.where(desired > 0, env.high - self.position, self.position - env.low)  # to the stroke's end ahead
