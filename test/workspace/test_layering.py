@@ -43,7 +43,8 @@ def within(module: str, prefixes: Iterable[str]) -> bool:
 
 RCLPY_FREE = (
     [m for m in modules("flexaxis_planner") if not m.startswith("flexaxis_planner.ros")]
-    + ["flexaxis_planner.ros", "flexaxis_planner.ros.planner_params", "flexaxis_planner.ros.pacing"]
+    + ["flexaxis_planner.ros", "flexaxis_planner.ros.planner_params", "flexaxis_planner.ros.pacing",
+       "flexaxis_planner.ros.stream_input"]
     + [m for m in modules("flexaxis_sim") if within(m, [f"flexaxis_sim.{s}" for s in ("plant", "measure", "study", "analysis", "bag", "identify")])]
     + [f"flexaxis_msgs_py.{m}" for m in ("checks", "topics", "pacing", "stamps", "moves", "cdr", "convert", "runtime.parameters",
                                           "runtime.publish", "runtime.silence", "runtime.one_graph", "runtime.backlog")]

@@ -46,6 +46,11 @@ GOAL_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+COMMAND_STREAM_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE
+)
+"""The planner's command-stream input (``stream_topic``): best effort, so any teleop or servo publisher matches;
+only the latest command counts."""
 REPORT_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=100,

@@ -65,6 +65,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
@@ -122,6 +123,7 @@ from flexaxis_planner.ros.retune_reports import (
     status_values,
     tunings_of,
 )
+from flexaxis_planner.ros.stream_input import FINISHED, GOALS, RESUMED, STALE, STARTED, Segment, StreamInput, limit_extras
 from flexaxis_planner.safe_stream import SafeStream
 from flexaxis_planner.streamer import PlanInfo, SetpointStreamer
 
@@ -258,6 +260,10 @@ class PlannerNode(Node):
         self.create_timer(self.servo_clock.period_ns / NS_PER_S, self._on_timer)
         self.create_timer(topics.HEARTBEAT_PERIOD_S, self._heartbeat)
         self.create_timer(0.05, self._check_axis)
+        self.stream: StreamInput | None = None  # input: a command stream (ros/stream_input), else goals
+        self._stream_sub: BatchedSubscription | None = None
+        self._stream_config: Config | None = None  # the configuration the stream input was built for
+        self._sync_input()
         self._status("warn" if self.realtime.report.warnings else "ok",
                      f"streaming {self.config['law']} at {self.config['servo_rate_hz']:g} Hz ({self.config['pacing']})",
                      event="started", **self.realtime.values())
@@ -267,9 +273,12 @@ class PlannerNode(Node):
     def _emit(self, count: int) -> None:
         """Send the next ``count`` ticks, each stamped t0 + k·dt; in realtime pacing each tick's lateness is counted."""
         for _ in range(count):
-            if self.plans.move is not None and self.plans.has_work(self.streamer.tick):
-                self._scheduled_plans()
-            position, velocity, acceleration = self.safe.step()
+            if self.stream is not None:  # input: a command stream, through its own last check
+                position, velocity, acceleration = self._stream_tick()
+            else:
+                if self.plans.move is not None and self.plans.has_work(self.streamer.tick):
+                    self._scheduled_plans()
+                position, velocity, acceleration = self.safe.step()
             stamp = self.servo_clock.stamp_ns(self.tick)
             if self.safe.trips:
                 self._setpoint_withheld(stamp)
@@ -279,7 +288,7 @@ class PlannerNode(Node):
             if self._timer_started and isinstance(self.pacer, RealtimePacing):
                 self.lateness.sent(self.tick, time.monotonic_ns(), self.pacer.wall0_ns)
             self.tick += 1
-            if self._counted_move is not None and not self.streamer.is_moving:
+            if self._counted_move is not None and self.stream is None and not self.streamer.is_moving:
                 self._move_finished()
         if count:
             self.realtime.gc.after_tick()
@@ -324,6 +333,8 @@ class PlannerNode(Node):
         self._timer_started = True
         if self._design is not None:
             self._take_design()
+        if self._stream_config is not self.config:
+            self._sync_input()
         if self._latest_goal is not None and not self._waits_for_design():  # at most one goal per servo period
             msg, self._latest_goal = self._latest_goal, None
             self._handle_goal(msg)
@@ -377,12 +388,100 @@ class PlannerNode(Node):
         values = {**publish_values([self.setpoint_pub, self.status_pub, *self.outputs.publishers]), **self.one_graph.values(),
                   "axis_silent": self.axis_watch.silent, **self.lateness.total.as_values(), **self.realtime.values(),
                   "goals_superseded": self.goals_superseded, "setpoints_withheld": self.safe.trips_total,
-                  **self._retune_refusals.as_values()}
+                  **self._retune_refusals.as_values(), **(self.stream.values() if self.stream is not None else {"input": GOALS})}
         if self.outputs.publishers:  # the ros2_control controllers' side (the least matched of them)
             values["controller_subscribers"] = min(p.get_subscription_count() for p in self.outputs.publishers)
         if self.lockstep:
             values["waited_on_consumers"] = self.pacer.waited_on_consumers
         self._status(level, "moving" if self.streamer.is_moving else "idle", event="heartbeat", **values)
+
+    # --- the command-stream input (ros/stream_input) ---------------------------------------------
+    def _in_motion(self) -> bool:
+        return self.streamer.is_moving or self.plans.busy or (self.stream is not None and self.stream.moving)
+
+    def _sync_input(self) -> None:
+        """The input the configuration names, switched or rebuilt (new settings) only at rest, from where the
+        output rests; one that cannot be built is refused (logged, in the status) and the input in use stays."""
+        if self.stream is not None and self.stream.moving:
+            return  # new settings apply once the segment is back at rest
+        kind = self.config["input"]
+        held = self.stream.held_position if self.stream is not None else np.asarray(self.streamer.goal, dtype=float)
+        if kind == GOALS:
+            self._stream_config = self.config
+            if self.stream is not None:
+                self.stream = None
+                self._replace_streamer(self.config, start=held)
+                self.safe.held_at(held)
+                self._status("ok", "input: goals", event="input_changed", input=GOALS)
+            return
+        if self.plans.busy or self.streamer.is_moving:
+            return  # a goal's move first (a change of input while it runs is refused: _check_config)
+        self._stream_config = self.config
+        try:
+            stream = StreamInput(kind, self.joints, build_streamer(self.config, start=held), held,
+                                 self.config["stream_timeout_s"])
+        except ValueError as exc:
+            reason = brief(str(exc))
+            self.get_logger().error(f"command stream not used: {reason}")
+            self._status("error", f"command stream not used: {reason}", event="input_refused", reason=reason)
+            return
+        was = None if self.stream is None else self.stream.kind
+        self.stream = stream
+        if was != kind:
+            if self._stream_sub is not None:
+                self.destroy_subscription(self._stream_sub.subscription)
+            msg_type = Float64MultiArray if kind == "stream_forward_command" else JointTrajectory
+            self._stream_sub = BatchedSubscription(
+                self, msg_type, self.config["stream_topic"], self._on_stream_command, qos.COMMAND_STREAM_QOS,
+                qos.backlog_limit(qos.COMMAND_STREAM_QOS), raw=False,
+                on_error=lambda exc: self.get_logger().error(f"a stream command failed: {type(exc).__name__}: {exc}"))
+            self._status("ok", f"input: {kind} on {self.config['stream_topic']}", event="input_changed", input=kind)
+
+    def _on_stream_command(self, msg: Any) -> None:
+        """A command of the stream: kept for the next tick (bounded work), or refused (counted, logged throttled)."""
+        if self.stream is None:
+            return
+        refused = self.stream.offer(msg)
+        if refused is not None:
+            self._throttled_log.warning("stream", f"stream command refused ({refused[0]}): {refused[1]}; "
+                                        f"refused so far: {self.stream.refused}")
+
+    def _stream_tick(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One tick of the stream input: its setpoint, its withheld setpoints and its segments as moves."""
+        assert self.stream is not None
+        setpoint, events, segment = self.stream.step(self.tick)
+        for trip in self.stream.safe.take_trips():
+            message = f"setpoint withheld, the axis is stopped within its limits: {trip.reason}"
+            self.get_logger().error(message)
+            self._status("error", message, event="setpoint_withheld", reason=trip.reason,
+                         setpoints_withheld=self.stream.safe.trips_total)
+        for event in events:
+            if event == STARTED:
+                self.move_id += 1
+                self._move_begins(self.move_id)
+            elif event == FINISHED and segment is not None:
+                self._announce_segment(segment)
+                self._move_finished()
+            elif event == STALE:
+                self._status("warn", f"command stream stale: no command for {self.config['stream_timeout_s']:g} s; "
+                             "holding the last one", event="stream_stale", **self.stream.values())
+            elif event == RESUMED:
+                self._status("ok", "command stream resumed", event="stream_resumed", **self.stream.values())
+        return setpoint
+
+    def _announce_segment(self, segment: Segment) -> None:
+        """A stream segment back at rest, as a move: its move_started (start on its first setpoint off rest)."""
+        assert self.stream is not None
+        start_ns = self.servo_clock.stamp_ns(segment.start_tick)
+        duration = (segment.end_tick - segment.start_tick) * self.servo_clock.period_ns / NS_PER_S
+        tunings = move_tunings(self.stream.metadata, len(self.joints))
+        first = tunings[0][0] if tunings and tunings[0] else (float("nan"), float("nan"))
+        move = MoveStart(self.move_id, self.config["law"], start_ns, duration, self.joints, segment.targets,
+                         self.config["case"], frequency_hz=first[0], damping_ratio=first[1], joint_tunings=tunings,
+                         extra={**limit_extras(self.config, self.joints), "input": self.stream.kind})
+        self.status_pub.publish(reports_to_msg([move.to_report()], start_ns))
+        self.get_logger().info(f"move {self.move_id}: stream segment to {[round(float(x), 6) for x in segment.targets]} m, "
+                               f"{duration:.4f} s")
 
     # --- goals ----------------------------------------------------------------------------
     def _on_goal(self, msg: JointTrajectory) -> None:
@@ -396,6 +495,9 @@ class PlannerNode(Node):
     def _handle_goal(self, msg: JointTrajectory) -> None:
         goal_stamp = to_ns(msg.header.stamp)  # echoed in the answer so a client can match it
         try:
+            if self.stream is not None:
+                raise ValueError(f"input is {self.stream.kind}: goals are refused while the planner takes a command "
+                                 "stream (set input to goals, at rest)")
             goal = goal_from_msg(msg, expected_joints=self.joints)
             beyond = self._beyond_axis(self.config)
             if beyond is not None:
@@ -646,6 +748,10 @@ class PlannerNode(Node):
         (the design follows in the design worker: :meth:`_on_params_accepted`)."""
         (check_planner_config if self._design_pool is None else check_planner_settings)(config)
         self._check_beyond_axis(config)
+        current = getattr(self, "config", None)
+        if current is not None and config["input"] != current["input"] and self._in_motion():
+            raise ValueError(f"input can change only at rest, from {current['input']!r} to {config['input']!r}: "
+                             "the axis is moving")
 
     def _on_params_accepted(self, candidate: Config) -> None:
         modes = joint_modes(candidate)
@@ -788,7 +894,8 @@ class PlannerNode(Node):
     def _status(self, level: str, message: str, **values: Any) -> None:
         values = {
             "law": self.config["law"],
-            "moving": bool(getattr(self, "streamer", None) and self.streamer.is_moving),
+            "moving": bool(getattr(self, "streamer", None) and self.streamer.is_moving)
+            or bool(getattr(self, "stream", None) and self.stream.moving),
             "tick": getattr(self, "tick", 0),
             "move_id": getattr(self, "move_id", 0),
             "setpoint_subscribers": self.setpoint_pub.get_subscription_count() if hasattr(self, "setpoint_pub") else 0,

@@ -24,7 +24,9 @@ from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.filters.shapers import exported_designs
 from flexaxis_planner.machine import Limits
 from flexaxis_planner.outputs.names import check_outputs
+from flexaxis_planner.law_table import law_row
 from flexaxis_planner.retune import RETUNE_PARAMS, RetuneSettings
+from flexaxis_planner.ros.stream_input import GOALS, INPUTS
 from flexaxis_planner.streamer import SetpointStreamer
 
 PLANNER_PARAMS = (
@@ -56,6 +58,13 @@ PLANNER_PARAMS = (
     Param("command_controller", "forward_position_controller", "forward_command output: the controller whose <name>/commands takes the positions.", read_only=True),
     Param("trajectory_controller", "joint_trajectory_controller", "joint_trajectory output: the controller whose <name>/joint_trajectory takes each move.", read_only=True),
     Param("trajectory_rate_hz", 100.0, "joint_trajectory output: points per second of a move (README: what JTC's interpolation costs each law).", low=1.0, high=1e4, read_only=True),
+    Param("input", "goals", "Where motion comes from: goals (flexaxis/goal), stream_forward_command (Float64MultiArray "
+          "on stream_topic, joint order from joints), stream_joint_trajectory (one-point JointTrajectory messages on "
+          "stream_topic, joints by name). Changes only at rest (refused while moving).", choices=INPUTS),
+    Param("stream_topic", "flexaxis/command_stream", "Stream inputs: the topic the commands come on (remap a teleop or "
+          "servo publisher onto it).", read_only=True),
+    Param("stream_timeout_s", 0.5, "Stream inputs: no command for this long names the stream stale, s (the output "
+          "holds the last command and settles).", low=0.0, low_open=True, high=600.0),
     *RETUNE_PARAMS,
     *REALTIME_PARAMS,
 )
@@ -91,6 +100,7 @@ def check_planner_config(config: Config) -> None:
     """
     build_streamer(config)
     retune_settings(config)
+    check_input(config)
 
 
 def check_planner_settings(config: Config) -> None:
@@ -102,6 +112,14 @@ def check_planner_settings(config: Config) -> None:
     """
     _streamer_arguments(config, None)
     retune_settings(config)
+    check_input(config)
+
+
+def check_input(config: Config) -> None:
+    """A command stream needs a law whose filter has positive impulses (the stream's limits kept); ValueError."""
+    if config.get("input", GOALS) != GOALS and not law_row(config["law"]).positive:
+        raise ValueError(f"law must have a positive filter while input is {config['input']!r}, got {config['law']!r} "
+                         "(its negative impulses would carry the stream beyond its velocity and acceleration limits)")
 
 
 def retune_settings(config: Config) -> list[RetuneSettings]:
