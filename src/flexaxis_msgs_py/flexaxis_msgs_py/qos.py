@@ -47,10 +47,11 @@ GOAL_QOS = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 COMMAND_STREAM_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE
+    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE
 )
 """The planner's command-stream input (``stream_topic``): best effort, so any teleop or servo publisher matches;
-only the latest command counts."""
+100 deep (0.1 s of a 1 kHz stream), so a burst delivered late is still checked and counted whole; each tick takes
+the latest good command only."""
 REPORT_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=100,
