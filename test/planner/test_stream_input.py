@@ -186,9 +186,12 @@ def test_a_withheld_setpoint_stops_the_output_within_the_limits_then_the_stream_
     assert out[-1, 0, 0] == pytest.approx(0.21, abs=1e-9) and not stream.source.halting  # a later command is taken
 
 
-def test_a_law_with_negative_impulses_is_refused_for_a_stream_with_the_parameter_named():
+def test_a_law_with_negative_impulses_or_a_joint_trajectory_output_is_refused_for_a_stream_with_the_parameter_named():
     with pytest.raises(ValueError, match="law must have a positive filter while input is 'stream_forward_command'"):
         check_planner_settings(config(["x"], "um_zv", input="stream_forward_command"))
     check_planner_settings(config(["x"], "um_zv"))  # goals: unchanged
+    with pytest.raises(ValueError, match="outputs must be flexaxis and/or forward_command while input is"):
+        check_planner_settings(config(["x"], "zvd", input="stream_joint_trajectory",
+                                      outputs=["flexaxis", "joint_trajectory"]))
     with pytest.raises(ValueError, match="law must have a positive filter"):
         make_input(["x"], law="um_zv")

@@ -29,6 +29,9 @@ planner:
     min_position: [0.0]
     max_position: [1.0]
     initial_position: [0.0]
+    input: goals  # or stream_forward_command / stream_joint_trajectory (README, "Command streams")
+    stream_topic: flexaxis/command_stream
+    stream_timeout_s: 0.5
 
 axis:
   ros__parameters:

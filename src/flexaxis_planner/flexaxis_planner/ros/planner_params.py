@@ -116,10 +116,17 @@ def check_planner_settings(config: Config) -> None:
 
 
 def check_input(config: Config) -> None:
-    """A command stream needs a law whose filter has positive impulses (the stream's limits kept); ValueError."""
-    if config.get("input", GOALS) != GOALS and not law_row(config["law"]).positive:
-        raise ValueError(f"law must have a positive filter while input is {config['input']!r}, got {config['law']!r} "
+    """A command stream needs a law whose filter has positive impulses (the stream's limits kept), and goes out
+    tick by tick (``flexaxis``, ``forward_command``), not as whole moves (``joint_trajectory``); ValueError."""
+    kind = config.get("input", GOALS)
+    if kind == GOALS:
+        return
+    if not law_row(config["law"]).positive:
+        raise ValueError(f"law must have a positive filter while input is {kind!r}, got {config['law']!r} "
                          "(its negative impulses would carry the stream beyond its velocity and acceleration limits)")
+    if "joint_trajectory" in config.get("outputs", ()):
+        raise ValueError(f"outputs must be flexaxis and/or forward_command while input is {kind!r}, got "
+                         f"{list(config['outputs'])} (joint_trajectory sends whole moves; a stream has none)")
 
 
 def retune_settings(config: Config) -> list[RetuneSettings]:
