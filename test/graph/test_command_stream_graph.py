@@ -43,7 +43,7 @@ pytestmark = pytest.mark.graph
 
 DT = 1e-3
 PERIOD_S = 0.005  # 200 Hz
-START, END, SPEED, ACCELERATION = 0.2, 0.5, 0.4, 2.0  # m, m, m/s, m/s^2
+START, END, SPEED, ACCELERATION = 0.2, 0.5, 0.3, 2.0  # m, m, m/s, m/s^2: 0.15 s of acceleration, 1.5 mode periods
 HOLD_COMMANDS = 60  # the last command repeated for 0.3 s, then silence
 FREQUENCY_HZ, DAMPING = 9.8, 0.0132
 SHAPER = make_shaper("zvd", FREQUENCY_HZ, DAMPING)
