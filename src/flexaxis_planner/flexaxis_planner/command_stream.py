@@ -97,7 +97,11 @@ class CommandStream:
         checked = self.check(positions)
         if isinstance(checked, tuple):
             return self._refuse(*checked)
-        values = checked
+        self.take(checked)
+        return None
+
+    def take(self, values: np.ndarray) -> None:
+        """Take a command :meth:`check` returned (one float per joint) at the current tick, unchecked again."""
         self._arrivals = (self._arrivals + [self.tick])[-2:]
         span = self._arrivals[1] - self._arrivals[0] if len(self._arrivals) == 2 else 1
         span = min(max(span, 1), max(1, round(MAX_HOLD_S / self.dt)))
@@ -106,7 +110,6 @@ class CommandStream:
         self.slope = (values - self.position) / (span * self.dt)
         self.ramp_end = self.tick + span
         self.accepted += 1
-        return None
 
     def _refuse(self, code: str, reason: str) -> str:
         self.refused[code] += 1

@@ -875,6 +875,8 @@ class PlannerNode(Node):
     def _start_where_the_axis_holds(self) -> None:
         """Idle, and the axis holds elsewhere (a restarted planner, a stream it refused): the streamer starts there."""
         declared = self.axis_declared
+        if self.stream is not None:  # a stream starts where the planner holds (README, "Command streams")
+            return
         if declared is None or declared.held_position is None or self.streamer.is_moving or self.plans.busy \
                 or self._latest_goal is not None or not set(self.joints) <= set(declared.joints):
             return

@@ -197,8 +197,8 @@ class StreamInput:
         events: list[str] = []
         if self.pending is not None and not self.source.halting:
             command, self.pending = self.pending, None
-            if self.source.stream.command(command) is None:
-                self.accepted += 1
+            self.source.stream.take(command)  # checked on arrival, against the same envelope
+            self.accepted += 1
         stale = self.source.stream.stale()  # this tick's: the commands taken up to it
         if stale != self._stale:
             self._stale = stale
