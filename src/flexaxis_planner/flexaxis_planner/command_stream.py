@@ -30,6 +30,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import math
+
 import numpy as np
 
 from flexaxis_msgs_py.checks import require_positive
@@ -61,6 +63,8 @@ class CommandStream:
             raise ValueError(f"start must be one position per joint inside the stroke, got {held.tolist()}")
         self.position, self.velocity, self.acceleration = held.copy(), np.zeros(joints), np.zeros(joints)
         self.target, self.slope, self.speed = held.copy(), np.zeros(joints), np.zeros(joints)
+        self._bounds = list(zip(envelope.low.tolist(), envelope.high.tolist(), envelope.max_velocity.tolist(),
+                                envelope.max_acceleration.tolist()))
         self.ramp_end = 0  # the tick at which x's ramp to the target ends
         self.filters = [[StreamingFilter(np.asarray(t, dtype=float), initial=value) for value in (held[j], 0.0, 0.0)]
                         for j, t in enumerate(taps)]
@@ -120,41 +124,47 @@ class CommandStream:
         return not self._arrivals or self.tick - self._arrivals[-1] >= self.stale_after_ticks
 
     # --- servo ticks ---------------------------------------------------------------------
-    def _stoppable(self, distance: np.ndarray) -> np.ndarray:
-        """The largest speed from which x stops within ``distance`` at a_max in whole ticks: braking a·dt a tick
-        from v = a·dt·n + r covers dt·((n+1)·r + a·dt·n(n+1)/2), which is ``distance`` for the n with
-        a·dt²·n(n+1)/2 ≤ distance and r = the rest spread over the n + 1 ticks."""
-        a_dt = self.envelope.max_acceleration * self.dt
-        n = np.floor((np.sqrt(1.0 + 8.0 * distance / (a_dt * self.dt)) - 1.0) / 2.0)
-        rest = (distance - a_dt * self.dt * n * (n + 1) / 2.0) / (self.dt * (n + 1))
-        return a_dt * n + np.maximum(rest, 0.0)
+    def _stoppable(self, distance: float, a_dt: float) -> float:
+        """The largest speed from which x stops within ``distance`` at a_max (``a_dt`` = a_max·dt) in whole ticks:
+        braking a·dt a tick from v = a·dt·n + r covers dt·((n+1)·r + a·dt·n(n+1)/2), which is ``distance`` for
+        the n with a·dt²·n(n+1)/2 ≤ distance and r = the rest spread over the n + 1 ticks."""
+        dt = self.dt
+        n = math.floor((math.sqrt(1.0 + 8.0 * distance / (a_dt * dt)) - 1.0) / 2.0)
+        rest = (distance - a_dt * dt * n * (n + 1) / 2.0) / (dt * (n + 1))
+        return a_dt * n + max(rest, 0.0)
 
     def step(self) -> np.ndarray:
-        """Advance one servo tick: (3, J) shaped p, v, a."""
-        env, dt = self.envelope, self.dt
-        error = self.target - self.position
-        if self.tick < self.ramp_end:  # faster than the commands only by a speed that still stops on this one
-            cap = self.speed + self._stoppable(np.abs(error))
-            desired = np.clip(self.slope, -cap, cap)
-        else:  # at rest on the command, at the speed that still stops on it
-            desired = np.sign(error) * np.minimum(np.abs(error) / dt, self._stoppable(np.abs(error)))
-        room = np.where(desired > 0, env.high - self.position, self.position - env.low)  # to the stroke's end ahead
-        bound = np.minimum(env.max_velocity, self._stoppable(np.maximum(room, 0.0)))
-        desired = np.clip(desired, -bound, bound)
-        acceleration = np.clip((desired - self.velocity) / dt, -env.max_acceleration, env.max_acceleration)
-        self.velocity = self.velocity + acceleration * dt
-        self.position = self.position + self.velocity * dt
-        self.acceleration = acceleration
-        landed = (self.tick + 1 >= self.ramp_end) & (np.abs(self.target - self.position) <= SNAP_M) \
-            & (np.abs(self.velocity) <= SNAP_M / dt)
-        self.position = np.where(landed, self.target, self.position)  # round-off's last ulps: exactly on it
-        self.velocity = np.where(landed, 0.0, self.velocity)
+        """Advance one servo tick: (3, J) shaped p, v, a. Plain floats per joint: a tick of a few joints, where
+        numpy's overhead per call would be its cost."""
+        dt, ramping = self.dt, self.tick < self.ramp_end
+        last_tick = self.tick + 1 >= self.ramp_end
+        out = np.empty((3, len(self.filters)))
+        for j, (low, high, v_max, a_max) in enumerate(self._bounds):
+            x, v, target = float(self.position[j]), float(self.velocity[j]), float(self.target[j])
+            a_dt = a_max * dt
+            error = target - x
+            distance = abs(error)
+            if ramping:  # faster than the commands only by a speed that still stops on this one
+                cap = float(self.speed[j]) + self._stoppable(distance, a_dt)
+                desired = min(max(float(self.slope[j]), -cap), cap)
+            else:  # at rest on the command, at the speed that still stops on it
+                desired = ((error > 0) - (error < 0)) * min(distance / dt, self._stoppable(distance, a_dt))
+            room = high - x if desired > 0 else x - low  # to the stroke's end ahead
+            bound = min(v_max, self._stoppable(max(room, 0.0), a_dt))
+            desired = min(max(desired, -bound), bound)
+            acceleration = min(max((desired - v) / dt, -a_max), a_max)
+            v = v + acceleration * dt
+            x = x + v * dt
+            if last_tick and abs(target - x) <= SNAP_M and abs(v) <= SNAP_M / dt:
+                x, v = target, 0.0  # round-off's last ulps: exactly on it
+            self.position[j], self.velocity[j], self.acceleration[j] = x, v, acceleration
+            fields = self.filters[j]
+            out[0, j], out[1, j], out[2, j] = fields[0].push(x), fields[1].push(v), fields[2].push(acceleration)
         self.tick += 1
-        state = (self.position, self.velocity, self.acceleration)
-        return np.array([[fields[k].push(float(state[k][j])) for j, fields in enumerate(self.filters)] for k in range(3)])
+        return out
 
     @property
     def held(self) -> bool:
         """x is at its command and at rest."""
-        return bool(np.all(self.position == self.target) and np.all(self.velocity == 0.0))
+        return self.position.tolist() == self.target.tolist() and not any(self.velocity.tolist())
 

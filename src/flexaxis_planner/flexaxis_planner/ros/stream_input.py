@@ -145,7 +145,7 @@ class StreamInput:
         self.rest_ticks = max(t.size for t in taps) + 1  # held this long: p constant, v = a = 0 exactly
         self._held_for = self.rest_ticks
         self._start_tick: int | None = None
-        self._still: tuple[int, np.ndarray] | None = None  # (first tick, position) of the setpoints at rest
+        self._still: tuple[int, list[float]] | None = None  # (first tick, position) of the setpoints at rest
         self.pending: np.ndarray | None = None
         self.received = self.accepted = self.superseded = 0
         self.refused = dict.fromkeys(STREAM_REFUSALS, 0)
@@ -205,10 +205,11 @@ class StreamInput:
             events.append(STALE if stale else RESUMED)
         setpoint = self.safe.step()
         p, v, a = setpoint
-        if not (np.all(v == 0.0) and np.all(a == 0.0)):
+        position = p.tolist()  # plain floats: a few joints, checked every tick
+        if any(v.tolist()) or any(a.tolist()):
             self._still = None
-        elif self._still is None or not np.array_equal(p, self._still[1]):
-            self._still = (node_tick, p.copy())  # a run of equal setpoints at rest begins here
+        elif self._still is None or position != self._still[1]:
+            self._still = (node_tick, position)  # a run of equal setpoints at rest begins here
         segment = None
         if self.source.is_moving:
             if self._start_tick is None:
