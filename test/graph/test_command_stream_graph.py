@@ -145,7 +145,9 @@ def test_a_command_stream_is_shaped_through_the_graph_as_offline(flexaxis_graph)
     assert int(heartbeat["stream_refused_not_finite"]) == 1 and int(heartbeat["stream_refused_malformed"]) == 1
     (report,) = graph.wait_report(move)
 
-    setpoints = [decode_setpoint(m.data) for m in graph.recording([topics.SETPOINT])]
+    setpoints = sorted((decode_setpoint(m.data) for m in graph.recording([f"/{topics.SETPOINT}"])),
+                       key=lambda s: s.stamp_ns)
+    assert setpoints, "the monitor recorded no setpoint"
     stamps = np.array([s.stamp_ns for s in setpoints])
     period_ns = round(DT * 1e9)
     ticks = (stamps - stamps[0]) // period_ns
