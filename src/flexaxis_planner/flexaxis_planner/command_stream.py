@@ -76,25 +76,24 @@ class CommandStream:
     # --- commands ------------------------------------------------------------------------
     def check(self, positions: Sequence[float]) -> np.ndarray | tuple[str, str]:
         """A command as one float per joint, or (kind, reason) of its refusal (kinds: :data:`COMMAND_REFUSALS`);
-        nothing counted. The size is judged before any value is read: bounded work whatever the message."""
+        nothing counted. The size is judged before any value is read: bounded work whatever the message. Plain
+        floats: a few joints, checked for every message of a stream."""
         joints = self.envelope.joints
-        size = len(positions) if hasattr(positions, "__len__") else None
-        if size is not None and size != len(joints):
-            return "malformed", f"a command has {size} value(s), the stream {len(joints)} joint(s)"
+        if not hasattr(positions, "__len__"):
+            return "malformed", "a command must be one number per joint"
+        if len(positions) != len(joints):
+            return "malformed", f"a command has {len(positions)} value(s), the stream {len(joints)} joint(s)"
         try:
-            values = np.asarray(positions, dtype=float).reshape(-1)
+            values = [float(x) for x in positions]
         except (TypeError, ValueError):
             return "malformed", "a command must be one number per joint"
-        if values.size != len(joints):
-            return "malformed", f"a command has {values.size} value(s), the stream {len(joints)} joint(s)"
-        if not np.all(np.isfinite(values)):
+        if not all(map(math.isfinite, values)):
             return "not_finite", "a command must be finite"
-        outside = (values < self.envelope.low - POSITION_TOLERANCE_M) | (values > self.envelope.high + POSITION_TOLERANCE_M)
-        if np.any(outside):
-            j = int(np.argmax(outside))
-            return "out_of_stroke", (f"command {values[j]:.6g} m of joint {joints[j]!r} is outside the "
-                                     f"stroke [{self.envelope.low[j]:g}, {self.envelope.high[j]:g}] m")
-        return values
+        for j, (x, (low, high, _, _)) in enumerate(zip(values, self._bounds)):
+            if not low - POSITION_TOLERANCE_M <= x <= high + POSITION_TOLERANCE_M:
+                return "out_of_stroke", (f"command {x:.6g} m of joint {joints[j]!r} is outside the "
+                                         f"stroke [{low:g}, {high:g}] m")
+        return np.array(values)
 
     def command(self, positions: Sequence[float]) -> str | None:
         """Take a command (one position per joint) at the current tick; the reason it is refused, or None."""
