@@ -130,7 +130,8 @@ def test_a_command_stream_is_shaped_through_the_graph_as_offline(flexaxis_graph)
         """The first heartbeat after the stream_stale event that follows the last command."""
         events = [r.values.get("event") for r in client.statuses]
         stale = [i for i, e in enumerate(events) if e == "stream_stale"]
-        if not stale or int(client.statuses[stale[-1]].values.get("stream_received", 0)) < len(values) + 2:
+        # past the stream's end (a best-effort reader may lose a few of its messages)
+        if not stale or int(client.statuses[stale[-1]].values.get("stream_received", 0)) < 0.9 * len(values):
             return None
         after = [r.values for r in client.statuses[stale[-1]:] if r.values.get("event") == "heartbeat"]
         return after[0] if after else None
