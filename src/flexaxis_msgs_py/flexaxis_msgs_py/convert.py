@@ -2,6 +2,18 @@
 
 Every parser validates what it reads and raises :class:`ContractError` (a
 ``ValueError``) naming the field at fault.
+
+A goal (``flexaxis/goal``, a ``JointTrajectory``) is one of two things (:func:`goal_from_msg`), never
+silently flattened:
+
+- a **point goal** (:class:`Goal`): one point, or every point at ``time_from_start`` 0; the last point's
+  positions are the targets of the joints named (the others keep theirs);
+- a **timed path** (:class:`PathGoal`): two or more points whose ``time_from_start`` strictly increases
+  (the first at 0 s or later), naming every joint; each point carries positions, and velocities (and
+  accelerations) at every point or at none, as joint_trajectory_controller takes them.
+
+Any other multi-point goal is refused with the rule. Sizes are bounded before any work:
+at most :data:`MAX_PATH_POINTS` points, times within [0, :data:`MAX_PATH_DURATION_S`] s.
 """
 
 from __future__ import annotations
@@ -25,6 +37,29 @@ class Goal:
 
     joint_names: tuple[str, ...]
     positions: np.ndarray
+
+
+MAX_PATH_POINTS = 10_000
+"""Points a goal may carry (a 10 s path at 1 kHz); more is refused before any point is read."""
+MAX_PATH_DURATION_S = 300.0
+"""The largest ``time_from_start`` of a goal's point, s: a path is sampled at servo rate and held in memory, and its
+move (with the filter) stays within a move_started event's 600 s."""
+PATH_RULE = ("time_from_start must increase strictly from point to point (a timed path), "
+             "or be 0 at every point (a point goal: the last point is the target)")
+"""The one rule a multi-point goal keeps, as its refusal names it."""
+
+
+@dataclass(frozen=True)
+class PathGoal:
+    """A timed path of named joints: ``times_s`` (n,) strictly increasing, ``positions`` (n, J) m, and
+    ``velocities`` / ``accelerations`` (n, J) or None when the points carry none (JTC's interpolation
+    follows from what they carry: linear, cubic, quintic)."""
+
+    joint_names: tuple[str, ...]
+    times_s: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray | None = None
+    accelerations: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -79,14 +114,75 @@ def goal_to_msg(goal: Goal, stamp_ns: int = 0) -> JointTrajectory:
     return msg
 
 
-def goal_from_msg(msg: JointTrajectory, expected_joints: Sequence[str] | None = None) -> Goal:
-    """Parse a goal: the last point's positions are the targets of ``msg.joint_names``."""
+def path_to_msg(path: PathGoal, stamp_ns: int = 0) -> JointTrajectory:
+    """A timed path as the goal message (``time_from_start`` to the nanosecond)."""
+    msg = JointTrajectory()
+    msg.header.stamp = from_ns(stamp_ns)
+    msg.joint_names = list(path.joint_names)
+    for i, t in enumerate(path.times_s):
+        point = JointTrajectoryPoint(positions=[float(p) for p in path.positions[i]])
+        if path.velocities is not None:
+            point.velocities = [float(v) for v in path.velocities[i]]
+        if path.accelerations is not None:
+            point.accelerations = [float(a) for a in path.accelerations[i]]
+        ns = round(float(t) * 1e9)
+        point.time_from_start.sec, point.time_from_start.nanosec = divmod(ns, 1_000_000_000)
+        msg.points.append(point)
+    return msg
+
+
+def goal_from_msg(msg: JointTrajectory, expected_joints: Sequence[str] | None = None) -> Goal | PathGoal:
+    """Parse a goal: a point goal or a timed path (module docs); ContractError names the field and its range."""
     names = joint_names("joint_names", msg.joint_names, expected_joints)
-    if not msg.points:
+    count = len(msg.points)
+    if not count:
         raise ContractError("points is empty: a goal needs at least one point holding the targets")
-    last = len(msg.points) - 1
-    positions = finite_vector(f"points[{last}].positions", msg.points[last].positions, len(names))
-    return Goal(names, positions)
+    if count > MAX_PATH_POINTS:
+        raise ContractError(f"points has {count} entries, at most {MAX_PATH_POINTS} allowed")
+    times = [_time_from_start(i, point) for i, point in enumerate(msg.points)]
+    last = count - 1
+    if count == 1 or not any(times):
+        positions = finite_vector(f"points[{last}].positions", msg.points[last].positions, len(names))
+        return Goal(names, positions)
+    for i in range(1, count):
+        if times[i] <= times[i - 1]:
+            raise ContractError(f"{PATH_RULE}: points[{i}].time_from_start is {times[i]:g} s after "
+                                f"{times[i - 1]:g} s at points[{i - 1}]")
+    if expected_joints is not None and len(names) != len(expected_joints):
+        missing = [j for j in expected_joints if j not in names]
+        raise ContractError(f"joint_names of a timed path must name every joint: {missing} missing")
+    positions = _point_field(msg.points, "positions", len(names), required=True)
+    velocities = _point_field(msg.points, "velocities", len(names))
+    accelerations = _point_field(msg.points, "accelerations", len(names))
+    assert positions is not None
+    return PathGoal(names, np.array(times), positions, velocities, accelerations)
+
+
+def _time_from_start(index: int, point: JointTrajectoryPoint) -> float:
+    """A point's time_from_start in s, within [0, MAX_PATH_DURATION_S]."""
+    value = (point.time_from_start.sec * 1_000_000_000 + point.time_from_start.nanosec) / 1e9  # exact for whole ns
+    if not 0.0 <= value <= MAX_PATH_DURATION_S:
+        raise ContractError(f"points[{index}].time_from_start must be in [0, {MAX_PATH_DURATION_S:g}] s, got {value:g} s")
+    return value
+
+
+def _point_field(points: Sequence[JointTrajectoryPoint], name: str, joints: int,
+                 required: bool = False) -> np.ndarray | None:
+    """(n, J) values of field ``name`` of every point; None when no point carries it (unless ``required``).
+
+    Every length is checked before any value is converted."""
+    lengths = [len(getattr(point, name)) for point in points]
+    if not required and not any(lengths):
+        return None
+    for i, length in enumerate(lengths):
+        if length != joints:
+            rule = f"{joints} (one per joint name)" if required else f"{joints} (one per joint name) at every point, or none at any"
+            raise ContractError(f"points[{i}].{name} has {length} values, expected {rule}")
+    values = np.array([getattr(point, name) for point in points], dtype=float).reshape(len(points), joints)
+    if not np.all(np.isfinite(values)):
+        i, j = (int(k) for k in np.argwhere(~np.isfinite(values))[0])
+        raise ContractError(f"points[{i}].{name}[{j}] must be finite, got {values[i, j]}")
+    return values
 
 
 def setpoint_to_msg(sample: Setpoint) -> JointTrajectory:
