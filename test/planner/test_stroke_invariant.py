@@ -179,3 +179,61 @@ def test_a_stroke_that_excludes_where_the_axis_holds_is_refused():
         streamer_for("zv", min_position=[0.5])
     with pytest.raises(ValueError, match="must contain the position held, 0.2 m"):
         build_streamer({**DEFAULTS, "min_position": [0.5]}, start=[0.2])
+
+
+# -- timed paths (issue 29): the same invariant, whatever path, replacement or point goal came -------------------
+
+PATH_LAWS_TRIED = ("zv", "zvd", "ei", "jerk", "damped_jerk")
+_PATH = st.tuples(
+    st.lists(st.floats(0.3, 1.2), min_size=2, max_size=5),  # the gaps between the points' times, s
+    st.lists(st.floats(-0.05, 1.05), min_size=5, max_size=5),  # positions (some past the stroke)
+    st.lists(st.floats(-0.4, 0.4), min_size=5, max_size=5),  # velocities at the points (the last one at rest)
+    st.sampled_from((True, True, True, False)),  # cubic (p, v), or linear (p alone: its corners mostly refused)
+)
+
+
+def _points(drawn):
+    from flexaxis_planner.bases.timed_path import PathPoints
+
+    gaps, positions, velocities, cubic = drawn
+    n = len(gaps)
+    times = np.cumsum(gaps)
+    p = np.array(positions[:n])[:, None]
+    v = np.array(velocities[:n])[:, None]
+    v[-1] = 0.0
+    return PathPoints(times, p, v if cubic else None)
+
+
+def _send(streamer, goal) -> bool:
+    """A path or a point goal; refused (False) with a reason that names the path's point, the envelope or the law."""
+    try:
+        if isinstance(goal, float):
+            streamer.set_goal([goal])
+        else:
+            streamer.set_path(_points(goal))
+        return True
+    except ValueError as exc:
+        assert "timed path refused: point" in str(exc) or "envelope" in str(exc), str(exc)
+        return False
+
+
+@pytest.mark.parametrize("law", PATH_LAWS_TRIED)
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(goals=st.lists(st.tuples(st.integers(0, 900), st.one_of(_PATH, st.floats(LOW, HIGH))), min_size=1, max_size=4))
+def test_random_paths_replacements_and_point_goals_stay_inside(law, goals):
+    """Paths (cubic or linear, some past the stroke or the limits), each replaced mid-way by another path or a
+    point goal, through the last check: every setpoint inside, the last check never needed (each plan was
+    checked), and the axis at rest where the last accepted goal ends."""
+    streamer = streamer_for(law)
+    gate = SafeStream(streamer, streamer.envelope)
+    out = []
+    for wait, goal in goals:
+        for _ in range(wait):
+            out.append(np.stack(gate.step()))
+        _send(streamer, goal)
+    while streamer.is_moving and len(out) < 60_000:
+        out.append(np.stack(gate.step()))
+    out.append(np.stack(gate.step()))
+    assert not streamer.is_moving
+    assert_inside(np.array(out))
+    assert gate.trips_total == 0

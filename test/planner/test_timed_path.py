@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from flexaxis_planner.bases.timed_path import mean_delay_s, path_deviation, path_refusal, sample_path, shape_path, timed_path
+from flexaxis_planner.bases.timed_path import MAX_DURATION_S, MAX_POINTS, mean_delay_s, path_deviation, path_refusal, sample_path, shape_path, timed_path
 from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_planner.outputs.jtc import jtc_interpolate
@@ -130,8 +130,8 @@ def test_bad_points_get_one_reason_naming_the_rule():
         (([0.5, np.nan], [[0.1], [0.2]]), "finite and >= 0 s"),
         (([0.5, 1.0], [[0.1], [np.nan]]), "positions of point 1 must be finite"),
         (([0.5, 1.0], [[0.1, 0.0], [0.2, 0.0]]), "positions must have 2 point(s) of 1 joint(s)"),
-        (([0.5], [[0.1]]), "2 to 100000 points"),
-        (([0.5, 1e9], [[0.1], [0.2]]), "at most 3600 s"),
+        (([0.5], [[0.1]]), f"2 to {MAX_POINTS} points"),
+        (([0.5, 1e9], [[0.1], [0.2]]), f"at most {MAX_DURATION_S:g} s"),
         (([0.0, 1.0], [[0.1], [0.2]]), "the first point is at 0 s but 0.1 m from where the axis is"),
     ]
     for (times, positions), text in cases:

@@ -84,6 +84,9 @@ __all__ = [
     "build_motion",
     "law_options",
     "law_filter",
+    "path_filters",
+    "path_law_refusal",
+    "PATH_LAWS",
     "as_modes",
     "mode_spec",
     "base_end_s",
@@ -143,6 +146,51 @@ def law_filter(law: str, modes: list[Mode], options: dict[str, Any],
     return parts[0] if len(parts) == 1 else Cascade(parts)
 
 
+def _joint_filters(law: str, tunings: list[Any], shared: Any) -> list[Filter | None]:
+    """Each joint's filter of ``law`` for its tuning (one filter for all when they share it; None unfiltered)."""
+    if not law_row(law).filtered:
+        return [None] * len(tunings)
+    if shared is not None:
+        return [law_filter(law, list(shared.modes), shared.options, shared.mode_options())] * len(tunings)
+    return [law_filter(law, list(t.modes), t.options, t.mode_options()) for t in tunings]
+
+
+PATH_LAWS: tuple[str, ...] = tuple(n for n, r in LAWS.items() if r.filtered and r.positive)
+"""The laws that shape a timed path: a filter alone (shaper, box, damped box) with positive impulses."""
+
+
+def path_law_refusal(law: str) -> str | None:
+    """Why ``law`` cannot shape a timed path (one line naming the laws that can), or None."""
+    row = law_row(law)
+    if row.filtered and row.positive:
+        return None
+    why = "has no filter (its base is the law)" if not row.filtered else \
+        "has negative impulses (its shaped path could leave the limits the path keeps)"
+    return f"law '{law}' {why}: a timed path is shaped by the law's filter alone; law must be one of {list(PATH_LAWS)}"
+
+
+def path_filters(law: str, start: np.ndarray, target: np.ndarray, modes: ModeSpec,
+                 options: dict[str, Any]) -> tuple[list[Filter], dict[str, Any]]:
+    """Each joint's filter of ``law`` for a timed path from ``start`` to ``target`` (tuned as a move between them
+    is), and the tuning's metadata (``modes``, ``joint_modes`` as ``build_motion`` gives them).
+
+    A path is shaped by the law's filter alone: a law without one (bang-bang, smooth, optimal: their base is
+    the law) or with negative impulses (UM-ZV: its shaped path could leave the limits the path keeps) is
+    refused, ValueError naming the laws that shape paths."""
+    refusal = path_law_refusal(law)
+    if refusal is not None:
+        raise ValueError(refusal)
+    row = law_row(law)
+    require_known_options(f"law '{law}'", options, row.options)
+    tunings = joint_tunings(law, modes, start, target, options)
+    shared = shared_tuning(tunings)
+    first = shared if shared is not None else tunings[0]
+    meta: dict[str, Any] = {"modes": [(m.frequency_hz, m.damping_ratio) for m in first.modes], "options": dict(options)}
+    if shared is None:
+        meta["joint_modes"] = [[(m.frequency_hz, m.damping_ratio) for m in t.modes] for t in tunings]
+    return _joint_filters(law, tunings, shared), meta  # type: ignore[return-value]
+
+
 def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[Limits],
                  modes: ModeSpec, options: dict[str, Any], sample_period_s: float | None = None) -> Motion:
     """The continuous-time law for validated inputs (see ``plan``): the law's row composes its filter and its base.
@@ -164,12 +212,7 @@ def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[L
         meta["joint_modes"] = [[(m.frequency_hz, m.damping_ratio) for m in t.modes] for t in tunings]
         if not row.uses_mode:
             shared = tunings[0]  # unfiltered: the modes do not enter the law
-    if not row.filtered:
-        filters: list[Filter | None] = [None] * len(tunings)
-    elif shared is not None:
-        filters = [law_filter(law, list(shared.modes), shared.options, shared.mode_options())] * len(tunings)
-    else:
-        filters = [law_filter(law, list(t.modes), t.options, t.mode_options()) for t in tunings]
+    filters = _joint_filters(law, tunings, shared)
     optimal_modes = list(first.modes) if shared is not None else [list(t.modes) for t in tunings]
 
     def fallback(fallback_limits: list[Limits], reason: str) -> Motion:

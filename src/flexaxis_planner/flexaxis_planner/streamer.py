@@ -28,6 +28,17 @@ captures the hold and the goal, :meth:`StartRequest.plan` plans and samples the 
 and ``start(planned)`` begins it at whatever tick it is called (at rest the move does not
 depend on its first tick). ``set_goal`` at rest is exactly ``start(start_request(target).plan())``.
 
+A timed path (``bases.timed_path``: points someone else timed, interpolated as joint_trajectory_controller
+does) is a move too: ``path_start(points)`` from rest, ``path_preemption(points, at_tick)`` mid-move, and
+``set_path`` inline, each planned by a pure request (:class:`PathStart`, :class:`PathPreemption`) whose
+result ``start``/``install`` take like any other. Its base is the path, from the state held (from rest) or
+from the old base's state at the preemption tick (the old base kept before it, as JTC replaces a trajectory
+from the state it commands), through each joint's law filter (``laws.path_filters``: a positive filter
+alone). Refused (ValueError, one line): a law that cannot shape paths, a point at fault (``path_refusal``:
+the interpolation leaves the stroke or the limits), shaping that deviates from the path by more than
+``max_path_deviation_m``, and, as every plan, shaped samples that would leave the envelope. A point goal
+mid-path replans the path's base as the law's point moves are (``bases.plans.TimedPathBase``).
+
 Guarantees across a preemption (checked exactly on the knots, with a fallback):
 
 - bang-bang bases are replanned second order (acceleration free, v_max and a_max kept);
@@ -57,15 +68,18 @@ import numpy as np
 
 from flexaxis_msgs_py.checks import require_int, require_positive, require_vector
 from flexaxis_planner.bases.jerk_limited import ruckig_move, ruckig_stop_position
-from flexaxis_planner.bases.plans import BASE_KINDS, Followed, ReplanJob, max_window_variation
+from flexaxis_planner.bases.plans import BASE_KINDS, SPACED_BANG_BANG, Followed, ReplanJob, max_window_variation
+from flexaxis_planner.bases.timed_path import (PathPoints, TimedPath, mean_delay_s, path_deviation, path_motion,
+                                              path_refusal, sample_path)
 from flexaxis_planner.envelope import Envelope
+from flexaxis_planner.filters import Filter
 from flexaxis_planner.joint_tuning import ModeSpec
 from flexaxis_planner.law_table import law_row
-from flexaxis_planner.laws import JointPlan, Motion, build_motion, mode_spec, sample_grid
+from flexaxis_planner.laws import JointPlan, Motion, build_motion, mode_spec, path_filters, path_law_refusal, sample_grid
 from flexaxis_planner.machine import Limits
 
 __all__ = ["SetpointStreamer", "PlanInfo", "Preemption", "PlannedPreemption", "StartRequest", "PlannedStart",
-           "PlanContext", "max_window_variation", "Followed"]
+           "PlanContext", "PathStart", "PathPreemption", "max_window_variation", "Followed"]
 
 
 @dataclass(frozen=True)
@@ -239,6 +253,108 @@ class StartRequest:
         return PlannedStart(self.serial, self.hold, self.goal, motion, last, samples)
 
 
+def point_base_kind(law: str, limits: list[Limits]) -> str:
+    """The base kind a point move of ``law`` has (what replans a timed path's base for a point goal)."""
+    kind = law_row(law).base.kind
+    if kind == "bangbang" and all(lim.max_jerk is not None for lim in limits):
+        return "jerk_limited"
+    return kind
+
+
+def _path_values(path: TimedPath, filters: list[Filter], samples: np.ndarray, dt: float,
+                 max_deviation_m: float) -> dict[str, Any]:
+    """The path's deviation (``path_deviation``, from the path's time 0 on), refused beyond ``max_deviation_m``."""
+    deviation = path_deviation(path, samples, filters, dt)
+    if max_deviation_m > 0.0 and deviation.joint_space_m > max_deviation_m:
+        raise ValueError(f"the timed path's shaping deviates from it by {deviation.joint_space_m:.6g} m, beyond "
+                         f"max_path_deviation {max_deviation_m:g} m (0 = no limit)")
+    return {"points": int(path.points.times.size), "interpolation": path.interpolation,
+            "deviation_m": [float(x) for x in deviation.per_joint_m],
+            "deviation_joint_space_m": deviation.joint_space_m,
+            "points_passed_m": [float(x) for x in deviation.points_passed_m],
+            "added_s": deviation.added_s,
+            "mean_delay_s": [mean_delay_s(f) for f in filters]}
+
+
+def _plan_path(c: PlanContext, path: TimedPath, filters: list[Filter], meta: dict[str, Any], first: int,
+               before: np.ndarray, max_deviation_m: float, old: Motion | None = None) -> tuple[Motion, int, np.ndarray]:
+    """The path's motion sampled from tick index ``first`` (its time 0), every check of the module docs made."""
+    if c.envelope is not None:
+        reason = path_refusal(path, sample_path(path, c.dt), c.envelope, c.dt)
+        if reason is not None:
+            raise ValueError(f"timed path refused: {reason}")
+    point_base = point_base_kind(c.law, c.limits)
+    spacings = [f.duration_s if point_base == SPACED_BANG_BANG.kind else 0.0 for f in filters]
+    motion = path_motion(c.law, path, filters, c.limits, meta, point_base, spacings, old=old, t_p=first * c.dt)
+    last, samples = c.sample(motion, first)
+    motion.metadata["timed_path"] = _path_values(path, filters, samples, c.dt, max_deviation_m)
+    reason = c.outside(samples, before)
+    if reason is not None:
+        raise ValueError(f"the shaped timed path would leave the envelope ({reason})")
+    return motion, last, samples
+
+
+@dataclass(frozen=True)
+class PathStart:
+    """A timed path from rest at ``hold``: a frozen snapshot; :meth:`plan` is pure (any thread)."""
+
+    context: PlanContext
+    serial: int
+    hold: np.ndarray
+    points: PathPoints
+    max_deviation_m: float = 0.0
+
+    def plan(self) -> PlannedStart:
+        """The path from the hold through each joint's filter, sampled on the tick grid (module docs)."""
+        c, zeros = self.context, np.zeros_like(self.hold)
+        start = np.stack([self.hold, zeros, zeros])
+        path = self.points.path(start)
+        filters, meta = path_filters(c.law, self.hold, path.points.positions[-1], c.modes, c.options)
+        motion, last, samples = _plan_path(c, path, filters, meta, 0, start, self.max_deviation_m)
+        return PlannedStart(self.serial, self.hold, motion.target.copy(), motion, last, samples)
+
+
+@dataclass(frozen=True)
+class PathPreemption:
+    """A timed path replacing the move ``old`` at tick ``at_tick`` (fields as :class:`Preemption`'s); its base
+    starts from the old base's state there and each joint keeps the old move's filter. :meth:`plan` is pure."""
+
+    context: PlanContext
+    serial: int
+    old: Motion
+    old_samples: np.ndarray
+    old_first: int
+    origin: int
+    points: PathPoints
+    at_tick: int
+    max_deviation_m: float = 0.0
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.points.end
+
+    def plan(self) -> PlannedPreemption:
+        """The old base to the preemption tick, then the path from its state there (module docs); ValueError
+        refuses it and the move in progress runs on."""
+        c, k_p = self.context, self.at_tick - self.origin
+        t_p = k_p * c.dt
+        old = compacted_history(self.old, t_p, c.dt)
+        filters = [old.filter_of(j) for j in range(old.joints_count)]
+        if old.bases is None or any(f is None for f in filters):
+            raise ValueError("a timed path replaces only a shaped move of knots (shaper, jerk or damped_jerk law)")
+        law_refusal = path_law_refusal(c.law)
+        if law_refusal is not None:
+            raise ValueError(law_refusal)
+        states = np.array([[b.values_at(t_p, 2)[0], b.values_at(t_p, 2)[1], b.values_at(t_p, 3, left=True)[2]]
+                           for b in old.bases]).T  # (3, J): the base's p, v, a(t_p−)
+        path = self.points.path(states, at_rest=False)
+        before = self.old_samples[k_p - 1 - self.old_first]
+        meta = {k: old.metadata[k] for k in ("modes", "joint_modes", "options") if k in old.metadata}
+        motion, last, samples = _plan_path(c, path, filters, meta, k_p, before, self.max_deviation_m,  # type: ignore[arg-type]
+                                           old=old)
+        return PlannedPreemption(self.serial, motion.target.copy(), self.at_tick, motion, "path", k_p, last, samples)
+
+
 class SetpointStreamer:
     """Streams a law at servo rate; ``set_goal`` preempts mid-move without jumps (see module docs).
 
@@ -397,6 +513,35 @@ class SetpointStreamer:
         if not self._origin < at_tick <= self._origin + self._last_index:
             return None
         return Preemption(self._context, self._serial, old, samples, self._first, self._origin, goal, at_tick)
+
+    # -- timed paths --------------------------------------------------------------------------
+    def path_start(self, points: PathPoints, max_deviation_m: float = 0.0) -> PathStart | None:
+        """A timed path from rest to plan off the tick path; None while a move runs (``path_preemption``)."""
+        if self._motion is not None:
+            return None
+        return PathStart(self._context, self._serial, self._hold.copy(), points, max_deviation_m)
+
+    def path_preemption(self, points: PathPoints, at_tick: int, max_deviation_m: float = 0.0) -> PathPreemption | None:
+        """A timed path replacing the current move at tick ``at_tick``; None when idle, nothing of the move is
+        output by then, or the move is over before ``at_tick`` (use ``set_path``)."""
+        if at_tick < self._tick:
+            raise ValueError(f"at_tick must be >= the next tick {self._tick}, got {at_tick}")
+        old, samples = self._motion, self._samples
+        if old is None or samples is None or not self._origin < at_tick <= self._origin + self._last_index:
+            return None
+        return PathPreemption(self._context, self._serial, old, samples, self._first, self._origin, points, at_tick,
+                              max_deviation_m)
+
+    def set_path(self, points: PathPoints, max_deviation_m: float = 0.0) -> PlanInfo:
+        """Plan and begin a timed path now: from rest, or replacing the move in progress at the next tick."""
+        if self._motion is not None and self._tick == self._origin:  # nothing of the old move was output yet
+            self._motion = None
+        request = self.path_start(points, max_deviation_m)
+        if request is not None:
+            return self.start(request.plan())
+        preemption = self.path_preemption(points, self._tick, max_deviation_m)
+        assert preemption is not None
+        return self.install(preemption.plan())
 
     # -- halting --------------------------------------------------------------------------
     def halt(self, state: np.ndarray) -> None:

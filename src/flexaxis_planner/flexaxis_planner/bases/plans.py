@@ -42,7 +42,7 @@ from flexaxis_planner.machine import Limits
 from flexaxis_planner.motion import JointPlan, Motion, base_end_s
 
 __all__ = ["PlanJob", "ReplanJob", "BaseKind", "BangBangBase", "SpacedBangBangBase", "JerkLimitedBase",
-           "SmoothBase", "OptimalBase", "BASE_KINDS", "BANG_BANG", "SPACED_BANG_BANG", "OPTIMAL", "OPTIMAL_BAND",
+           "SmoothBase", "OptimalBase", "TimedPathBase", "BASE_KINDS", "TIMED_PATH", "BANG_BANG", "SPACED_BANG_BANG", "OPTIMAL", "OPTIMAL_BAND",
            "band_limits",
            "Followed", "max_window_variation", "OPTIMAL_INTERVALS"]
 
@@ -299,12 +299,14 @@ def max_window_variation(profile: KnotProfile, width_s: float, since_s: float = 
 
 
 def _splice(old: KnotProfile, t_p: float, new: KnotProfile, max_order: int = 3) -> KnotProfile:
-    """old before t_p, then new(t − t_p): transition knots make every derivative ≤ max_order switch at t_p."""
+    """old before t_p, then new(t − t_p): transition knots make every derivative switch at t_p (up to
+    ``max_order``, or the highest order either profile has: a timed path's quintic segments)."""
     kept = old.truncated(t_p)
     knots = kept.knots()
-    after = new.values_at(0.0, max_order + 1)
-    before = kept.values_at(t_p, max_order + 1, left=True)
-    knots += [(t_p, r, after[r] - before[r]) for r in range(max_order + 1)]
+    top = max(max_order, int(kept.orders.max(initial=0)), int(new.orders.max(initial=0)))
+    after = new.values_at(0.0, top + 1)
+    before = kept.values_at(t_p, top + 1, left=True)
+    knots += [(t_p, r, after[r] - before[r]) for r in range(top + 1)]
     later = new.times > 0.0
     knots += [(t_p + t, int(m), float(c)) for t, m, c in zip(new.times[later], new.orders[later],
                                                              new.coefficients[later])]
@@ -658,6 +660,30 @@ class _OptimalJerkLimited(OptimalBase):
         return JERK_LIMITED.replan(old, job)
 
 
+class TimedPathBase(BaseKind):
+    """A timed path's base (``bases.timed_path``: planned from its points, not from a goal). A point goal
+    mid-path replans it as the law's point moves are (``metadata["point_base"]``: the bang-bang, the spaced
+    bang-bang or the jerk-limited base, from the path base's state), and the successor is that kind's."""
+
+    kind = "timed_path"
+
+    def plan(self, job: PlanJob) -> Motion:
+        raise ValueError("a timed path is planned from its points (bases.timed_path), not from a goal")
+
+    def replan(self, old: Motion, job: ReplanJob) -> tuple[Motion, str]:
+        return self._as_point_move(*BASE_KINDS[old.metadata["point_base"]].replan(old, job), old)
+
+    def after_end(self, old: Motion, job: ReplanJob) -> Motion:
+        return self._as_point_move(super().after_end(old, job), "after_end", old)[0]
+
+    @staticmethod
+    def _as_point_move(motion: Motion, strategy: str, old: Motion) -> tuple[Motion, str]:
+        motion.base_kind = old.metadata["point_base"]
+        motion.metadata = {k: v for k, v in motion.metadata.items() if k not in ("timed_path", "point_base")}
+        motion.metadata["base"] = motion.base_kind
+        return motion, strategy
+
+
 BANG_BANG = BangBangBase()
 SPACED_BANG_BANG = SpacedBangBangBase()
 JERK_LIMITED = JerkLimitedBase()
@@ -665,6 +691,7 @@ SMOOTH = SmoothBase()
 OPTIMAL = OptimalBase()
 OPTIMAL_JERK_LIMITED = _OptimalJerkLimited()
 OPTIMAL_BAND = OptimalBase(band=True)
+TIMED_PATH = TimedPathBase()
 BASE_KINDS: dict[str, BaseKind] = {k.kind: k for k in (BANG_BANG, SPACED_BANG_BANG, JERK_LIMITED, SMOOTH, OPTIMAL,
-                                                       OPTIMAL_JERK_LIMITED)}
+                                                       OPTIMAL_JERK_LIMITED, TIMED_PATH)}
 """Every base kind by the name a ``Motion`` carries: what replans it."""

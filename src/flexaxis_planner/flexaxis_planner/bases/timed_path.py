@@ -27,17 +27,21 @@ from functools import cached_property
 
 import numpy as np
 
+from flexaxis_msgs_py.convert import MAX_PATH_DURATION_S, MAX_PATH_POINTS
 from flexaxis_planner.bases.knots import KnotProfile
+from flexaxis_planner.bases.plans import _splice
 from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.filters.filter import Filter
+from flexaxis_planner.machine import Limits
+from flexaxis_planner.motion import JointPlan, Motion
 from flexaxis_planner.outputs.jtc import TrajectoryPoints, segment_coefficients
 
-__all__ = ["PathDeviation", "TimedPath", "mean_delay_s", "path_bases", "path_deviation", "path_refusal", "sample_path",
-           "shape_path", "timed_path"]
+__all__ = ["PathDeviation", "PathPoints", "TimedPath", "mean_delay_s", "path_bases", "path_deviation", "path_motion",
+           "path_refusal", "sample_path", "shape_path", "timed_path", "MAX_POINTS", "MAX_DURATION_S"]
 
-MAX_POINTS = 100_000
-"""Points a timed path may carry (a 10 s path at 10 kHz): more is refused before any work."""
-MAX_DURATION_S = 3600.0
+MAX_POINTS = MAX_PATH_POINTS
+"""Points a timed path may carry (the contract's bound): more is refused before any work."""
+MAX_DURATION_S = MAX_PATH_DURATION_S
 """The longest timed path, s (its samples are held in memory at the servo rate)."""
 START_TOLERANCE_M = 1e-9
 """A first point at time 0 must be where the axis is to within this, m (else JTC would jump)."""
@@ -84,11 +88,12 @@ def _matrix(field: str, values: object, rows: int, joints: int) -> np.ndarray:
 
 
 def timed_path(times_s: Sequence[float], positions: object, velocities: object | None = None,
-               accelerations: object | None = None, *, start: object) -> TimedPath:
+               accelerations: object | None = None, *, start: object, at_rest: bool = True) -> TimedPath:
     """The checked path: ValueError naming the rule broken (times, the fields' shapes, finite values, the start).
 
-    ``start``: (3, J) p, v, a held when the path arrived. Accelerations without velocities are refused (JTC
-    would ignore them)."""
+    ``start``: (3, J) p, v, a held when the path arrived (at rest unless ``at_rest`` is False: a path that
+    replaces a move mid-way starts from the base's state, as JTC starts from the state it commands).
+    Accelerations without velocities are refused (JTC would ignore them)."""
     times = np.asarray(times_s, dtype=float).reshape(-1)
     if times.size < 2 or times.size > MAX_POINTS:
         raise ValueError(f"a timed path has 2 to {MAX_POINTS} points, got {times.size}")
@@ -116,9 +121,29 @@ def timed_path(times_s: Sequence[float], positions: object, velocities: object |
                          "is: give it a time_from_start > 0 s")
     if np.any(v[-1] != 0.0) or np.any(a[-1] != 0.0):
         raise ValueError("the last point must be at rest (velocities and accelerations 0): JTC holds it")
-    if np.any(state[1:] != 0.0):
+    if at_rest and np.any(state[1:] != 0.0):
         raise ValueError("a timed path starts from rest (the state held has v = a = 0)")
     return TimedPath(TrajectoryPoints(times, p, v, a), kind, state.copy())
+
+
+@dataclass(frozen=True)
+class PathPoints:
+    """A timed path's points in the streamer's joint order: ``times_s`` (n,), ``positions`` (n, J), and
+    ``velocities`` / ``accelerations`` (n, J) or None; checked by :meth:`path` from a start state."""
+
+    times_s: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray | None = None
+    accelerations: np.ndarray | None = None
+
+    @property
+    def end(self) -> np.ndarray:
+        """The last point, where the path comes to rest."""
+        return np.asarray(self.positions[-1], dtype=float).copy()
+
+    def path(self, start: np.ndarray, *, at_rest: bool = True) -> TimedPath:
+        return timed_path(self.times_s, self.positions, self.velocities, self.accelerations, start=start,
+                          at_rest=at_rest)
 
 
 def path_bases(path: TimedPath) -> list[KnotProfile]:
@@ -229,3 +254,29 @@ def _distance_to_polyline(point: np.ndarray, line: np.ndarray) -> float:
     s = np.clip(np.einsum("ij,ij->i", point - start, step) / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
     nearest = start + s[:, None] * step
     return float(np.min(np.linalg.norm(nearest - point, axis=1))) if len(line) > 1 else float(np.linalg.norm(line[0] - point))
+
+
+def path_motion(law: str, path: TimedPath, filters: Sequence[Filter], limits: list[Limits], meta: dict[str, object],
+                point_base: str, spacings: Sequence[float], *, old: Motion | None = None, t_p: float = 0.0) -> Motion:
+    """The path as a move of the streamer: each joint's base through its filter, T_f = t_p + max_j (T + F_j).
+
+    From rest (``old`` None) the bases are the path's; replacing ``old`` at ``t_p`` (s from its origin, on the
+    tick grid), each is the old base before t_p and the path (its time 0 at t_p, from the old base's state
+    there) after, every derivative switched at t_p (``_splice``), so the shaped output carries on from the
+    old move's without a jump. ``point_base`` is the base kind a point goal mid-path replans it as."""
+    if old is None:
+        bases, start = path.bases, path.start[0].copy()
+    else:
+        assert old.bases is not None
+        bases, start = [_splice(b, t_p, n, max_order=5) for b, n in zip(old.bases, path.bases)], old.start
+    end = t_p + path.duration_s
+    total = max(end + f.duration_s for f in filters)
+    synchronised = all(f is filters[0] for f in filters)
+    longest = max(filters, key=lambda f: f.duration_s)
+    metadata = {**meta, "base": "timed_path", "point_base": point_base, "base_duration_s": end,
+                "filter": longest.name, "filter_duration_s": longest.duration_s,
+                "promises": ("velocity", "acceleration")}
+    return Motion(law, np.asarray(start, dtype=float), path.points.positions[-1].copy(), total, limits,
+                  [JointPlan(b, f, s) for b, f, s in zip(bases, filters, spacings)], base_kind="timed_path",
+                  base_duration_s=end, acceleration_caps=[float(lim.max_acceleration) for lim in limits],
+                  metadata=metadata, synchronised=synchronised)
