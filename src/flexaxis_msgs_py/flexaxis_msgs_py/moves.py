@@ -8,6 +8,10 @@ It also says what each joint was tuned to: ``tuning.<joint>.frequency_hz`` and
 ``tuning.<joint>.damping_ratio``, every mode of that joint (comma separated, the
 joint's mode at its end point first); ``frequency_hz``/``damping_ratio`` stay the
 first joint's first mode, for readers of the older event.
+A timed path (a goal of timed points) is one move: its event says, in ``extra.path_*`` values
+(:data:`PATH_EXTRA_KEYS`), how many points it has, the largest deviation between the shaped and the given
+path per joint and in joint space, the time the filter added and each joint's filter mean delay; its report
+carries the joint's :data:`PATH_REPORT_KEYS` (:func:`path_report_values`), a point move's none.
 The monitor answers with one ``flexaxis/move`` status per joint on
 ``flexaxis/move_report``, whose values carry :data:`REPORT_KEYS` (as text on the wire;
 :func:`parse_report_values` reads them back).
@@ -15,7 +19,7 @@ The monitor answers with one ``flexaxis/move`` status per joint on
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -66,6 +70,13 @@ ADDED_REPORT_KEYS = frozenset(("identified_frequency_std_hz", "identified_dampin
                                "tuned_damping_ratio"))
 """Keys of :data:`REPORT_KEYS` that reports recorded before they existed lack: an analysis compares
 them only where the recorded report has them (an old bag is still read and checked)."""
+
+PATH_EXTRA_KEYS = ("path_points", "path_deviation_m", "path_deviation_joint_space_m", "path_added_s",
+                   "path_mean_delay_s")
+"""A timed path's facts in its move_started ``extra`` values (per joint comma separated: the deviation, the delay)."""
+PATH_REPORT_KEYS = ("path_deviation_m", "path_deviation_joint_space_m", "path_added_s")
+"""What a timed path's report adds, per joint: the joint's largest deviation from the given path (m), the joint-space
+one (m) and the time the filter added (s); a point move's report has none of them."""
 
 COUNT_KEYS = frozenset(("lost_setpoints", "lost_encoder", "late_ticks", "stalled_ticks", "bridged_setpoints"))
 """The counts a move report carries (the monitor's losses, the planner's late ticks, the axis's bridged
@@ -182,3 +193,30 @@ def parse_report_values(values: Mapping[str, Any]) -> dict[str, Any]:
         except ValueError:
             out[key] = text
     return out
+
+
+def path_extra_values(points: int, deviation_m: Sequence[float], deviation_joint_space_m: float, added_s: float,
+                      mean_delay_s: Sequence[float]) -> dict[str, str | float | int]:
+    """A timed path's :data:`PATH_EXTRA_KEYS` for its move_started ``extra`` (per joint values comma separated)."""
+    return {
+        "path_points": int(points),
+        "path_deviation_m": ",".join(repr(float(x)) for x in deviation_m),
+        "path_deviation_joint_space_m": float(deviation_joint_space_m),
+        "path_added_s": float(added_s),
+        "path_mean_delay_s": ",".join(repr(float(x)) for x in mean_delay_s),
+    }
+
+
+def path_report_values(move: MoveStart, joint: int) -> dict[str, float]:
+    """Joint ``joint``'s :data:`PATH_REPORT_KEYS` from a timed path's event; empty for a point move (or an event
+    whose path values are malformed: the report says nothing rather than something wrong)."""
+    extra = move.extra
+    if "path_deviation_m" not in extra:
+        return {}
+    try:
+        per_joint = [float(x) for x in str(extra["path_deviation_m"]).split(",")]
+        return {"path_deviation_m": per_joint[joint],
+                "path_deviation_joint_space_m": float(extra["path_deviation_joint_space_m"]),
+                "path_added_s": float(extra["path_added_s"])}
+    except (KeyError, IndexError, ValueError):
+        return {}

@@ -29,6 +29,7 @@ planner:
     min_position: [0.0]
     max_position: [1.0]
     initial_position: [0.0]
+    max_path_deviation: 0.0  # m: a timed path whose shaping deviates more is refused (0 = no limit)
 
 axis:
   ros__parameters:

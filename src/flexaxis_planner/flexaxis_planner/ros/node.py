@@ -72,8 +72,8 @@ from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.axis_declaration import AXIS_LIMITS_NAME, UNITS, AxisDeclaration, every_limit_beyond, limits_beyond
 from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError, brief
-from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_from_msg, reports_to_msg
-from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart
+from flexaxis_msgs_py.convert import PathGoal, Report, goal_from_msg, reports_from_msg, reports_to_msg
+from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart, path_extra_values
 from flexaxis_msgs_py.runtime.backlog import BatchedSubscription
 from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
@@ -84,8 +84,9 @@ from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
 from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
 from flexaxis_msgs_py.trust import Endpoint, KnownParticipants, Throttle, full_node_name, publisher_refusal
+from flexaxis_planner.bases.timed_path import PathPoints
 from flexaxis_planner.filters.shapers import import_designs
-from flexaxis_planner.laws import Motion
+from flexaxis_planner.laws import Motion, path_law_refusal
 from flexaxis_planner.ros.outputs import ControllerOutputs
 from flexaxis_planner.ros.overruns import TickLateness
 from flexaxis_planner.ros.pacing import RealtimePacing, ServoClock, make_pacing
@@ -400,15 +401,7 @@ class PlannerNode(Node):
             beyond = self._beyond_axis(self.config)
             if beyond is not None:
                 raise ValueError(f"{beyond}; set it within the axis's declaration")
-            targets = np.array(self.streamer.goal, dtype=float)
-            for name, value in zip(goal.joint_names, goal.positions):
-                targets[self.joints.index(name)] = value
-            low, high = stroke_of(self.config, self.joints)
-            for j, name in enumerate(self.joints):
-                if not low[j] <= targets[j] <= high[j]:
-                    raise ValueError(
-                        f"target of joint {name!r} is {targets[j]:g} m, outside the stroke [{low[j]:g}, {high[j]:g}] m"
-                    )
+            targets = self._path_of(goal) if isinstance(goal, PathGoal) else self._targets_of(goal.joint_names, goal.positions)
             if self.lockstep and self.setpoint_pub.get_subscription_count() == 0:
                 raise ValueError("pacing is lockstep but no axis subscribes to the setpoints")
             if self.plans.busy:  # one is being planned: this goal follows it (latest wins)
@@ -423,23 +416,51 @@ class PlannerNode(Node):
             return
         self._emit(released)
 
-    def _start_goal(self, targets: np.ndarray, goal_stamp: int) -> int:
-        """Plan a goal off the tick path (a preemption when there is time; realtime, from rest), else at once;
-        returns ticks to release."""
+    def _targets_of(self, names: tuple[str, ...], positions: np.ndarray) -> np.ndarray:
+        """A point goal's targets for every joint (the joints it does not name keep theirs), inside the stroke."""
+        targets = np.array(self.streamer.goal, dtype=float)
+        for name, value in zip(names, positions):
+            targets[self.joints.index(name)] = value
+        low, high = stroke_of(self.config, self.joints)
+        for j, name in enumerate(self.joints):
+            if not low[j] <= targets[j] <= high[j]:
+                raise ValueError(
+                    f"target of joint {name!r} is {targets[j]:g} m, outside the stroke [{low[j]:g}, {high[j]:g}] m"
+                )
+        return targets
+
+    def _path_of(self, goal: PathGoal) -> PathPoints:
+        """A timed path's points in the node's joint order; a law that cannot shape it is refused at once
+        (its points, the stroke and the limits are checked when it is planned, naming the point at fault)."""
+        moving = self.streamer.is_moving or self.plans.busy  # a replacement keeps the move's law, else the next one's
+        refusal = path_law_refusal(self.streamer.law if moving else self.upcoming_config["law"])
+        if refusal is not None:
+            raise ValueError(refusal)
+        order = [goal.joint_names.index(j) for j in self.joints]
+        fields = [None if f is None else f[:, order] for f in (goal.velocities, goal.accelerations)]
+        return PathPoints(goal.times_s, goal.positions[:, order], *fields)
+
+    def _start_goal(self, goal: np.ndarray | PathPoints, goal_stamp: int) -> int:
+        """Plan a goal (a point goal's targets or a timed path) off the tick path (a preemption when there is time;
+        realtime, from rest), else at once; returns ticks to release."""
+        path = goal if isinstance(goal, PathPoints) else None
+        targets = path.end if path is not None else goal
+        deviation_m = float(self.config["max_path_deviation"])
         if self.streamer.is_moving:
             at_tick = self.streamer.tick + PREEMPT_LEAD_TICKS
-            preemption = self.streamer.preemption(targets, at_tick)
+            preemption = (self.streamer.preemption(targets, at_tick) if path is None
+                          else self.streamer.path_preemption(path, at_tick, deviation_m))
             if preemption is not None:
                 self.move_id += 1
                 self.plans.preempt(preemption, self.streamer.law, ScheduledMove(self.move_id, targets, goal_stamp, at_tick))
                 return 0
         elif isinstance(self.pacer, RealtimePacing):  # lockstep plans a move from rest inline: deterministic
-            start = self.streamer.start_request(targets)
+            start = self.streamer.start_request(targets) if path is None else self.streamer.path_start(path, deviation_m)
             if start is not None:
                 self.move_id += 1
                 self.plans.start(start, ScheduledMove(self.move_id, targets, goal_stamp, None))
                 return 0
-        info = self.streamer.set_goal(targets)
+        info = self.streamer.set_goal(targets) if path is None else self.streamer.set_path(path, deviation_m)
         self.move_id += 1
         return self._begin(self.move_id, info, targets, goal_stamp)
 
@@ -471,19 +492,25 @@ class PlannerNode(Node):
             self._jtc_move(motion, info.duration_s - duration, start_ns)
         tunings = move_tunings(info.metadata, len(self.joints))
         first = tunings[0][0] if tunings and tunings[0] else (float("nan"), float("nan"))
+        extra: dict[str, str | float | int] = {
+            name: ",".join(repr(float(v)) for v in per_joint(self.config[name], self.joints, name))
+            for name in ("max_velocity", "max_acceleration", "max_jerk")
+        }
+        path = info.metadata.get("timed_path")
+        if path is not None:
+            extra.update(path_extra_values(path["points"], path["deviation_m"], path["deviation_joint_space_m"],
+                                           path["added_s"], path["mean_delay_s"]))
         move = MoveStart(
             move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
-            frequency_hz=first[0], damping_ratio=first[1], joint_tunings=tunings,
-            extra={
-                name: ",".join(repr(float(v)) for v in per_joint(self.config[name], self.joints, name))
-                for name in ("max_velocity", "max_acceleration", "max_jerk")
-            },
+            frequency_hz=first[0], damping_ratio=first[1], joint_tunings=tunings, extra=extra,
         )
         self._planned_moves.add(PlannedMove(move_id, start_ns, tunings_of(tunings, len(self.joints)),
                                             tuple(s.mode for s in retune_settings(self.config))))
         report = move.to_report()
         self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))
-        self.get_logger().info(f"move {move_id}: {self.config['law']} to {[round(float(x), 6) for x in targets]} m, T_f = {duration:.4f} s")
+        what = f"timed path of {path['points']} points" if path is not None else "move"
+        self.get_logger().info(f"{what} {move_id}: {self.config['law']} to {[round(float(x), 6) for x in targets]} m, "
+                               f"T_f = {duration:.4f} s")
 
     # --- plans made off the tick path (ros/plan_scheduler) ------------------------------------------
     def _scheduled_plans(self) -> None:
@@ -526,7 +553,7 @@ class PlannerNode(Node):
             except ValueError as exc:
                 self._reject_goal(str(exc), queued[1])
 
-    def _queue_goal(self, targets: np.ndarray, goal_stamp: int) -> None:
+    def _queue_goal(self, targets: np.ndarray | PathPoints, goal_stamp: int) -> None:
         superseded = self.plans.queue(targets, goal_stamp)
         if superseded is not None:
             self._reject_goal("superseded by a later goal before it took effect", superseded)

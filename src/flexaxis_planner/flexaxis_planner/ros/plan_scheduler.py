@@ -33,8 +33,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexaxis_planner.bases.timed_path import PathPoints
 from flexaxis_planner.laws import Motion
-from flexaxis_planner.streamer import PlanInfo, PlannedPreemption, PlannedStart, Preemption, StartRequest
+from flexaxis_planner.streamer import (PathPreemption, PathStart, PlanInfo, PlannedPreemption, PlannedStart, Preemption,
+                                       StartRequest)
+
+AnyPreemption = Preemption | PathPreemption
+"""A point goal's preemption or a timed path's replacement: both plan a ``PlannedPreemption``."""
+AnyStart = StartRequest | PathStart
+"""A point move or a timed path from rest: both plan a ``PlannedStart``."""
+Goal = np.ndarray | PathPoints
+"""What a goal asks: a point goal's targets for every joint, or a timed path."""
 
 GIL_SWITCH_INTERVAL_S = 0.0002
 """The planner process's interpreter switch interval (Python's default is 5 ms)."""
@@ -85,7 +94,7 @@ class SwitchInterval:
             return self._holders
 
 
-def plan_preemption(request: Preemption, law: str, switch: SwitchInterval) -> tuple[PlannedPreemption, PlanInfo]:
+def plan_preemption(request: AnyPreemption, law: str, switch: SwitchInterval) -> tuple[PlannedPreemption, PlanInfo]:
     """In the worker: the preemption's plan and what its announcement says (its first tick is the request's)."""
     try:
         planned = request.plan()
@@ -96,7 +105,7 @@ def plan_preemption(request: Preemption, law: str, switch: SwitchInterval) -> tu
     return planned, info
 
 
-def plan_start(request: StartRequest, switch: SwitchInterval) -> PlannedStart:
+def plan_start(request: AnyStart, switch: SwitchInterval) -> PlannedStart:
     """In the worker: a move from rest's plan (announced when it begins, on the tick path)."""
     try:
         return request.plan()
@@ -152,7 +161,7 @@ class PlanScheduler:
         self._finished: SimpleQueue[Future] = SimpleQueue()  # the worker's futures, put there once done
         self._ready = False  # the plan in flight is done (seen on the queue)
         self._announced = False
-        self._queued: tuple[np.ndarray, int] | None = None
+        self._queued: tuple[Goal, int] | None = None
         self.late = 0
         """Preemptions whose plan was not ready at their tick."""
 
@@ -160,13 +169,13 @@ class PlanScheduler:
     def busy(self) -> bool:
         return self.move is not None
 
-    def preempt(self, request: Preemption, law: str, move: ScheduledMove) -> None:
+    def preempt(self, request: AnyPreemption, law: str, move: ScheduledMove) -> None:
         """Plan ``request`` (a preemption at ``move.at_tick``) in the worker."""
         if move.at_tick is None:
             raise ValueError("a preemption's move must name its at_tick")
         self._schedule(move, plan_preemption, request, law)
 
-    def start(self, request: StartRequest, move: ScheduledMove) -> None:
+    def start(self, request: AnyStart, move: ScheduledMove) -> None:
         """Plan ``request`` (a move from rest) in the worker; it begins at the first tick after it is ready."""
         if move.at_tick is not None:
             raise ValueError(f"a move from rest begins when planned, at_tick must be None, got {move.at_tick}")
@@ -190,14 +199,14 @@ class PlanScheduler:
             self._ready = self._finished.get_nowait() is self._future
         return self._ready
 
-    def queue(self, targets: np.ndarray, goal_stamp: int) -> int | None:
+    def queue(self, targets: Goal, goal_stamp: int) -> int | None:
         """A goal that arrived while a plan is in flight: planned next (latest wins). Returns the goal stamp
         of the goal it supersedes, to refuse, or None."""
         superseded = None if self._queued is None else self._queued[1]
         self._queued = (targets, goal_stamp)
         return superseded
 
-    def take_queued(self) -> tuple[np.ndarray, int] | None:
+    def take_queued(self) -> tuple[Goal, int] | None:
         """The queued goal (targets, goal stamp), now to be planned, or None."""
         queued, self._queued = self._queued, None
         return queued

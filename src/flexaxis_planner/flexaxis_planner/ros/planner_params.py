@@ -51,6 +51,9 @@ PLANNER_PARAMS = (
     Param("pacing", "realtime", "realtime: wall-clock ticks; lockstep: the next setpoint goes out when the encoder answers.", choices=PACINGS, read_only=True),
     Param("lockstep_window", 32, "Lockstep: setpoints sent ahead of the encoder's answers.", low=1, high=1000, read_only=True),
     Param("lockstep_hold_s", 2.0, "Lockstep: free-running time after the reference stops, s.", low=0.0, high=600.0),
+    Param("max_path_deviation", 0.0, "Timed paths: the largest deviation, m (joint space), the law's shaping may "
+          "cost a path (shaped against the path delayed by the filter's mean delay); a path beyond it is refused; "
+          "0 for no limit.", low=0.0, high=1e3),
     Param("case", "", "Label of the moves that follow (e.g. a test case), copied into the move events."),
     Param("outputs", ["flexaxis"], "Where setpoints go: flexaxis (flexaxis/setpoint), forward_command (<command_controller>/commands), joint_trajectory (<trajectory_controller>/joint_trajectory).", read_only=True),
     Param("command_controller", "forward_position_controller", "forward_command output: the controller whose <name>/commands takes the positions.", read_only=True),

@@ -6,7 +6,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from flexaxis_msgs_py.moves import ADDED_REPORT_KEYS, REPORT_KEYS
+from flexaxis_msgs_py.moves import ADDED_REPORT_KEYS, PATH_REPORT_KEYS, REPORT_KEYS
 
 __all__ = ["MATCH_ABS_TOL", "MATCH_REL_TOL", "compare_values"]
 
@@ -33,7 +33,9 @@ def compare_values(recomputed: Mapping[str, Any], reported: Mapping[str, Any],
     """The keys whose values differ (a key missing on one side differs; NaN matches NaN).
 
     A key of ``ADDED_REPORT_KEYS`` missing from ``reported`` is not compared: the report was
-    recorded before the contract had it.
+    recorded before the contract had it. A timed path's ``PATH_REPORT_KEYS`` are compared where either side has
+    them (a point move's report has none).
     """
+    keys = (*keys, *(k for k in PATH_REPORT_KEYS if k not in keys and (k in recomputed or k in reported)))
     return tuple(k for k in keys if not (k in ADDED_REPORT_KEYS and k not in reported)
                  and (k not in recomputed or k not in reported or not _same(recomputed[k], reported[k])))

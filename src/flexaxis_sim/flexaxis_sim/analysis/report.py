@@ -21,7 +21,7 @@ from urllib.parse import quote
 import numpy as np
 
 from flexaxis_msgs_py.json_rules import json_safe
-from flexaxis_msgs_py.moves import REPORT_KEYS
+from flexaxis_msgs_py.moves import PATH_REPORT_KEYS, REPORT_KEYS
 from flexaxis_sim.analysis.bound import band_residual_of, move_bound_s, over_bound
 from flexaxis_sim.analysis.compare import MATCH_ABS_TOL, MATCH_REL_TOL
 from flexaxis_sim.analysis.results import Analysis, MoveAnalysis
@@ -52,8 +52,9 @@ TIMES_RULE = (
     "is duration_s"
 )
 """Which of the two end times the tables print (summary.json says it beside the moves)."""
-MOVE_KEYS = ("joint", "distance_m", *REPORT_KEYS)
-"""Keys of every ``moves`` entry: the move report's values, with the joint and distance."""
+MOVE_KEYS = ("joint", "distance_m", *REPORT_KEYS, *PATH_REPORT_KEYS)
+"""Keys of every ``moves`` entry: the move report's values, with the joint and distance (a point move's
+``PATH_REPORT_KEYS`` None)."""
 
 
 def move_entry(move: MoveAnalysis) -> dict[str, Any]:

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from flexaxis_msgs_py.convert import EncoderSample, Report, Setpoint
-from flexaxis_msgs_py.moves import MOVE_REPORT_NAME, MoveStart
+from flexaxis_msgs_py.moves import MOVE_REPORT_NAME, MoveStart, path_report_values
 from flexaxis_sim.measure.metrics import hold_time_s, move_metrics
 
 NS = 1e-9
@@ -196,6 +196,7 @@ class MoveTracker:
             values.update(self._measure(move, stamps, open_move, j))
             tuned_frequency_hz, tuned_damping = move.tuning_of(j)[0]  # the joint's mode at its end point
             values.update(tuned_frequency_hz=tuned_frequency_hz, tuned_damping_ratio=tuned_damping)
+            values.update(path_report_values(move, j))  # a timed path: what its shaping cost
             results.append(MoveResult(move, joint, values))
         return results
 
