@@ -28,6 +28,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from flexaxis_msgs_py.checks import ContractError, finite_vector, joint_names
+from flexaxis_msgs_py.path_bounds import MAX_PATH_DURATION_S, MAX_PATH_POINTS, PATH_RULE
 from flexaxis_msgs_py.stamps import from_ns, to_ns
 
 
@@ -37,16 +38,6 @@ class Goal:
 
     joint_names: tuple[str, ...]
     positions: np.ndarray
-
-
-MAX_PATH_POINTS = 10_000
-"""Points a goal may carry (a 10 s path at 1 kHz); more is refused before any point is read."""
-MAX_PATH_DURATION_S = 300.0
-"""The largest ``time_from_start`` of a goal's point, s: a path is sampled at servo rate and held in memory, and its
-move (with the filter) stays within a move_started event's 600 s."""
-PATH_RULE = ("time_from_start must increase strictly from point to point (a timed path), "
-             "or be 0 at every point (a point goal: the last point is the target)")
-"""The one rule a multi-point goal keeps, as its refusal names it."""
 
 
 @dataclass(frozen=True)

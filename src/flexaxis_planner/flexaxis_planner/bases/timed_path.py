@@ -27,7 +27,7 @@ from functools import cached_property
 
 import numpy as np
 
-from flexaxis_msgs_py.convert import MAX_PATH_DURATION_S, MAX_PATH_POINTS
+from flexaxis_msgs_py.path_bounds import MAX_PATH_DURATION_S, MAX_PATH_POINTS
 from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.bases.plans import _splice
 from flexaxis_planner.envelope import Envelope
