@@ -25,8 +25,9 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from flexaxis_msgs_py import qos, topics
-from flexaxis_msgs_py.convert import Goal, Report, goal_to_msg, reports_from_msg
+from flexaxis_msgs_py.convert import Goal, PathGoal, Report, goal_to_msg, path_to_msg, reports_from_msg
 from flexaxis_msgs_py.moves import MoveStart, move_start_from_report
+from flexaxis_msgs_py.stamps import from_ns
 from flexaxis_sim.graph.liveness import LATE_S
 from flexaxis_sim.graph.peer_watch import PeerWatch
 
@@ -246,9 +247,18 @@ class GraphClient:
         return bool(self.spin_until(lambda: client.wait_for_service(timeout_sec=0.05), timeout_s))
 
     def send_goal(self, joints: Sequence[str], targets: Sequence[float], timeout_s: float = 10.0) -> MoveStart:
-        """Publish a goal; returns the move the planner started, or raises GoalRejected."""
+        """Publish a point goal; returns the move the planner started, or raises GoalRejected."""
+        return self.send_trajectory(goal_to_msg(Goal(tuple(joints), np.asarray(targets, dtype=float))), timeout_s)
+
+    def send_path(self, path: PathGoal, timeout_s: float = 10.0) -> MoveStart:
+        """Publish a timed path; returns the move the planner started, or raises GoalRejected."""
+        return self.send_trajectory(path_to_msg(path), timeout_s)
+
+    def send_trajectory(self, msg: JointTrajectory, timeout_s: float = 10.0) -> MoveStart:
+        """Publish any goal message (stamped now); the move the planner started, or GoalRejected with its reason."""
         stamp = time.time_ns()  # the planner echoes it as goal_stamp_ns
-        self.goal_pub.publish(goal_to_msg(Goal(tuple(joints), np.asarray(targets, dtype=float)), stamp))
+        msg.header.stamp = from_ns(stamp)
+        self.goal_pub.publish(msg)
 
         def answer() -> MoveStart | Report | None:
             for report in self.statuses:

@@ -1,0 +1,67 @@
+"""A timed path through the real graph (issue 29): planner, axis and monitor as processes, lockstep pacing.
+
+One graph: a multi-point goal whose times do not increase is refused with the rule, a path out of stroke is
+refused naming its point, then a path with three via points, shaped with ZVD, is announced with its path
+deviation, measured by the monitor as one move (its report carries the deviation) and recorded as setpoints
+equal, sample for sample, to the offline shaped path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from flexaxis_msgs_py.cdr import decode_setpoint
+from flexaxis_msgs_py.convert import PathGoal
+from flexaxis_msgs_py.path_bounds import PATH_RULE
+from flexaxis_planner.bases.timed_path import shape_path, timed_path
+from flexaxis_planner.filters.shapers import make_shaper
+from flexaxis_sim.graph.client import GoalRejected
+
+pytestmark = pytest.mark.graph
+
+DT = 1e-3
+F_HZ, ZETA = 9.8, 0.0132  # the shipped parameter file's mode
+VIA = PathGoal(("x",), np.array([0.5, 1.1, 1.7, 2.4]), np.array([[0.2], [0.5], [0.35], [0.6]]),
+               np.array([[0.5], [0.0], [0.0], [0.0]]))
+"""Out to 0.2 m, on to 0.5 m, back to 0.35 m (the three via points), then to 0.6 m at rest: cubic."""
+
+
+def test_a_timed_path_through_the_graph_is_the_offline_shaped_path(flexaxis_graph):
+    running = flexaxis_graph({"/**": {"pacing": "lockstep"}, "planner": {"law": "zvd"}, "monitor": {"settle_s": 1.0}})
+    client = running.client
+
+    untimed = JointTrajectory(joint_names=["x"])
+    untimed.points = [JointTrajectoryPoint(positions=[0.3]), JointTrajectoryPoint(positions=[0.6])]
+    untimed.points[0].time_from_start.sec = 1  # the second point has no time: not increasing
+    with pytest.raises(GoalRejected) as refused:
+        client.send_trajectory(untimed)
+    assert PATH_RULE in str(refused.value) and "points[1].time_from_start is 0 s" in str(refused.value)
+
+    outside = PathGoal(("x",), np.array([0.5, 1.1, 1.7, 3.5]), VIA.positions + np.array([[0.0], [0.0], [0.0], [0.5]]),
+                       VIA.velocities)  # its last point at 1.1 m, past the stroke's end at 1 m
+    with pytest.raises(GoalRejected, match=r"timed path refused: point 3 at 3.5 s: position .* of joint 'x' .* above "
+                                           r"the stroke's end \(1\)"):
+        client.send_path(outside)
+
+    move = client.send_path(VIA)
+    for key in ("path_points", "path_deviation_m", "path_deviation_joint_space_m", "path_added_s"):
+        assert key in move.extra, key
+    zvd = make_shaper("zvd", F_HZ, ZETA)
+    assert float(move.extra["path_added_s"]) == pytest.approx(zvd.duration_s, rel=1e-12)
+    assert int(move.extra["path_points"]) == 4
+    (report,) = client.wait_report(move, timeout_s=60)
+    assert report.number("path_deviation_m") == float(move.extra["path_deviation_m"])
+    assert report.number("path_added_s") == float(move.extra["path_added_s"])
+    assert int(report.number("lost_setpoints")) == 0 and int(report.number("lost_encoder")) == 0
+
+    recorded = [decode_setpoint(m.data) for m in running.recording() if m.topic.endswith("flexaxis/setpoint")]
+    path = timed_path(VIA.times_s, VIA.positions, VIA.velocities, start=np.array([[0.0], [0.0], [0.0]]))
+    offline = shape_path(path, [zvd], DT)
+    first = next(k for k, s in enumerate(recorded) if s.stamp_ns == move.start_ns)
+    streamed = np.array([[s.position[0], s.velocity[0], s.acceleration[0]] for s in recorded[first:first + len(offline)]])
+    assert streamed.shape == (len(offline), 3)
+    # one filter, the same knots, evaluated in two processes: O(1) values, round-off ~1e-15
+    np.testing.assert_allclose(streamed, offline[:, :, 0], rtol=0, atol=1e-12)
+    dev = np.abs(offline[:, 0, 0] - path.at(np.arange(len(offline)) * DT - float(zvd.amplitudes @ zvd.times))[:, 0, 0])
+    assert float(move.extra["path_deviation_m"]) == pytest.approx(dev.max(), abs=1e-12)
