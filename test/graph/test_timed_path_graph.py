@@ -3,9 +3,14 @@
 One graph: a multi-point goal whose times do not increase is refused with the rule, a path out of stroke is
 refused naming its point, then a path with three via points, shaped with ZVD, is announced with its path
 deviation, measured by the monitor as one move (its report carries the deviation) and recorded as setpoints
-equal, sample for sample, to the offline shaped path."""
+equal, sample for sample, to the offline shaped path; ``analyze`` recomputes its report from the bag."""
 
 from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -16,6 +21,7 @@ from flexaxis_msgs_py.convert import PathGoal
 from flexaxis_msgs_py.path_bounds import PATH_RULE
 from flexaxis_planner.bases.timed_path import shape_path, timed_path
 from flexaxis_planner.filters.shapers import make_shaper
+from flexaxis_sim.analysis import analyze_bag
 from flexaxis_sim.graph.client import GoalRejected
 
 pytestmark = pytest.mark.graph
@@ -65,3 +71,17 @@ def test_a_timed_path_through_the_graph_is_the_offline_shaped_path(flexaxis_grap
     np.testing.assert_allclose(streamed, offline[:, :, 0], rtol=0, atol=1e-12)
     dev = np.abs(offline[:, 0, 0] - path.at(np.arange(len(offline)) * DT - float(zvd.amplitudes @ zvd.times))[:, 0, 0])
     assert float(move.extra["path_deviation_m"]) == pytest.approx(dev.max(), abs=1e-12)
+
+    # the bag of such a move: analyze recomputes the monitor's report, the path values included
+    analysis = analyze_bag(running.bag_path)
+    assert analysis.complete, analysis.problems
+    (analysed,) = [m for m in analysis.moves if m.values["move_id"] == move.move_id]
+    assert analysed.matches_monitor is True, analysed.mismatches
+    assert analysed.values["path_deviation_m"] == float(move.extra["path_deviation_m"])
+    out = running.bag_path.parent / "analysis"
+    result = subprocess.run([sys.executable, "-m", "flexaxis_planner.cli", "analyze", str(running.bag_path), "--out",
+                             str(out), "--max-move-figures", "1"], capture_output=True, text=True, timeout=180,
+                            env=dict(os.environ))
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
+    (entry,) = json.loads((out / "summary.json").read_text())["moves"]
+    assert entry["path_deviation_m"] == float(move.extra["path_deviation_m"]) and entry["matches_monitor"] is True
