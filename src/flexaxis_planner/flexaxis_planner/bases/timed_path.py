@@ -15,7 +15,8 @@ the jumps of its derivatives 0…5) and its law's filter shapes it exactly, as e
 - :func:`path_deviation` is what shaping costs: with t_c the filter's mean delay (∫τ h(τ)dτ = T − H₂(T)),
   the largest |y_j(t) − x_j(t − t_c,j)| per joint and its joint-space norm (Klipper's "smoothing" compares
   the same two: the shaped toolpath and the given one, the shaper centred), the distance by which each
-  point is passed (joint space, to the polyline of the shaped samples) and the time the filter adds.
+  point is passed (joint space, to the polyline of the shaped samples while the filter sweeps over it:
+  from one filter length before the point's time to two after) and the time the filter adds.
 """
 
 from __future__ import annotations
@@ -242,8 +243,13 @@ def path_deviation(path: TimedPath, shaped: np.ndarray, filters: Sequence[Filter
     t = np.arange(shaped.shape[0]) * dt
     given = np.stack([b.derivative(t - mean_delay_s(f), 0) for b, f in zip(path.bases, filters)], axis=1)
     error = shaped[:, 0, :] - given
-    passed = np.array([_distance_to_polyline(point, shaped[:, 0, :]) for point in path.points.positions])
     added = max((f.duration_s for f in filters if f is not None), default=0.0)
+    # each point is passed while the filter sweeps over it: the samples from one filter length before its time
+    # to two after (the shaped path passes it about the mean delay later), not the whole path (n points x N samples)
+    reach = int(math.ceil(added / dt)) + 1
+    marks = np.rint(path.points.times / dt).astype(int)
+    passed = np.array([_distance_to_polyline(point, shaped[max(0, k - reach):k + 2 * reach + 1, 0, :])
+                       for point, k in zip(path.points.positions, marks)])
     return PathDeviation(np.max(np.abs(error), axis=0), float(np.max(np.linalg.norm(error, axis=1))), passed, added)
 
 
