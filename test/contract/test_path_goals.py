@@ -112,3 +112,29 @@ def test_a_huge_goal_is_refused_by_its_count_before_any_point_is_read():
     fake = type("Msg", (), {"joint_names": msg.joint_names, "points": points})()
     with pytest.raises(ContractError, match=f"points has 1000000 entries, at most {MAX_PATH_POINTS} allowed"):
         goal_from_msg(fake, expected_joints=JOINTS)
+
+
+@pytest.mark.parametrize("joints", [1, 3])
+def test_the_largest_path_the_contract_takes_fits_the_size_bound_and_a_million_points_do_not(joints):
+    from rclpy.serialization import serialize_message
+
+    from flexaxis_msgs_py.path_bounds import goal_size_refusal, max_goal_bytes
+
+    names = [f"joint_with_a_long_name_{k:041d}" for k in range(joints)]  # 64 characters each
+    values = [0.5] * joints
+    full = JointTrajectory(joint_names=names)
+    full.header.frame_id = "f" * 1000
+    full.points = [JointTrajectoryPoint(positions=values, velocities=values, accelerations=values, effort=values)
+                   for _ in range(MAX_PATH_POINTS)]
+    size = len(serialize_message(full))
+    assert size <= max_goal_bytes(joints) and goal_size_refusal(size, joints) is None
+
+    def bare(count: int) -> int:  # one position per joint and nothing else: the smallest points there are
+        msg = JointTrajectory(joint_names=names)
+        msg.points = [JointTrajectoryPoint(positions=values) for _ in range(count)]
+        return len(serialize_message(msg))
+
+    per_point = bare(200) - bare(100)  # CDR: every bare point has the same size
+    million = bare(100) + (10**6 - 100) * per_point
+    reason = goal_size_refusal(million, joints)
+    assert reason is not None and f"over the {max_goal_bytes(joints)} bytes of {MAX_PATH_POINTS} points" in reason

@@ -64,6 +64,7 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
@@ -74,6 +75,7 @@ from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import PathGoal, Report, goal_from_msg, reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart, path_extra_values
+from flexaxis_msgs_py.path_bounds import goal_size_refusal
 from flexaxis_msgs_py.runtime.backlog import BatchedSubscription
 from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
@@ -82,7 +84,7 @@ from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
-from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
+from flexaxis_msgs_py.stamps import NS_PER_S
 from flexaxis_msgs_py.trust import Endpoint, KnownParticipants, Throttle, full_node_name, publisher_refusal
 from flexaxis_planner.bases.timed_path import PathPoints
 from flexaxis_planner.filters.shapers import import_designs
@@ -206,7 +208,7 @@ class PlannerNode(Node):
         self._design: _Design | None = None  # realtime: the latest accepted parameters, designed in the worker
         self.move_id = 0
         self.tick = 0  # setpoints sent so far
-        self._latest_goal: JointTrajectory | None = None
+        self._latest_goal: bytes | None = None  # the goal's CDR bytes: decoded only once its size is checked
         self._planned_moves = MoveRecord()  # the moves planned here: only their reports may retune, once each
         self._known_participants = KnownParticipants()  # the monitor's, for its unnamed endpoints (trust)
         self._retune_refusals = RefusalCounts()
@@ -239,7 +241,7 @@ class PlannerNode(Node):
         owned = [p.publisher.topic_name for p in (self.setpoint_pub, self.status_pub, *self.outputs.publishers)]
         self.one_graph = OwnTopicsGuard(self, owned, DiagnosticArray,
                                         lambda change: self._status(change.level, change.message(), **change.values()))
-        self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
+        self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS, raw=True)
         self.create_subscription(DiagnosticArray, topics.MOVE_REPORT, self._on_move_report, qos.STATUS_QOS)
         self.create_service(Trigger, "~/reset_modes", self._on_reset_modes)
         self.create_subscription(DiagnosticArray, topics.AXIS_LIMITS, self._on_axis_declaration, qos.DECLARATION_QOS)
@@ -386,17 +388,27 @@ class PlannerNode(Node):
         self._status(level, "moving" if self.streamer.is_moving else "idle", event="heartbeat", **values)
 
     # --- goals ----------------------------------------------------------------------------
-    def _on_goal(self, msg: JointTrajectory) -> None:
-        """Keep the latest goal for the next servo tick; one not taken yet is superseded (counted)."""
+    def _on_goal(self, data: bytes) -> None:
+        """Keep the latest goal (its bytes) for the next servo tick; one not taken yet is superseded (counted)."""
         if self._latest_goal is not None:
             self.goals_superseded += 1
             if self._superseded_log.due(time.monotonic_ns()):  # not rclpy's throttle: it inspects frames every call
                 self.get_logger().warning(f"{self.goals_superseded} goal(s) superseded by later ones before they were taken")
-        self._latest_goal = msg
+        self._latest_goal = data
 
-    def _handle_goal(self, msg: JointTrajectory) -> None:
-        goal_stamp = to_ns(msg.header.stamp)  # echoed in the answer so a client can match it
+    def _handle_goal(self, data: bytes) -> None:
+        try:  # echoed in the answer so a client can match it (the header comes first: read before decoding)
+            goal_stamp = header_stamp_ns(data)
+        except ContractError:
+            goal_stamp = 0
         try:
+            too_large = goal_size_refusal(len(data), len(self.joints))
+            if too_large is not None:
+                raise ValueError(too_large)
+            try:
+                msg = deserialize_message(data, JointTrajectory)
+            except Exception as exc:  # rclpy raises its own types for malformed CDR
+                raise ValueError(f"goal message could not be decoded: {type(exc).__name__}") from None
             goal = goal_from_msg(msg, expected_joints=self.joints)
             beyond = self._beyond_axis(self.config)
             if beyond is not None:
