@@ -85,3 +85,26 @@ def test_a_timed_path_through_the_graph_is_the_offline_shaped_path(flexaxis_grap
     assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
     (entry,) = json.loads((out / "summary.json").read_text())["moves"]
     assert entry["path_deviation_m"] == float(move.extra["path_deviation_m"]) and entry["matches_monitor"] is True
+
+
+def test_a_replayed_timed_path_is_reported_again_with_its_deviation(flexaxis_graph):
+    from flexaxis_msgs_py.moves import REPORT_KEYS, parse_report_values
+    from flexaxis_sim.analysis import compare_values
+    from flexaxis_sim.verbs.replay import REPLAY_NODE
+
+    running = flexaxis_graph({"/**": {"pacing": "lockstep"}, "planner": {"law": "jerk"}, "monitor": {"settle_s": 1.0}})
+    move = running.client.send_path(VIA)
+    (original,) = running.wait_report(move, timeout_s=60)
+    assert running.stop()["monitor"] == 0
+
+    fresh = flexaxis_graph({"/**": {"pacing": "lockstep"},
+                            "monitor": {"planner_node": REPLAY_NODE, "settle_s": 1.0, "bag_name": "replayed"}},
+                           nodes=("monitor",))
+    result = subprocess.run([sys.executable, "-m", "flexaxis_planner.cli", "replay", str(running.bag_path), "--rate", "0",
+                             "--wait-s", "20"], capture_output=True, text=True, timeout=180, env=dict(os.environ))
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stdout + result.stderr
+    assert "the live monitor reproduced all 1 recorded move report(s)" in result.stdout
+    (replayed,) = fresh.wait_report(move, timeout_s=60)
+    expected, got = parse_report_values(original.values), parse_report_values(replayed.values)
+    assert compare_values(got, expected, REPORT_KEYS) == (), (got, expected)  # the path keys too (compare_values)
+    assert got["path_deviation_m"] == float(move.extra["path_deviation_m"])

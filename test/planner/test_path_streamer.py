@@ -221,3 +221,50 @@ def test_a_replacement_past_the_limits_is_refused_and_the_path_in_progress_runs_
     with pytest.raises(ValueError, match=r"timed path refused: point 0 at 0.1 s: .*beyond max_velocity"):
         s.set_path(ABRUPT)
     np.testing.assert_array_equal(np.concatenate([before, stream(s)]), stream(twin))
+
+
+@pytest.mark.parametrize("at", [700, 1600])
+def test_a_replacement_is_the_old_path_then_the_new_one_from_the_old_base_s_state_through_the_filter(at):
+    """Independent twin: JTC's interpolation (``jtc_interpolate``) of the first path up to the replacement
+    instant t_p, of the second from the first's state at t_p (JTC replacing a trajectory from the state it
+    commands), and ZVD's impulses summed over that base by hand."""
+    from flexaxis_planner.outputs.jtc import TrajectoryPoints, jtc_interpolate
+
+    s = streamer("zvd")
+    s.set_path(VIA)
+    before = stream(s, at)
+    s.set_path(REPLACEMENT)
+    out = np.concatenate([before, stream(s)])
+    zero = np.zeros(2)
+    first = TrajectoryPoints(VIA.times_s, VIA.positions, VIA.velocities, np.zeros_like(VIA.positions))
+    second = TrajectoryPoints(REPLACEMENT.times_s, REPLACEMENT.positions, REPLACEMENT.velocities,
+                              np.zeros_like(REPLACEMENT.positions))
+    t_p = at * DT
+    state = [x[0] for x in jtc_interpolate(first, np.array([t_p]), interpolation="cubic", before=(0.0, zero, zero, zero))]
+
+    def base(t: np.ndarray) -> np.ndarray:
+        early = np.stack(jtc_interpolate(first, t, interpolation="cubic", before=(0.0, zero, zero, zero)), axis=1)
+        late = np.stack(jtc_interpolate(second, t - t_p, interpolation="cubic", before=(0.0, *state)), axis=1)
+        return np.where((t < t_p)[:, None, None], early, late)
+
+    zvd = make_shaper("zvd", F_HZ, ZETA)
+    t = np.arange(out.shape[0]) * DT
+    twin = sum(amp * base(t - at_s) for amp, at_s in zip(zvd.amplitudes, zvd.times))
+    # cubic pieces of O(1) values, two evaluations: round-off ~1e-15
+    np.testing.assert_allclose(out[:, :2], twin[:, :2], rtol=0, atol=1e-12)
+    # the acceleration steps at the points: a sample that falls on one (to round-off) takes either side
+    knots = np.concatenate([VIA.times_s[VIA.times_s < t_p], [t_p], t_p + REPLACEMENT.times_s])
+    on_knot = np.zeros(t.size, dtype=bool)
+    for at_s in zvd.times:
+        on_knot |= np.min(np.abs((t - at_s)[:, None] - knots[None, :]), axis=1) < 1e-9
+    assert on_knot.sum() < 10
+    np.testing.assert_allclose(out[~on_knot, 2], twin[~on_knot, 2], rtol=0, atol=1e-12)
+
+
+def test_a_refused_path_at_the_tick_a_move_begins_leaves_that_move_running():
+    s, twin = streamer("zvd"), streamer("zvd")
+    s.set_goal([0.6, 0.3])
+    twin.set_goal([0.6, 0.3])
+    with pytest.raises(ValueError, match="timed path refused"):
+        s.set_path(ABRUPT)  # nothing of the move was output yet
+    np.testing.assert_array_equal(stream(s), stream(twin))

@@ -68,7 +68,7 @@ import numpy as np
 
 from flexaxis_msgs_py.checks import require_int, require_positive, require_vector
 from flexaxis_planner.bases.jerk_limited import ruckig_move, ruckig_stop_position
-from flexaxis_planner.bases.plans import BASE_KINDS, SPACED_BANG_BANG, Followed, ReplanJob, max_window_variation
+from flexaxis_planner.bases.plans import BASE_KINDS, SPACED_BANG_BANG, Followed, ReplanJob, base_states, max_window_variation
 from flexaxis_planner.bases.timed_path import (PathPoints, TimedPath, mean_delay_s, path_deviation, path_motion,
                                               path_refusal, sample_path)
 from flexaxis_planner.envelope import Envelope
@@ -345,9 +345,7 @@ class PathPreemption:
         law_refusal = path_law_refusal(c.law)
         if law_refusal is not None:
             raise ValueError(law_refusal)
-        states = np.array([[b.values_at(t_p, 2)[0], b.values_at(t_p, 2)[1], b.values_at(t_p, 3, left=True)[2]]
-                           for b in old.bases]).T  # (3, J): the base's p, v, a(t_p−)
-        path = self.points.path(states, at_rest=False)
+        path = self.points.path(base_states(old, t_p).T, at_rest=False)  # from the base's p, v, a(t_p−)
         before = self.old_samples[k_p - 1 - self.old_first]
         meta = {k: old.metadata[k] for k in ("modes", "joint_modes", "options") if k in old.metadata}
         motion, last, samples = _plan_path(c, path, filters, meta, k_p, before, self.max_deviation_m,  # type: ignore[arg-type]
@@ -534,8 +532,10 @@ class SetpointStreamer:
 
     def set_path(self, points: PathPoints, max_deviation_m: float = 0.0) -> PlanInfo:
         """Plan and begin a timed path now: from rest, or replacing the move in progress at the next tick."""
-        if self._motion is not None and self._tick == self._origin:  # nothing of the old move was output yet
-            self._motion = None
+        if self._motion is not None and self._tick == self._origin:  # nothing of the old move was output yet:
+            planned = PathStart(self._context, self._serial, self._hold.copy(), points, max_deviation_m).plan()
+            self._motion = None  # dropped only once the path is planned (a refused one leaves it running)
+            return self.start(planned)
         request = self.path_start(points, max_deviation_m)
         if request is not None:
             return self.start(request.plan())

@@ -43,7 +43,7 @@ from flexaxis_planner.motion import JointPlan, Motion, base_end_s
 
 __all__ = ["PlanJob", "ReplanJob", "BaseKind", "BangBangBase", "SpacedBangBangBase", "JerkLimitedBase",
            "SmoothBase", "OptimalBase", "TimedPathBase", "BASE_KINDS", "TIMED_PATH", "BANG_BANG", "SPACED_BANG_BANG", "OPTIMAL", "OPTIMAL_BAND",
-           "band_limits",
+           "band_limits", "base_states",
            "Followed", "max_window_variation", "OPTIMAL_INTERVALS"]
 
 OPTIMAL_INTERVALS = 60
@@ -395,7 +395,7 @@ def successor(old: Motion, goal: np.ndarray, bases: list[Any], end_s: float, bas
                   synchronised=old.synchronised)
 
 
-def _base_states(old: Motion, t_p: float) -> np.ndarray:
+def base_states(old: Motion, t_p: float) -> np.ndarray:
     """(J, 3) base p, v, a(t_p−)."""
     if old.smooth is not None:
         return np.array([[float(m.derivative(np.array([t_p]), r)[0]) for r in range(3)] for m in old.smooth])
@@ -455,7 +455,7 @@ class BangBangBase(BaseKind):
 
     def _replan_bangbang(self, old: Motion, job: ReplanJob) -> tuple[Motion, str]:
         t_p, goal = job.t_p, job.goal
-        states = _base_states(old, t_p)
+        states = base_states(old, t_p)
         caps = old.acceleration_caps
         limits = [Limits(lim.max_velocity, cap) for lim, cap in zip(old.limits, caps)]
         for j, lim in enumerate(limits):
@@ -529,7 +529,7 @@ class JerkLimitedBase(BaseKind):
 
     def replan(self, old: Motion, job: ReplanJob) -> tuple[Motion, str]:
         t_p = job.t_p
-        states = _base_states(old, t_p)
+        states = base_states(old, t_p)
         limits = self.replan_limits(old, job)
         # clip round-off beyond the limits so that Ruckig accepts the state
         for j, lim in enumerate(limits):
