@@ -248,18 +248,22 @@ def path_deviation(path: TimedPath, shaped: np.ndarray, filters: Sequence[Filter
     # to two after (the shaped path passes it about the mean delay later), not the whole path (n points x N samples)
     reach = int(math.ceil(added / dt)) + 1
     marks = np.rint(path.points.times / dt).astype(int)
-    passed = np.array([_distance_to_polyline(point, shaped[max(0, k - reach):k + 2 * reach + 1, 0, :])
-                       for point, k in zip(path.points.positions, marks)])
+    passed = _passing_distances(path.points.positions, shaped[:, 0, :], marks, reach)
     return PathDeviation(np.max(np.abs(error), axis=0), float(np.max(np.linalg.norm(error, axis=1))), passed, added)
 
 
-def _distance_to_polyline(point: np.ndarray, line: np.ndarray) -> float:
-    """Joint-space distance from ``point`` to the polyline through the rows of ``line``."""
-    start, step = line[:-1], np.diff(line, axis=0)
-    length2 = np.einsum("ij,ij->i", step, step)
-    s = np.clip(np.einsum("ij,ij->i", point - start, step) / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
-    nearest = start + s[:, None] * step
-    return float(np.min(np.linalg.norm(nearest - point, axis=1))) if len(line) > 1 else float(np.linalg.norm(line[0] - point))
+def _passing_distances(points: np.ndarray, line: np.ndarray, marks: np.ndarray, reach: int) -> np.ndarray:
+    """Joint-space distance from each of ``points`` (n, J) to the polyline through the rows of ``line`` (N, J),
+    over its segments from ``reach`` before the point's sample index ``marks[i]`` to ``2·reach`` after; all
+    points at once."""
+    if len(line) < 2:
+        return np.linalg.norm(points - line[0], axis=1)
+    starts = np.clip(marks[:, None] + np.arange(-reach, 2 * reach + 1)[None, :], 0, len(line) - 2)  # (n, W)
+    a, step = line[starts], line[starts + 1] - line[starts]  # (n, W, J)
+    rel = points[:, None, :] - a
+    length2 = np.einsum("nwj,nwj->nw", step, step)
+    s = np.clip(np.einsum("nwj,nwj->nw", rel, step) / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
+    return np.min(np.linalg.norm(rel - s[..., None] * step, axis=2), axis=1)
 
 
 def path_motion(law: str, path: TimedPath, filters: Sequence[Filter], limits: list[Limits], meta: dict[str, object],
