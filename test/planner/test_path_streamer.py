@@ -268,3 +268,19 @@ def test_a_refused_path_at_the_tick_a_move_begins_leaves_that_move_running():
     with pytest.raises(ValueError, match="timed path refused"):
         s.set_path(ABRUPT)  # nothing of the move was output yet
     np.testing.assert_array_equal(stream(s), stream(twin))
+
+
+def test_the_joint_trajectory_output_carries_the_shaped_path_at_its_rate():
+    """What the node sends a trajectory controller for a path (``trajectory_points`` of its motion, 100 Hz):
+    every point is the shaped path's sample at that instant, the last one the path's end at rest."""
+    from flexaxis_planner.outputs.jtc import trajectory_points
+
+    s = streamer("zvd")
+    s.set_path(VIA)
+    points = trajectory_points(s.motion, 100.0)
+    offline = stream(s)
+    every = np.rint(points.times[:-1] / DT).astype(int)  # 10 ms: every tenth servo sample
+    np.testing.assert_allclose(points.positions[:-1], offline[every, 0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(points.velocities[:-1], offline[every, 1], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(points.positions[-1], VIA.positions[-1])
+    assert np.all(points.velocities[-1] == 0.0)
