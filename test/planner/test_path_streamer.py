@@ -284,3 +284,20 @@ def test_the_joint_trajectory_output_carries_the_shaped_path_at_its_rate():
     np.testing.assert_allclose(points.velocities[:-1], offline[every, 1], rtol=0, atol=1e-12)
     np.testing.assert_array_equal(points.positions[-1], VIA.positions[-1])
     assert np.all(points.velocities[-1] == 0.0)
+
+
+def test_joints_tuned_to_their_own_modes_shape_the_path_with_their_own_filters():
+    s = streamer("zvd", frequency_hz=[9.8, 14.0])
+    s.set_path(VIA)
+    out = stream(s)
+    path = timed_path(VIA.times_s, VIA.positions, VIA.velocities, start=rest())
+    offline = shape_path(path, [make_shaper("zvd", 9.8, ZETA), make_shaper("zvd", 14.0, ZETA)], DT)
+    assert out.shape == offline.shape  # until the longer filter (9.8 Hz) has ended
+    np.testing.assert_allclose(out, offline, rtol=0, atol=1e-12)
+    s = streamer("zvd", frequency_hz=[9.8, 14.0])
+    s.set_path(VIA)
+    before = stream(s, 1000)
+    s.set_goal([0.2, 0.9])  # a point goal mid-path: the joints' own filters kept, both finish together
+    after = stream(s)
+    _assert_continuous(np.concatenate([before, after]))
+    np.testing.assert_array_equal(after[-1, 0], [0.2, 0.9])
