@@ -42,7 +42,7 @@ AnyPreemption = Preemption | PathPreemption
 """A point goal's preemption or a timed path's replacement: both plan a ``PlannedPreemption``."""
 AnyStart = StartRequest | PathStart
 """A point move or a timed path from rest: both plan a ``PlannedStart``."""
-Goal = np.ndarray | PathPoints
+MoveGoal = np.ndarray | PathPoints
 """What a goal asks: a point goal's targets for every joint, or a timed path."""
 
 GIL_SWITCH_INTERVAL_S = 0.0002
@@ -161,7 +161,7 @@ class PlanScheduler:
         self._finished: SimpleQueue[Future] = SimpleQueue()  # the worker's futures, put there once done
         self._ready = False  # the plan in flight is done (seen on the queue)
         self._announced = False
-        self._queued: tuple[Goal, int] | None = None
+        self._queued: tuple[MoveGoal, int] | None = None
         self.late = 0
         """Preemptions whose plan was not ready at their tick."""
 
@@ -199,14 +199,14 @@ class PlanScheduler:
             self._ready = self._finished.get_nowait() is self._future
         return self._ready
 
-    def queue(self, targets: Goal, goal_stamp: int) -> int | None:
+    def queue(self, targets: MoveGoal, goal_stamp: int) -> int | None:
         """A goal that arrived while a plan is in flight: planned next (latest wins). Returns the goal stamp
         of the goal it supersedes, to refuse, or None."""
         superseded = None if self._queued is None else self._queued[1]
         self._queued = (targets, goal_stamp)
         return superseded
 
-    def take_queued(self) -> tuple[Goal, int] | None:
+    def take_queued(self) -> tuple[MoveGoal, int] | None:
         """The queued goal (targets, goal stamp), now to be planned, or None."""
         queued, self._queued = self._queued, None
         return queued
