@@ -42,7 +42,7 @@ def planned_path(law: str = "zvd"):
 
 def event_of(info, values) -> MoveStart:
     extra = path_extra_values(values["points"], values["deviation_m"], values["deviation_joint_space_m"],
-                              values["added_s"], values["mean_delay_s"])
+                              max(values["points_passed_m"]), values["added_s"], values["mean_delay_s"])
     move = MoveStart(3, "zvd", T0, info.duration_s, ("x", "y"), VIA.positions[-1], frequency_hz=9.8,
                      damping_ratio=0.0132, extra=extra)
     back = move_start_from_report(move.to_report())  # through the event's text values

@@ -68,6 +68,8 @@ def test_a_path_goal_streams_the_offline_shaped_path_and_announces_its_deviation
     (begun,) = events(statuses, "move_started")
     assert begun.values["goal_stamp_ns"] == "11" and begun.values["extra.path_points"] == "4"
     per_joint = [float(x) for x in begun.values["extra.path_deviation_m"].split(",")]
+    passed, deviation = (float(begun.values[f"extra.path_{k}"]) for k in ("points_passed_m", "deviation_joint_space_m"))
+    assert 0.0 < passed <= deviation + 2.0 * 1e-3  # a point meets the delayed path between samples: v_max·dt
     start = int(begun.values["start_stamp_ns"])
     first = next(k for k, d in enumerate(sent) if decode_setpoint(d).stamp_ns == start)
     zvd = make_shaper("zvd", 9.8, 0.0132)

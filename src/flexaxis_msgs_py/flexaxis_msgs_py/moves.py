@@ -10,7 +10,8 @@ joint's mode at its end point first); ``frequency_hz``/``damping_ratio`` stay th
 first joint's first mode, for readers of the older event.
 A timed path (a goal of timed points) is one move: its event says, in ``extra.path_*`` values
 (:data:`PATH_EXTRA_KEYS`), how many points it has, the largest deviation between the shaped and the given
-path per joint and in joint space, the time the filter added and each joint's filter mean delay; its report
+path per joint and in joint space, the largest distance by which it passes a point, the time the filter
+added and each joint's filter mean delay; its report
 carries the joint's :data:`PATH_REPORT_KEYS` (:func:`path_report_values`), a point move's none.
 The monitor answers with one ``flexaxis/move`` status per joint on
 ``flexaxis/move_report``, whose values carry :data:`REPORT_KEYS` (as text on the wire;
@@ -71,8 +72,8 @@ ADDED_REPORT_KEYS = frozenset(("identified_frequency_std_hz", "identified_dampin
 """Keys of :data:`REPORT_KEYS` that reports recorded before they existed lack: an analysis compares
 them only where the recorded report has them (an old bag is still read and checked)."""
 
-PATH_EXTRA_KEYS = ("path_points", "path_deviation_m", "path_deviation_joint_space_m", "path_added_s",
-                   "path_mean_delay_s")
+PATH_EXTRA_KEYS = ("path_points", "path_deviation_m", "path_deviation_joint_space_m", "path_points_passed_m",
+                   "path_added_s", "path_mean_delay_s")
 """A timed path's facts in its move_started ``extra`` values (per joint comma separated: the deviation, the delay)."""
 PATH_REPORT_KEYS = ("path_deviation_m", "path_deviation_joint_space_m", "path_added_s")
 """What a timed path's report adds, per joint: the joint's largest deviation from the given path (m), the joint-space
@@ -195,13 +196,15 @@ def parse_report_values(values: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def path_extra_values(points: int, deviation_m: Sequence[float], deviation_joint_space_m: float, added_s: float,
-                      mean_delay_s: Sequence[float]) -> dict[str, str | float | int]:
-    """A timed path's :data:`PATH_EXTRA_KEYS` for its move_started ``extra`` (per joint values comma separated)."""
+def path_extra_values(points: int, deviation_m: Sequence[float], deviation_joint_space_m: float,
+                      points_passed_m: float, added_s: float, mean_delay_s: Sequence[float]) -> dict[str, str | float | int]:
+    """A timed path's :data:`PATH_EXTRA_KEYS` for its move_started ``extra`` (per joint values comma separated;
+    ``points_passed_m``: the largest joint-space distance by which the shaped path passes one of the points)."""
     return {
         "path_points": int(points),
         "path_deviation_m": ",".join(repr(float(x)) for x in deviation_m),
         "path_deviation_joint_space_m": float(deviation_joint_space_m),
+        "path_points_passed_m": float(points_passed_m),
         "path_added_s": float(added_s),
         "path_mean_delay_s": ",".join(repr(float(x)) for x in mean_delay_s),
     }

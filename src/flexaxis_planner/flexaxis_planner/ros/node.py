@@ -511,7 +511,7 @@ class PlannerNode(Node):
         path = info.metadata.get("timed_path")
         if path is not None:
             extra.update(path_extra_values(path["points"], path["deviation_m"], path["deviation_joint_space_m"],
-                                           path["added_s"], path["mean_delay_s"]))
+                                           max(path["points_passed_m"]), path["added_s"], path["mean_delay_s"]))
         move = MoveStart(
             move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
             frequency_hz=first[0], damping_ratio=first[1], joint_tunings=tunings, extra=extra,
