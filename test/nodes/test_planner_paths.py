@@ -137,3 +137,26 @@ def test_a_path_replacing_a_path_mid_way_is_announced_and_carries_on_without_a_j
     assert np.abs(np.diff(values[:, :2], axis=0)).max() <= v_max * dt * (1 + 1e-9)
     assert np.abs(np.diff(values[:, 2:], axis=0)).max() <= a_max * dt * (1 + 1e-9)
     np.testing.assert_array_equal(values[-1, :2], [0.4, 0.4])
+
+
+def test_max_path_deviation_is_a_checked_parameter_of_the_shipped_file():
+    from pathlib import Path
+
+    import yaml
+
+    from flexaxis_planner.ros.planner_params import PLANNER_PARAMS
+
+    spec = {p.name: p for p in PLANNER_PARAMS}["max_path_deviation"]
+    assert spec.default == 0.0 and spec.check(0.002) is None
+    assert spec.check(-0.1) == "max_path_deviation must be in [0, 1000], got -0.1"
+    shipped = Path(__file__).resolve().parents[2] / "src" / "flexaxis_sim" / "config" / "flexaxis.yaml"
+    assert yaml.safe_load(shipped.read_text())["planner"]["ros__parameters"]["max_path_deviation"] == 0.0
+
+
+def test_setting_max_path_deviation_out_of_range_is_refused_and_the_value_kept(planner):
+    from rclpy.parameter import Parameter
+
+    node, _, _ = planner()
+    result = node.set_parameters([Parameter("max_path_deviation", value=-1.0)])[0]
+    assert not result.successful and "max_path_deviation" in result.reason and "1000" in result.reason  # the descriptor's range
+    assert node.get_parameter("max_path_deviation").value == 0.0
