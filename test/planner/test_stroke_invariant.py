@@ -233,7 +233,7 @@ def test_random_paths_replacements_and_point_goals_stay_inside(law, goals):
         _send(streamer, goal)
     while streamer.is_moving and len(out) < 60_000:
         out.append(np.stack(gate.step()))
-    out.append(np.stack(gate.step()))
+    out += [np.stack(gate.step()) for _ in range(2)]  # at rest after it (two at least: every goal may be refused)
     assert not streamer.is_moving
     assert_inside(np.array(out))
     assert gate.trips_total == 0
