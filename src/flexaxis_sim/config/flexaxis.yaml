@@ -37,6 +37,7 @@ planner:
     input: goals  # or stream_forward_command / stream_joint_trajectory (README, "Command streams")
     stream_topic: flexaxis/command_stream
     stream_timeout_s: 0.5
+    max_path_deviation: 0.0  # m: a timed path whose shaping deviates more is refused (0 = no limit)
 
 axis:
   ros__parameters:

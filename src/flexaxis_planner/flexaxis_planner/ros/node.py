@@ -64,6 +64,7 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -73,8 +74,9 @@ from flexaxis_msgs_py import qos, topics
 from flexaxis_msgs_py.axis_declaration import AXIS_LIMITS_NAME, UNITS, AxisDeclaration, every_limit_beyond, limits_beyond
 from flexaxis_msgs_py.cdr import encode_setpoint, header_stamp_ns
 from flexaxis_msgs_py.checks import ContractError, brief
-from flexaxis_msgs_py.convert import Report, goal_from_msg, reports_from_msg, reports_to_msg
-from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart
+from flexaxis_msgs_py.convert import PathGoal, Report, goal_from_msg, reports_from_msg, reports_to_msg
+from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart, path_extra_values
+from flexaxis_msgs_py.path_bounds import goal_size_refusal
 from flexaxis_msgs_py.runtime.backlog import BatchedSubscription
 from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
@@ -83,10 +85,11 @@ from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
 from flexaxis_msgs_py.runtime.silence import BACK, SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
-from flexaxis_msgs_py.stamps import NS_PER_S, to_ns
+from flexaxis_msgs_py.stamps import NS_PER_S
 from flexaxis_msgs_py.trust import Endpoint, KnownParticipants, Throttle, full_node_name, publisher_refusal
+from flexaxis_planner.bases.timed_path import PathPoints
 from flexaxis_planner.filters.shapers import import_designs
-from flexaxis_planner.laws import Motion
+from flexaxis_planner.laws import Motion, path_law_refusal
 from flexaxis_planner.ros.outputs import ControllerOutputs
 from flexaxis_planner.ros.overruns import TickLateness
 from flexaxis_planner.ros.pacing import RealtimePacing, ServoClock, make_pacing
@@ -207,7 +210,7 @@ class PlannerNode(Node):
         self._design: _Design | None = None  # realtime: the latest accepted parameters, designed in the worker
         self.move_id = 0
         self.tick = 0  # setpoints sent so far
-        self._latest_goal: JointTrajectory | None = None
+        self._latest_goal: bytes | None = None  # the goal's CDR bytes: decoded only once its size is checked
         self._planned_moves = MoveRecord()  # the moves planned here: only their reports may retune, once each
         self._known_participants = KnownParticipants()  # the monitor's, for its unnamed endpoints (trust)
         self._retune_refusals = RefusalCounts()
@@ -240,7 +243,7 @@ class PlannerNode(Node):
         owned = [p.publisher.topic_name for p in (self.setpoint_pub, self.status_pub, *self.outputs.publishers)]
         self.one_graph = OwnTopicsGuard(self, owned, DiagnosticArray,
                                         lambda change: self._status(change.level, change.message(), **change.values()))
-        self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS)
+        self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS, raw=True)
         self.create_subscription(DiagnosticArray, topics.MOVE_REPORT, self._on_move_report, qos.STATUS_QOS)
         self.create_service(Trigger, "~/reset_modes", self._on_reset_modes)
         self.create_subscription(DiagnosticArray, topics.AXIS_LIMITS, self._on_axis_declaration, qos.DECLARATION_QOS)
@@ -484,33 +487,35 @@ class PlannerNode(Node):
                                f"{duration:.4f} s")
 
     # --- goals ----------------------------------------------------------------------------
-    def _on_goal(self, msg: JointTrajectory) -> None:
-        """Keep the latest goal for the next servo tick; one not taken yet is superseded (counted)."""
+    def _on_goal(self, data: bytes) -> None:
+        """Keep the latest goal (its bytes) for the next servo tick; one not taken yet is superseded (counted)."""
         if self._latest_goal is not None:
             self.goals_superseded += 1
             if self._superseded_log.due(time.monotonic_ns()):  # not rclpy's throttle: it inspects frames every call
                 self.get_logger().warning(f"{self.goals_superseded} goal(s) superseded by later ones before they were taken")
-        self._latest_goal = msg
+        self._latest_goal = data
 
-    def _handle_goal(self, msg: JointTrajectory) -> None:
-        goal_stamp = to_ns(msg.header.stamp)  # echoed in the answer so a client can match it
+    def _handle_goal(self, data: bytes) -> None:
+        try:  # echoed in the answer so a client can match it (the header comes first: read before decoding)
+            goal_stamp = header_stamp_ns(data)
+        except ContractError:
+            goal_stamp = 0
         try:
             if self.stream is not None:
                 raise ValueError(f"input is {self.stream.kind}: goals are refused while the planner takes a command "
                                  "stream (set input to goals, at rest)")
+            too_large = goal_size_refusal(len(data), len(self.joints))
+            if too_large is not None:
+                raise ValueError(too_large)
+            try:
+                msg = deserialize_message(data, JointTrajectory)
+            except Exception as exc:  # rclpy raises its own types for malformed CDR
+                raise ValueError(f"goal message could not be decoded: {type(exc).__name__}") from None
             goal = goal_from_msg(msg, expected_joints=self.joints)
             beyond = self._beyond_axis(self.config)
             if beyond is not None:
                 raise ValueError(f"{beyond}; set it within the axis's declaration")
-            targets = np.array(self.streamer.goal, dtype=float)
-            for name, value in zip(goal.joint_names, goal.positions):
-                targets[self.joints.index(name)] = value
-            low, high = stroke_of(self.config, self.joints)
-            for j, name in enumerate(self.joints):
-                if not low[j] <= targets[j] <= high[j]:
-                    raise ValueError(
-                        f"target of joint {name!r} is {targets[j]:g} m, outside the stroke [{low[j]:g}, {high[j]:g}] m"
-                    )
+            targets = self._path_of(goal) if isinstance(goal, PathGoal) else self._targets_of(goal.joint_names, goal.positions)
             if self.lockstep and self.setpoint_pub.get_subscription_count() == 0:
                 raise ValueError("pacing is lockstep but no axis subscribes to the setpoints")
             if self.plans.busy:  # one is being planned: this goal follows it (latest wins)
@@ -525,23 +530,51 @@ class PlannerNode(Node):
             return
         self._emit(released)
 
-    def _start_goal(self, targets: np.ndarray, goal_stamp: int) -> int:
-        """Plan a goal off the tick path (a preemption when there is time; realtime, from rest), else at once;
-        returns ticks to release."""
+    def _targets_of(self, names: tuple[str, ...], positions: np.ndarray) -> np.ndarray:
+        """A point goal's targets for every joint (the joints it does not name keep theirs), inside the stroke."""
+        targets = np.array(self.streamer.goal, dtype=float)
+        for name, value in zip(names, positions):
+            targets[self.joints.index(name)] = value
+        low, high = stroke_of(self.config, self.joints)
+        for j, name in enumerate(self.joints):
+            if not low[j] <= targets[j] <= high[j]:
+                raise ValueError(
+                    f"target of joint {name!r} is {targets[j]:g} m, outside the stroke [{low[j]:g}, {high[j]:g}] m"
+                )
+        return targets
+
+    def _path_of(self, goal: PathGoal) -> PathPoints:
+        """A timed path's points in the node's joint order; a law that cannot shape it is refused at once
+        (its points, the stroke and the limits are checked when it is planned, naming the point at fault)."""
+        moving = self.streamer.is_moving or self.plans.busy  # a replacement keeps the move's law, else the next one's
+        refusal = path_law_refusal(self.streamer.law if moving else self.upcoming_config["law"])
+        if refusal is not None:
+            raise ValueError(refusal)
+        order = [goal.joint_names.index(j) for j in self.joints]
+        fields = [None if f is None else f[:, order] for f in (goal.velocities, goal.accelerations)]
+        return PathPoints(goal.times_s, goal.positions[:, order], *fields)
+
+    def _start_goal(self, goal: np.ndarray | PathPoints, goal_stamp: int) -> int:
+        """Plan a goal (a point goal's targets or a timed path) off the tick path (a preemption when there is time;
+        realtime, from rest), else at once; returns ticks to release."""
+        path = goal if isinstance(goal, PathPoints) else None
+        targets = path.end if path is not None else goal
+        deviation_m = float(self.config["max_path_deviation"])
         if self.streamer.is_moving:
             at_tick = self.streamer.tick + PREEMPT_LEAD_TICKS
-            preemption = self.streamer.preemption(targets, at_tick)
+            preemption = (self.streamer.preemption(targets, at_tick) if path is None
+                          else self.streamer.path_preemption(path, at_tick, deviation_m))
             if preemption is not None:
                 self.move_id += 1
                 self.plans.preempt(preemption, self.streamer.law, ScheduledMove(self.move_id, targets, goal_stamp, at_tick))
                 return 0
         elif isinstance(self.pacer, RealtimePacing):  # lockstep plans a move from rest inline: deterministic
-            start = self.streamer.start_request(targets)
+            start = self.streamer.start_request(targets) if path is None else self.streamer.path_start(path, deviation_m)
             if start is not None:
                 self.move_id += 1
                 self.plans.start(start, ScheduledMove(self.move_id, targets, goal_stamp, None))
                 return 0
-        info = self.streamer.set_goal(targets)
+        info = self.streamer.set_goal(targets) if path is None else self.streamer.set_path(path, deviation_m)
         self.move_id += 1
         return self._begin(self.move_id, info, targets, goal_stamp)
 
@@ -573,19 +606,25 @@ class PlannerNode(Node):
             self._jtc_move(motion, info.duration_s - duration, start_ns)
         tunings = move_tunings(info.metadata, len(self.joints))
         first = tunings[0][0] if tunings and tunings[0] else (float("nan"), float("nan"))
+        extra: dict[str, str | float | int] = {
+            name: ",".join(repr(float(v)) for v in per_joint(self.config[name], self.joints, name))
+            for name in ("max_velocity", "max_acceleration", "max_jerk")
+        }
+        path = info.metadata.get("timed_path")
+        if path is not None:
+            extra.update(path_extra_values(path["points"], path["deviation_m"], path["deviation_joint_space_m"],
+                                           max(path["points_passed_m"]), path["added_s"], path["mean_delay_s"]))
         move = MoveStart(
             move_id, self.config["law"], start_ns, duration, self.joints, targets, self.config["case"],
-            frequency_hz=first[0], damping_ratio=first[1], joint_tunings=tunings,
-            extra={
-                name: ",".join(repr(float(v)) for v in per_joint(self.config[name], self.joints, name))
-                for name in ("max_velocity", "max_acceleration", "max_jerk")
-            },
+            frequency_hz=first[0], damping_ratio=first[1], joint_tunings=tunings, extra=extra,
         )
         self._planned_moves.add(PlannedMove(move_id, start_ns, tunings_of(tunings, len(self.joints)),
                                             tuple(s.mode for s in retune_settings(self.config))))
         report = move.to_report()
         self.status_pub.publish(reports_to_msg([replace(report, values={**report.values, "goal_stamp_ns": goal_stamp})], start_ns))
-        self.get_logger().info(f"move {move_id}: {self.config['law']} to {[round(float(x), 6) for x in targets]} m, T_f = {duration:.4f} s")
+        what = f"timed path of {path['points']} points" if path is not None else "move"
+        self.get_logger().info(f"{what} {move_id}: {self.config['law']} to {[round(float(x), 6) for x in targets]} m, "
+                               f"T_f = {duration:.4f} s")
 
     # --- plans made off the tick path (ros/plan_scheduler) ------------------------------------------
     def _scheduled_plans(self) -> None:
@@ -628,7 +667,7 @@ class PlannerNode(Node):
             except ValueError as exc:
                 self._reject_goal(str(exc), queued[1])
 
-    def _queue_goal(self, targets: np.ndarray, goal_stamp: int) -> None:
+    def _queue_goal(self, targets: np.ndarray | PathPoints, goal_stamp: int) -> None:
         superseded = self.plans.queue(targets, goal_stamp)
         if superseded is not None:
             self._reject_goal("superseded by a later goal before it took effect", superseded)
