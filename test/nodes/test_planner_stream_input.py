@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -81,7 +82,7 @@ def test_goals_are_refused_while_the_input_is_a_stream_and_input_changes_only_at
     from rclpy.parameter import Parameter
 
     node, _, statuses = planner()
-    node._handle_goal(JointTrajectory(joint_names=["x"], points=[JointTrajectoryPoint(positions=[0.5])]))
+    node._handle_goal(serialize_message(JointTrajectory(joint_names=["x"], points=[JointTrajectoryPoint(positions=[0.5])])))
     (rejected,) = events(statuses, "goal_rejected")
     assert "goals are refused while the planner takes a command stream" in rejected.values["reason"]
     node._on_stream_command(Float64MultiArray(data=[0.6]))
