@@ -10,10 +10,11 @@ from rclpy.serialization import serialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from flexaxis_msgs_py.cdr import decode_setpoint
-from flexaxis_msgs_py.convert import Goal, PathGoal, goal_to_msg, path_to_msg, reports_from_msg
+from flexaxis_msgs_py.convert import Goal, PathGoal, goal_to_msg, path_to_msg
 from flexaxis_msgs_py.path_bounds import PATH_RULE, max_goal_bytes
 from flexaxis_planner.bases.timed_path import shape_path, timed_path
 from flexaxis_planner.filters.shapers import make_shaper
+from planner_harness import planner_nodes
 
 BASE = {"joints": ["x", "y"], "frequency_hz": 9.8, "damping_ratio": 0.0132, "law": "zvd",
         "initial_position": [0.0, 0.0], "pacing": "realtime"}
@@ -24,26 +25,7 @@ VIA = PathGoal(("y", "x"), np.array([0.5, 1.2, 1.9, 2.5]),  # the message's join
 
 @pytest.fixture
 def planner(ros_context):
-    from rclpy.parameter import Parameter
-
-    from flexaxis_planner.ros.node import PlannerNode
-
-    made = []
-
-    def make(overrides=None):
-        node = PlannerNode(context=ros_context,
-                           parameter_overrides=[Parameter(k, value=v) for k, v in {**BASE, **(overrides or {})}.items()])
-        sent: list = []
-        statuses: list = []
-        node.setpoint_pub.publish = sent.append
-        node.status_pub.publish = lambda msg: statuses.extend(reports_from_msg(msg))
-        made.append(node)
-        return node, sent, statuses
-
-    yield make
-    for node in made:
-        node.close()
-        node.destroy_node()
+    yield from planner_nodes(ros_context, BASE)
 
 
 def goal(node, msg, stamp: int) -> None:

@@ -14,6 +14,7 @@ from flexaxis_msgs_py.cdr import decode_setpoint
 from flexaxis_msgs_py.convert import reports_from_msg
 from flexaxis_planner.laws import plan
 from flexaxis_planner.streamer import StartRequest
+from planner_harness import planner_nodes
 
 BASE = {"joints": ["x", "y"], "frequency_hz": 9.8, "damping_ratio": 0.0132, "law": "zvd", "initial_position": [0.1, 0.2]}
 TARGET = np.array([0.9, 0.2])
@@ -21,25 +22,7 @@ TARGET = np.array([0.9, 0.2])
 
 @pytest.fixture
 def planner(ros_context):
-    from rclpy.parameter import Parameter
-
-    from flexaxis_planner.ros.node import PlannerNode
-
-    made = []
-
-    def make(overrides):
-        node = PlannerNode(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in {**BASE, **overrides}.items()])
-        sent: list = []
-        statuses: list = []
-        node.setpoint_pub.publish = sent.append
-        node.status_pub.publish = lambda msg: statuses.extend(reports_from_msg(msg))
-        made.append(node)
-        return node, sent, statuses
-
-    yield make
-    for node in made:
-        node.close()
-        node.destroy_node()
+    yield from planner_nodes(ros_context, BASE)
 
 
 @pytest.fixture

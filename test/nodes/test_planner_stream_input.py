@@ -12,12 +12,12 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from flexaxis_msgs_py.cdr import decode_setpoint
-from flexaxis_msgs_py.convert import reports_from_msg
 from flexaxis_msgs_py.moves import move_start_from_report
 from flexaxis_planner.command_stream import CommandStream
 from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_planner.filters.stream import filter_taps
+from planner_harness import planner_nodes
 
 DT = 1e-3
 BASE = {"joints": ["x"], "frequency_hz": 9.8, "damping_ratio": 0.0132, "law": "zvd", "initial_position": [0.2],
@@ -26,26 +26,7 @@ BASE = {"joints": ["x"], "frequency_hz": 9.8, "damping_ratio": 0.0132, "law": "z
 
 @pytest.fixture
 def planner(ros_context):
-    from rclpy.parameter import Parameter
-
-    from flexaxis_planner.ros.node import PlannerNode
-
-    made = []
-
-    def make(overrides=None):
-        node = PlannerNode(context=ros_context, parameter_overrides=[
-            Parameter(k, value=v) for k, v in {**BASE, **(overrides or {})}.items()])
-        sent: list = []
-        statuses: list = []
-        node.setpoint_pub.publish = sent.append
-        node.status_pub.publish = lambda msg: statuses.extend(reports_from_msg(msg))
-        made.append(node)
-        return node, sent, statuses
-
-    yield make
-    for node in made:
-        node.close()
-        node.destroy_node()
+    yield from planner_nodes(ros_context, BASE)
 
 
 def events(statuses, name: str) -> list:
