@@ -66,7 +66,7 @@ from flexaxis_msgs_py.checks import require_known_options, require_positive, req
 from flexaxis_msgs_py.mode_description import JointModes
 from flexaxis_planner.bases.plans import PlanJob
 from flexaxis_planner.filters import Cascade, Filter
-from flexaxis_planner.joint_tuning import ModeSpec, PerJoint, joint_tunings, shared_tuning
+from flexaxis_planner.joint_tuning import JointTuning, ModeSpec, PerJoint, joint_tunings, shared_tuning
 from flexaxis_planner.law_table import LAWS, law_row
 from flexaxis_planner.machine import Limits, Mode
 from flexaxis_planner.motion import MAX_SAMPLES, JointPlan, Motion, Trajectory, base_end_s, sample_grid
@@ -180,15 +180,22 @@ def path_filters(law: str, start: np.ndarray, target: np.ndarray, modes: ModeSpe
     refusal = path_law_refusal(law)
     if refusal is not None:
         raise ValueError(refusal)
-    row = law_row(law)
-    require_known_options(f"law '{law}'", options, row.options)
+    tunings, shared, meta = _tunings(law, start, target, modes, options)
+    return _joint_filters(law, tunings, shared), meta  # type: ignore[return-value]
+
+
+def _tunings(law: str, start: np.ndarray, target: np.ndarray, modes: ModeSpec,
+             options: dict[str, Any]) -> tuple[list[JointTuning], JointTuning | None, dict[str, Any]]:
+    """The options checked against the law's row; each joint's tuning, the one they share (None: per joint),
+    and the metadata that names them (``modes``, with ``joint_modes`` when the joints differ)."""
+    require_known_options(f"law '{law}'", options, law_row(law).options)
     tunings = joint_tunings(law, modes, start, target, options)
     shared = shared_tuning(tunings)
     first = shared if shared is not None else tunings[0]
     meta: dict[str, Any] = {"modes": [(m.frequency_hz, m.damping_ratio) for m in first.modes], "options": dict(options)}
     if shared is None:
         meta["joint_modes"] = [[(m.frequency_hz, m.damping_ratio) for m in t.modes] for t in tunings]
-    return _joint_filters(law, tunings, shared), meta  # type: ignore[return-value]
+    return tunings, shared, meta
 
 
 def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[Limits],
@@ -200,16 +207,12 @@ def build_motion(law: str, start: np.ndarray, target: np.ndarray, limits: list[L
     zero residual).
     """
     row = law_row(law)
-    require_known_options(f"law '{law}'", options, row.options)
     distances = target - start
     # moves below 1e-200 m (sub-normal arithmetic) are null moves: the last sample snaps to the target
     distances = np.where(np.abs(distances) < NEGLIGIBLE_DISTANCE, 0.0, distances)
-    tunings = joint_tunings(law, modes, start, target, options)
-    shared = shared_tuning(tunings)
+    tunings, shared, meta = _tunings(law, start, target, modes, options)
     first = shared if shared is not None else tunings[0]
-    meta: dict[str, Any] = {"modes": [(m.frequency_hz, m.damping_ratio) for m in first.modes], "options": dict(options)}
     if shared is None:
-        meta["joint_modes"] = [[(m.frequency_hz, m.damping_ratio) for m in t.modes] for t in tunings]
         if not row.uses_mode:
             shared = tunings[0]  # unfiltered: the modes do not enter the law
     filters = _joint_filters(law, tunings, shared)
