@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import math
 from array import array
+from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -84,6 +86,19 @@ class _Collector:
         return signals
 
 
+def _decoded(recording: Recording, topic: str, type_name: str, signals: Signals) -> Iterator[tuple[int, Any]]:
+    """(log time, message) of every message on ``topic`` that decodes as ``type_name``; each one counted in
+    ``signals.messages``, each that does not decode in ``signals.skipped``."""
+    for _, log_ns, data in recording.messages([topic]):
+        signals.messages += 1
+        try:
+            message = decode(data, type_name)
+        except BagError:
+            signals.skipped += 1
+            continue
+        yield log_ns, message
+
+
 def read_joint_states(recording: Recording, topic: str, quantity: str = "position",
                       joints: list[str] | None = None) -> Signals:
     """One series per joint of ``quantity`` (a JointState field) on ``topic``."""
@@ -93,13 +108,7 @@ def read_joint_states(recording: Recording, topic: str, quantity: str = "positio
     collector = _Collector()
     wanted = None if not joints else set(joints)
     named: set[str] = set()  # every joint the topic gives a finite value of ``quantity``, wanted or not
-    for _, log_ns, data in recording.messages([topic]):
-        signals.messages += 1
-        try:
-            message = decode(data, JOINT_STATE)
-        except BagError:
-            signals.skipped += 1
-            continue
+    for log_ns, message in _decoded(recording, topic, JOINT_STATE, signals):
         values = getattr(message, quantity)
         stamp = _stamp_ns(message.header)
         for name, value in zip(message.name, np.asarray(values, dtype=float).tolist()):
@@ -126,13 +135,7 @@ def read_imu(recording: Recording, topic: str, axis: str) -> Signals:
         raise ValueError(f"--axis must be one of {', '.join(AXES)}, got {axis!r}")
     signals = Signals(topic, "acceleration")
     collector = _Collector()
-    for _, log_ns, data in recording.messages([topic]):
-        signals.messages += 1
-        try:
-            message = decode(data, IMU)
-        except BagError:
-            signals.skipped += 1
-            continue
+    for log_ns, message in _decoded(recording, topic, IMU, signals):
         value = float(getattr(message.linear_acceleration, axis))
         if math.isfinite(value):
             collector.add(f"imu_{axis}", _stamp_ns(message.header), log_ns, value)
@@ -156,13 +159,7 @@ def read_setpoints(recording: Recording, topic: str, joints: list[str] | None = 
     signals = Signals(topic, "position")
     collector = _Collector()
     wanted = None if not joints else set(joints)
-    for _, log_ns, data in recording.messages([topic]):
-        signals.messages += 1
-        try:
-            message = decode(data, JOINT_TRAJECTORY)
-        except BagError:
-            signals.skipped += 1
-            continue
+    for log_ns, message in _decoded(recording, topic, JOINT_TRAJECTORY, signals):
         if not message.points:
             signals.skipped += 1
             continue
