@@ -172,6 +172,7 @@ def _lines_until(stream, text: str) -> list[str]:
     return lines
 
 
+@pytest.mark.timeout(420)  # the graph's start, then the verb's own bound (communicate below)
 @pytest.mark.parametrize("phase", ["before", "during"])
 @pytest.mark.parametrize("victim", ["planner", "monitor"])
 def test_move_waits_for_a_stopped_node_beside_cpu_hogs_and_says_it_was_late(start_graph, victim, phase):
@@ -182,7 +183,7 @@ def test_move_waits_for_a_stopped_node_beside_cpu_hogs_and_says_it_was_late(star
     graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}})
     client.watch = None  # a node is stopped on purpose
     victim_proc = graph.processes[victim]
-    with CpuHogs(2, max_s=120):
+    with CpuHogs(1, max_s=120):  # one hog: the node starves for seconds, the graph keeps a share of a core
         if phase == "before":
             victim_proc.send_signal(signal.SIGSTOP)
         move = subprocess.Popen([str(BIN / "flexaxis"), "move", "0.8", "--timeout", "60"],
@@ -196,9 +197,9 @@ def test_move_waits_for_a_stopped_node_beside_cpu_hogs_and_says_it_was_late(star
                 victim_proc.send_signal(signal.SIGSTOP)
                 time.sleep(STOP_DURING_S)
             victim_proc.send_signal(signal.SIGCONT)
-            # The verb waits --timeout per step plus the time a watched node was late, and the starved axis
-            # may lag its stream by tens of seconds beside the hogs: the bound is the verb's, with room.
-            out, err = move.communicate(timeout=300)
+            # The verb waits --timeout per step plus the time a watched node was late, up to as much again:
+            # its own bound is 60 s + T_f + 60 s for the report, under the test's 240 s.
+            out, err = move.communicate(timeout=240)
         finally:
             victim_proc.send_signal(signal.SIGCONT)
             if move.poll() is None:

@@ -91,10 +91,11 @@ class GraphClient:
     def spin_until(self, condition: Callable[[], Any], timeout_s: float, extend: Callable[[], float] | None = None) -> Any:
         """Spin until ``condition()`` is truthy (returns it) or the timeout (returns None).
 
-        ``extend()``: seconds added to the timeout as the wait goes (e.g. the time a watched node was late).
+        ``extend()``: seconds added to the timeout as the wait goes (e.g. the time a watched node was late), at
+        most ``timeout_s`` once more: a node starved for good ends the wait too, after twice the time-out.
         """
         start = time.monotonic()
-        while time.monotonic() < start + timeout_s + (extend() if extend is not None else 0.0):
+        while time.monotonic() < start + timeout_s + (min(extend(), timeout_s) if extend is not None else 0.0):
             value = condition()
             if value:
                 return value
@@ -287,7 +288,7 @@ class GraphClient:
 
         result = self.spin_until(found, timeout_s, extend=self.late_s)
         if not result:
-            late = self.late_s()
+            late = min(self.late_s(), timeout_s)
             more = f" (and {late:.1f} s while a watched node was late)" if late > 0 else ""
             raise TimeoutError(f"no move report for move {move.move_id} within {timeout_s:.1f} s{more}")
         return result

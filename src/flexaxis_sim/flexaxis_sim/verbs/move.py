@@ -6,7 +6,7 @@ every other line goes to stderr.
 
 Every wait is ``--timeout`` long (the planner on the graph, the first heartbeats of planner and
 monitor, the planner's answer; the report: T_f and ``--timeout``), and grows by the time a watched
-node was late: a node without heartbeat whose process lives (stopped, starved on a busy machine) is
+node was late, up to once more its own length (a node starved for good ends the wait too): a node without heartbeat whose process lives (stopped, starved on a busy machine) is
 waited for and said to be late; it is called gone only once its DDS liveliness lapsed and its
 process is not known to live (:mod:`~flexaxis_sim.graph.liveness`).
 """
@@ -29,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--law", default=None, help="set the planner's law first (e.g. zvd, jerk, ei)")
     parser.add_argument("--timeout", type=float, default=60.0,
                         help="seconds each wait may take: for the nodes, their answer, the report after T_f (default 60); "
-                             "a watched node's late time is added")
+                             "a watched node's late time is added, up to as much again")
     parser.add_argument("--json", action="store_true", help="print the move and its reports as one JSON object")
 
 
