@@ -14,6 +14,7 @@ from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_planner.filters.stream import filter_taps
 from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer, check_planner_settings
 from flexaxis_planner.ros.stream_input import FINISHED, RESUMED, STALE, STARTED, StreamInput
+from test_command_stream import run as run_offline  # the offline stream, each command before its tick
 
 DEFAULTS = {p.name: p.default for p in PLANNER_PARAMS}
 DT = 1e-3
@@ -61,15 +62,6 @@ def run_input(stream: StreamInput, messages: dict[int, list], ticks: int) -> tup
         if segment is not None:
             segments.append(segment)
     return np.array(out), events, segments
-
-
-def run_offline(stream: CommandStream, commands: dict[int, list[float]], ticks: int) -> np.ndarray:
-    out = []
-    for k in range(ticks):
-        if k in commands:
-            assert stream.command(commands[k]) is None
-        out.append(stream.step())
-    return np.array(out)
 
 
 def test_forward_commands_at_200_hz_equal_the_offline_stream_fed_at_the_same_ticks():
