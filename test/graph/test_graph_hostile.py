@@ -57,8 +57,10 @@ def test_a_goal_flood_neither_starves_the_servo_stream_nor_loses_the_latest_goal
     """Measured where the stream is made and where it is used: the planner's own tick lateness and the
     axis's count of lost setpoints (this client, the flooder, is itself too busy to time the stream)."""
     _, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zv"}}, nodes=("axis", "planner"))
-    streams = Streams(client)
-    client.spin_until(lambda: len(streams.setpoints) > 200 and client.axis_statuses, 10.0)
+    setpoints: list[bytes] = []  # counted, not decoded: the flooder keeps its CPU for the flood
+    counter = client.node.create_subscription(JointTrajectory, topics.SETPOINT, setpoints.append, qos.SETPOINT_QOS, raw=True)
+    client.spin_until(lambda: len(setpoints) > 200 and client.axis_statuses, 10.0)
+    client.node.destroy_subscription(counter)  # on 2 cores a flooder decoding the stream would starve the axis
     axis_before = dict(client.axis_statuses[-1].values)
     beats = [r.values for r in client.statuses if r.values.get("event") == "heartbeat"]
     worst_before = float(beats[-1]["worst_lateness_s"]) if beats else 0.0  # the node's life: its start too
