@@ -38,6 +38,45 @@ def ramp(order: int, x: np.ndarray, *, left: bool = False) -> np.ndarray:
     return np.where(active, x, 0.0) ** order / _FACTORIAL[order]
 
 
+_BLOCK = 32
+"""Breakpoints per block of :meth:`KnotProfile._table`'s sum (work ∝ n·_BLOCK, a Python step per block)."""
+
+
+def _prefix_shift_sum(taus: np.ndarray, jumps: np.ndarray) -> np.ndarray:
+    """d[i] = Σ_{k ≤ i} S(τ_i − τ_k) jumps[k] (rows: Taylor vectors (p, p', …) at τ_i⁺), τ ascending."""
+    n, width = jumps.shape
+    blocks = -(-n // _BLOCK)
+    pad = blocks * _BLOCK - n
+    tau = np.concatenate([taus, np.full(pad, taus[-1])]).reshape(blocks, _BLOCK)
+    jump = np.concatenate([jumps, np.zeros((pad, width))]).reshape(blocks, _BLOCK, width)
+    # inside each block: the direct sum over its breakpoints k ≤ i, one power of (τ_i − τ_k) at a time
+    h = (tau[:, :, None] - tau[:, None, :]) * np.tri(_BLOCK)  # (blocks, i, k), zero for k > i
+    power = np.broadcast_to(np.tri(_BLOCK), h.shape).copy()
+    out = power @ jump
+    for e in range(1, width):
+        power *= h
+        power /= e
+        out[:, :, : width - e] += power @ jump[:, :, e:]
+    # the state at each block's last breakpoint, carried from block to block: E_b = S(x_b) E_{b−1} + last_b
+    gaps = np.diff(tau[:, -1])
+    exponent = np.arange(width)[None, :] - np.arange(width)[:, None]  # S(x)[r, c] = x^(c−r)/(c−r)!, c ≥ r
+    upper = exponent >= 0
+    shifts = np.where(upper, gaps[:, None, None] ** np.where(upper, exponent, 0) / _FACTORIAL[np.abs(exponent)], 0.0)
+    last = out[:, -1, :]
+    carried = np.zeros((blocks, width))  # before block b: the state at block b − 1's last breakpoint
+    if blocks > 1:
+        carried[1] = last[0]
+    for b in range(2, blocks):
+        carried[b] = shifts[b - 2] @ carried[b - 1] + last[b - 1]
+    since = tau - np.concatenate([tau[:1, 0], tau[:-1, -1]])[:, None]  # (blocks, i)
+    power = np.ones_like(since)
+    for e in range(width):
+        if e:
+            power = power * since / e
+        out[:, :, : width - e] += power[:, :, None] * carried[:, None, e:]
+    return out.reshape(blocks * _BLOCK, width)[:n]
+
+
 @dataclass(frozen=True)
 class KnotProfile:
     """p(t) = initial + Σ coefficients[k]·R_{orders[k]}(t − times[k]); knots sorted by time."""
@@ -117,32 +156,20 @@ class KnotProfile:
     def _table(self) -> tuple[np.ndarray, np.ndarray]:
         """Breakpoints τ_i and right-limit derivatives d[i, r] = p^{(r)}(τ_i⁺), r = 0..max order.
 
-        Built by walking the knots in time order: the Taylor vector is carried from one
-        breakpoint to the next (exact polynomial shift) and each knot adds its jump.
+        d_i = Σ_{k ≤ i} S(τ_i − τ_k) J_k, with J_k the jumps at τ_k and S(h) the Taylor shift
+        (S(h)[r, r + e] = h^e/e!, S(a)S(b) = S(a + b)). Evaluated in blocks of ``_BLOCK``
+        breakpoints: inside a block the sum is direct (over arrays, arguments no longer than the
+        block), and one shift per block carries the state at a block's last breakpoint to the next
+        block, so each shift spans a few knot intervals, as a knot-by-knot walk's would.
         """
         top = int(self.orders.max()) if self.orders.size else 0
         if self.times.size == 0:
             return np.zeros(0), np.zeros((0, top + 1))
-        order = np.argsort(self.times, kind="stable")
-        times = self.times[order].tolist()
-        orders = self.orders[order].tolist()
-        coefficients = self.coefficients[order].tolist()
-        fact = [float(math.factorial(k)) for k in range(top + 1)]
-        state = [self.initial] + [0.0] * top
-        taus: list[float] = []
-        rows: list[list[float]] = []
-        i, n = 0, len(times)
-        while i < n:
-            t = times[i]
-            if taus:
-                h = t - taus[-1]
-                state = [sum(state[j] * h ** (j - r) / fact[j - r] for j in range(r, top + 1)) for r in range(top + 1)]
-            while i < n and times[i] == t:
-                state[orders[i]] += coefficients[i]
-                i += 1
-            taus.append(t)
-            rows.append(list(state))
-        return np.array(taus), np.array(rows)
+        taus, at = np.unique(self.times, return_inverse=True)
+        jumps = np.zeros((taus.size, top + 1))
+        np.add.at(jumps, (at.reshape(-1), self.orders), self.coefficients)
+        jumps[0, 0] += self.initial
+        return taus, _prefix_shift_sum(taus, jumps)
 
     def derivative(self, t: np.ndarray | float, order: int = 0, *, left: bool = False) -> np.ndarray:
         """The ``order``-th derivative at ``t`` (right limits unless ``left``).

@@ -46,6 +46,8 @@ MAX_DURATION_S = MAX_PATH_DURATION_S
 """The longest timed path, s (its samples are held in memory at the servo rate)."""
 START_TOLERANCE_M = 1e-9
 """A first point at time 0 must be where the axis is to within this, m (else JTC would jump)."""
+_PASS_CHUNK = 128
+"""Points per chunk of the passing distances."""
 
 
 @dataclass(frozen=True)
@@ -166,15 +168,20 @@ def path_bases(path: TimedPath) -> list[KnotProfile]:
     right = np.stack([math.factorial(r) * c[r] for r in range(degree + 1)])  # (r, segments, J)
     left = np.stack([sum(math.factorial(k) / math.factorial(k - r) * c[k] * span[:, None] ** (k - r)
                          for k in range(r, degree + 1)) for r in range(degree + 1)])
+    # the jumps at every time: at times[0] the first segment's right derivatives from the start state, at each
+    # later time from the segment on its left (or the start's) to the one on its right (or the last point held)
+    held = np.zeros((degree + 1, 1, path.joints_count))
+    held[0, 0] = rows[0][-1]
+    first = right[:, :1].copy()
+    first[0, 0] -= path.start[0]
+    jumps = np.concatenate([first, np.concatenate([right[:, 1:], held], axis=1) - left], axis=1)  # (r, times, J)
+    knot_times = np.repeat(times, degree + 1)
+    knot_orders = np.tile(np.arange(degree + 1), times.size)
     bases = []
     for j in range(path.joints_count):
-        knots = [(float(times[0]), r, float(right[r, 0, j])) for r in range(1, degree + 1)]
-        knots += [(float(times[0]), 0, float(right[0, 0, j] - path.start[0, j]))]
-        held = np.concatenate(([rows[0][-1, j]], np.zeros(degree)))  # after the last point: it, at rest
-        for i in range(1, times.size):
-            after = right[:, i, j] if i < span.size else held
-            knots += [(float(times[i]), r, float(after[r] - left[r, i - 1, j])) for r in range(degree + 1)]
-        bases.append(KnotProfile.build(float(path.start[0, j]), knots))
+        c_j = jumps[:, :, j].T.reshape(-1)  # time-major, orders ascending: the order ``build`` sorts them in
+        keep = c_j != 0.0
+        bases.append(KnotProfile(float(path.start[0, j]), knot_times[keep], knot_orders[keep], c_j[keep]))
     return bases
 
 
@@ -254,16 +261,24 @@ def path_deviation(path: TimedPath, shaped: np.ndarray, filters: Sequence[Filter
 
 def _passing_distances(points: np.ndarray, line: np.ndarray, marks: np.ndarray, reach: int) -> np.ndarray:
     """Joint-space distance from each of ``points`` (n, J) to the polyline through the rows of ``line`` (N, J),
-    over its segments from ``reach`` before the point's sample index ``marks[i]`` to ``2·reach`` after; all
-    points at once."""
+    over its segments from ``reach`` before the point's sample index ``marks[i]`` to ``2·reach`` after; the
+    points in chunks of ``_PASS_CHUNK`` (their (chunk, window) arrays stay in cache), each joint's arrays apart."""
     if len(line) < 2:
         return np.linalg.norm(points - line[0], axis=1)
-    starts = np.clip(marks[:, None] + np.arange(-reach, 2 * reach + 1)[None, :], 0, len(line) - 2)  # (n, W)
-    a, step = line[starts], line[starts + 1] - line[starts]  # (n, W, J)
-    rel = points[:, None, :] - a
-    length2 = np.einsum("nwj,nwj->nw", step, step)
-    s = np.clip(np.einsum("nwj,nwj->nw", rel, step) / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
-    return np.min(np.linalg.norm(rel - s[..., None] * step, axis=2), axis=1)
+    window = np.arange(-reach, 2 * reach + 1)
+    steps = np.diff(line, axis=0)  # (N − 1, J): each segment once, gathered per window
+    length2 = np.einsum("sj,sj->s", steps, steps)
+    length2 = np.where(length2 > 0.0, length2, 1.0)
+    heads, joints = line[:-1], range(line.shape[1])
+    nearest = np.empty(len(points))
+    for c in range(0, len(points), _PASS_CHUNK):
+        starts = np.clip(marks[c:c + _PASS_CHUNK, None] + window[None, :], 0, len(line) - 2)  # (chunk, W)
+        rel = [points[c:c + _PASS_CHUNK, j, None] - heads[:, j].take(starts) for j in joints]
+        step = [steps[:, j].take(starts) for j in joints]
+        s = sum(r * d for r, d in zip(rel, step)) / length2.take(starts)
+        np.clip(s, 0.0, 1.0, out=s)
+        nearest[c:c + _PASS_CHUNK] = np.min(sum((r - s * d) ** 2 for r, d in zip(rel, step)), axis=1)
+    return np.sqrt(nearest)
 
 
 def path_motion(law: str, path: TimedPath, filters: Sequence[Filter], limits: list[Limits], meta: dict[str, object],
