@@ -4,23 +4,33 @@
   per law, T_f, the path deviation (joint space) and the residual on the two-mass axis (load side, as the
   monitor measures it over 1 s after the end), against the unshaped path's (``shape_path`` with no filter);
 - planning a 1000-point quintic path with ``zvd`` (``PathStart.plan``: interpolation, refusal checks,
-  shaping, sampling, deviation), median of ``--repeats``, against a ZVD point move of the same stroke
-  planned in the same run (ratio path / point move).
+  shaping, sampling, deviation), median of ``--repeats`` in wall-clock and in CPU time (the process's: what
+  the plan costs when the machine is shared), against a ZVD point move of 0.6 m planned in the same run,
+  interleaved (ratio path / point move); issue 29's figure: under 50 ms median on a quiet machine;
+- streaming each of them through ``SafeStream.step`` (the streamer's tick and the last check before a
+  setpoint is sent, as the node ticks), µs per tick, best of ``--repeats``, the ratio path / point move
+  (issue 29: the same tick cost as a move's: the samples are planned whole, a tick reads one);
+- ``--profile``: where a path's plan spends its time, by function (cProfile, cumulative).
 
-Run: ``.venv/bin/python bench/bench_timed_path.py [--repeats N]``.
+Run: ``.venv/bin/python bench/bench_timed_path.py [--repeats N] [--profile]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
+import pstats
 import statistics
 import time
+from collections.abc import Callable
 
 import numpy as np
 
 from flexaxis_msgs_py.moves import MoveStart
 from flexaxis_planner.bases.timed_path import PathPoints, shape_path, timed_path
 from flexaxis_planner.ros.planner_params import PLANNER_PARAMS, build_streamer
+from flexaxis_planner.safe_stream import SafeStream
+from flexaxis_planner.streamer import SetpointStreamer
 from flexaxis_sim.measure.move_tracker import measure_move
 from flexaxis_sim.plant import TwoMassAxis
 
@@ -70,30 +80,77 @@ def long_path() -> PathPoints:
     return PathPoints(t, p[:, None], v[:, None], a[:, None])
 
 
+def _timed(fn: Callable[[], object]) -> tuple[float, float]:
+    """(wall, CPU) seconds of one call."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
+def _streamer() -> SetpointStreamer:
+    return build_streamer({**DEFAULTS, "law": "zvd", "initial_position": [0.2]})
+
+
 def planning(repeats: int) -> None:
-    streamer = build_streamer({**DEFAULTS, "law": "zvd", "initial_position": [0.2]})
+    streamer = _streamer()
     request = streamer.path_start(long_path())
     point = streamer.start_request([0.8])
     assert request is not None and point is not None
     path_s, point_s = [], []
     for _ in range(repeats):  # interleaved: the machine's load is in both
-        began = time.perf_counter()
-        request.plan()
-        path_s.append(time.perf_counter() - began)
-        began = time.perf_counter()
-        point.plan()
-        point_s.append(time.perf_counter() - began)
-    path_median, point_median = statistics.median(path_s), statistics.median(point_s)
-    print(f"1000-point zvd path: plan median {path_median * 1e3:.1f} ms; a zvd point move of 0.6 m "
-          f"{point_median * 1e3:.2f} ms (ratio {path_median / point_median:.0f})")
+        path_s.append(_timed(request.plan))
+        point_s.append(_timed(point.plan))
+    for k, clock in enumerate(("wall", "CPU")):
+        path_median = statistics.median(t[k] for t in path_s)
+        point_median = statistics.median(t[k] for t in point_s)
+        print(f"1000-point zvd path: plan median {path_median * 1e3:.1f} ms {clock} (target < 50 ms on a quiet "
+              f"machine); a zvd point move of 0.6 m {point_median * 1e3:.2f} ms (ratio {path_median / point_median:.1f})")
+
+
+def _tick_us(start: Callable[[SetpointStreamer], object]) -> float:
+    """µs per tick of ``SafeStream.step`` over a whole move begun by ``start`` on a fresh streamer."""
+    streamer = _streamer()
+    guard = SafeStream(streamer, streamer.envelope)  # type: ignore[arg-type]
+    start(streamer)
+    ticks, began = 0, time.perf_counter()
+    while streamer.is_moving:
+        guard.step()
+        ticks += 1
+    assert not guard.trips, guard.trips
+    return (time.perf_counter() - began) / ticks * 1e6
+
+
+def streaming(repeats: int) -> None:
+    path_points = long_path()
+    path_us, point_us = [], []
+    for _ in range(repeats):
+        path_us.append(_tick_us(lambda s: s.set_path(path_points)))
+        point_us.append(_tick_us(lambda s: s.set_goal([0.8])))
+    path_best, point_best = min(path_us), min(point_us)
+    print(f"streaming (SafeStream.step): the path {path_best:.2f} µs/tick, the point move {point_best:.2f} µs/tick "
+          f"(ratio {path_best / point_best:.2f})")
+
+
+def profile() -> None:
+    """The plan's time by function, cumulative (the top 25)."""
+    request = _streamer().path_start(long_path())
+    assert request is not None
+    request.plan()
+    profiler = cProfile.Profile()
+    profiler.runcall(lambda: [request.plan() for _ in range(5)])
+    pstats.Stats(profiler).sort_stats("cumulative").print_stats(25)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--profile", action="store_true", help="print where a path's plan spends its time")
     args = parser.parse_args()
     costs()
     planning(args.repeats)
+    streaming(max(3, args.repeats // 2))
+    if args.profile:
+        profile()
 
 
 if __name__ == "__main__":
