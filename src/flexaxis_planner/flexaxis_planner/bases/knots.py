@@ -39,35 +39,50 @@ def ramp(order: int, x: np.ndarray, *, left: bool = False) -> np.ndarray:
 
 
 _BLOCK = 32
-"""Breakpoints per block of :meth:`KnotProfile._table`'s sum (work ∝ n·_BLOCK, a Python step per block)."""
+"""Breakpoints per block of :meth:`KnotProfile._table`'s sum (array work ∝ n·_BLOCK, a Python step per block)."""
+_LOWER = np.tri(_BLOCK)
+_LOWER.setflags(write=False)
+
+
+def _shift_walk(taus: list[float], jumps: list[list[float]]) -> list[list[float]]:
+    """d_i = S(τ_i − τ_{i−1}) d_{i−1} + jumps_i from d_{−1} = 0, breakpoint by breakpoint, in plain Python."""
+    width = len(jumps[0]) if jumps else 0
+    state, rows, previous = [0.0] * width, [], None
+    for t, jump in zip(taus, jumps):
+        if previous is not None:
+            h, powers = t - previous, [1.0]
+            for e in range(1, width):
+                powers.append(powers[-1] * h / e)
+            state = [sum(state[r + e] * powers[e] for e in range(width - r)) for r in range(width)]
+        state = [x + y for x, y in zip(state, jump)]
+        rows.append(state)
+        previous = t
+    return rows
 
 
 def _prefix_shift_sum(taus: np.ndarray, jumps: np.ndarray) -> np.ndarray:
-    """d[i] = Σ_{k ≤ i} S(τ_i − τ_k) jumps[k] (rows: Taylor vectors (p, p', …) at τ_i⁺), τ ascending."""
+    """d[i] = Σ_{k ≤ i} S(τ_i − τ_k) jumps[k] (rows: Taylor vectors (p, p', …) at τ_i⁺), τ ascending.
+
+    Up to a block of breakpoints, the walk (:func:`_shift_walk`); beyond, the direct sum inside each block over
+    arrays, and the walk over the blocks' last breakpoints carries each block's state to the next."""
     n, width = jumps.shape
+    if n <= _BLOCK:
+        return np.array(_shift_walk(taus.tolist(), jumps.tolist())).reshape(n, width)
     blocks = -(-n // _BLOCK)
     pad = blocks * _BLOCK - n
     tau = np.concatenate([taus, np.full(pad, taus[-1])]).reshape(blocks, _BLOCK)
     jump = np.concatenate([jumps, np.zeros((pad, width))]).reshape(blocks, _BLOCK, width)
     # inside each block: the direct sum over its breakpoints k ≤ i, one power of (τ_i − τ_k) at a time
-    h = (tau[:, :, None] - tau[:, None, :]) * np.tri(_BLOCK)  # (blocks, i, k), zero for k > i
-    power = np.broadcast_to(np.tri(_BLOCK), h.shape).copy()
+    h = (tau[:, :, None] - tau[:, None, :]) * _LOWER  # (blocks, i, k), zero for k > i
+    power = np.broadcast_to(_LOWER, h.shape).copy()
     out = power @ jump
     for e in range(1, width):
         power *= h
         power /= e
         out[:, :, : width - e] += power @ jump[:, :, e:]
-    # the state at each block's last breakpoint, carried from block to block: E_b = S(x_b) E_{b−1} + last_b
-    gaps = np.diff(tau[:, -1])
-    exponent = np.arange(width)[None, :] - np.arange(width)[:, None]  # S(x)[r, c] = x^(c−r)/(c−r)!, c ≥ r
-    upper = exponent >= 0
-    shifts = np.where(upper, gaps[:, None, None] ** np.where(upper, exponent, 0) / _FACTORIAL[np.abs(exponent)], 0.0)
-    last = out[:, -1, :]
-    carried = np.zeros((blocks, width))  # before block b: the state at block b − 1's last breakpoint
-    if blocks > 1:
-        carried[1] = last[0]
-    for b in range(2, blocks):
-        carried[b] = shifts[b - 2] @ carried[b - 1] + last[b - 1]
+    # before block b, the state at block b − 1's last breakpoint: the walk over the blocks' last breakpoints
+    carried = np.zeros((blocks, width))
+    carried[1:] = _shift_walk(tau[:-1, -1].tolist(), out[:-1, -1, :].tolist())
     since = tau - np.concatenate([tau[:1, 0], tau[:-1, -1]])[:, None]  # (blocks, i)
     power = np.ones_like(since)
     for e in range(width):
@@ -156,18 +171,22 @@ class KnotProfile:
     def _table(self) -> tuple[np.ndarray, np.ndarray]:
         """Breakpoints τ_i and right-limit derivatives d[i, r] = p^{(r)}(τ_i⁺), r = 0..max order.
 
-        d_i = Σ_{k ≤ i} S(τ_i − τ_k) J_k, with J_k the jumps at τ_k and S(h) the Taylor shift
-        (S(h)[r, r + e] = h^e/e!, S(a)S(b) = S(a + b)). Evaluated in blocks of ``_BLOCK``
-        breakpoints: inside a block the sum is direct (over arrays, arguments no longer than the
-        block), and one shift per block carries the state at a block's last breakpoint to the next
-        block, so each shift spans a few knot intervals, as a knot-by-knot walk's would.
+        d_i = Σ_{k ≤ i} S(τ_i − τ_k) J_k, with J_k the jumps at τ_k (``initial`` among τ_0's) and S(h) the
+        Taylor shift (S(h)[r, r + e] = h^e/e!, S(a)S(b) = S(a + b)): up to ``_BLOCK`` breakpoints by a walk from
+        one to the next, beyond in blocks (the sum direct inside each, over arrays, and one shift per block carrying
+        the state at a block's last breakpoint to the next), so no shift spans more than a block of knot intervals.
         """
         top = int(self.orders.max()) if self.orders.size else 0
         if self.times.size == 0:
             return np.zeros(0), np.zeros((0, top + 1))
-        taus, at = np.unique(self.times, return_inverse=True)
-        jumps = np.zeros((taus.size, top + 1))
-        np.add.at(jumps, (at.reshape(-1), self.orders), self.coefficients)
+        order = np.argsort(self.times, kind="stable")
+        times = self.times[order]
+        new = np.empty(times.size, dtype=bool)
+        new[0], new[1:] = True, times[1:] != times[:-1]
+        taus, at = times[new], np.cumsum(new) - 1
+        width = top + 1
+        jumps = np.bincount(at * width + self.orders[order], self.coefficients[order], taus.size * width)
+        jumps = jumps.reshape(taus.size, width)
         jumps[0, 0] += self.initial
         return taus, _prefix_shift_sum(taus, jumps)
 
