@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import BPoly, PPoly
 
+from flexaxis_planner.bases import knots as knots_module
 from flexaxis_planner.bases.knots import KnotProfile
 from flexaxis_planner.bases.timed_path import sample_path, shape_path, timed_path
 from flexaxis_planner.filters.shapers import make_shaper
@@ -127,10 +128,14 @@ def direct_round_off(profile: KnotProfile, t: np.ndarray, order: int) -> np.ndar
     return EPS * (profile.times.size + 1) * (terms @ np.abs(profile.coefficients) + (abs(profile.initial) if order == 0 else 0.0))
 
 
+@pytest.mark.parametrize("summed", ["walked", "in blocks"])
 @pytest.mark.parametrize("breakpoints", [1, 2, 31, 32, 33, 64, 65, 200])
-def test_the_table_of_any_profile_is_its_global_sum_at_every_breakpoint(breakpoints):
+def test_the_table_of_any_profile_is_its_global_sum_at_every_breakpoint(breakpoints, summed, monkeypatch):
     """Block sizes and their edges: random knots of orders 0…5, several at one time, a non-zero start; the
-    table's derivatives at each breakpoint (right limits) against ``direct_derivative``'s global sum."""
+    table's derivatives at each breakpoint (right limits) against ``direct_derivative``'s global sum, the
+    table walked knot by knot (a point move's) and summed in blocks (a long path's) alike."""
+    if summed == "in blocks":
+        monkeypatch.setattr(knots_module, "_WALK_KNOTS", 0)
     rng = np.random.default_rng(breakpoints)
     times = np.sort(rng.uniform(0.0, 2.0, breakpoints))
     knots = [(float(times[i]), int(m), float(rng.normal())) for i in range(breakpoints) for m in

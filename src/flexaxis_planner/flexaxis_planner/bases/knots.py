@@ -40,6 +40,9 @@ def ramp(order: int, x: np.ndarray, *, left: bool = False) -> np.ndarray:
 
 _BLOCK = 32
 """Breakpoints per block of :meth:`KnotProfile._table`'s sum (array work ∝ n·_BLOCK, a Python step per block)."""
+_WALK_KNOTS = 2048
+"""Knots up to which :meth:`KnotProfile._table` walks them one by one (every point move, its shaped copies
+included, keeps the walk's exact round-off); a longer profile (a timed path's) is summed in blocks."""
 _LOWER = np.tri(_BLOCK)
 _LOWER.setflags(write=False)
 
@@ -172,13 +175,16 @@ class KnotProfile:
         """Breakpoints τ_i and right-limit derivatives d[i, r] = p^{(r)}(τ_i⁺), r = 0..max order.
 
         d_i = Σ_{k ≤ i} S(τ_i − τ_k) J_k, with J_k the jumps at τ_k (``initial`` among τ_0's) and S(h) the
-        Taylor shift (S(h)[r, r + e] = h^e/e!, S(a)S(b) = S(a + b)): up to ``_BLOCK`` breakpoints by a walk from
-        one to the next, beyond in blocks (the sum direct inside each, over arrays, and one shift per block carrying
-        the state at a block's last breakpoint to the next), so no shift spans more than a block of knot intervals.
+        Taylor shift (S(h)[r, r + e] = h^e/e!, S(a)S(b) = S(a + b)): up to ``_WALK_KNOTS`` knots by a walk from
+        one breakpoint to the next (:meth:`_walked_table`), beyond in blocks (the sum direct inside each, over
+        arrays, and one shift per block carrying the state at a block's last breakpoint to the next), so no shift
+        spans more than a block of knot intervals.
         """
         top = int(self.orders.max()) if self.orders.size else 0
         if self.times.size == 0:
             return np.zeros(0), np.zeros((0, top + 1))
+        if self.times.size <= _WALK_KNOTS:
+            return self._walked_table(top)
         order = np.argsort(self.times, kind="stable")
         times = self.times[order]
         new = np.empty(times.size, dtype=bool)
@@ -189,6 +195,31 @@ class KnotProfile:
         jumps = jumps.reshape(taus.size, width)
         jumps[0, 0] += self.initial
         return taus, _prefix_shift_sum(taus, jumps)
+
+    def _walked_table(self, top: int) -> tuple[np.ndarray, np.ndarray]:
+        """The table by a walk over the knots in time order: the Taylor vector carried from one breakpoint
+        to the next (exact polynomial shift), each knot adding its jump. A point move's few knots take this
+        path, bit for bit what they always gave."""
+        order = np.argsort(self.times, kind="stable")
+        times = self.times[order].tolist()
+        orders = self.orders[order].tolist()
+        coefficients = self.coefficients[order].tolist()
+        fact = [float(math.factorial(k)) for k in range(top + 1)]
+        state = [self.initial] + [0.0] * top
+        taus: list[float] = []
+        rows: list[list[float]] = []
+        i, n = 0, len(times)
+        while i < n:
+            t = times[i]
+            if taus:
+                h = t - taus[-1]
+                state = [sum(state[j] * h ** (j - r) / fact[j - r] for j in range(r, top + 1)) for r in range(top + 1)]
+            while i < n and times[i] == t:
+                state[orders[i]] += coefficients[i]
+                i += 1
+            taus.append(t)
+            rows.append(list(state))
+        return np.array(taus), np.array(rows)
 
     def derivative(self, t: np.ndarray | float, order: int = 0, *, left: bool = False) -> np.ndarray:
         """The ``order``-th derivative at ``t`` (right limits unless ``left``).
