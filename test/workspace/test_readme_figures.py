@@ -14,13 +14,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from readme_blocks import readme_section
 
 ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
 
 
 def _section(title: str) -> str:
-    return README.split(f"\n## {title}\n", 1)[1].split("\n## ", 1)[0]
+    return readme_section(title, README)
 
 
 def test_the_jtc_table_is_what_its_command_prints():

@@ -3,20 +3,18 @@
 from __future__ import annotations
 
 import os
-import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from readme_blocks import code_blocks, readme_section
 
 pytestmark = pytest.mark.graph
-README = Path(__file__).resolve().parents[2] / "README.md"
 
 
 def test_the_readme_user_test_passes_as_written(tmp_path: Path) -> None:
-    section = README.read_text().split("## Testing your own system", 1)[1]
-    (block,) = re.findall(r"```python\n(.*?)```", section.split("\n## ", 1)[0], flags=re.S)
+    (block,) = code_blocks(readme_section("Testing your own system"), "python")
     (tmp_path / "test_mine.py").write_text(block)
     env = {**os.environ, "FLEXAXIS_TEST_DOMAIN": os.environ["ROS_DOMAIN_ID"]}
     result = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "test_mine.py"],

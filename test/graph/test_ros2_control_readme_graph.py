@@ -1,0 +1,317 @@
+"""The README's "flexaxis between a trajectory source and ros2_control" example, run as written.
+
+The section's parameter file is written from its YAML block and each of its two commands is run from its shell
+block as it stands (a real planner process in this test's ROS domain; `ros2 run` resolved, where ros2cli is not
+installed, to the package's console script of that name, as ros2 run finds lib/<package>/<executable>). This test is
+the trajectory source and the controllers: it publishes where the example remaps the source, and subscribes where a
+joint_trajectory_controller and a forward_position_controller take their commands (ros2_control's topics, named
+here from the controllers' contract, not from the planner's code).
+
+- (a) a timed path (cubic: positions and velocities, the last point at rest) on the source's remapped topic: one
+  JointTrajectory reaches ``joint_trajectory_controller/joint_trajectory``, from where the robot holds (the file's
+  ``initial_position``) to the path's end at rest, within the limits, ending the ZVD's duration after the path
+  (the duration from the textbook ZVD, not from the planner), and at each of its points equal to the given path
+  (Hermite cubics, scipy) convolved with the textbook ZVD.
+- (b) a 200 Hz ramp-and-stop stream on ``/teleop/commands``, for the file's law (ZVD) and with its law line set to
+  ZV and EI: the shaped forward commands rest on the start and end exactly, keep the limits, and lag the commands
+  by the filter's mean delay (Σ A_i t_i of the shaper's impulses) plus the hold's one command period less a tick,
+  within one servo period and the line fits' conditioning; the lag is judged only when the planner superseded no
+  command (late ticks in a burst take one command for several: then the stream shaped is not the one sent).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Duration
+from rclpy.qos import QoSProfile
+from readme_blocks import code_blocks, readme_section
+from scipy.interpolate import CubicHermiteSpline
+from std_msgs.msg import Float64MultiArray
+from test_command_stream_graph import ACCELERATION, END, PERIOD_S, SPEED, START, commands
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from flexaxis_planner.filters.shapers import make_shaper
+from flexaxis_sim.graph.client import GraphClient
+
+pytestmark = pytest.mark.graph
+
+SECTION = "flexaxis between a trajectory source and ros2_control"
+JTC_TOPIC = "/joint_trajectory_controller/joint_trajectory"  # joint_trajectory_controller's command topic
+FORWARD_TOPIC = "/forward_position_controller/commands"  # forward_command_controller's
+# reliable and volatile, as the controllers subscribe; a history as deep as the planner's servo writer's (1 s), so
+# that this test's reader, spun between its checks, loses no command: each message is then one tick
+CONTROLLER_QOS = QoSProfile(depth=1000)
+DT = 1e-3  # the planner's servo period (servo_rate_hz's default)
+FREQUENCY_HZ, DAMPING = 9.8, 0.0132  # the example's mode
+V_MAX, A_MAX = 2.0, 4.0  # the example's limits
+EXACT = 1e-12  # a rest value is Σ taps · c: the taps sum to 1 within a few ulps
+# a cubic path (positions and velocities) from rest at the example's 0.2 m: times (s), positions (m), velocities (m/s)
+PATH_T = np.array([0.0, 0.5, 1.0, 1.5])
+PATH_P = np.array([0.2, 0.35, 0.55, 0.6])
+PATH_V = np.array([0.0, 0.4, 0.3, 0.0])
+
+ROS2_RUN = '''#!{python}
+"""`ros2 run PACKAGE EXECUTABLE ARGS...`: the package's console script EXECUTABLE (ros2 run's lib/PACKAGE/EXECUTABLE)."""
+import sys
+from importlib.metadata import distribution
+
+if sys.argv[1:2] != ["run"]:
+    sys.exit("this stand-in for ros2cli knows `ros2 run` only")
+package, executable, args = sys.argv[2], sys.argv[3], sys.argv[4:]
+(entry,) = [e for e in distribution(package).entry_points if e.group == "console_scripts" and e.name == executable]
+sys.argv = [executable, *args]
+sys.exit(entry.load()())
+'''
+
+
+@dataclass(frozen=True)
+class Example:
+    params_name: str  # the file name the block's first comment gives
+    params: str  # the YAML block as written
+    commands: dict[str, str]  # "(a)", "(b)" -> the command under that comment, continuation lines joined
+    comments: dict[str, str]  # "(a)", "(b)" -> the comment above it
+
+
+def readme_example() -> Example:
+    section = readme_section(SECTION)
+    (params,) = code_blocks(section, "yaml")
+    (shell,) = code_blocks(section, "sh")
+    (name,) = re.findall(r"^# (\S+\.yaml)$", params, flags=re.M)
+    found, comments, label = {}, {}, None
+    for line in shell.replace("\\\n", " ").splitlines():
+        marked = re.match(r"#\s*(\([a-z]\))\s*(.*)", line)
+        if marked:
+            label = marked.group(1)
+            comments[label] = marked.group(2)
+        elif line.strip():
+            found[label] = line.strip()
+    return Example(name, params, found, comments)
+
+
+def remap(text: str) -> tuple[str, str]:
+    """The one ``-r FROM:=TO`` in ``text``."""
+    (pair,) = re.findall(r"-r\s+(\S+):=(\S+)", text)
+    return pair
+
+
+class Running:
+    """One of the example's commands as a process of its own (a session of its own: the shell and the planner)."""
+
+    def __init__(self, command: str, cwd: Path, log: Path) -> None:
+        bin_dir = cwd / "bin"
+        bin_dir.mkdir(exist_ok=True)
+        ros2 = bin_dir / "ros2"
+        ros2.write_text(ROS2_RUN.format(python=sys.executable))
+        ros2.chmod(0o755)
+        env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}", "PYTHONUNBUFFERED": "1"}
+        self.log = log
+        self.process = subprocess.Popen(["bash", "-c", command], cwd=cwd, env=env, stdout=log.open("w"),
+                                        stderr=subprocess.STDOUT, start_new_session=True)
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def stop(self) -> None:
+        if self.alive():
+            os.killpg(self.process.pid, signal.SIGTERM)  # the session this test started: bash and the planner
+        try:
+            self.process.wait(timeout=15.0)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait(timeout=5.0)
+
+    def tail(self) -> str:
+        return self.log.read_text()[-3000:]
+
+
+def zvd_impulses() -> tuple[np.ndarray, np.ndarray]:
+    """The textbook ZVD (Singer and Seering): amplitudes [1, 2K, K²]/(1+K)² at 0, T_d/2, T_d."""
+    k = np.exp(-DAMPING * np.pi / np.sqrt(1 - DAMPING**2))
+    t_d = 1.0 / (FREQUENCY_HZ * np.sqrt(1 - DAMPING**2))
+    return np.array([1.0, 2 * k, k * k]) / (1 + k) ** 2, np.array([0.0, t_d / 2, t_d])
+
+
+def start_example(command: str, example: Example, cwd: Path, name: str, params: str | None = None) -> Running:
+    (cwd / example.params_name).write_text(example.params if params is None else params)
+    return Running(command, cwd, cwd / f"{name}.log")
+
+
+def wait_started(client: GraphClient, running: Running, matched: list[tuple[str, str]]) -> None:
+    """Until the planner's status is heard and each (kind, topic) is matched: the planner up and wired."""
+    def ready() -> bool:
+        if not running.alive():
+            raise AssertionError(f"the example's planner ended (exit {running.process.returncode}):\n{running.tail()}")
+        counts = {"publishes": client.node.count_publishers, "subscribes": client.node.count_subscribers}
+        return bool(client.statuses) and all(counts[kind](topic) >= 1 for kind, topic in matched)
+
+    assert client.spin_until(ready, 60.0), f"the example's planner did not come up:\n{running.tail()}"
+
+
+def test_the_readme_example_shapes_a_timed_path_for_joint_trajectory_controller(tmp_path: Path) -> None:
+    example = readme_example()
+    source_from, source_to = remap(example.comments["(a)"])
+    assert source_from.lstrip("/") == JTC_TOPIC.lstrip("/"), "the source's remap starts from the controller's topic"
+    running = start_example(example.commands["(a)"], example, tmp_path, "a")
+    client = GraphClient("trajectory_source_and_controller")
+    try:
+        received: list[JointTrajectory] = []
+        client.node.create_subscription(JointTrajectory, JTC_TOPIC, received.append, CONTROLLER_QOS)
+        source = client.node.create_publisher(JointTrajectory, source_to, 10)  # a user's script's publisher
+        wait_started(client, running, [("publishes", JTC_TOPIC), ("subscribes", source_to)])
+        path = JointTrajectory(joint_names=["x"])
+        for t, p, v in zip(PATH_T, PATH_P, PATH_V):
+            ns = round(t * 1e9)
+            path.points.append(JointTrajectoryPoint(positions=[p], velocities=[v],
+                                                    time_from_start=Duration(sec=ns // 10**9, nanosec=ns % 10**9)))
+        source.publish(path)
+        assert client.spin_until(lambda: received, 30.0, extend=client.late_s), (
+            f"nothing reached {JTC_TOPIC}; planner status: {[r.message for r in client.statuses][-5:]}")
+        (shaped,) = received
+        assert list(shaped.joint_names) == ["x"]
+        times = np.array([pt.time_from_start.sec + pt.time_from_start.nanosec * 1e-9 for pt in shaped.points])
+        p = np.array([pt.positions[0] for pt in shaped.points])
+        v = np.array([pt.velocities[0] for pt in shaped.points])
+        a = np.array([pt.accelerations[0] for pt in shaped.points])
+        amplitudes, impulse_times = zvd_impulses()
+        # from where the robot holds (initial_position) to the path's end, at rest at both ends
+        assert p[0] == pytest.approx(PATH_P[0], abs=EXACT) and p[-1] == pytest.approx(PATH_P[-1], abs=EXACT)
+        assert v[-1] == pytest.approx(0.0, abs=1e-9) and a[-1] == pytest.approx(0.0, abs=1e-6)
+        # within the limits (a positive filter keeps the path's own peaks, here below them)
+        assert np.max(np.abs(v)) <= V_MAX and np.max(np.abs(a)) <= A_MAX
+        # the path ends the ZVD's duration later; a move lasts whole servo ticks
+        assert times[-1] == pytest.approx(PATH_T[-1] + impulse_times[-1], abs=DT)
+        # each point: the given path (JTC's cubic: Hermite segments, held at its ends) through the textbook ZVD
+        given = CubicHermiteSpline(PATH_T, PATH_P, PATH_V)
+
+        def x(t: np.ndarray) -> np.ndarray:
+            return given(np.clip(t, PATH_T[0], PATH_T[-1]))
+
+        expected = sum(amp * x(times - t_i) for amp, t_i in zip(amplitudes, impulse_times))
+        # the planner's impulses sit on the textbook's times to round-off, and its knots are exact: the two agree
+        # to the round-off of cubics of 0.6 m evaluated at 1e-16 relative (a few 1e-15 m); 1e-9 m leaves room for
+        # an impulse time placed 1e-9 s off (|v| <= 0.4 m/s)
+        deviation = np.max(np.abs(p - expected))
+        print(f"(a) {len(times)} points to {times[-1]:.4f} s; |shaped - ZVD * given| max {deviation:.3e} m")
+        assert deviation <= 1e-9
+        assert running.alive(), running.tail()
+    finally:
+        client.close()
+        running.stop()
+
+
+def publish_commands(client: GraphClient, topic: str, values: list[float], sent: list[float]) -> threading.Thread:
+    """A teleop's publisher thread: ``values`` at 200 Hz on the wall clock."""
+    pub = client.node.create_publisher(Float64MultiArray, topic, 10)
+
+    def run() -> None:
+        t0 = time.monotonic()
+        for n, value in enumerate(values):
+            time.sleep(max(0.0, t0 + n * PERIOD_S - time.monotonic()))  # pacing a publisher, not waiting on a state
+            pub.publish(Float64MultiArray(data=[value]))
+            sent.append(time.monotonic())
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    return thread
+
+
+def cruise_line(t: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
+    """slope, intercept and the intercept's standard error over the slope (s) of the least-squares line."""
+    (slope, icpt), cov = np.polyfit(t, y, 1, cov=True)
+    centre = float(np.mean(t))  # the time error at the data's centre, where the line is best known
+    sigma_t = float(np.sqrt(cov[1, 1] + 2 * centre * cov[0, 1] + centre**2 * cov[0, 0])) / abs(slope)
+    return float(slope), float(icpt), sigma_t
+
+
+@pytest.mark.parametrize("law", ["zvd", "zv", "ei"])
+def test_the_readme_example_shapes_a_teleop_stream_for_forward_command_controller(tmp_path: Path, law: str) -> None:
+    example = readme_example()
+    command = example.commands["(b)"]
+    stream_from, stream_to = remap(command)
+    params = example.params if law == "zvd" else re.sub(r"(?m)^(\s*law:\s*)zvd$", rf"\g<1>{law}", example.params)
+    assert ("law: zvd" in example.params) and (law == "zvd" or f"law: {law}" in params)
+    running = start_example(command, example, tmp_path, f"b_{law}", params)
+    client = GraphClient("teleop_and_controller")
+    try:
+        received: list[float] = []
+        heard: list[float] = []  # when each reached this controller stand-in (its callback, on the wall clock)
+
+        def take(msg: Float64MultiArray) -> None:
+            received.append(msg.data[0])
+            heard.append(time.monotonic())
+
+        client.node.create_subscription(Float64MultiArray, FORWARD_TOPIC, take, CONTROLLER_QOS)
+        wait_started(client, running, [("publishes", FORWARD_TOPIC), ("subscribes", stream_to)])
+        assert client.spin_until(lambda: len(received) > 50, 20.0, extend=client.late_s), "no forward command at rest"
+        first = len(received)  # from here on every message is a tick (reliable, in order)
+        values = commands()
+        sent: list[float] = []
+        publisher = publish_commands(client, stream_to, values, sent)
+        shaper = make_shaper(law, FREQUENCY_HZ, DAMPING)
+        duration_s = float(shaper.times[-1])
+
+        def settled() -> bool:  # every command sent, then a filter length and 0.2 s more of output at the end
+            return len(sent) == len(values) and len(received) - first > (sent[-1] - sent[0] + duration_s + 0.2) / DT \
+                and received[-1] == received[-int(duration_s / DT)]
+
+        assert client.spin_until(settled, 30.0, extend=client.late_s), "the shaped stream did not come to rest"
+        publisher.join(timeout=5.0)
+        out = np.array(received[first:])
+        # at rest on the file's initial_position before, on the last command after, exactly
+        moving = np.nonzero(out != out[0])[0]
+        assert out[0] == pytest.approx(START, abs=EXACT), "the output did not start where the file says the robot is"
+        assert out[-1] == pytest.approx(END, abs=EXACT)
+        start_tick = int(moving[0])  # the tick that took the first command
+        # within the limits: backward differences of the positions the controller gets
+        jumps = np.nonzero(np.abs(np.diff(out)) > V_MAX * DT * (1 + 1e-9))[0]
+        assert jumps.size == 0, f"steps past v_max·dt at ticks {jumps[:10]}: {[out[max(j-2,0):j+3] for j in jumps[:3]]}"
+        assert np.max(np.abs(np.diff(out))) <= V_MAX * DT * (1 + 1e-9)
+        assert np.max(np.abs(np.diff(out, 2))) <= A_MAX * DT * DT * (1 + 1e-6)
+
+        # the lag: lines through the cruise of the commands (at their ticks) and of the output
+        arrivals = start_tick * DT + np.ceil((np.array(sent) - sent[0]) / DT - 1e-9) * DT
+        cruise = (START + SPEED**2 / (2 * ACCELERATION) + 0.01, END - SPEED**2 / (2 * ACCELERATION) - 0.01)
+        ramp = np.array([cruise[0] < c < cruise[1] for c in values])
+        slope_c, icpt_c, sigma_c = cruise_line(arrivals[ramp], np.array(values)[ramp])
+        delay_s = float(np.sum(shaper.amplitudes * shaper.times) / np.sum(shaper.amplitudes))  # the mean delay
+        ticks = np.arange(out.size) * DT
+        window = (ticks >= arrivals[ramp][0] + duration_s + 0.02) & (ticks <= arrivals[ramp][-1])  # FIR in the cruise
+        slope_p, icpt_p, sigma_p = cruise_line(ticks[window], out[window])
+        lag_s = (icpt_c - icpt_p) / slope_c
+        # what the controller sees on the wall clock: from each command's publish to each output's arrival (the
+        # planner's lateness and both transports included; reported, not judged: it is the machine's)
+        arrived = np.array(heard[first:])
+        in_cruise = (out > cruise[0] + 0.01) & (out < cruise[1] - 0.01)
+        slope_w, icpt_w, _ = cruise_line(np.array(sent)[ramp] - sent[0], np.array(values)[ramp])
+        slope_a, icpt_a, _ = cruise_line(arrived[in_cruise] - sent[0], out[in_cruise])
+        wall_lag_s = (icpt_w - icpt_a) / slope_w
+        hold_s = PERIOD_S - DT  # one command period, less the tick it is taken at
+        heartbeats = [r.values for r in client.statuses if r.values.get("event") == "heartbeat"]
+        superseded = int(heartbeats[-1].get("stream_superseded", 0)) if heartbeats else -1
+        print(f"(b) {law}: lag {lag_s * 1e3:.3f} ms, mean delay {delay_s * 1e3:.3f} ms + hold {hold_s * 1e3:.3f} ms "
+              f"= {(delay_s + hold_s) * 1e3:.3f} ms (filter {duration_s * 1e3:.3f} ms); fit ±{(sigma_c + sigma_p) * 1e3:.3f} ms; "
+              f"slopes {slope_c:.4f} / {slope_p:.4f} m/s; superseded {superseded}; publish to arrival {wall_lag_s * 1e3:.3f} ms")
+        assert superseded >= 0, "no planner heartbeat heard"
+        print({k: v for k, v in heartbeats[-1].items() if "tick" in k or "stream" in k or "late" in k})
+        if superseded == 0:  # every command had a tick of its own: the planner's ticks kept up with the wall clock
+            assert slope_p == pytest.approx(slope_c, rel=1e-2)  # a line through jittered arrivals: ~1 tick in 0.5 s
+            # whole ticks estimated from publish times, the anchor up to one tick after its publish: one servo period,
+            # and three standard errors of the two lines' intercepts
+            assert abs(lag_s - (delay_s + hold_s)) <= DT + 3 * (sigma_c + sigma_p)
+        else:
+            print(f"lag not judged: {superseded} command(s) superseded by late ticks (a loaded machine)")
+        assert running.alive(), running.tail()
+    finally:
+        client.close()
+        running.stop()
