@@ -226,12 +226,23 @@ def publish_commands(client: GraphClient, topic: str, values: list[float], sent:
     return thread
 
 
-def cruise_line(t: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
-    """slope, intercept and the intercept's standard error over the slope (s) of the least-squares line."""
+def time_at(t: np.ndarray, y: np.ndarray, level: float) -> tuple[float, float, float]:
+    """When the least-squares line through (t, y) reaches ``level``, its standard error there (s), and its slope."""
     (slope, icpt), cov = np.polyfit(t, y, 1, cov=True)
-    centre = float(np.mean(t))  # the time error at the data's centre, where the line is best known
-    sigma_t = float(np.sqrt(cov[1, 1] + 2 * centre * cov[0, 1] + centre**2 * cov[0, 0])) / abs(slope)
-    return float(slope), float(icpt), sigma_t
+    at = (level - icpt) / slope
+    # the line's value error at ``at`` (cov of the fit), as a time: the standard error of the crossing
+    sigma = float(np.sqrt(cov[1, 1] + 2 * at * cov[0, 1] + at * at * cov[0, 0])) / abs(slope)
+    return float(at), sigma, float(slope)
+
+
+def cruise_lag(t_in: np.ndarray, y_in: np.ndarray, t_out: np.ndarray, y_out: np.ndarray,
+               level: float) -> tuple[float, float, float, float]:
+    """How much later the output's cruise line reaches ``level`` than the input's: (lag, its standard error,
+    input slope, output slope). For a ramp through a FIR of unit gain the output is the ramp delayed by the
+    filter's mean delay exactly, so the lag is that delay whatever the level."""
+    t_i, s_i, slope_i = time_at(t_in, y_in, level)
+    t_o, s_o, slope_o = time_at(t_out, y_out, level)
+    return t_o - t_i, float(np.hypot(s_i, s_o)), slope_i, slope_o
 
 
 @pytest.mark.parametrize("law", ["zvd", "zv", "ei"])
@@ -274,43 +285,52 @@ def test_the_readme_example_shapes_a_teleop_stream_for_forward_command_controlle
         assert out[-1] == pytest.approx(END, abs=EXACT)
         start_tick = int(moving[0])  # the tick that took the first command
         # within the limits: backward differences of the positions the controller gets
-        jumps = np.nonzero(np.abs(np.diff(out)) > V_MAX * DT * (1 + 1e-9))[0]
-        assert jumps.size == 0, f"steps past v_max·dt at ticks {jumps[:10]}: {[out[max(j-2,0):j+3] for j in jumps[:3]]}"
         assert np.max(np.abs(np.diff(out))) <= V_MAX * DT * (1 + 1e-9)
         assert np.max(np.abs(np.diff(out, 2))) <= A_MAX * DT * DT * (1 + 1e-6)
 
-        # the lag: lines through the cruise of the commands (at their ticks) and of the output
+        # the stream's end: a heartbeat after the output came to rest naming the stream stale (its counts are final)
+        heard_before = len(client.statuses)
+
+        def final() -> dict | None:
+            beats = [r.values for r in client.statuses[heard_before:] if r.values.get("event") == "heartbeat"
+                     and r.values.get("stream_stale") == "true"]
+            return beats[-1] if beats else None
+
+        heartbeat = client.spin_until(final, 10.0, extend=client.late_s)
+        assert heartbeat is not None, "no heartbeat named the stream stale after it stopped"
+        # the planner's input is best effort (any publisher matches): a loaded machine may lose a few commands
+        assert int(heartbeat["stream_received"]) >= 0.9 * len(values), heartbeat
+
+        # the lag: lines through the cruise of the commands (at their ticks) and of the output, at mid-cruise
         arrivals = start_tick * DT + np.ceil((np.array(sent) - sent[0]) / DT - 1e-9) * DT
         cruise = (START + SPEED**2 / (2 * ACCELERATION) + 0.01, END - SPEED**2 / (2 * ACCELERATION) - 0.01)
+        level = 0.5 * (cruise[0] + cruise[1])
         ramp = np.array([cruise[0] < c < cruise[1] for c in values])
-        slope_c, icpt_c, sigma_c = cruise_line(arrivals[ramp], np.array(values)[ramp])
         delay_s = float(np.sum(shaper.amplitudes * shaper.times) / np.sum(shaper.amplitudes))  # the mean delay
         ticks = np.arange(out.size) * DT
         window = (ticks >= arrivals[ramp][0] + duration_s + 0.02) & (ticks <= arrivals[ramp][-1])  # FIR in the cruise
-        slope_p, icpt_p, sigma_p = cruise_line(ticks[window], out[window])
-        lag_s = (icpt_c - icpt_p) / slope_c
+        lag_s, sigma_s, slope_c, slope_p = cruise_lag(arrivals[ramp], np.array(values)[ramp], ticks[window],
+                                                      out[window], level)
         # what the controller sees on the wall clock: from each command's publish to each output's arrival (the
         # planner's lateness and both transports included; reported, not judged: it is the machine's)
-        arrived = np.array(heard[first:])
+        arrived = np.array(heard[first:first + out.size]) - sent[0]
         in_cruise = (out > cruise[0] + 0.01) & (out < cruise[1] - 0.01)
-        slope_w, icpt_w, _ = cruise_line(np.array(sent)[ramp] - sent[0], np.array(values)[ramp])
-        slope_a, icpt_a, _ = cruise_line(arrived[in_cruise] - sent[0], out[in_cruise])
-        wall_lag_s = (icpt_w - icpt_a) / slope_w
+        wall_lag_s, _, _, _ = cruise_lag(np.array(sent)[ramp] - sent[0], np.array(values)[ramp], arrived[in_cruise],
+                                         out[in_cruise], level)
         hold_s = PERIOD_S - DT  # one command period, less the tick it is taken at
-        heartbeats = [r.values for r in client.statuses if r.values.get("event") == "heartbeat"]
-        superseded = int(heartbeats[-1].get("stream_superseded", 0)) if heartbeats else -1
-        print(f"(b) {law}: lag {lag_s * 1e3:.3f} ms, mean delay {delay_s * 1e3:.3f} ms + hold {hold_s * 1e3:.3f} ms "
-              f"= {(delay_s + hold_s) * 1e3:.3f} ms (filter {duration_s * 1e3:.3f} ms); fit ±{(sigma_c + sigma_p) * 1e3:.3f} ms; "
-              f"slopes {slope_c:.4f} / {slope_p:.4f} m/s; superseded {superseded}; publish to arrival {wall_lag_s * 1e3:.3f} ms")
-        assert superseded >= 0, "no planner heartbeat heard"
-        print({k: v for k, v in heartbeats[-1].items() if "tick" in k or "stream" in k or "late" in k})
-        if superseded == 0:  # every command had a tick of its own: the planner's ticks kept up with the wall clock
+        superseded = int(heartbeat["stream_superseded"])
+        lost = len(values) - int(heartbeat["stream_received"])
+        print(f"(b) {law}: lag {lag_s * 1e3:.3f} ± {sigma_s * 1e3:.3f} ms against mean delay {delay_s * 1e3:.3f} ms + hold "
+              f"{hold_s * 1e3:.3f} ms = {(delay_s + hold_s) * 1e3:.3f} ms (filter {duration_s * 1e3:.3f} ms); slopes "
+              f"{slope_c:.4f} / {slope_p:.4f} m/s; publish to arrival {wall_lag_s * 1e3:.3f} ms; superseded {superseded}, "
+              f"lost {lost}, late ticks {heartbeat.get('late_ticks')} of {heartbeat.get('tick')}")
+        if superseded == 0 and lost == 0:  # each command had a tick of its own: the ticks kept up with the wall clock
             assert slope_p == pytest.approx(slope_c, rel=1e-2)  # a line through jittered arrivals: ~1 tick in 0.5 s
             # whole ticks estimated from publish times, the anchor up to one tick after its publish: one servo period,
-            # and three standard errors of the two lines' intercepts
-            assert abs(lag_s - (delay_s + hold_s)) <= DT + 3 * (sigma_c + sigma_p)
+            # and three standard errors of the two lines' crossings
+            assert abs(lag_s - (delay_s + hold_s)) <= DT + 3 * sigma_s
         else:
-            print(f"lag not judged: {superseded} command(s) superseded by late ticks (a loaded machine)")
+            print(f"lag not judged: {superseded} command(s) superseded by late ticks, {lost} lost (a loaded machine)")
         assert running.alive(), running.tail()
     finally:
         client.close()
