@@ -158,6 +158,16 @@ def wait_started(client: GraphClient, running: Running, matched: list[tuple[str,
     assert client.spin_until(ready, 60.0), f"the example's planner did not come up:\n{running.tail()}"
 
 
+def trajectory(times: np.ndarray, positions: np.ndarray, velocities: np.ndarray) -> JointTrajectory:
+    """A one-joint JointTrajectory as a user's script builds it (no header stamp: now)."""
+    msg = JointTrajectory(joint_names=["x"])
+    for t, p, v in zip(times, positions, velocities):
+        ns = round(float(t) * 1e9)
+        msg.points.append(JointTrajectoryPoint(positions=[float(p)], velocities=[float(v)],
+                                               time_from_start=Duration(sec=ns // 10**9, nanosec=ns % 10**9)))
+    return msg
+
+
 def test_the_readme_example_shapes_a_timed_path_for_joint_trajectory_controller(tmp_path: Path) -> None:
     example = readme_example()
     source_from, source_to = remap(example.comments["(a)"])
@@ -169,14 +179,11 @@ def test_the_readme_example_shapes_a_timed_path_for_joint_trajectory_controller(
         client.node.create_subscription(JointTrajectory, JTC_TOPIC, received.append, CONTROLLER_QOS)
         source = client.node.create_publisher(JointTrajectory, source_to, 10)  # a user's script's publisher
         wait_started(client, running, [("publishes", JTC_TOPIC), ("subscribes", source_to)])
-        path = JointTrajectory(joint_names=["x"])
-        for t, p, v in zip(PATH_T, PATH_P, PATH_V):
-            ns = round(t * 1e9)
-            path.points.append(JointTrajectoryPoint(positions=[p], velocities=[v],
-                                                    time_from_start=Duration(sec=ns // 10**9, nanosec=ns % 10**9)))
-        source.publish(path)
+        published = time.monotonic()
+        source.publish(trajectory(PATH_T, PATH_P, PATH_V))
         assert client.spin_until(lambda: received, 30.0, extend=client.late_s), (
             f"nothing reached {JTC_TOPIC}; planner status: {[r.message for r in client.statuses][-5:]}")
+        arrived = time.monotonic()
         (shaped,) = received
         assert list(shaped.joint_names) == ["x"]
         times = np.array([pt.time_from_start.sec + pt.time_from_start.nanosec * 1e-9 for pt in shaped.points])
@@ -202,8 +209,23 @@ def test_the_readme_example_shapes_a_timed_path_for_joint_trajectory_controller(
         # to the round-off of cubics of 0.6 m evaluated at 1e-16 relative (a few 1e-15 m); 1e-9 m leaves room for
         # an impulse time placed 1e-9 s off (|v| <= 0.4 m/s)
         deviation = np.max(np.abs(p - expected))
-        print(f"(a) {len(times)} points to {times[-1]:.4f} s; |shaped - ZVD * given| max {deviation:.3e} m")
+        started = [r.values for r in client.statuses if r.values.get("event") == "move_started"]
+        print(f"(a) {len(times)} points to {times[-1]:.4f} s; |shaped - ZVD * given| max {deviation:.3e} m; "
+              f"publish to arrival {(arrived - published) * 1e3:.1f} ms; move_started: deviation "
+              f"{started[-1].get('extra.path_deviation_m') if started else None} m, added "
+              f"{started[-1].get('extra.path_added_s') if started else None} s")
         assert deviation <= 1e-9
+
+        # refused, as the section says: a multi-point trajectory whose times do not increase, with one line; the
+        # controller gets nothing
+        rejected_before = sum(r.values.get("event") == "goal_rejected" for r in client.statuses)
+        source.publish(trajectory(np.array([0.5, 0.2]), np.array([0.3, 0.4]), np.array([0.0, 0.0])))
+        rejected = client.spin_until(lambda: [r for r in client.statuses if r.values.get("event") == "goal_rejected"]
+                                     [rejected_before:], 10.0, extend=client.late_s)
+        assert rejected, "the planner did not refuse a trajectory whose times do not increase"
+        print(f"(a) refused: {rejected[0].values.get('reason', rejected[0].message)}")
+        assert "time" in str(rejected[0].values.get("reason", rejected[0].message))
+        assert len(received) == 1
         assert running.alive(), running.tail()
     finally:
         client.close()
