@@ -41,6 +41,7 @@ from std_msgs.msg import Float64MultiArray
 from test_command_stream_graph import ACCELERATION, END, PERIOD_S, SPEED, START, commands
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from flexaxis_msgs_py.moves import move_start_from_report
 from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_sim.graph.client import GraphClient
 
@@ -183,8 +184,9 @@ def test_the_readme_example_shapes_a_timed_path_for_joint_trajectory_controller(
         source.publish(trajectory(PATH_T, PATH_P, PATH_V))
         assert client.spin_until(lambda: received, 30.0, extend=client.late_s), (
             f"nothing reached {JTC_TOPIC}; planner status: {[r.message for r in client.statuses][-5:]}")
-        arrived = time.monotonic()
+        arrived, arrived_ns = time.monotonic(), time.time_ns()
         (shaped,) = received
+        stamp_ns = shaped.header.stamp.sec * 10**9 + shaped.header.stamp.nanosec  # the move's first tick
         assert list(shaped.joint_names) == ["x"]
         times = np.array([pt.time_from_start.sec + pt.time_from_start.nanosec * 1e-9 for pt in shaped.points])
         p = np.array([pt.positions[0] for pt in shaped.points])
@@ -209,11 +211,12 @@ def test_the_readme_example_shapes_a_timed_path_for_joint_trajectory_controller(
         # to the round-off of cubics of 0.6 m evaluated at 1e-16 relative (a few 1e-15 m); 1e-9 m leaves room for
         # an impulse time placed 1e-9 s off (|v| <= 0.4 m/s)
         deviation = np.max(np.abs(p - expected))
-        started = [r.values for r in client.statuses if r.values.get("event") == "move_started"]
+        started = [m.extra for m in map(move_start_from_report, client.statuses) if m is not None]
         print(f"(a) {len(times)} points to {times[-1]:.4f} s; |shaped - ZVD * given| max {deviation:.3e} m; "
-              f"publish to arrival {(arrived - published) * 1e3:.1f} ms; move_started: deviation "
-              f"{started[-1].get('extra.path_deviation_m') if started else None} m, added "
-              f"{started[-1].get('extra.path_added_s') if started else None} s")
+              f"publish to arrival {(arrived - published) * 1e3:.1f} ms, stamp to arrival "
+              f"{(arrived_ns - stamp_ns) * 1e-6:.1f} ms; move_started: deviation "
+              f"{started[-1].get('path_deviation_m') if started else None} m, added "
+              f"{started[-1].get('path_added_s') if started else None} s")
         assert deviation <= 1e-9
 
         # refused, as the section says: a multi-point trajectory whose times do not increase, with one line; the
