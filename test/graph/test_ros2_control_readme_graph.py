@@ -66,7 +66,7 @@ PATH_P = np.array([0.2, 0.35, 0.55, 0.6])
 PATH_V = np.array([0.0, 0.4, 0.3, 0.0])
 
 ROS2_RUN = '''#!{python}
-"""`ros2 run PACKAGE EXECUTABLE ARGS...`: the package's console script EXECUTABLE (ros2 run's lib/PACKAGE/EXECUTABLE)."""
+"""`ros2 run PACKAGE EXECUTABLE ARGS...`: PACKAGE's console script EXECUTABLE (ros2 run's lib/PACKAGE/EXECUTABLE)."""
 import sys
 from importlib.metadata import distribution
 
@@ -265,13 +265,17 @@ def test_the_readme_example_shapes_a_timed_path_for_joint_trajectory_controller(
         # to the round-off of cubics of 0.6 m evaluated at 1e-16 relative (a few 1e-15 m); 1e-9 m leaves room for
         # an impulse time placed 1e-9 s off (|v| <= 0.4 m/s)
         deviation = np.max(np.abs(p - expected))
-        started = [m.extra for m in map(move_start_from_report, client.statuses) if m is not None]
+        # the move's event follows the trajectory (the planner sends the move first)
+        started = client.spin_until(lambda: [m.extra for m in map(move_start_from_report, client.statuses)
+                                             if m is not None], 10.0, extend=client.late_s)
         print(f"(a) {len(times)} points to {times[-1]:.4f} s; |shaped - ZVD * given| max {deviation:.3e} m; "
               f"publish to arrival {(arrived - published) * 1e3:.1f} ms, stamp to arrival "
               f"{(arrived_ns - stamp_ns) * 1e-6:.1f} ms; move_started: deviation "
               f"{started[-1].get('path_deviation_m') if started else None} m, added "
               f"{started[-1].get('path_added_s') if started else None} s")
         assert deviation <= 1e-9
+        # the event's added time is the ZVD's duration (an exact filter: to round-off of the impulse times)
+        assert started and float(started[-1]["path_added_s"]) == pytest.approx(impulse_times[-1], abs=1e-9)
 
         # refused, as the section says: a multi-point trajectory whose times do not increase, with one line; the
         # controller gets nothing
@@ -365,7 +369,8 @@ def test_the_readme_example_shapes_a_teleop_stream_for_forward_command_controlle
         beats: list[tuple[float, dict]] = []  # every planner heartbeat with when it came
 
         def beat(msg: DiagnosticArray) -> None:
-            beats.extend((time.monotonic(), r.values) for r in reports_from_msg(msg) if r.values.get("event") == "heartbeat")
+            now = time.monotonic()
+            beats.extend((now, r.values) for r in reports_from_msg(msg) if r.values.get("event") == "heartbeat")
 
         client.node.create_subscription(DiagnosticArray, topics.PLANNER_STATUS, beat, qos.STATUS_QOS)
         wait_started(client, running, [("subscribes", stream_to)])
@@ -386,7 +391,7 @@ def test_the_readme_example_shapes_a_teleop_stream_for_forward_command_controlle
                 and abs(received[last] - END) <= EXACT and all(received.get(k) == received[last]
                                                                for k in range(last - rest, last))
 
-        assert client.spin_until(settled, 30.0, extend=client.late_s), "the shaped stream did not come to rest on the last command"
+        assert client.spin_until(settled, 30.0, extend=client.late_s), "the output did not rest on the last command"
         publisher.join(timeout=5.0)
         # the output tick by tick from the origin, NaN where this reader lost a message (a loaded machine)
         snapshot = received.copy()  # one C call: atomic against the stand-in thread
@@ -446,11 +451,12 @@ def test_the_readme_example_shapes_a_teleop_stream_for_forward_command_controlle
         after = [v for t, v in beats if t > end_s]
         assert before and len(after) >= 2, "no planner heartbeat around the measurement"
         during = {k: int(after[1][k]) - int(before[-1][k]) for k in ("stalled_ticks", "stream_superseded")}
-        print(f"(b) {law}{' with real-time options' if realtime else ''}: lag {lag_s * 1e3:.3f} ± {sigma_s * 1e3:.3f} ms against mean delay {delay_s * 1e3:.3f} ms + hold "
-              f"{hold_s * 1e3:.3f} ms = {(delay_s + hold_s) * 1e3:.3f} ms (filter {duration_s * 1e3:.3f} ms); slopes "
-              f"{slope_c:.4f} / {slope_p:.4f} m/s; publish to arrival {wall_lag_s * 1e3:.3f} ms; superseded {superseded}, "
-              f"lost {lost} (here {lost_here}); during the measurement ticks over 5 ms late {during['stalled_ticks']}, superseded "
-              f"{during['stream_superseded']}")
+        options = " with real-time options" if realtime else ""
+        print(f"(b) {law}{options}: lag {lag_s * 1e3:.3f} ± {sigma_s * 1e3:.3f} ms against mean delay "
+              f"{delay_s * 1e3:.3f} ms + hold {hold_s * 1e3:.3f} ms = {(delay_s + hold_s) * 1e3:.3f} ms (filter "
+              f"{duration_s * 1e3:.3f} ms); slopes {slope_c:.4f} / {slope_p:.4f} m/s; publish to arrival "
+              f"{wall_lag_s * 1e3:.3f} ms; superseded {superseded}, lost {lost} (here {lost_here}); during the "
+              f"measurement ticks over 5 ms late {during['stalled_ticks']}, superseded {during['stream_superseded']}")
         # judged where each command had a tick of its own and no tick was 5 ms late (a burst of late ticks takes two at
         # once, or a command at another tick than its publish time says: the stream shaped is then not the one sent)
         if during["stream_superseded"] == 0 and during["stalled_ticks"] == 0 and lost == 0 and anchored:
