@@ -12,11 +12,14 @@ here from the controllers' contract, not from the planner's code).
   ``initial_position``) to the path's end at rest, within the limits, ending the ZVD's duration after the path
   (the duration from the textbook ZVD, not from the planner), and at each of its points equal to the given path
   (Hermite cubics, scipy) convolved with the textbook ZVD.
-- (b) a 200 Hz ramp-and-stop stream on ``/teleop/commands``, for the file's law (ZVD) and with its law line set to
-  ZV and EI: the shaped forward commands rest on the start and end exactly, keep the limits, and lag the commands
-  by the filter's mean delay (Σ A_i t_i of the shaper's impulses) plus the hold's one command period less a tick,
-  within one servo period and the line fits' conditioning; the lag is judged only when the planner superseded no
-  command (late ticks in a burst take one command for several: then the stream shaped is not the one sent).
+- (b) a 200 Hz ramp-and-stop stream on ``/teleop/commands``: the shaped forward commands (read by their publication
+  sequence number, one per servo tick) rest on the start and the last command exactly and keep the limits. As
+  written (ZVD), and with the README's real-time options appended to the command for ZV, ZVD and EI (on a loaded
+  machine the planner's ticks otherwise run late and take the commands in bursts), the lag between the commands and
+  the output is measured at mid-cruise and printed, with the wall clock's from publish to arrival; it is judged
+  against the filter's mean delay (Σ A_i t_i of the shaper's impulses) plus the hold's one command period less a
+  tick, within one servo period and three standard errors of the two lines, where no command was superseded and no
+  tick was 5 ms late during the measurement (else the stream shaped is not the one sent).
 """
 
 from __future__ import annotations
