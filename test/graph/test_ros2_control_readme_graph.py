@@ -11,7 +11,8 @@ here from the controllers' contract, not from the planner's code).
   JointTrajectory reaches ``joint_trajectory_controller/joint_trajectory``, from where the robot holds (the file's
   ``initial_position``) to the path's end at rest, within the limits, ending the ZVD's duration after the path
   (the duration from the textbook ZVD, not from the planner), and at each of its points equal to the given path
-  (Hermite cubics, scipy) convolved with the textbook ZVD.
+  (Hermite cubics, scipy) convolved with the textbook ZVD; its move_started event adds that duration; a trajectory
+  whose times decrease is then refused with its rule, and nothing more reaches the controller.
 - (b) a 200 Hz ramp-and-stop stream on ``/teleop/commands``: the shaped forward commands (read by their publication
   sequence number, one per servo tick) rest on the start and the last command exactly and keep the limits. As
   written (ZVD), and with the README's real-time options appended to the command for ZV, ZVD and EI (on a loaded
