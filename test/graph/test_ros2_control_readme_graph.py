@@ -25,6 +25,7 @@ here from the controllers' contract, not from the planner's code).
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import signal
@@ -297,24 +298,61 @@ def test_the_readme_example_shapes_a_timed_path_for_joint_trajectory_controller(
         running.stop()
 
 
-def publish_commands(client: GraphClient, topic: str, values: list[float], sent: list[float]) -> threading.Thread:
-    """A teleop's publisher thread: ``values`` at 200 Hz on the wall clock, once the planner's reader has matched
-    this publisher (its input is best effort: a command sent before that is lost)."""
-    pub = client.node.create_publisher(Float64MultiArray, topic, 10)
-    assert client.spin_until(lambda: pub.get_subscription_count() >= 1, 20.0, extend=client.late_s), (
-        f"the planner never matched the teleop's publisher on {topic}")
+TELEOP = '''"""A teleop: the commands of a JSON file on a topic at a fixed period, once the planner's reader matched this
+publisher (its input is best effort: a command sent before is lost); the publish times (CLOCK_MONOTONIC, the test's
+clock) to a JSON file. A process of its own, so no other Python thread of the test holds its interpreter."""
+import json, os, sys, time
+topic, values_path, sent_path, period, fifo = sys.argv[1], sys.argv[2], sys.argv[3], float(sys.argv[4]), sys.argv[5]
+if fifo == "1":  # before rclpy's init: the middleware's threads inherit it
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
+    except OSError as err:
+        print(f"the teleop stays at SCHED_OTHER: {err}", flush=True)
+import rclpy
+from std_msgs.msg import Float64MultiArray
+values = json.load(open(values_path))
+rclpy.init()
+node = rclpy.create_node("teleop")
+pub = node.create_publisher(Float64MultiArray, topic, 10)
+deadline = time.monotonic() + 20.0
+while pub.get_subscription_count() < 1:  # discovery runs in the middleware's threads
+    if time.monotonic() > deadline:
+        sys.exit(f"the planner never matched the teleop's publisher on {topic}")
+    time.sleep(0.01)
+sent, t0 = [], time.monotonic()
+for n, value in enumerate(values):
+    time.sleep(max(0.0, t0 + n * period - time.monotonic()))  # pacing a publisher, not waiting on a state
+    pub.publish(Float64MultiArray(data=[value]))
+    sent.append(time.monotonic())
+json.dump(sent, open(sent_path, "w"))
+node.destroy_node()
+rclpy.shutdown()
+'''
 
-    def run() -> None:
-        at_fifo(50)  # the teleop stand-in at the planner's priority: the publish times are the stream's, not the load's
-        t0 = time.monotonic()
-        for n, value in enumerate(values):
-            time.sleep(max(0.0, t0 + n * PERIOD_S - time.monotonic()))  # pacing a publisher, not waiting on a state
-            pub.publish(Float64MultiArray(data=[value]))
-            sent.append(time.monotonic())
 
-    thread = threading.Thread(target=run, daemon=True)
-    thread.start()
-    return thread
+class Teleop:
+    """:data:`TELEOP` as a process: ``values`` on ``topic`` at 200 Hz, at the planner's FIFO 50 where ``fifo``."""
+
+    def __init__(self, cwd: Path, topic: str, values: list[float], fifo: bool) -> None:
+        (cwd / "teleop.py").write_text(TELEOP)
+        (cwd / "commands.json").write_text(json.dumps(values))
+        self.sent_path = cwd / "sent.json"
+        self.log = cwd / "teleop.log"
+        self.process = subprocess.Popen(
+            [sys.executable, str(cwd / "teleop.py"), topic, str(cwd / "commands.json"), str(self.sent_path),
+             repr(PERIOD_S), "1" if fifo else "0"], stdout=self.log.open("w"), stderr=subprocess.STDOUT)
+
+    def done(self) -> bool:
+        return self.process.poll() is not None
+
+    def sent(self) -> list[float]:
+        assert self.process.returncode == 0, self.log.read_text()[-2000:]
+        return json.loads(self.sent_path.read_text())
+
+    def stop(self) -> None:
+        if not self.done():
+            self.process.terminate()
+        self.process.wait(timeout=10.0)
 
 
 def time_at(t: np.ndarray, y: np.ndarray, level: float) -> tuple[float, float, float]:
@@ -367,7 +405,8 @@ def test_the_readme_example_shapes_a_teleop_stream_for_forward_command_controlle
     running = start_example(command, example, tmp_path, f"b_{law}_{realtime}", params)
     # with the real-time options, the controller stand-in as the README sets a monitor: FIFO 40, below the planner's 50
     controller = ForwardController(40 if realtime else None)
-    client = GraphClient("teleop")
+    client = GraphClient("planner_status_reader")
+    teleop: Teleop | None = None
     try:
         received, heard = controller.values, controller.heard  # by publication sequence number: one per tick
         beats: list[tuple[float, dict]] = []  # every planner heartbeat with when it came
@@ -383,20 +422,19 @@ def test_the_readme_example_shapes_a_teleop_stream_for_forward_command_controlle
         assert client.spin_until(lambda: beats, 10.0, extend=client.late_s), "no planner heartbeat"
         first = max(received)  # the tick of this message is the output's origin
         values = commands()
-        sent: list[float] = []
-        publisher = publish_commands(client, stream_to, values, sent)
+        teleop = Teleop(tmp_path, stream_to, values, realtime)
         shaper = make_shaper(law, FREQUENCY_HZ, DAMPING)
         duration_s = float(shaper.times[-1])
         rest = int(duration_s / DT)
 
-        def settled() -> bool:  # every command sent, then a filter length and 0.2 s more of output, at rest on the last
+        def settled() -> bool:  # every command sent, then a filter length of output at rest on the last
             last = max(received)
-            return len(sent) == len(values) and last - first > (sent[-1] - sent[0] + duration_s + 0.2) / DT \
-                and abs(received[last] - END) <= EXACT and all(received.get(k) == received[last]
-                                                               for k in range(last - rest, last))
+            return teleop.done() and abs(received[last] - END) <= EXACT and all(
+                received.get(k) == received[last] for k in range(last - rest, last))
 
         assert client.spin_until(settled, 30.0, extend=client.late_s), "the output did not rest on the last command"
-        publisher.join(timeout=5.0)
+        sent = teleop.sent()
+        assert len(sent) == len(values)
         # the output tick by tick from the origin, NaN where this reader lost a message (a loaded machine)
         snapshot = received.copy()  # one C call: atomic against the stand-in thread
         out = np.array([snapshot.get(k, np.nan) for k in range(first, max(snapshot) + 1)])
@@ -476,4 +514,6 @@ def test_the_readme_example_shapes_a_teleop_stream_for_forward_command_controlle
     finally:
         client.close()
         controller.close()
+        if teleop is not None:
+            teleop.stop()
         running.stop()
