@@ -51,6 +51,7 @@ RETUNE_PARAMS = (
     Param("retune_max_frequency_hz", 500.0, "Highest identified frequency that may be applied, Hz.", low=0.0, high=1e4, low_open=True),
     Param("retune_min_residual_m", 0.0, "A move whose residual vibration is below this (m) is left alone: tuned well enough, nothing to learn from.", low=0.0, high=1.0),
     Param("retune_max_from_nominal", 0.4, "Largest relative distance of a learned mode frequency from the nominal one (the modes set at start or by a parameter change that is not a retune; ~/reset_modes returns to them): 0.4 = +-40 %.", low=0.0, high=0.9, low_open=True),
+    Param("retune_report_timeout_s", 5.0, "With retune apply, a goal from rest waits for the report of the move that just ended (and the design it brings) at most this long after that move's end, s; then it is planned with the modes the planner has and its status says so (event retune_report_late). 0: goals never wait. Longer than the monitor's settle_s and its measurement.", low=0.0, high=60.0),
     Param("retune_monitor_node", "monitor", "The monitor whose move reports may retune (a node name, relative to the planner's namespace or absolute): reports while any other node publishes on flexaxis/move_report are refused."),
 )
 """The planner's retune parameters (SI units, ranges), for its parameter table."""
@@ -74,6 +75,7 @@ class RetuneSettings:
     max_frequency_hz: float = _DEFAULTS["retune_max_frequency_hz"]
     min_residual_m: float = _DEFAULTS["retune_min_residual_m"]
     max_from_nominal: float = _DEFAULTS["retune_max_from_nominal"]
+    report_timeout_s: float = _DEFAULTS["retune_report_timeout_s"]
     monitor_node: str = _DEFAULTS["retune_monitor_node"]
 
     def __post_init__(self) -> None:

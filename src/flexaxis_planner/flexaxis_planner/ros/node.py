@@ -115,10 +115,12 @@ from flexaxis_planner.ros.planner_params import (
     stroke_of,
 )
 from flexaxis_planner.ros.retune_reports import (
+    REPORT_LATE_EVENT,
     MoveRecord,
     PlannedMove,
     Refusal,
     RefusalCounts,
+    ReportsDue,
     decision_for_report,
     refusal_code,
     refusal_values,
@@ -139,6 +141,8 @@ PREEMPT_LEAD_TICKS = 20
 """A preempting goal takes effect this many ticks after it arrives, planned meanwhile off the tick path."""
 DESIGN_NICENESS = 19
 """The design process yields the CPU to the servo loop (a design is never due by a tick)."""
+REPORT_SOURCE_CHECK_S = 0.1
+"""A goal waiting for a move report asks this often whether one can come (the monitor alone on the topic)."""
 TIMER_MARGIN_NS = 50_000
 """Realtime pacing: the first timer call is this much after its tick's due time (a call a little early still sends it)."""
 
@@ -212,6 +216,9 @@ class PlannerNode(Node):
         self.tick = 0  # setpoints sent so far
         self._latest_goal: bytes | None = None  # the goal's CDR bytes: decoded only once its size is checked
         self._planned_moves = MoveRecord()  # the moves planned here: only their reports may retune, once each
+        self._reports_due = ReportsDue()  # retune apply: the report a goal from rest waits for
+        self._report_source = Throttle(REPORT_SOURCE_CHECK_S)  # how often a waiting goal asks the graph
+        self._no_report: str | None = None  # why no report can come (the last answer), or None
         self._known_participants = KnownParticipants()  # the monitor's, for its unnamed endpoints (trust)
         self._retune_refusals = RefusalCounts()
         self._refusal_log = Throttle(1.0)
@@ -292,6 +299,7 @@ class PlannerNode(Node):
                 self.lateness.sent(self.tick, time.monotonic_ns(), self.pacer.wall0_ns)
             self.tick += 1
             if self._counted_move is not None and self.stream is None and not self.streamer.is_moving:
+                self._reports_due.ended(self._planned_moves.get(self._counted_move), time.monotonic_ns())
                 self._move_finished()
         if count:
             self.realtime.gc.after_tick()
@@ -316,6 +324,7 @@ class PlannerNode(Node):
         """Late ticks count for ``move_id`` from now; a move still counting was preempted: it is finished."""
         if self._counted_move is not None:
             self._move_finished()
+        self._reports_due.started()
         self.lateness.new_move()
         self._counted_move = move_id
 
@@ -338,7 +347,8 @@ class PlannerNode(Node):
             self._take_design()
         if self._stream_config is not self.config:
             self._sync_input()
-        if self._latest_goal is not None and not self._waits_for_design():  # at most one goal per servo period
+        if self._latest_goal is not None and not self._waits_for_design() and not self._waits_for_report():
+            # at most one goal per servo period
             msg, self._latest_goal = self._latest_goal, None
             self._handle_goal(msg)
         self._emit(self.pacer.on_timer(self.tick, time.monotonic_ns()))
@@ -713,6 +723,7 @@ class PlannerNode(Node):
                 if decision.changes:
                     refused = self.set_joint_mode(decision.joint, *decision.proposed,
                                                   position_m=values.get("target_m"))
+                self._reports_due.heard(values.get("move_id"), self.joints.index(decision.joint))
             except (ValueError, TypeError, KeyError) as exc:  # a malformed report, a configuration it does not fit
                 reason = brief(str(exc))
                 self.get_logger().warning(f"move report of {report.hardware_id!r} not used for retune: {reason}")
@@ -833,6 +844,23 @@ class PlannerNode(Node):
         """A goal from rest waits while the settings it is to use are designed (a preemption does not: the
         move it preempts keeps its settings)."""
         return self._design is not None and not self.streamer.is_moving and not self.plans.busy
+
+    def _waits_for_report(self) -> bool:
+        """Retune apply: a goal from rest waits for the report of the move that just ended (``ReportsDue``), at
+        most ``retune_report_timeout_s``; going without it is said (event ``retune_report_late``)."""
+        if self._reports_due.awaited is None or self.streamer.is_moving or self.plans.busy:
+            return False
+        settings = retune_settings(self.config)
+        now = time.monotonic_ns()
+        if self._report_source.due(now):  # a graph query: not on every tick of the wait
+            monitor = full_node_name(settings[0].monitor_node, self.get_namespace())
+            self._no_report = publisher_refusal(self._report_publishers(), monitor, self._known_participants)
+        verdict = self._reports_due.wait(now, settings, self._no_report)
+        if verdict.late:
+            self.get_logger().warning(verdict.late)
+            self._status("warn", verdict.late, event=REPORT_LATE_EVENT, reported_move_id=verdict.move_id,
+                         waited_s=verdict.waited_s)
+        return verdict.hold
 
     def _take_design(self) -> None:
         """On the tick path: apply a finished design once idle (from where the streamer rests), or refuse it."""

@@ -20,6 +20,12 @@ A report is used only from the paired monitor, only for a move this planner plan
 
 Each refusal is counted by reason (:class:`RefusalCounts`, in the planner's heartbeat as
 ``retune_refused_<reason>``) and named in a ``retune`` status.
+
+A goal from rest waits for the report of the move that just ended (:class:`ReportsDue`): with ``retune: apply``
+a goal sent as soon as the report arrives would otherwise be planned with the modes before it whenever the goal
+reaches the planner first. It waits until each retuning joint's report of that move is decided (then for the
+design that brings, the node's own wait), at most ``retune_report_timeout_s`` after the move ended, and not at all
+while no report can come (no monitor, or another publisher on the topic) or once ``retune`` is not ``apply``.
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from flexaxis_msgs_py.convert import Report
@@ -38,6 +44,8 @@ from flexaxis_planner.retune import RetuneDecision, RetuneSettings, decide_retun
 from flexaxis_planner.ros.planner_params import joint_modes
 
 RETUNE_EVENT = "retune"
+REPORT_LATE_EVENT = "retune_report_late"
+"""The status of a goal planned without the report it waited for (time-out, or no report can come)."""
 MOVES_KEPT = 256
 """Moves the planner keeps its record of, for their reports (a report of an older move is refused)."""
 REFUSALS = ("publisher", "unknown_move", "start_stamp", "tuning", "used", "identification", "range")
@@ -226,3 +234,77 @@ def reset_changes(config: Config, nominal: Sequence[JointModes]) -> dict[str, An
             changes[f"modes.{joint}.frequency_hz"] = [float(f) for f, _ in modes.modes]
             changes[f"modes.{joint}.damping_ratio"] = [float(z) for _, z in modes.modes]
     return changes
+
+
+@dataclass(frozen=True)
+class AwaitedReport:
+    """The report a goal from rest waits for: of move ``move_id``, which ended at ``ended_ns`` (monotonic), for
+    each joint of ``joints`` (numbers) that retuned with ``apply`` when the move was planned."""
+
+    move_id: int
+    joints: frozenset[int]
+    ended_ns: int
+
+
+@dataclass(frozen=True)
+class ReportWait:
+    """Whether a goal from rest waits now (``hold``); ``late``: why it goes without the report it waited for
+    (for its status), or ""."""
+
+    hold: bool
+    late: str = ""
+    move_id: int = -1
+    waited_s: float = 0.0
+
+
+GO = ReportWait(False)
+
+
+class ReportsDue:
+    """The report of the last move that ended at rest, while it is due (pure; the node's executor thread only).
+
+    The node calls :meth:`ended` when a move it planned ends at rest (a preempted move's report is never applied,
+    a stream segment retunes nothing: neither is awaited), :meth:`heard` when a joint's report of it is decided,
+    :meth:`started` when a move begins, and asks :meth:`wait` before it takes a goal from rest."""
+
+    def __init__(self) -> None:
+        self.awaited: AwaitedReport | None = None
+
+    def ended(self, move: PlannedMove | None, now_ns: int) -> None:
+        """``move`` (the planner's record of it; None: not one it recorded) ended at rest at ``now_ns``."""
+        joints = frozenset() if move is None else frozenset(j for j, mode in enumerate(move.retune) if mode == "apply")
+        self.awaited = AwaitedReport(move.move_id, joints, now_ns) if move is not None and joints else None
+
+    def heard(self, move_id: Any, joint: int) -> None:
+        """Joint number ``joint``'s report of ``move_id`` was decided (applied, advised or refused)."""
+        awaited = self.awaited
+        if awaited is None or move_id != awaited.move_id:
+            return
+        rest = awaited.joints - {joint}
+        self.awaited = replace(awaited, joints=rest) if rest else None
+
+    def started(self) -> None:
+        """A move begins: the reports of the one before hold no goal any more (a late one still retunes)."""
+        self.awaited = None
+
+    def wait(self, now_ns: int, settings: Sequence[RetuneSettings], no_report: str | None) -> ReportWait:
+        """Whether a goal from rest waits at ``now_ns``: ``settings``, each joint's retune settings now;
+        ``no_report``: why no report can come (no monitor, another publisher on the topic), or None.
+
+        Once it goes without the report (time-out, no report can come, retune no longer ``apply``) the report is
+        no longer awaited: the next goal does not wait for it either."""
+        awaited = self.awaited
+        if awaited is None:
+            return GO
+        timeout_s = settings[0].report_timeout_s if settings else 0.0
+        if timeout_s == 0.0 or not any(settings[j].mode == "apply" for j in awaited.joints if j < len(settings)):
+            self.awaited = None
+            return GO
+        waited_s = max(0, now_ns - awaited.ended_ns) / 1e9
+        if no_report is None and waited_s < timeout_s:
+            return ReportWait(True)
+        self.awaited = None
+        why = (f"no report can come: {no_report}" if no_report is not None
+               else f"none within retune_report_timeout_s = {timeout_s:g} s of its end")
+        return ReportWait(False, f"goal planned without the report of move {awaited.move_id} ({why}): "
+                                 "with the modes the planner has", awaited.move_id, waited_s)
