@@ -187,3 +187,18 @@ def test_a_report_that_never_comes_holds_the_goal_only_until_the_time_out(planne
     assert float(move["frequency_hz"]) == 9.8  # planned with what the planner has
     (late,) = events(statuses, "retune_report_late")
     assert "none within retune_report_timeout_s = 2 s" in late.message and late.values["reported_move_id"] == "1"
+
+
+def test_the_time_out_is_shipped_and_a_bad_value_refused_by_the_node_which_keeps_its_own(planner):
+    from pathlib import Path
+
+    import yaml
+    from rclpy.parameter import Parameter
+
+    shipped = Path(__file__).resolve().parents[2] / "src" / "flexaxis_sim" / "config" / "flexaxis.yaml"
+    assert yaml.safe_load(shipped.read_text())["planner"]["ros__parameters"]["retune_report_timeout_s"] == \
+        RetuneSettings().report_timeout_s
+    node, _, _ = planner({"retune": "apply"})
+    result = node.set_parameters([Parameter("retune_report_timeout_s", value=-1.0)])[0]
+    assert not result.successful and "retune_report_timeout_s" in result.reason and "60" in result.reason  # the descriptor
+    assert node.get_parameter("retune_report_timeout_s").value == 5.0

@@ -38,6 +38,7 @@ planner:
     stream_topic: flexaxis/command_stream
     stream_timeout_s: 0.5
     max_path_deviation: 0.0  # m: a timed path whose shaping deviates more is refused (0 = no limit)
+    retune_report_timeout_s: 5.0  # retune apply: a goal from rest waits at most this long for the last move's report
 
 axis:
   ros__parameters:

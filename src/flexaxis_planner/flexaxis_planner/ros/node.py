@@ -41,6 +41,11 @@ sent after; a preempting goal keeps its move's settings. A design that fails is 
 ``parameter_rejected``, logged), the settings in use stay and the parameters are set back to them. Lockstep
 checks and designs on set, in the callback, as it plans inline: deterministic, and no deadline to miss.
 
+With ``retune: apply`` a goal from rest also waits for the monitor's report of the move that just ended
+(:class:`~flexaxis_planner.ros.retune_reports.ReportsDue`), then for the design that report brings, so that it
+moves with the mode the report retuned even when it reaches the planner before the report does; at most
+``retune_report_timeout_s`` after that move's end, and not while no report can come (event ``retune_report_late``).
+
 Planner, axis and monitor each name another publisher of their own topics (a second graph on the domain)
 in an error status from their heartbeat (:mod:`flexaxis_msgs_py.runtime.one_graph`).
 
