@@ -83,6 +83,7 @@ def test_realtime_retune_plans_each_goal_with_the_report_before_it(start_graph):
     })
     residual: list[float] = []
     tuned: list[float] = []
+    lost: list[tuple[str, str]] = []
     moves = []
     for target in [0.9, 0.0, 0.9, 0.0, 0.9]:
         move = client.send_goal(["x"], [target])  # sent the moment the previous report arrived
@@ -90,7 +91,10 @@ def test_realtime_retune_plans_each_goal_with_the_report_before_it(start_graph):
         moves.append(move)
         residual.append(report.number("residual_vibration_m"))
         tuned.append(report.number("tuned_frequency_hz"))
+        lost.append((report.values["lost_setpoints"], report.values["lost_encoder"]))
     print("residuals, mm:", [round(r * 1e3, 4) for r in residual], "tuned, Hz:", tuned)
+    # the claim is a quiet machine's: a move that lost samples is never learnt from (its report is refused)
+    assert all(n == ("0", "0") for n in lost), f"not a quiet machine: (setpoints, measurements) lost per move {lost}"
     # each goal planned with the mode the report of the move before it left (applied: the proposed one)
     for k in range(1, len(moves)):
         status = retune_of(client, moves[k - 1].move_id, "x")
