@@ -95,10 +95,12 @@ def test_realtime_retune_plans_each_goal_with_the_report_before_it(start_graph):
     print("residuals, mm:", [round(r * 1e3, 4) for r in residual], "tuned, Hz:", tuned)
     # the claim is a quiet machine's: a move that lost samples is never learnt from (its report is refused)
     assert all(n == ("0", "0") for n in lost), f"not a quiet machine: (setpoints, measurements) lost per move {lost}"
-    # each goal planned with the mode the report of the move before it left (applied: the proposed one)
+    # each goal planned with the mode the report of the move before it left (applied: the proposed one), compared
+    # exactly (statuses and reports carry a float's repr): once converged a step is below 1e-9, and on main a goal
+    # that overtook its report was planned at 8.199268263283194 Hz where the report proposed 8.199268258932234
     for k in range(1, len(moves)):
         status = retune_of(client, moves[k - 1].move_id, "x")
-        after = status["frequency_hz_proposed"] if status.get("decision") == "applied" else tuned[k - 1]
-        assert tuned[k] == pytest.approx(float(after), rel=1e-9), (k, status, tuned)
+        after = float(status["frequency_hz_proposed"]) if status.get("decision") == "applied" else tuned[k - 1]
+        assert tuned[k] == after, (k, status, tuned)
     assert retune_of(client, moves[0].move_id, "x")["decision"] == "applied"
     assert residual[2] <= 0.1 * residual[0], residual
