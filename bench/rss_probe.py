@@ -5,7 +5,8 @@ for ``--duration-s`` (default 420 s) and prints, per node, the least-squares slo
 RssAnon (``/proc/PID/smaps_rollup``) after ``--warm-up-s`` (default 120 s), in MB/h. Every part can be
 switched off to bisect: the goals (``--no-goals``: the graph idles), the intruder (``--no-intruder``),
 the CPU hog (``--hogs 0``), the pacing, the nodes started (``--nodes axis,planner``), node parameters
-(``--param monitor:name:=value``) and the nodes' environment (``--env MALLOC_ARENA_MAX=2``).
+(``--param monitor:name:=value``), the laws the parameter changes pick from (``--laws jerk,zv``) and the
+nodes' environment (``--env MALLOC_ARENA_MAX=2``).
 
 Run: nice -n 5 .venv/bin/python bench/rss_probe.py [--duration-s 420] [--hogs 1] [--no-intruder] [--json out.json]
 """
@@ -60,6 +61,10 @@ def probe(args: argparse.Namespace, out_dir: Path) -> dict:
     from flexaxis_sim.testing import params_file
 
     rng = random.Random(args.seed)
+    laws = tuple(args.laws.split(",")) if args.laws else LAW_NAMES
+    unknown = sorted(set(laws) - set(LAW_NAMES))
+    if unknown:
+        raise SystemExit(f"--laws: unknown law(s) {', '.join(unknown)}; the laws are {', '.join(LAW_NAMES)}")
     nodes = tuple(args.nodes.split(","))
     overrides: dict = {"/**": {"pacing": args.pacing}, "planner": {"retune": "apply"},
                        "monitor": {"output_dir": str(out_dir / "runs"), "bag_name": "probe", "settle_s": 0.5}}
@@ -110,7 +115,7 @@ def probe(args: argparse.Namespace, out_dir: Path) -> dict:
                     client.spin_until(lambda: False, 1.0)
                     continue
                 if args.parameter_changes and rng.random() < 0.1:
-                    client.set_parameters("planner", parameter_change(rng, LAW_NAMES))
+                    client.set_parameters("planner", parameter_change(rng, laws))
                 move = None
                 for preempt in ([False, True] if rng.random() < 0.3 else [False]):
                     if preempt:
@@ -155,6 +160,8 @@ def main() -> int:
     parser.add_argument("--no-intruder", dest="intruder", action="store_false")
     parser.add_argument("--intruder-only", default="", help="the intruder's forgery kinds, comma-separated (soak.py)")
     parser.add_argument("--no-goals", dest="goals", action="store_false")
+    parser.add_argument("--laws", default="", help="the laws the parameter changes pick from, comma-separated "
+                        "(default: every law); with --param planner:law:=NAME, the law the graph starts with")
     parser.add_argument("--no-parameter-changes", dest="parameter_changes", action="store_false")
     parser.add_argument("--param", action="append", default=[], help="NODE:NAME:=VALUE, a node parameter")
     parser.add_argument("--env", action="append", default=[], help="KEY=VALUE in every node's environment")
