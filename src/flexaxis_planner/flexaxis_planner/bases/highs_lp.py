@@ -5,7 +5,10 @@ search solves a run of LPs of one shape whose data change smoothly with the dura
 per unit distance, little from one move to the next): the optimal basis of the previous
 one is a good start for the next (dual simplex, about a third of the iterations). The
 basis is only a start: the optimum does not depend on it (up to round-off, and to the
-choice among tied vertices, which the callers' small L1 term removes).
+choice among tied vertices, which the callers' small L1 term removes). The bases are kept for the
+MAX_BASES shapes used last: the shape follows the duration tried, so a planner that runs for hours meets
+every shape up to MAX_INTERVALS, and an unbounded dict of them (native memory, out of tracemalloc's sight)
+would only grow.
 
 ``highspy`` is called directly rather than through ``scipy.optimize.linprog``, whose
 argument checking and conversions cost about a third of each solve at this size.
@@ -14,17 +17,22 @@ argument checking and conversions cost about a third of each solve at this size.
 from __future__ import annotations
 
 import threading
+from collections import OrderedDict
 
 import highspy
 import numpy as np
 from scipy.sparse import csc_matrix, spmatrix
 
-__all__ = ["solve_lp"]
+__all__ = ["solve_lp", "MAX_BASES"]
+
+MAX_BASES = 256
+"""Optimal bases kept, one per LP shape, the least recently used dropped first: a plan's root search
+visits about ten shapes, so this holds the starts of the last twenty-odd plans."""
 
 _LOCK = threading.RLock()
 _SOLVER: highspy.Highs | None = None
-_BASES: dict[tuple[int, int], highspy.HighsBasis] = {}
-"""The last optimal basis per LP shape (columns, rows)."""
+_BASES: OrderedDict[tuple[int, int], highspy.HighsBasis] = OrderedDict()
+"""The last optimal basis per LP shape (columns, rows), the most recently used last (at most MAX_BASES)."""
 
 
 def _solver() -> highspy.Highs:
@@ -73,4 +81,7 @@ def solve_lp(cost: np.ndarray, a_eq: np.ndarray | spmatrix, b_eq: np.ndarray, bo
                 return solve_lp(cost, a_eq, b_eq, bounds, warm=False, ranged=ranged)
             return None
         _BASES[key] = h.getBasis()
+        _BASES.move_to_end(key)
+        while len(_BASES) > MAX_BASES:
+            _BASES.popitem(last=False)
         return np.array(h.getSolution().col_value, dtype=float)
