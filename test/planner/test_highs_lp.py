@@ -42,3 +42,12 @@ def test_a_reused_shape_is_kept_before_older_ones(no_bases) -> None:
     solve_simplex(MAX_BASES + 1)  # one shape too many: the least recently used goes
     assert (1, 1) in no_bases and (2, 1) not in no_bases
     assert len(no_bases) == MAX_BASES
+
+
+def test_released_solver_is_made_again_and_keeps_the_warm_starts(no_bases) -> None:
+    solve_simplex(5)
+    assert highs_lp._SOLVER is not None
+    highs_lp.release_solver()
+    assert highs_lp._SOLVER is None and (5, 1) in no_bases  # the workspace goes, the warm start stays
+    np.testing.assert_allclose(solve_simplex(5), np.eye(5)[0], atol=1e-12)
+    assert highs_lp._SOLVER is not None

@@ -23,7 +23,7 @@ import highspy
 import numpy as np
 from scipy.sparse import csc_matrix, spmatrix
 
-__all__ = ["solve_lp", "MAX_BASES"]
+__all__ = ["solve_lp", "release_solver", "MAX_BASES"]
 
 MAX_BASES = 256
 """Optimal bases kept, one per LP shape, the least recently used dropped first: a plan's root search
@@ -42,6 +42,15 @@ def _solver() -> highspy.Highs:
         _SOLVER.setOptionValue("output_flag", False)
         _SOLVER.setOptionValue("threads", 1)  # small LPs: no gain from threads, and they compete with the node
     return _SOLVER
+
+
+def release_solver() -> None:
+    """Drop the solver and the workspace it keeps (sized by the largest programme it solved: megabytes of
+    native memory that ``clearModel``/``clearSolver`` do not free); the next :func:`solve_lp` makes a new
+    one (milliseconds). The bases stay: they are the warm starts. Waits for a solve in progress."""
+    global _SOLVER
+    with _LOCK:
+        _SOLVER = None
 
 
 def solve_lp(cost: np.ndarray, a_eq: np.ndarray | spmatrix, b_eq: np.ndarray, bounds: np.ndarray, *,

@@ -77,6 +77,7 @@ from flexaxis_msgs_py.checks import ContractError, brief
 from flexaxis_msgs_py.convert import PathGoal, Report, goal_from_msg, reports_from_msg, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart, path_extra_values
 from flexaxis_msgs_py.path_bounds import goal_size_refusal
+from flexaxis_msgs_py.runtime.allocator import Trimmer, malloc_trim
 from flexaxis_msgs_py.runtime.backlog import BatchedSubscription
 from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard
 from flexaxis_msgs_py.runtime.parameters import Config, ParameterSet, per_joint
@@ -87,6 +88,7 @@ from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
 from flexaxis_msgs_py.stamps import NS_PER_S
 from flexaxis_msgs_py.trust import Endpoint, KnownParticipants, Throttle, full_node_name, publisher_refusal
+from flexaxis_planner.bases.highs_lp import release_solver
 from flexaxis_planner.bases.timed_path import PathPoints
 from flexaxis_planner.filters.shapers import import_designs
 from flexaxis_planner.laws import Motion, path_law_refusal
@@ -223,6 +225,7 @@ class PlannerNode(Node):
         self._retuning = False  # a parameter change of our own retune (it leaves the nominal modes as they are)
         self.goals_superseded = 0  # goals replaced by a later one before a servo tick took them
         self._switch = SwitchInterval()  # lowered while a worker plans or designs
+        self._trimmer = Trimmer(self._release_native)  # once after each move (heartbeat)
         self._planner_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="preempt")
         self.plans = PlanScheduler(self._planner_pool.submit, self._switch)  # moves planned off the tick path
         if not self.lockstep:  # its own thread: a design never delays a preemption's plan
@@ -386,6 +389,7 @@ class PlannerNode(Node):
             self.pacer.forget("monitor")  # the monitor left: it holds nothing back
         if not self.streamer.is_moving:
             self.realtime.gc.between_moves()
+        self._trimmer.idle(not self._in_motion(), self.move_id)
         self.one_graph.check()  # another node publishing this planner's topics: named in an error status
         level = "error" if self.axis_watch.silent or self.one_graph.watch.count else "warn" if self.setpoint_pub.dropped else "ok"
         values = {**publish_values([self.setpoint_pub, self.status_pub, *self.outputs.publishers]), **self.one_graph.values(),
@@ -397,6 +401,13 @@ class PlannerNode(Node):
         if self.lockstep:
             values["waited_on_consumers"] = self.pacer.waited_on_consumers
         self._status(level, "moving" if self.streamer.is_moving else "idle", event="heartbeat", **values)
+
+    @staticmethod
+    def _release_native() -> None:
+        """At rest after a move: the LP solver's workspace dropped and the plan worker's freed memory trimmed
+        (runtime/allocator: without it the worker's arena keeps its high-water mark, the largest programme's)."""
+        release_solver()
+        malloc_trim()
 
     # --- the command-stream input (ros/stream_input) ---------------------------------------------
     def _in_motion(self) -> bool:
