@@ -5,8 +5,9 @@ for ``--duration-s`` (default 420 s) and prints, per node, the least-squares slo
 RssAnon (``/proc/PID/smaps_rollup``) after ``--warm-up-s`` (default 120 s), in MB/h. Every part can be
 switched off to bisect: the goals (``--no-goals``: the graph idles), the intruder (``--no-intruder``),
 the CPU hog (``--hogs 0``), the pacing, the nodes started (``--nodes axis,planner``), node parameters
-(``--param monitor:name:=value``), the laws the parameter changes pick from (``--laws jerk,zv``) and the
-nodes' environment (``--env MALLOC_ARENA_MAX=2``).
+(``--param monitor:name:=value``), the laws the parameter changes pick from (``--laws jerk,zv``), the
+first tour of them, one move each inside the warm-up as in the soak (``soak.law_tour``; ``--no-tour``:
+none) and the nodes' environment (``--env MALLOC_ARENA_MAX=2``).
 
 Run: nice -n 5 .venv/bin/python bench/rss_probe.py [--duration-s 420] [--hogs 1] [--no-intruder] [--json out.json]
 """
@@ -27,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from soak import STROKE, parameter_change, stop_world  # noqa: E402
+from soak import STROKE, law_tour, parameter_change, stop_world  # noqa: E402
 
 
 def memory_mb(pid: int) -> tuple[float, float]:
@@ -108,14 +109,15 @@ def probe(args: argparse.Namespace, out_dir: Path) -> dict:
 
             sampler = threading.Thread(target=sample, daemon=True)
             sampler.start()
+            tour = law_tour(laws) if args.tour and args.parameter_changes else []
             while time.monotonic() - t0 < args.duration_s:
                 for store in (client.statuses, client.reports, client.axis_statuses):
                     del store[:-2000]
                 if not args.goals or "planner" not in nodes:
                     client.spin_until(lambda: False, 1.0)
                     continue
-                if args.parameter_changes and rng.random() < 0.1:
-                    client.set_parameters("planner", parameter_change(rng, laws))
+                if tour or (args.parameter_changes and rng.random() < 0.1):
+                    client.set_parameters("planner", tour.pop(0) if tour else parameter_change(rng, laws))
                 move = None
                 for preempt in ([False, True] if rng.random() < 0.3 else [False]):
                     if preempt:
@@ -162,6 +164,8 @@ def main() -> int:
     parser.add_argument("--no-goals", dest="goals", action="store_false")
     parser.add_argument("--laws", default="", help="the laws the parameter changes pick from, comma-separated "
                         "(default: every law); with --param planner:law:=NAME, the law the graph starts with")
+    parser.add_argument("--no-tour", dest="tour", action="store_false",
+                        help="no first tour of the laws (soak.law_tour): their first moves fall after the warm-up")
     parser.add_argument("--no-parameter-changes", dest="parameter_changes", action="store_false")
     parser.add_argument("--param", action="append", default=[], help="NODE:NAME:=VALUE, a node parameter")
     parser.add_argument("--env", action="append", default=[], help="KEY=VALUE in every node's environment")

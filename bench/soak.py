@@ -4,7 +4,8 @@ For ``--duration-s`` (default 3600) in realtime pacing, beside ``--hogs`` CPU ho
 
 - random goals on the stroke, 30 % of them preempting the move before it ends;
 - random parameter changes of the planner (law among every law, insensitivity, tolerance,
-  jerk_multiple), some of them refused on purpose (out of range);
+  jerk_multiple), some of them refused on purpose (out of range), after a first tour of every law, one
+  move each, inside the warm-up (``law_tour``);
 - an intruder: a second process, node ``intruder``, that for 2 s out of every 60 s publishes, every
   0.5 s, a copy of a real move report with the identified mode moved by 25 % or a replay of one, or a
   forged planner event to the monitor (a move_started while idle, a move_finished with zero late ticks,
@@ -48,7 +49,17 @@ STRANGER_MARGIN_S = 3.0
 """A move this close to a burst may be refused whole: while a stranger publishes on a topic, nothing on it is
 taken (README, "What the domain can and cannot guarantee"); discovery of a publisher that left takes time."""
 WARM_UP_S = 300.0
-"""Memory growth is fitted after this long (imports, DDS discovery and caches filling)."""
+"""Memory growth is fitted after this long (imports, DDS discovery, caches filling and the law tour)."""
+
+
+def law_tour(laws: tuple[str, ...]) -> list[dict]:
+    """The first parameter changes of a run: each law once, in order (a goal follows each), inside the warm-up.
+
+    A law's first move is a step in a node's memory that does not come back: its code paged in (HiGHS's,
+    OpenBLAS's, scipy.sparse's library pages for the LP laws: +5 MB of VmRSS) and its caches filled (bounded).
+    Drawn at random, as the changes after it are, the 17 laws' first moves fell anywhere in the hour, and
+    the slope fitted after the warm-up measured those steps, not a growth (``bench/rss_probe.py --no-tour``)."""
+    return [{"law": law} for law in laws]
 
 
 def rss_mb(pid: int) -> float:
@@ -309,12 +320,13 @@ def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
 
             sampler = threading.Thread(target=sample_memory, daemon=True)
             sampler.start()
+            tour = law_tour(LAW_NAMES)
             while time.monotonic() - t0 < seconds:
                 for store in (client.statuses, client.reports, client.axis_statuses):
                     del store[:-2000]  # an hour of statuses would make every wait scan them all
-                if rng.random() < 0.1:
+                if tour or rng.random() < 0.1:
                     counts["parameter_changes"] += 1
-                    results = client.set_parameters("planner", parameter_change(rng, LAW_NAMES))
+                    results = client.set_parameters("planner", tour.pop(0) if tour else parameter_change(rng, LAW_NAMES))
                     counts["parameter_refusals"] += sum(not ok for ok, _ in results)
                 move = None
                 for preempt in ([False, True] if rng.random() < 0.3 else [False]):

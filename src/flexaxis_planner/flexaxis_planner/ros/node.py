@@ -41,6 +41,9 @@ sent after; a preempting goal keeps its move's settings. A design that fails is 
 ``parameter_rejected``, logged), the settings in use stay and the parameters are set back to them. Lockstep
 checks and designs on set, in the callback, as it plans inline: deterministic, and no deadline to miss.
 
+After each move, at rest, the heartbeat drops the LP solver's workspace and hands malloc's free memory back
+(:mod:`flexaxis_msgs_py.runtime.allocator`): the plan worker's arena would keep the largest programme's.
+
 Planner, axis and monitor each name another publisher of their own topics (a second graph on the domain)
 in an error status from their heartbeat (:mod:`flexaxis_msgs_py.runtime.one_graph`).
 
