@@ -3,7 +3,7 @@
 A node's worker threads allocate from glibc arenas of their own; memory they free stays in the arena
 (resident) until it is trimmed. The planner's plan worker solves the LP laws' programmes there: HiGHS's
 workspace, sized by the largest programme met so far, held about 12 MB of that arena at a plateau
-(``bench/rss_probe.py``, README "Soak"). :class:`Trimmer` releases what is free once per finished
+(``bench/rss_probe.py``; the README, beside ``make soak``). :class:`Trimmer` releases what is free once per finished
 move, from the heartbeat, never while a move streams or a plan runs. Elsewhere than glibc it does nothing.
 """
 
