@@ -180,7 +180,9 @@ def test_move_waits_for_a_stopped_node_beside_cpu_hogs_and_says_it_was_late(star
     succeeds and says the node was late (before: "gone" and exit 1, or "no heartbeat within 10 s")."""
     from flexaxis_sim.graph.load import CpuHogs
 
-    graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}})
+    # 250 Hz: the three nodes then fit in the core the hog leaves (at 1 kHz they need about 1.1 cores, and a starved
+    # axis fell 49 s behind its setpoints, so no report could come): the test is of the verb's wait, not the CPU
+    graph, client = start_graph({"/**": {"pacing": "realtime", "servo_rate_hz": 250.0}, "planner": {"law": "zvd"}})
     client.watch = None  # a node is stopped on purpose
     victim_proc = graph.processes[victim]
     with CpuHogs(1, max_s=120):  # one hog: the node starves for seconds, the graph keeps a share of a core
