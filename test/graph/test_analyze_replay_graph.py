@@ -15,6 +15,7 @@ import pytest
 from flexaxis_msgs_py.moves import REPORT_KEYS, parse_report_values
 from flexaxis_sim.analysis import analyze_bag, compare_values
 from flexaxis_sim.verbs.replay import REPLAY_NODE
+from light_realtime import REALTIME
 
 pytestmark = pytest.mark.graph
 
@@ -102,7 +103,7 @@ def test_replay_names_a_move_the_live_monitor_measures_differently(start_graph, 
 
 
 def test_a_fast_replay_into_a_realtime_monitor_slows_down_to_it_and_loses_nothing(start_graph, bag_path):
-    realtime = {"/**": {"pacing": "realtime"}, "monitor": {"settle_s": SETTLE_S}}
+    realtime = {"/**": REALTIME, "monitor": {"settle_s": SETTLE_S}}
     graph, client = start_graph({**realtime, "planner": {"law": "zvd"}})
     for target in (0.5, 0.1):
         client.wait_report(client.send_goal(["x"], [target]), timeout_s=60)

@@ -15,6 +15,7 @@ import pytest
 
 from flexaxis_sim.bag.reader import open_bag
 from flexaxis_sim.graph.client import GraphClient
+from light_realtime import REALTIME
 
 pytestmark = pytest.mark.graph
 BIN = Path(sys.executable).parent
@@ -128,7 +129,7 @@ def test_launch_names_a_node_that_dies_within_a_second(tmp_path):
 
 @pytest.mark.parametrize("victim", ["planner", "monitor"])
 def test_move_names_a_dead_planner_or_monitor_within_a_second(start_graph, victim):
-    graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}})
+    graph, client = start_graph({"/**": REALTIME, "planner": {"law": "zvd"}})
     move = subprocess.Popen([str(BIN / "flexaxis"), "move", "0.8", "--timeout", "60"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert client.spin_until(lambda: any(r.values.get("event") == "move_started" for r in client.statuses), 30)
@@ -180,9 +181,9 @@ def test_move_waits_for_a_stopped_node_beside_cpu_hogs_and_says_it_was_late(star
     succeeds and says the node was late (before: "gone" and exit 1, or "no heartbeat within 10 s")."""
     from flexaxis_sim.graph.load import CpuHogs
 
-    # 250 Hz: the three nodes then fit in the core the hog leaves (at 1 kHz they need about 1.1 cores, and a starved
-    # axis fell 49 s behind its setpoints, so no report could come): the test is of the verb's wait, not the CPU
-    graph, client = start_graph({"/**": {"pacing": "realtime", "servo_rate_hz": 250.0}, "planner": {"law": "zvd"}})
+    # REALTIME's 250 Hz (at 1 kHz a starved axis fell 49 s behind its setpoints, so no report could come): the test
+    # is of the verb's wait, not the CPU
+    graph, client = start_graph({"/**": REALTIME, "planner": {"law": "zvd"}})
     client.watch = None  # a node is stopped on purpose
     victim_proc = graph.processes[victim]
     with CpuHogs(1, max_s=120):  # one hog: the node starves for seconds, the graph keeps a share of a core

@@ -18,6 +18,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from flexaxis_msgs_py import qos, topics
 from flexaxis_sim.nodes.setpoint_guard import POSITION_MARGIN
+from light_realtime import REALTIME
 
 pytestmark = pytest.mark.graph
 FUZZ_FRAME = "fuzz"
@@ -106,7 +107,7 @@ message = st.tuples(st.booleans(), names, st.lists(values, max_size=3), st.lists
 
 
 def test_fuzz_random_goals_and_setpoints_into_a_live_graph(start_graph):
-    graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}})
+    graph, client = start_graph({"/**": REALTIME, "planner": {"law": "zvd"}})
     streams = Streams(client)
     setpoint_pub = client.node.create_publisher(JointTrajectory, topics.SETPOINT, qos.SETPOINT_QOS)
     client.spin_until(lambda: len(streams.setpoints) > 100, 10.0)

@@ -13,6 +13,7 @@ import yaml
 from flexaxis_msgs_py.cdr import decode_joint_state, decode_setpoint
 from flexaxis_sim.bag.reader import open_bag
 from flexaxis_sim.graph.load import CpuHogs
+from light_realtime import REALTIME, SERVO_RATE_HZ
 
 pytestmark = pytest.mark.graph
 PERIOD_NS = 1_000_000
@@ -71,7 +72,7 @@ def test_realtime_streaming_under_cpu_load_counts_every_lost_sample(start_graph,
 
 
 def test_axis_killed_mid_move_is_reported_within_a_second_and_a_restarted_axis_is_picked_up(start_graph):
-    graph, client = start_graph({"/**": {"pacing": "realtime"}, "planner": {"law": "zvd"}, "monitor": {"settle_s": 1.0}})
+    graph, client = start_graph({"/**": REALTIME, "planner": {"law": "zvd"}, "monitor": {"settle_s": 1.0}})
     move = client.send_goal(["x"], [0.9])
     client.spin_until(lambda: False, 0.4)
     client.watch = None  # the axis dies on purpose
@@ -93,7 +94,7 @@ def test_axis_killed_mid_move_is_reported_within_a_second_and_a_restarted_axis_i
     assert noticed_after_s < 1.0, event.message
     # … and both reports reached this client soon after (its own delays included on a loaded machine).
     assert planner_s < 2.0 and monitor_s < 2.0, (planner_s, monitor_s)
-    assert int(report.values["lost_encoder"]) > 500 and "measurement incomplete" in report.message
+    assert int(report.values["lost_encoder"]) > 0.5 * SERVO_RATE_HZ and "measurement incomplete" in report.message
     assert graph.processes["planner"].poll() is None and graph.processes["monitor"].poll() is None
 
     client.axis_statuses.clear()  # readiness from the new axis's own statuses, not the killed one's last
@@ -103,6 +104,6 @@ def test_axis_killed_mid_move_is_reported_within_a_second_and_a_restarted_axis_i
     again = client.send_goal(["x"], [0.2])
     (after,) = client.wait_report(again, timeout_s=30)
     client.watch = graph.check_alive
-    window = round((again.duration_s + 1.0) * 1e3) + 1
+    window = round((again.duration_s + 1.0) * SERVO_RATE_HZ) + 1
     assert int(after.values["lost_encoder"]) <= 0.01 * window  # the new axis answers the whole move
     graph.check_alive()
