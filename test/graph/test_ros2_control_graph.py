@@ -68,7 +68,11 @@ def run(flexaxis_graph, outputs, axis_input, feedback):
     return report
 
 
-@pytest.mark.xfail(strict=False, reason="known regression since the drive guard, trust and one-graph changes: in this three-graph run the monitor intermittently loses the axis's joint_states (535 and 1726 of 1725 measurements lost in two runs) or measures a late joint_trajectory start (0.08-11 mm); the same test passes on the code before them")
+@pytest.mark.xfail(strict=False, reason="known defect of the realtime forward_command path, not of the drive guard: on a quiet "
+                   "2-core machine the setpoints reach the monitor's recorder 0.1-0.7 s after their stamps, the commands come "
+                   "in catch-up bursts, and the axis's answer stamps (t_0 + k dt, t_0 the least-delayed arrival) then bunch up (half the gaps under "
+                   "1 ms), so the monitor's resampling misaligns (0.13-0.36 mm against 0.06 um offline) and the first 1.1 s of "
+                   "answers are missing; the code before the guard (7fa52f9) fails the same way on this machine")
 def test_forward_command_and_joint_trajectory_match_the_flexaxis_stream(flexaxis_graph):
     stream = run(flexaxis_graph, ["flexaxis"], "flexaxis", "")
     forward = run(flexaxis_graph, ["flexaxis", "forward_command"], "forward_command", "joint_states")
