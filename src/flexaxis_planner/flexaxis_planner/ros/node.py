@@ -352,7 +352,12 @@ class PlannerNode(Node):
         if not self._timer_started and isinstance(self.pacer, RealtimePacing):
             # The grid in phase with the timer: the next tick due now (less a margin for a call a little
             # early), so a tick is late by how late its timer call is, and start-up's delay is no overrun.
-            self.pacer.wall0_ns = now - TIMER_MARGIN_NS - self.tick * self.servo_clock.period_ns
+            # Its stamp is now too: stamps from the node's construction would lag the clock by its start-up
+            # (about 0.1 s), and a controller taking the stamps as times (JTC's header.stamp) would start late.
+            period = self.servo_clock.period_ns
+            self.pacer.wall0_ns = now - TIMER_MARGIN_NS - self.tick * period
+            ros_now = self.get_clock().now().nanoseconds - (time.monotonic_ns() - now)  # the ROS time at `now`
+            self.servo_clock = ServoClock(ros_now - TIMER_MARGIN_NS - self.tick * period, period)
         self._timer_started = True
         if self._design is not None:
             self._take_design()
