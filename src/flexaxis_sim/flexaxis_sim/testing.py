@@ -137,9 +137,10 @@ def flexaxis_graph(tmp_path: Path, request: pytest.FixtureRequest, monkeypatch: 
             joints = tuple(overrides.get("planner", {}).get("joints", ("x",)))
             running = RunningGraph(graph, client, tuple(nodes), Path(monitor["output_dir"]) / monitor["bag_name"], joints)
             started.append(running)
-            reads_setpoints = ("monitor" in nodes) + ("axis" in nodes and overrides.get("axis", {}).get("input", "flexaxis") == "flexaxis")
+            axis_streams = "axis" in nodes and overrides.get("axis", {}).get("input", "flexaxis") == "flexaxis"
+            reads_setpoints = ("monitor" in nodes) + axis_streams
             client.wait_for_nodes(tuple(nodes), timeout_s=START_TIMEOUT_S, setpoint_consumers=reads_setpoints,
-                                  controller_consumers=controller_consumers(overrides, nodes))
+                                  controller_consumers=controller_consumers(overrides, nodes), axis_answers=axis_streams)
         except TimeoutError:
             graph.check_alive()  # a node that died says why
             raise

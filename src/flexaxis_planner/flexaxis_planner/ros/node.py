@@ -416,7 +416,8 @@ class PlannerNode(Node):
         self.one_graph.check()  # another node publishing this planner's topics: named in an error status
         level = "error" if self.axis_watch.silent or self.one_graph.watch.count else "warn" if self.setpoint_pub.dropped else "ok"
         values = {**publish_values([self.setpoint_pub, self.status_pub, *self.outputs.publishers]), **self.one_graph.values(),
-                  "axis_silent": self.axis_watch.silent, **self.lateness.total.as_values(), **self.realtime.values(),
+                  "axis_silent": self.axis_watch.silent, "axis_heard": self.axis_watch.last_ns is not None,
+                  **self.lateness.total.as_values(), **self.realtime.values(),
                   "goals_superseded": self.goals_superseded, "setpoints_withheld": self.safe.trips_total,
                   **self._retune_refusals.as_values(), **(self.stream.values() if self.stream is not None else {"input": GOALS})}
         if self.outputs.publishers:  # the ros2_control controllers' side (the least matched of them)
