@@ -22,7 +22,8 @@ def heartbeat(node, statuses) -> dict:
 def test_axis_heard_turns_true_with_the_first_encoder_answer_and_stays(planner):
     node, sent, statuses = planner()
     node._on_timer()  # setpoints go out; nothing answers yet
-    assert sent and heartbeat(node, statuses)["axis_heard"] == "false"
+    first = heartbeat(node, statuses)
+    assert sent and first["axis_heard"] == "false" and first["pacing"] == "realtime"  # readiness waits on it in realtime
     node._on_encoder(encode_joint_state(node.servo_clock.stamp_ns(0), ("x",), [0.0]))
     assert heartbeat(node, statuses)["axis_heard"] == "true"
     assert heartbeat(node, statuses)["axis_heard"] == "true"  # a later silence is axis_silent's to say

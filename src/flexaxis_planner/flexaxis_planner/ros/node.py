@@ -417,6 +417,7 @@ class PlannerNode(Node):
         level = "error" if self.axis_watch.silent or self.one_graph.watch.count else "warn" if self.setpoint_pub.dropped else "ok"
         values = {**publish_values([self.setpoint_pub, self.status_pub, *self.outputs.publishers]), **self.one_graph.values(),
                   "axis_silent": self.axis_watch.silent, "axis_heard": self.axis_watch.last_ns is not None,
+                  "pacing": self.config["pacing"],
                   **self.lateness.total.as_values(), **self.realtime.values(),
                   "goals_superseded": self.goals_superseded, "setpoints_withheld": self.safe.trips_total,
                   **self._retune_refusals.as_values(), **(self.stream.values() if self.stream is not None else {"input": GOALS})}

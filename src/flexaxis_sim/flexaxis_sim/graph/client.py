@@ -121,9 +121,10 @@ class GraphClient:
         ``controller_consumers``: how many subscriptions each of the planner's ros2_control publishers must
         have matched (the axis taking that input, and the monitor, which records every topic it discovers):
         the one-shot joint_trajectory message is lost to a subscriber its publisher has not matched yet.
-        ``axis_answers``: the planner must have heard an encoder answer (its heartbeat's ``axis_heard``; default:
-        when the axis is started and reads ``flexaxis/setpoint``). A matched publisher is not yet a delivered
-        message: on a busy host a goal sent on the match alone was streamed to an axis that never answered.
+        ``axis_answers``: a realtime planner must have heard an encoder answer (its heartbeat's ``axis_heard``;
+        default: when the axis is started and reads ``flexaxis/setpoint``). A matched publisher is not yet a
+        delivered message: on a busy host a goal sent on the match alone was streamed to an axis that never
+        answered. A lockstep planner sends nothing at rest and waits for each answer in a move: nothing to hear.
         """
         consumers = len([n for n in names if n != "planner"]) if setpoint_consumers is None else setpoint_consumers
         answers = ("axis" in names and setpoint_consumers is None) if axis_answers is None else axis_answers
@@ -146,7 +147,7 @@ class GraphClient:
             beats = [r for r in self.statuses if r.values.get("event") == "heartbeat"]
             if not beats or int(beats[-1].values["setpoint_subscribers"]) < consumers or self.goal_pub.get_subscription_count() == 0:
                 return False
-            if answers and beats[-1].values.get("axis_heard") != "true":
+            if answers and beats[-1].values.get("pacing") == "realtime" and beats[-1].values.get("axis_heard") != "true":
                 return False
             return "axis" not in names or int(beats[-1].values.get("controller_subscribers", controller_consumers)) >= controller_consumers
 
