@@ -10,6 +10,5 @@ keep the default rate.
 from __future__ import annotations
 
 SERVO_RATE_HZ = 250.0
-PERIOD_NS = round(1e9 / SERVO_RATE_HZ)
 REALTIME = {"pacing": "realtime", "servo_rate_hz": SERVO_RATE_HZ}
 """Overrides for every node (``{"/**": REALTIME}``)."""
