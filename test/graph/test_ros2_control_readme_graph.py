@@ -324,7 +324,9 @@ for n, value in enumerate(values):
     time.sleep(max(0.0, t0 + n * period - time.monotonic()))  # pacing a publisher, not waiting on a state
     pub.publish(Float64MultiArray(data=[value]))
     sent.append(time.monotonic())
-json.dump(sent, open(sent_path, "w"))
+with open(sent_path + ".part", "w") as f:  # whole or absent: the test reads it once it exists
+    json.dump(sent, f)
+os.replace(sent_path + ".part", sent_path)
 node.destroy_node()
 rclpy.shutdown()
 '''
@@ -343,16 +345,26 @@ class Teleop:
              repr(PERIOD_S), "1" if fifo else "0"], stdout=self.log.open("w"), stderr=subprocess.STDOUT)
 
     def done(self) -> bool:
-        return self.process.poll() is not None
+        """Every command sent (the publish times written, just before the teleop shuts rclpy down), or the
+        process ended without (its log says why: :meth:`sent`). Not the exit alone: a middleware shutting down
+        beside real-time threads may take its time, and it is not what the output waits for."""
+        return self.sent_path.exists() or self.process.poll() is not None
 
     def sent(self) -> list[float]:
-        assert self.process.returncode == 0, self.log.read_text()[-2000:]
+        assert self.sent_path.exists(), f"the teleop ended (exit {self.process.poll()}) before sending all:\n{self.tail()}"
         return json.loads(self.sent_path.read_text())
 
+    def tail(self) -> str:
+        return self.log.read_text()[-2000:] if self.log.exists() else ""
+
     def stop(self) -> None:
-        if not self.done():
+        if self.process.poll() is None:
             self.process.terminate()
-        self.process.wait(timeout=10.0)
+        try:
+            self.process.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait(timeout=5.0)
 
 
 def time_at(t: np.ndarray, y: np.ndarray, level: float) -> tuple[float, float, float]:
@@ -428,11 +440,25 @@ def test_the_readme_example_shapes_a_teleop_stream_for_forward_command_controlle
         rest = int(duration_s / DT)
 
         def settled() -> bool:  # every command sent, then a filter length of output at rest on the last
+            if not running.alive():
+                raise AssertionError(f"the example's planner ended (exit {running.process.returncode}):\n"
+                                     f"{running.tail()}")
             last = max(received)
             return teleop.done() and abs(received[last] - END) <= EXACT and all(
                 received.get(k) == received[last] for k in range(last - rest, last))
 
-        assert client.spin_until(settled, 30.0, extend=client.late_s), "the output did not rest on the last command"
+        def unsettled() -> str:  # what the output did instead, for the failure's message
+            snapshot = received.copy()
+            last = max(snapshot)
+            window = [snapshot.get(k) for k in range(last - rest, last + 1)]
+            stream = {k: v for k, v in (beats[-1][1] if beats else {}).items() if k.startswith("stream_")}
+            return (f"the output did not rest on the last command {END} m: teleop done {teleop.done()} (exit "
+                    f"{teleop.process.poll()}), {len(snapshot)} outputs to sequence {last}, the last {snapshot[last]!r}; "
+                    f"missing in the last {rest + 1}: {sum(v is None for v in window)}, distinct values "
+                    f"{len(set(window))}; the planner's last heartbeat: {stream}\nteleop:\n{teleop.tail()}\n"
+                    f"planner:\n{running.tail()}")
+
+        assert client.spin_until(settled, 30.0, extend=client.late_s), unsettled()
         sent = teleop.sent()
         assert len(sent) == len(values)
         # the output tick by tick from the origin, NaN where this reader lost a message (a loaded machine)
