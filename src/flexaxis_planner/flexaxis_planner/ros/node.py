@@ -155,6 +155,9 @@ REPORT_SOURCE_CHECK_S = 0.1
 """A goal waiting for a move report asks this often whether one can come (the monitor alone on the topic)."""
 TIMER_MARGIN_NS = 50_000
 """Realtime pacing: the first timer call is this much after its tick's due time (a call a little early still sends it)."""
+REBASE_CONFIRM_S = 0.02
+"""After starting where the axis holds, the next hold is believed only once the axis has answered setpoints this
+long after that start: an axis running behind declares holds of the stream it is still working through."""
 
 
 @dataclass
@@ -268,6 +271,7 @@ class PlannerNode(Node):
         self._progress_sub = None
         self.axis_watch = SilenceWatch(round(AXIS_SILENCE_S * NS_PER_S))
         self._answered = -1  # highest tick the encoder answered
+        self._rebased_tick: int | None = None  # the tick the planner last started where the axis holds
         if self.lockstep:
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, servo_qos, raw=True)
             self._progress_sub = self.create_subscription(
@@ -966,9 +970,15 @@ class PlannerNode(Node):
                 raise ValueError(line)
 
     def _start_where_the_axis_holds(self) -> None:
-        """Idle, and the axis holds elsewhere (a restarted planner, a stream it refused): the streamer starts there."""
+        """Idle, and the axis holds elsewhere (a restarted planner, a stream it refused): the streamer starts there.
+        Once per hold the axis declared after answering the last such start (:data:`REBASE_CONFIRM_S`): a hold
+        declared while it still worked through the stream before (an axis seconds behind) is not the one it keeps,
+        and following it would step the setpoints back and forth between two holds."""
         declared = self.axis_declared
         if self.stream is not None:  # a stream starts where the planner holds (README, "Command streams")
+            return
+        if self._rebased_tick is not None and \
+                self._answered < self._rebased_tick + self.servo_clock.ticks_in(REBASE_CONFIRM_S):
             return
         if declared is None or declared.held_position is None or self.streamer.is_moving or self.plans.busy \
                 or self._latest_goal is not None or not set(self.joints) <= set(declared.joints):
@@ -982,6 +992,7 @@ class PlannerNode(Node):
             self._throttled_log.error("start_at_axis", f"cannot start where the axis holds: {brief(str(exc))}")
             return
         self.safe.held_at(held)  # the last check continues from where the axis is, not from the setpoints it refused
+        self._rebased_tick = self.tick
         message = f"the axis holds at {[round(float(x), 9) for x in held]} m: streaming from there"
         self.get_logger().warning(message)
         self._status("warn", message, event="start_at_axis")
