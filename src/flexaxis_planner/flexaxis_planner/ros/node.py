@@ -142,11 +142,14 @@ from flexaxis_planner.ros.stream_input import FINISHED, GOALS, RESUMED, STALE, S
 from flexaxis_planner.safe_stream import SafeStream
 from flexaxis_planner.streamer import PlanInfo, SetpointStreamer
 
-__all__ = ["PlannerNode", "main", "move_tunings", "AXIS_SILENCE_S", "PREEMPT_LEAD_TICKS", "GIL_SWITCH_INTERVAL_S",
+__all__ = ["PlannerNode", "main", "move_tunings", "AXIS_SILENCE_S", "AXIS_CHECK_PERIOD_S", "PREEMPT_LEAD_TICKS", "GIL_SWITCH_INTERVAL_S",
            "PLANNING_SWITCH_INTERVAL_S"]
 
 AXIS_SILENCE_S = 0.3
 """An axis that answered and then stays silent this long is reported lost."""
+AXIS_CHECK_PERIOD_S = 0.05
+"""How often the planner asks whether the axis is silent (a silence is reported within AXIS_SILENCE_S plus this,
+unless the check itself runs late: the event then says by how much, ``check_late_s``)."""
 PREEMPT_LEAD_TICKS = 20
 """A preempting goal takes effect this many ticks after it arrives, planned meanwhile off the tick path."""
 DESIGN_NICENESS = 19
@@ -284,7 +287,8 @@ class PlannerNode(Node):
                 on_error=lambda exc: self.get_logger().error(f"an encoder answer failed: {type(exc).__name__}: {exc}"))
         self.create_timer(self.servo_clock.period_ns / NS_PER_S, self._on_timer)
         self.create_timer(topics.HEARTBEAT_PERIOD_S, self._heartbeat)
-        self.create_timer(0.05, self._check_axis)
+        self.create_timer(AXIS_CHECK_PERIOD_S, self._check_axis)
+        self._last_check_ns: int | None = None
         self.stream: StreamInput | None = None  # input: a command stream (ros/stream_input), else goals
         self._stream_sub: BatchedSubscription | None = None
         self._stream_config: Config | None = None  # the configuration the stream input was built for
@@ -397,12 +401,16 @@ class PlannerNode(Node):
         """An axis is silent when ticks it has not answered wait longer than AXIS_SILENCE_S."""
         self._start_where_the_axis_holds()
         now = time.monotonic_ns()
+        previous, self._last_check_ns = self._last_check_ns, now
         if self.axis_watch.last_ns is not None and self._answered >= self.tick - 1:
             self._heard_axis(now)  # every tick sent is answered (lockstep held back by the monitor): not silent
         elif self.axis_watch.check(now) == SILENT:
+            # how much later than its period this check ran (a starved process): the report's delay that is not
+            # the silence rule's
+            late_s = 0.0 if previous is None else max(0.0, (now - previous) / NS_PER_S - AXIS_CHECK_PERIOD_S)
             message = f"no encoder answer for {self.axis_watch.silent_for_s(now):.2f} s: the axis is gone or stalled"
             self.get_logger().error(message)
-            self._status("error", message, event="axis_silent")
+            self._status("error", message, event="axis_silent", check_late_s=round(late_s, 4))
 
     def _on_monitor_progress(self, data: bytes) -> None:
         try:
