@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from flexaxis_sim.measure.identification import esprit_poles, identify_mode
+from flexaxis_sim.measure import identification
+from flexaxis_sim.measure.identification import esprit_poles, fitted_response, identify_mode
 
 
 def damped(t: np.ndarray, amplitude: float, f: float, zeta: float, phase: float) -> np.ndarray:
@@ -50,6 +51,36 @@ def test_higher_mode_is_found_in_range() -> None:
     assert identify_mode(t, signal).frequency_hz == pytest.approx(31.0, rel=1e-4)  # the larger one
     low = identify_mode(t, signal, frequency_range_hz=(1.0, 20.0))
     assert low.frequency_hz == pytest.approx(9.8, rel=1e-4)
+
+
+def test_a_growing_noise_pole_on_a_long_record_neither_overflows_nor_spoils_the_fit(monkeypatch) -> None:
+    """ESPRIT of noise can return a pole well outside the unit circle (Re s > 0): over a 6 s window e^{s t} of a
+    300 /s pole is e^{1800}, which overflowed and handed LAPACK infinities (``DLASCL parameter number 4 had an
+    illegal value`` in a monitor's log, and NaN metrics). The fit must be that of the other poles, which span
+    the signal exactly, the growing pole's amplitude zero."""
+    dt = 1e-3
+    t = np.arange(6000) * dt
+    true = damped(t, 5e-4, 9.8, 0.0132, 0.7) + 2e-4
+    w = 2 * math.pi * 9.8
+    mode = complex(-0.0132 * w, w * math.sqrt(1 - 0.0132**2))
+    growing = complex(300.0, 2 * math.pi * 40.0)
+    real_esprit = identification.esprit_poles
+
+    def with_a_growing_pole(signal, dt_reduced, order):
+        poles = real_esprit(signal, dt_reduced, order)
+        return np.concatenate([poles[:-2], [growing, growing.conjugate()]])
+
+    monkeypatch.setattr(identification, "esprit_poles", with_a_growing_pole)
+    with np.errstate(all="raise", under="ignore"):
+        found = identify_mode(t, true, order=6, windows=0)
+        poles = np.array([mode, mode.conjugate(), 0.0, growing, growing.conjugate()])
+        fit = fitted_response(t, true, poles)
+    assert found.frequency_hz == pytest.approx(9.8, rel=1e-6)
+    assert found.amplitude == pytest.approx(5e-4, rel=1e-6)
+    # the exact poles and the growing one: the signal to round-off (5e-4 m in 1e-16 relative, a 6000-row fit)
+    assert np.max(np.abs(fit - true)) < 1e-12
+    amplitudes, rms = identification._fit_amplitudes(t, true, poles)
+    assert np.all(np.isfinite(amplitudes)) and abs(amplitudes[3]) == 0.0 and rms < 1e-12
 
 
 def test_bad_input_raises() -> None:

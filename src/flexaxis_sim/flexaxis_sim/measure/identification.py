@@ -87,11 +87,24 @@ def esprit_poles(signal: np.ndarray, dt: float, order: int) -> np.ndarray:
     return np.log(z) / dt
 
 
+def _scaled_fit(t: np.ndarray, signal: np.ndarray, poles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The basis of the poles' exponentials, each column referred to the end of the record where its pole grows
+    (e^{s(t − t_ref)}, t_ref = t[−1] for Re s > 0, else t[0]: no column exceeds 1), its least-squares
+    amplitudes, and each column's e^{−s·t_ref} (at most 1). Without the scaling a growing pole ESPRIT fits to
+    noise on a long record overflows e^{s t} and hands LAPACK infinities; a column scaling leaves the fit as is."""
+    span = t - t[0]
+    ref = np.where(poles.real > 0.0, float(span[-1]), 0.0)
+    basis = np.exp((span[:, None] - ref[None, :]) * poles[None, :])
+    scaled = np.linalg.lstsq(basis, signal.astype(complex), rcond=None)[0]
+    return basis, scaled, np.exp(-poles * ref)
+
+
 def _fit_amplitudes(t: np.ndarray, signal: np.ndarray, poles: np.ndarray) -> tuple[np.ndarray, float]:
-    basis = np.exp(np.outer(t - t[0], poles))
-    amplitudes = np.linalg.lstsq(basis, signal.astype(complex), rcond=None)[0]
-    residual = signal - (basis @ amplitudes).real
-    return amplitudes, float(np.sqrt(np.mean(residual**2)))
+    """Least-squares complex amplitudes at t[0] of the poles' exponentials (a pole growing past the floats'
+    range over the record gets 0: no mode), and the fit residual's rms."""
+    basis, scaled, back = _scaled_fit(t, signal, poles)
+    residual = signal - (basis @ scaled).real
+    return scaled * back, float(np.sqrt(np.mean(residual**2)))
 
 
 def _block_average(signal: np.ndarray, t: np.ndarray, max_samples: int) -> tuple[np.ndarray, float]:
@@ -255,5 +268,5 @@ def uniform_samples(t: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.n
 
 def fitted_response(t: np.ndarray, signal: np.ndarray, poles: np.ndarray) -> np.ndarray:
     """The least-squares sum of damped exponentials with ``poles`` (rad/s) fitted to ``signal``: what was identified."""
-    amplitudes, _ = _fit_amplitudes(t, signal, poles)
-    return (np.exp(np.outer(t - t[0], poles)) @ amplitudes).real
+    basis, scaled, _ = _scaled_fit(t, signal, poles)
+    return (basis @ scaled).real
