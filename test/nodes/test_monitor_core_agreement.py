@@ -75,29 +75,43 @@ def stream(joints: tuple[str, ...], feedback: bool) -> list[tuple[str, bytes]]:
     return out
 
 
-@pytest.mark.parametrize("name", sorted(CONFIGS))
-def test_the_node_reports_what_analyze_recomputes_from_its_bag(ros_context, tmp_path, name):
+ARRIVAL_NS = 333_333
+"""Between two messages' arrivals on the node's clock (three per servo period), whatever this machine's speed."""
+
+
+def feed(ros_context, tmp_path, config: dict, messages: list[tuple[str, bytes]],
+         arrival_ns: int = ARRIVAL_NS) -> list[Report]:
+    """A monitor node fed ``messages`` through its subscription callbacks, one every ``arrival_ns`` of an arrival
+    clock of its own; the move reports it published."""
     import rclpy
 
     from flexaxis_sim.nodes.monitor_node import MonitorNode
 
-    config = {"settle_s": SETTLE_S, "pacing": "realtime", **CONFIGS[name]}
-    joints = tuple(config.get("joints", ["x"]))
     node = MonitorNode(context=ros_context, parameter_overrides=[
         rclpy.parameter.Parameter("output_dir", value=str(tmp_path)), rclpy.parameter.Parameter("bag_name", value="bag"),
         *(rclpy.parameter.Parameter(k, value=v) for k, v in config.items())])
     node._endpoints_of = lambda topic: [Endpoint("planner", "/", (1,) * 16)]  # the graph: the planner alone
+    clock = iter(range(T0_NS, T0_NS + arrival_ns * (len(messages) + 1), arrival_ns))
+    node.arrival_clock = lambda: next(clock)
     published: list[Report] = []
     publish = node.report_pub.publish
     node.report_pub.publish = lambda msg: published.extend(reports_from_msg(msg)) or publish(msg)
     callbacks = {sub.topic_name: sub.callback for sub in node._recorders}
     try:
-        for topic, data in stream(joints, "feedback_topic" in config):
+        for topic, data in messages:
             callbacks[node.resolve_topic_name(topic)](data)
         assert node.rejected == 0
     finally:
         node.close()
         node.destroy_node()
+    return published
+
+
+@pytest.mark.parametrize("name", sorted(CONFIGS))
+def test_the_node_reports_what_analyze_recomputes_from_its_bag(ros_context, tmp_path, name):
+    config = {"settle_s": SETTLE_S, "pacing": "realtime", **CONFIGS[name]}
+    joints = tuple(config.get("joints", ["x"]))
+    published = feed(ros_context, tmp_path, config, stream(joints, "feedback_topic" in config))
 
     assert [(int(r.values["move_id"]), r.hardware_id) for r in published] == [(m, j) for m in (1, 2) for j in joints]
     analysis = analyze_bag(tmp_path / "bag")
@@ -136,3 +150,28 @@ def test_recorded_settings_are_the_monitor_parameter_tables():
     recorded = MonitorSettings().recorded()
     assert list(recorded) == [f"monitor.{n}" for n in RECORDED_SETTINGS]
     assert "kfv" not in {p.name for p in MONITOR_PARAMS}  # the plant's, not the measurement's
+
+
+def test_an_axis_gone_mid_move_is_reported_early_and_analyze_does_the_same(ros_context, tmp_path):
+    """Measurements held back for 0.5 s of arrivals while setpoints flow (a starved axis), then delivered in a
+    burst: the node reports the open move at once with what had arrived ("the axis is gone"), and analyze, which
+    finds the late measurements in the bag, reports the same numbers (on the code before the rule moved into the
+    core, analyze measured the whole window: the CI's lost_setpoints/lost_encoder mismatch)."""
+    config = {"settle_s": SETTLE_S, "pacing": "realtime", "measure": "load"}
+    messages = [(topic, data) for topic, data in stream(("x",), False) if topic != "flexaxis/joint_states"]
+    measured = [i for i, (topic, _) in enumerate(messages) if topic == "flexaxis/load_states"]
+    held = measured[300:800]  # ticks 300-799: their 500 setpoints arrive 0.5 s after the last measurement
+    late = [messages[i] for i in held]
+    kept = [m for i, m in enumerate(messages) if i not in set(held)]
+    at = kept.index(messages[measured[800]])
+    messages = kept[:at] + late + kept[at:]  # delivered in a burst before tick 800's
+    published = feed(ros_context, tmp_path, config, messages, arrival_ns=1_000_000)  # one a servo period
+    assert [int(r.values["move_id"]) for r in published] == [1, 2]
+    first = parse_report_values(published[0].values)
+    assert first["lost_encoder"] > 0 and first["preempted"] is False  # closed early, not by the second move
+    analysis = analyze_bag(tmp_path / "bag")
+    assert [m.values["move_id"] for m in analysis.moves] == [1, 2]
+    for move, live in zip(analysis.moves, published):
+        assert move.matches_monitor is True, move.mismatches
+        assert compare_values(move.values, parse_report_values(live.values)) == ()
+

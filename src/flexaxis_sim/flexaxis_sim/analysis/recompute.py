@@ -130,9 +130,9 @@ class _Recording:
         for message in bag.messages(topics.wanted):
             self.counts[message.topic] += 1
             if message.topic == topics.setpoint:
-                self.results += core.setpoint(message.data)
+                self.results += core.setpoint(message.data, message.log_time_ns)
             elif message.topic == topics.measured:
-                self.results += core.measured(message.data)
+                self.results += core.measured(message.data, message.log_time_ns)
             elif message.topic == topics.planner_status:
                 self.results += core.planner_status(message.data, lambda data: deserialize_reports(data, message.type_name))
             else:

@@ -11,8 +11,10 @@ needs the graph, is the node's: it hands its verdict in) and cuts the moves with
 :class:`~flexaxis_sim.measure.move_tracker.MoveTracker`.
 
 The monitor node feeds it from its subscriptions, ``flexaxis analyze`` from the bag in file order
-(the order the monitor handled the messages: it records a message, then hands it over), so both
-give the same moves by construction. What the node needs to say about a message it could not use
+(the order the monitor handled the messages: it records a message, then hands it over, with the
+message's log time as its arrival), so both give the same moves by construction, the axis gone
+included: measurements silent for :data:`MEASURE_SILENCE_S` of arrivals while setpoints still arrive
+close the open move with what came (:meth:`MonitorCore.take_silence` says when). What the node needs to say about a message it could not use
 goes to ``on_problem(kind, error)`` (kinds: :data:`PROBLEM_KINDS`); the core counts them too.
 
 :class:`MonitorSettings` is what the measurement depends on, checked once; the monitor records it
@@ -37,7 +39,7 @@ from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker, late_grac
 from flexaxis_sim.measure.planner_events import PlannerEventGate
 from flexaxis_sim.measure.stream_check import StreamCheck
 
-__all__ = ["MEASURES", "MonitorCore", "MonitorSettings", "PROBLEM_KINDS", "parse_joints"]
+__all__ = ["MEASURES", "MEASURE_SILENCE_S", "MonitorCore", "MonitorSettings", "PROBLEM_KINDS", "Silence", "parse_joints"]
 
 MEASURES = ("load", "encoder")
 PROBLEM_KINDS = ("setpoint", "measured", "feedback", "planner_status_undecodable", "planner_status", "axis_status",
@@ -47,6 +49,21 @@ status that does not decode, or whose move event breaks the contract; an axis st
 move whose samples the metrics refuse."""
 RECORDED = ("kv", "settle_s", "band_m", "measure", "pacing", "servo_rate_hz", "feedback_topic", "joints")
 """The settings a bag records, in this order (``nodes/monitor_params.RECORDED_SETTINGS``)."""
+MEASURE_SILENCE_S = {"realtime": 0.3, "lockstep": 10.0}
+"""Measurements silent this long (between arrivals) while setpoints still arrive: the axis is gone, the open
+move is reported. Lockstep waits longer: there a starved axis only slows the loop down (the planner nudges a
+stalled loop every 0.2 s), and a move closed early would differ from run to run; beside two CPU hogs and the
+demo's three graphs an axis went 3.1 s without an answer and was alive."""
+
+
+@dataclass(frozen=True)
+class Silence:
+    """The measurements fell silent: for how long at the setpoint that noticed it, and the move reported for it."""
+
+    silent_s: float
+    move_id: int | None
+
+
 FACTS_KEPT = 16
 """Moves whose facts from the other nodes (late ticks, bridged setpoints) are kept for their report."""
 REPORT_HOLD_NS = 4_000_000_000
@@ -133,6 +150,10 @@ class MonitorCore:
         self._facts: dict[int, dict[str, str]] = {}
         self._held: deque[tuple[MoveResult, int]] = deque()  # realtime reports waiting for their move_finished
         self._idle_after = -1  # move id of the last planner status saying it stands still, since the last move_started
+        self._silence_ns = round(MEASURE_SILENCE_S[settings.pacing] * 1e9)
+        self._measured_at: int | None = None  # arrival of the last measurement (ns, the recording's clock)
+        self._silent = False  # reported silent, until a measurement arrives
+        self._silence: Silence | None = None  # the last silence noticed, until taken
 
     @property
     def open_move(self) -> MoveStart | None:
@@ -157,8 +178,25 @@ class MonitorCore:
         self.tracker.settle_s, self.tracker.band_m, self.tracker.kv = settings.settle_s, settings.band_m, settings.kv
 
     # --- the servo streams --------------------------------------------------------------
-    def setpoint(self, data: bytes) -> list[MoveResult]:
-        """One ``flexaxis/setpoint`` message (CDR)."""
+    def setpoint(self, data: bytes, arrival_ns: int | None = None) -> list[MoveResult]:
+        """One ``flexaxis/setpoint`` message (CDR), arrived at ``arrival_ns`` (the recording's clock; None: unknown).
+        Measurements silent for :data:`MEASURE_SILENCE_S` of arrivals by then: the open move is closed with what
+        came (:meth:`take_silence`)."""
+        results = self._setpoint(data)
+        if (arrival_ns is not None and not self._silent and self._measured_at is not None
+                and arrival_ns - self._measured_at >= self._silence_ns):
+            self._silent = True
+            move = self.open_move
+            self._silence = Silence((arrival_ns - self._measured_at) / 1e9, None if move is None else move.move_id)
+            results += self.finish()
+        return results
+
+    def take_silence(self) -> Silence | None:
+        """The silence :meth:`setpoint` noticed since the last call (its moves are among what it returned), or None."""
+        silence, self._silence = self._silence, None
+        return silence
+
+    def _setpoint(self, data: bytes) -> list[MoveResult]:
         sample = self._decode(decode_setpoint, data, "setpoint")
         if sample is None:
             return []
@@ -170,8 +208,11 @@ class MonitorCore:
         self._sample("setpoint", sample)
         return self._guarded(self.tracker.add_setpoint, sample)
 
-    def measured(self, data: bytes) -> list[MoveResult]:
-        """One measured-position message (CDR JointState): the flexaxis stream, or the feedback topic."""
+    def measured(self, data: bytes, arrival_ns: int | None = None) -> list[MoveResult]:
+        """One measured-position message (CDR JointState): the flexaxis stream, or the feedback topic; arrived at
+        ``arrival_ns`` (the recording's clock; None: unknown)."""
+        if arrival_ns is not None:
+            self._measured_at, self._silent = arrival_ns, False
         if self.feedback is None:
             sample = self._decode(decode_joint_state, data, "measured")
             return [] if sample is None else self._measurement(sample)

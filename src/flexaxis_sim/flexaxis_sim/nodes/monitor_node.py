@@ -33,6 +33,7 @@ planner back (ticks 24 ms late).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -53,7 +54,6 @@ from flexaxis_msgs_py.runtime.one_graph import OwnTopicsGuard, PublisherChange
 from flexaxis_msgs_py.runtime.parameters import ParameterSet
 from flexaxis_msgs_py.runtime.publish import GuardedPublisher, publish_values
 from flexaxis_msgs_py.runtime.realtime import RealtimeSetup
-from flexaxis_msgs_py.runtime.silence import SILENT, SilenceWatch
 from flexaxis_msgs_py.runtime.spin import run_node
 from flexaxis_msgs_py.runtime.throttled_log import ThrottledLog
 from flexaxis_msgs_py.trust import Endpoint, KnownParticipants, Throttle, check_node_name, full_node_name, publisher_refusal
@@ -67,13 +67,6 @@ NOT_RECORDED = {"/rosout", "/parameter_events"}
 SERVO_TOPICS = (topics.SETPOINT, topics.JOINT_STATES, topics.LOAD_STATES)
 PROGRESS_EVERY = 48
 """Servo messages between two progress reports (16 ticks of three streams; the planner allows 1024 ticks ahead of it)."""
-MEASURE_SILENCE_S = {"realtime": 0.3, "lockstep": 10.0}
-"""Measurements silent this long while setpoints still flow: the axis is gone, the open move is
-reported. Lockstep waits longer: there a starved axis only slows the loop down (the planner
-nudges a stalled loop every 0.2 s), and a move closed early would differ from run to run; beside two
-CPU hogs and the demo's three graphs an axis went 3.1 s without an answer and was alive."""
-
-
 class MonitorNode(Node):
     """Measures and reports every move, and records every topic (module docstring)."""
 
@@ -117,6 +110,7 @@ class MonitorNode(Node):
         self._recorded: dict[str, str] = {}
         self._added: set[str] = {self.report_topic, self.progress_topic, self.status_topic}
         self._recorders: list[Any] = []
+        self.arrival_clock: Callable[[], int] = time.time_ns  # a message's arrival and log time, ns
         measured = topics.LOAD_STATES if config["measure"] == "load" else topics.JOINT_STATES
         handlers = {
             topics.SETPOINT: self._on_setpoint,
@@ -136,8 +130,6 @@ class MonitorNode(Node):
         self.create_timer(1.0, self._discover)
         self._recording_fault: str | None = None
         self.create_timer(1.0, self._watch_recording)
-        self.measure_watch = SilenceWatch(round(MEASURE_SILENCE_S[config["pacing"]] * 1e9))
-        self._last_setpoint_ns: int | None = None
         self.create_timer(0.05, self._check_measurements)
         self.create_timer(topics.HEARTBEAT_PERIOD_S, self._heartbeat)
         self.realtime.gc.started()
@@ -168,9 +160,10 @@ class MonitorNode(Node):
 
         def on_message(data: bytes) -> None:
             try:
-                self._record(topic, type_name, data)
+                arrival_ns = self.arrival_clock()  # the message's log time in the bag: analyze feeds the core the same
+                self._record(topic, type_name, data, arrival_ns)
                 if handler is not None:
-                    handler(data)
+                    handler(data, arrival_ns)
                 if servo:
                     self._progress(topic, data)
             except Exception as exc:  # noqa: BLE001 - any failure on one message is reported, never fatal
@@ -186,12 +179,12 @@ class MonitorNode(Node):
                                       on_error)
         self._recorders.append(batched.subscription)  # its callback takes what the reader holds into the backlog
 
-    def _record(self, topic: str, type_name: str, data: bytes) -> None:
+    def _record(self, topic: str, type_name: str, data: bytes, log_time_ns: int) -> None:
         if topic not in self._added:
             offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
             self.bag.add_topic(topic, type_name, offered or None)
             self._added.add(topic)
-        self.bag.write(topic, data, time.time_ns())
+        self.bag.write(topic, data, log_time_ns)
 
     def _progress(self, topic: str, data: bytes) -> None:
         """Every PROGRESS_EVERY servo samples: the latest stamp seen on every servo topic."""
@@ -255,32 +248,25 @@ class MonitorNode(Node):
 
     # --- measuring ----------------------------------------------------------------------
     def _check_measurements(self) -> None:
-        """Reports whose wait is over go out; the axis is gone when setpoints went on arriving for the whole timeout
-        after the last measurement."""
+        """Reports whose wait is over go out (the core holds a realtime one for its planner's move_finished)."""
         self._publish([])
-        watch, last_setpoint = self.measure_watch, self._last_setpoint_ns
-        if watch.silent or watch.last_ns is None or last_setpoint is None or last_setpoint - watch.last_ns < watch.timeout_ns:
-            return
-        now = time.monotonic_ns()
-        if watch.check(now) != SILENT:
-            return
-        open_move = self.core.open_move
-        self.get_logger().error(
-            f"no measurement for {watch.silent_for_s(now):.2f} s while setpoints arrive: the axis is gone"
-            + (f"; reporting move {open_move.move_id} with what arrived" if open_move is not None else "")
-        )
-        self._publish(self.core.finish(), flush=True)  # at once: the planner's move_finished comes only at T_f
 
-    def _on_setpoint(self, data: bytes) -> None:
-        self._last_setpoint_ns = time.monotonic_ns()
-        self._publish(self.core.setpoint(data))
+    def _on_setpoint(self, data: bytes, arrival_ns: int | None = None) -> None:
+        """A setpoint; measurements silent meanwhile (the core's rule, on arrival times): the axis is gone, the open
+        move is reported at once (the planner's move_finished comes only at T_f)."""
+        results = self.core.setpoint(data, arrival_ns)
+        silence = self.core.take_silence()
+        if silence is not None:
+            self.get_logger().error(
+                f"no measurement for {silence.silent_s:.2f} s while setpoints arrive: the axis is gone"
+                + (f"; reporting move {silence.move_id} with what arrived" if silence.move_id is not None else ""))
+        self._publish(results, flush=silence is not None)
 
-    def _on_measured(self, data: bytes) -> None:
+    def _on_measured(self, data: bytes, arrival_ns: int | None = None) -> None:
         """The flexaxis measured stream, or the feedback topic's JointState (the core resamples it)."""
-        self.measure_watch.heard(time.monotonic_ns())
-        self._publish(self.core.measured(data))
+        self._publish(self.core.measured(data, arrival_ns))
 
-    def _on_planner_status(self, data: bytes) -> None:
+    def _on_planner_status(self, data: bytes, _arrival_ns: int | None = None) -> None:
         """The planner's events, checked by the core before any work (``measure/planner_events``); the publisher here."""
         self._publish(self.core.planner_status(data, self._decode_reports, self._publisher_refusal))
 
@@ -294,7 +280,7 @@ class MonitorNode(Node):
         return [Endpoint(i.node_name, i.node_namespace, tuple(i.endpoint_gid))
                 for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))]
 
-    def _on_axis_status(self, data: bytes) -> None:
+    def _on_axis_status(self, data: bytes, _arrival_ns: int | None = None) -> None:
         try:
             reports = self._decode_reports(data)
         except ContractError as exc:
