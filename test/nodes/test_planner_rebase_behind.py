@@ -1,14 +1,21 @@
-"""An idle planner starts where the axis holds, once per hold the axis declares after answering that start.
+"""An idle planner starts where the axis holds only for a hold the axis declared after answering what the planner
+sent since it last moved or last started there.
 
-The sequence of an hour's soak beside a CPU hog: the axis ran 1.8 s behind, refused a stamp jump and held at A while
-the planner rested at B; the planner started at A; the axis, still working through the B setpoints sent before,
-then declared a hold at B, and the planner, believing it, started at B, then at A again... four steps in four
-seconds, each refused by the axis. Replayed here on a planner node in this process, tick by tick.
+Two sequences of hour-long soaks beside a CPU hog, replayed here on a planner node in this process, tick by tick:
+
+- the axis ran 1.8 s behind, refused a stamp jump and held at A while the planner rested at B; the planner started
+  at A; the axis, still working through the B setpoints sent before, then declared a hold at B, and the planner,
+  believing it, started at B, then at A again... four steps in four seconds, each refused by the axis;
+- the axis, 3 s behind, held at A (where the last move but one ended) after a stamp jump, while the planner had
+  already moved on to B and rested there; the planner started at A, a step back; the axis meanwhile took the
+  stream again and followed the move to B, refused the planner's A, held at B, and the planner stepped again.
 """
 
 from __future__ import annotations
 
 import pytest
+
+import numpy as np
 
 from flexaxis_msgs_py.axis_declaration import AxisDeclaration
 from flexaxis_msgs_py.cdr import decode_setpoint, encode_joint_state
@@ -91,3 +98,53 @@ def test_a_restarted_planner_starts_where_the_axis_holds_at_once(planner):
     assert starts(statuses) == [A]
     node._on_timer()
     assert decode_setpoint(sent[-1]).position[0] == A
+
+
+def moved_to(node, sent, target: float) -> int:
+    """A goal's move from rest to ``target``, streamed to its end (the node's timer sends nothing meanwhile:
+    ticks are the test's); the tick of its last moving setpoint."""
+    node.pacer.on_timer = lambda tick, now: 0
+    node._start_goal(np.array([target]), node.tick)
+    assert node.plans.wait(30.0)
+    last = node.tick
+    while True:
+        node._emit(1)
+        if not node.streamer.is_moving:
+            return last
+        last = node.tick - 1  # the tick just sent was still moving
+
+
+@pytest.mark.parametrize("axis_follows", [True, False], ids=["the-axis-catches-up", "the-axis-keeps-its-hold"])
+def test_a_hold_declared_before_the_axis_saw_the_last_move_is_not_followed(planner, axis_follows):
+    node, sent, statuses = planner()
+    node._on_timer()
+    answer(node, node.tick - 1, B)
+    end = moved_to(node, sent, A)  # the planner moves to A, and then on to C
+    C = 0.622559149
+    end = moved_to(node, sent, C)
+    assert decode_setpoint(sent[-1]).position[0] == pytest.approx(C, abs=1e-12)
+    # the axis, seconds behind, refused a stamp jump while it was at A and holds there; its latest answer is a
+    # setpoint of the move to A
+    answer(node, end - 600, A)
+    declare(node, A, node.servo_clock.stamp_ns(end - 600))
+    for _ in range(10):
+        node._check_axis()
+        tick(node, sent, 3)
+    assert starts(statuses) == [], "a hold of a stream before the last move stepped the setpoints back"
+    assert decode_setpoint(sent[-1]).position[0] == pytest.approx(C, abs=1e-12)
+    confirm = node.servo_clock.ticks_in(REBASE_CONFIRM_S)
+    if axis_follows:  # it takes the stream where it holds, follows the move to C and says so
+        declare(node, None, node.servo_clock.stamp_ns(end - 590))
+        for k in range(end - 590, node.tick, 10):
+            answer(node, k, C)
+            node._check_axis()
+        assert starts(statuses) == []
+    else:  # it refuses the move to C and keeps holding A: answered past the move's end, the hold is current
+        answer(node, end + confirm - 1, A)
+        node._check_axis()
+        assert starts(statuses) == []
+        answer(node, end + confirm, A)
+        node._check_axis()
+        assert starts(statuses) == [A]
+        assert tick(node, sent) == A
+

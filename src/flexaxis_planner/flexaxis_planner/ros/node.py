@@ -159,8 +159,9 @@ REPORT_SOURCE_CHECK_S = 0.1
 TIMER_MARGIN_NS = 50_000
 """Realtime pacing: the first timer call is this much after its tick's due time (a call a little early still sends it)."""
 REBASE_CONFIRM_S = 0.02
-"""After starting where the axis holds, the next hold is believed only once the axis has answered setpoints this
-long after that start: an axis running behind declares holds of the stream it is still working through."""
+"""A hold the axis declares is believed only once it has answered setpoints this long after the planner last
+moved or last started where the axis holds: an axis running behind declares holds of the stream it is still
+working through (in lockstep, which sends nothing at rest: once it has answered every setpoint sent)."""
 
 
 @dataclass
@@ -275,6 +276,7 @@ class PlannerNode(Node):
         self.axis_watch = SilenceWatch(round(AXIS_SILENCE_S * NS_PER_S))
         self._answered = -1  # highest tick the encoder answered
         self._rebased_tick: int | None = None  # the tick the planner last started where the axis holds
+        self._moved_tick: int | None = None  # the last tick a goal's move was streamed
         if self.lockstep:
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_encoder, servo_qos, raw=True)
             self._progress_sub = self.create_subscription(
@@ -308,6 +310,8 @@ class PlannerNode(Node):
                 if self.plans.move is not None and self.plans.has_work(self.streamer.tick):
                     self._scheduled_plans()
                 position, velocity, acceleration = self.safe.step()
+                if self.streamer.is_moving:
+                    self._moved_tick = self.tick
             stamp = self.servo_clock.stamp_ns(self.tick)
             if self.safe.trips:
                 self._setpoint_withheld(stamp)
@@ -979,14 +983,13 @@ class PlannerNode(Node):
 
     def _start_where_the_axis_holds(self) -> None:
         """Idle, and the axis holds elsewhere (a restarted planner, a stream it refused): the streamer starts there.
-        Once per hold the axis declared after answering the last such start (:data:`REBASE_CONFIRM_S`): a hold
-        declared while it still worked through the stream before (an axis seconds behind) is not the one it keeps,
-        and following it would step the setpoints back and forth between two holds."""
+        Only a hold the axis declared after answering what the planner sent since it last moved or last started
+        there (:meth:`_hold_is_current`): a hold declared while it still worked through the stream before (an axis
+        seconds behind) is not the one it keeps, and following it would step the setpoints between two holds."""
         declared = self.axis_declared
         if self.stream is not None:  # a stream starts where the planner holds (README, "Command streams")
             return
-        if self._rebased_tick is not None and \
-                self._answered < self._rebased_tick + self.servo_clock.ticks_in(REBASE_CONFIRM_S):
+        if not self._hold_is_current():
             return
         if declared is None or declared.held_position is None or self.streamer.is_moving or self.plans.busy \
                 or self._latest_goal is not None or not set(self.joints) <= set(declared.joints):
@@ -1004,6 +1007,18 @@ class PlannerNode(Node):
         message = f"the axis holds at {[round(float(x), 9) for x in held]} m: streaming from there"
         self.get_logger().warning(message)
         self._status("warn", message, event="start_at_axis")
+
+    def _hold_is_current(self) -> bool:
+        """The axis has answered :data:`REBASE_CONFIRM_S` of setpoints sent after the planner last moved or last
+        started where it holds (in lockstep: every setpoint sent, as nothing more is sent at rest); a planner
+        that has done neither yet (a restarted one) takes the hold at once."""
+        since = max((t for t in (self._rebased_tick, self._moved_tick) if t is not None), default=None)
+        if since is None:
+            return True
+        wanted = since + self.servo_clock.ticks_in(REBASE_CONFIRM_S)
+        if self.lockstep:
+            wanted = min(wanted, self.tick - 1)
+        return self._answered >= wanted
 
     def _status(self, level: str, message: str, **values: Any) -> None:
         values = {
