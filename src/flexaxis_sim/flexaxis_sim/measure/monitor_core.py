@@ -34,6 +34,7 @@ from flexaxis_msgs_py.checks import ContractError, brief, require_choice, requir
 from flexaxis_msgs_py.convert import EncoderSample, Report, Setpoint
 from flexaxis_msgs_py.moves import MOVE_FINISHED, OVERRUN_KEYS, MoveStart, move_start_from_report
 from flexaxis_msgs_py.pacing import PACINGS
+from flexaxis_msgs_py.runtime.silence import SILENT, SilenceWatch
 from flexaxis_sim.measure.feedback import FeedbackResampler
 from flexaxis_sim.measure.move_tracker import MoveResult, MoveTracker, late_grace_for
 from flexaxis_sim.measure.planner_events import PlannerEventGate
@@ -150,9 +151,7 @@ class MonitorCore:
         self._facts: dict[int, dict[str, str]] = {}
         self._held: deque[tuple[MoveResult, int]] = deque()  # realtime reports waiting for their move_finished
         self._idle_after = -1  # move id of the last planner status saying it stands still, since the last move_started
-        self._silence_ns = round(MEASURE_SILENCE_S[settings.pacing] * 1e9)
-        self._measured_at: int | None = None  # arrival of the last measurement (ns, the recording's clock)
-        self._silent = False  # reported silent, until a measurement arrives
+        self._measurements = SilenceWatch(round(MEASURE_SILENCE_S[settings.pacing] * 1e9))  # on arrival times
         self._silence: Silence | None = None  # the last silence noticed, until taken
 
     @property
@@ -183,11 +182,9 @@ class MonitorCore:
         Measurements silent for :data:`MEASURE_SILENCE_S` of arrivals by then: the open move is closed with what
         came (:meth:`take_silence`)."""
         results = self._setpoint(data)
-        if (arrival_ns is not None and not self._silent and self._measured_at is not None
-                and arrival_ns - self._measured_at >= self._silence_ns):
-            self._silent = True
+        if arrival_ns is not None and self._measurements.check(arrival_ns) == SILENT:
             move = self.open_move
-            self._silence = Silence((arrival_ns - self._measured_at) / 1e9, None if move is None else move.move_id)
+            self._silence = Silence(self._measurements.silent_for_s(arrival_ns), None if move is None else move.move_id)
             results += self.finish()
         return results
 
@@ -212,7 +209,7 @@ class MonitorCore:
         """One measured-position message (CDR JointState): the flexaxis stream, or the feedback topic; arrived at
         ``arrival_ns`` (the recording's clock; None: unknown)."""
         if arrival_ns is not None:
-            self._measured_at, self._silent = arrival_ns, False
+            self._measurements.heard(arrival_ns)
         if self.feedback is None:
             sample = self._decode(decode_joint_state, data, "measured")
             return [] if sample is None else self._measurement(sample)
