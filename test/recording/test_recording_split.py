@@ -110,3 +110,39 @@ def test_a_message_larger_than_max_bytes_gets_a_file_of_its_own(tmp_path):
             bag.write(ENCODER_TOPIC, payload, i)
     assert len(bag.files) == 3
     assert [m.data for m in open_bag(tmp_path / "bag")] == payloads
+
+
+def _traced_growth(path, chunks: int, early: int, **writer_args) -> int:
+    """Python memory the writer holds after ``chunks`` chunks minus after ``early`` (a chunk per message pair)."""
+    import tracemalloc
+
+    from recording_helpers import ENCODER_TOPIC, ENCODER_TYPE, SETPOINT_TOPIC, SETPOINT_TYPE, T0_NS
+
+    from flexaxis_sim.bag.writer import BagWriter
+
+    payload = bytes(40)
+    tracemalloc.start()
+    try:
+        with BagWriter(path, compression="none", chunk_interval_s=3600.0, **writer_args) as bag:
+            bag.add_topic(SETPOINT_TOPIC, SETPOINT_TYPE)
+            bag.add_topic(ENCODER_TOPIC, ENCODER_TYPE)
+            for k in range(chunks):
+                if k == early:
+                    held = tracemalloc.get_traced_memory()[0]
+                bag.write(SETPOINT_TOPIC, payload, T0_NS + 2 * k * DT_NS)
+                bag.write(ENCODER_TOPIC, payload, T0_NS + (2 * k + 1) * DT_NS)
+                bag.flush()
+            return tracemalloc.get_traced_memory()[0] - held
+    finally:
+        tracemalloc.stop()
+
+
+def test_a_split_bounds_the_memory_of_a_long_recording(tmp_path):
+    """MCAP keeps each chunk's index for the file's summary: the writer's memory grows with the chunks of a file
+    (two channels: hundreds of bytes a chunk; the monitor closes two chunks a second) and a split frees it."""
+    chunks, early = 3000, 600
+    whole = _traced_growth(tmp_path / "whole", chunks, early)
+    split = _traced_growth(tmp_path / "split", chunks, early, max_duration_s=500 * 2 * DT_NS / 1e9)  # 500 chunks a file
+    assert len(list((tmp_path / "split").glob("*.mcap"))) == chunks // 500
+    assert whole > 200 * (chunks - early), whole  # the index grows with every chunk of a file
+    assert split < 0.3 * whole, (split, whole)  # bounded by one file's index

@@ -18,7 +18,9 @@ MONITOR_PARAMS = (
     Param("output_dir", "runs", "Directory under which the bag directory is created.", read_only=True),
     Param("bag_name", "", "Bag directory name; empty: flexaxis_<date>_<time>.", read_only=True),
     Param("max_bytes", 0, "Start a new MCAP file past this size, bytes (0: never).", low=0, high=2**62, read_only=True),
-    Param("max_duration_s", 0.0, "Start a new MCAP file after this long, s (0: never).", low=0.0, high=1e7, read_only=True),
+    Param("max_duration_s", 600.0, "Start a new MCAP file after this long, s (0: never). MCAP keeps every chunk's "
+          "index in memory for the file's summary (about 0.5 kB a topic a chunk, two chunks a second): a split "
+          "bounds the monitor's memory; 0 lets it grow about 10 MB an hour.", low=0.0, high=1e7, read_only=True),
     Param("servo_rate_hz", 1000.0, "Servo rate of the setpoint stream, Hz.", low=0.0, low_open=True, high=1e5, read_only=True),
     Param("settle_s", 1.5, "Measurement window after the reference stops, s.", low=0.0, low_open=True, high=600.0),
     Param("band_m", 2e-4, "Cycle-time band around the target, m (paper: 0.2 mm).", low=0.0, low_open=True, high=1.0),
