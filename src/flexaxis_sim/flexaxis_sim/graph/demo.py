@@ -39,6 +39,14 @@ from flexaxis_sim.plant.nominal import AxisParameters
 
 CASES: dict[str, float] = {"nominal": 1.0, "stiffness-30%": 0.7, "stiffness+30%": 1.3}
 """Case label -> true stiffness over the stiffness the planner assumes."""
+LAW_TOLERANCES: dict[str, float] = {"optimal_robust": 0.02}
+"""A law's ``tolerance`` in the demo where it departs from the parameter file's (0.05, SI's and EI's V).
+
+The two laws' tolerances bound different things: SI's the V of a shaped acceleration step, which on the demo's
+move is a band residual up to about 0.13 a_max/ω² with dips near the ×0.7 and ×1.3 stiffness cases;
+``optimal_robust``'s the band residual of the whole move at every frequency of the same ±30 %. At 0.05
+``optimal_robust`` leaves more than SI at ×0.7 and ×1.3; at 0.02 less in all three cases, still shorter
+(``bench/bench_optimal.py``, demo cases)."""
 PARTS: tuple[str, ...] = ("main", "learn", "machine")
 """main: every law at three stiffness cases; learn: retune from identification; machine: modes per joint."""
 
@@ -87,8 +95,9 @@ def run_graph_moves(config: DemoConfig, bag_dir: Path, log: Callable[[str], None
     with graph, GraphClient("flexaxis_demo", watch=graph.check_alive) as client:
         client.wait_for_nodes(timeout_s=60.0)
         position = axis.stroke_min_m
+        shipped = shipped_tolerance()
         for i, law in enumerate(config.laws, start=1):
-            set_parameters(client, "planner", {"law": law})
+            set_parameters(client, "planner", {"law": law, "tolerance": LAW_TOLERANCES.get(law, shipped)})
             client.reset_axis()  # every move starts exactly at rest at the held setpoint (lockstep: bit for bit)
             target = axis.stroke_min_m + config.distance_m if position == axis.stroke_min_m else axis.stroke_min_m
             move = client.send_goal(cases, [target] * len(cases))
@@ -99,6 +108,13 @@ def run_graph_moves(config: DemoConfig, bag_dir: Path, log: Callable[[str], None
             residuals = ", ".join(f"{c} {float(by_joint[c].values['residual_vibration_m']) * 1e3:.4f}" for c in cases)
             log(f"[{i}/{len(config.laws)}] {law:>11}: T_f {move.duration_s:.3f} s, residual (mm) {residuals}")
     return reports
+
+
+def shipped_tolerance() -> float:
+    """The planner's ``tolerance`` in the shipped parameter file."""
+    import yaml
+
+    return float(yaml.safe_load(default_params_file().read_text())["planner"]["ros__parameters"]["tolerance"])
 
 
 def zero_vibration_bound_s(move: dict[str, Any]) -> float:
@@ -150,6 +166,9 @@ def format_case_table(moves: Sequence[dict[str, Any]], cases: Sequence[str]) -> 
                      f"(law optimal), T_f = {bound:.4f} s")
     lines.append("band resid: the worst residual over ±20 % of the planner's mode the recorded setpoints leave, "
                  "in a_max/omega^2")
+    departures = [f"{law} at tolerance {tol:g}" for law, tol in LAW_TOLERANCES.items() if law in laws]
+    if departures:
+        lines.append(f"planned with the parameter file's tolerance, except {', '.join(departures)} (demo.LAW_TOLERANCES)")
     return "\n".join(lines)
 
 
