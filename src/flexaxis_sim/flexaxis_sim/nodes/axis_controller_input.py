@@ -13,8 +13,11 @@
 
 Every command goes through the node's drive guard (:mod:`~flexaxis_sim.nodes.drive_guard`), each trajectory's
 points too before it is taken; a refusal is counted by its reason and the axis stops under control, then holds
-until a command starts where it holds. While more than one node publishes on the input's topic (checked every
-``PUBLISHERS_CHECK_S``), every message is refused (``refused_second_publisher``). The axis goes on.
+until a command starts where it holds. While more than one publisher is on the input's topic, every message is
+refused (``refused_second_publisher``). The axis goes on. Two counts decide, the larger wins: the graph's
+publishers of the topic (every ``PUBLISHERS_CHECK_S``) and, at each message, the publishers the input's
+subscription has matched. DDS delivers a sample only from a matched writer, so a second publisher's first message
+is refused even before the next graph count sees it.
 """
 
 from __future__ import annotations
@@ -62,11 +65,12 @@ class ControllerInput:
             self.command_sub = BatchedSubscription(
                 node, Float64MultiArray, self.topic, self._on_command, command_qos, qos.backlog_limit(command_qos),
                 on_error=lambda exc: node.refuse(REFUSED_MALFORMED, f"command failed: {type(exc).__name__}: {exc}"), raw=False)
+            self.input_sub = self.command_sub.subscription
         else:
             self.trajectory = TrajectoryInput(node.motor)
             self._next_tick: int | None = None
             self.topic = f"{config['trajectory_controller']}/joint_trajectory"
-            node.create_subscription(JointTrajectory, self.topic, self._on_trajectory, qos.GOAL_QOS)
+            self.input_sub = node.create_subscription(JointTrajectory, self.topic, self._on_trajectory, qos.GOAL_QOS)
             node.create_timer(self.period_ns / NS_PER_S, self._on_timer)
         self.publishers = 0
         node.create_timer(PUBLISHERS_CHECK_S, self._count_publishers)
@@ -81,10 +85,11 @@ class ControllerInput:
         self.publishers = self.node.count_publishers(self.topic)
 
     def _second_publisher(self) -> bool:
-        """True (and the message refused) while more than one node publishes on the input's topic."""
-        if self.publishers <= 1:
+        """True (and the message refused) while more than one publisher is on the input's topic (module docstring)."""
+        publishers = max(self.publishers, self.input_sub.get_publisher_count())
+        if publishers <= 1:
             return False
-        self.node.refuse(REFUSED_SECOND_PUBLISHER, f"{self.publishers} publishers on {self.topic}: a second setpoint "
+        self.node.refuse(REFUSED_SECOND_PUBLISHER, f"{publishers} publishers on {self.topic}: a second setpoint "
                                                    "publisher; every message refused until one remains")
         return True
 
