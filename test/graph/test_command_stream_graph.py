@@ -18,8 +18,10 @@ wrong-length command among them, and checks what the monitor recorded and report
   test/planner/test_stream_input.py's and the README's figure);
 - the two bad commands are refused, counted by kind in the heartbeat and never passed on;
 - the stream segment is reported as a move, with a residual after the stream stopped of at most 2 % of what the
-  unshaped stream (the same commands at the same ticks, held and tracked, no filter) leaves offline on the
-  graph's plant. Lockstep pacing does not apply to a stream: it paces moves on the encoder, a stream's commands
+  unshaped stream (the same commands as published, one every 5 ms, held and tracked, no filter) leaves offline
+  on the graph's plant. Not the commands at the ticks that took them: unshaped, a held 200 Hz stream rings by
+  where each step falls (offline, ±1 tick of jitter gives 0.008 to 0.27 mm), so that reference would be as
+  random as the transport. Lockstep pacing does not apply to a stream: it paces moves on the encoder, a stream's commands
   come when they come.
 """
 
@@ -199,7 +201,8 @@ def test_a_command_stream_is_shaped_through_the_graph_as_offline(flexaxis_graph)
 
     # 3. the report: the residual after the stream stopped, against the unshaped stream's offline
     assert int(report.number("move_id")) == move.move_id
-    raw = replay(IDENTITY, values, taken, 0, last + 1)
+    published = [(n, start_tick + round(n * PERIOD_S / DT)) for n in range(len(values))]
+    raw = replay(IDENTITY, values, published, 0, last + 1)
     moving = np.nonzero(np.any(raw[:, 1:] != 0.0, axis=1) | (raw[:, 0] != raw[-1, 0]))[0]
     raw_start, raw_end = int(moving[0]), int(moving[-1]) + 1
     t = np.arange(raw.shape[0] - raw_start) * DT
@@ -211,7 +214,7 @@ def test_a_command_stream_is_shaped_through_the_graph_as_offline(flexaxis_graph)
     unshaped = measure_move(t, reference.position, motor, unshaped_move, 0, 2e-4, kv=14.0)["residual_vibration_m"]
     residual = report.number("residual_vibration_m")
     print(f"residual {residual * 1e3:.5f} mm shaped (graph), {unshaped * 1e3:.5f} mm unshaped (offline)")
-    # the unshaped stream rings (0.09-0.32 mm for these commands, by how they were spaced): its 2 % is well above
-    # the residual fit's floor on a shaped move (about 1e-4 mm)
+    # unshaped, the published stream rings 0.040 mm: its 2 % is 8 times the residual fit's floor on a shaped move
+    # (about 1e-4 mm)
     assert unshaped > 2e-5
     assert residual <= 0.02 * unshaped, report.message
