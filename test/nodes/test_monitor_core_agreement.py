@@ -96,7 +96,7 @@ def feed(ros_context, tmp_path, config: dict, messages: list[tuple[str, bytes]],
     published: list[Report] = []
     publish = node.report_pub.publish
     node.report_pub.publish = lambda msg: published.extend(reports_from_msg(msg)) or publish(msg)
-    callbacks = {sub.topic_name: sub.callback for sub in node._recorders}
+    callbacks = {sub.topic_name: sub.callback for sub in node._recorders.values()}
     try:
         for topic, data in messages:
             callbacks[node.resolve_topic_name(topic)](data)

@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dds_matching import wait_publishers
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import serialize_message
 
+from flexaxis_msgs_py import topics
 from flexaxis_msgs_py.convert import Report, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_FINISHED, PLANNER_STATUS_NAME, MoveStart
 from flexaxis_msgs_py.trust import Endpoint
@@ -129,6 +131,29 @@ def test_events_while_another_node_publishes_planner_status_are_refused(monitor)
     assert monitor.decoded == [] and monitor.core.events.counts["publisher"] == 1 and monitor.core.open_move is None
     assert "/intruder" in monitor.core.last_event_refusal
     monitor._heartbeat()  # the count is in the heartbeat (no exception on the way)
+
+
+def test_events_while_a_publisher_the_graph_does_not_name_yet_is_matched_are_refused(monitor, ros_context):
+    """Two real writers matched while the graph names the planner alone (a node that just joined)."""
+    import rclpy
+
+    from flexaxis_msgs_py import qos
+
+    (subscription,) = [s for s in monitor.subscriptions if s.topic_name == f"/{topics.PLANNER_STATUS}"]
+    writers = rclpy.create_node("writers", context=ros_context)
+    try:
+        first, second = (writers.create_publisher(DiagnosticArray, topics.PLANNER_STATUS, qos.STATUS_QOS) for _ in range(2))
+        wait_publishers(subscription, 2)
+        monitor._on_planner_status(wire(started().to_report()))
+        assert monitor.core.events.counts["publisher"] == 1 and monitor.core.open_move is None
+        assert "2 publishers matched, the graph names 1" in monitor.core.last_event_refusal
+        writers.destroy_publisher(second)
+        wait_publishers(subscription, 1)
+        monitor._on_planner_status(wire(started().to_report()))  # the real one is taken
+        assert monitor.core.open_move is not None
+        writers.destroy_publisher(first)
+    finally:
+        writers.destroy_node()
 
 
 def test_a_forged_move_finished_cannot_overwrite_the_real_counts(monitor):

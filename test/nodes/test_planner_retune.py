@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from dds_matching import wait_publishers
 
 from flexaxis_msgs_py.convert import Report, reports_to_msg
 from flexaxis_msgs_py.moves import MOVE_REPORT_NAME
@@ -174,6 +175,34 @@ def test_a_report_while_another_node_publishes_reports_is_refused_and_counted(pl
     node._heartbeat()
     (beat,) = [s for s in statuses if s.get("event") == "heartbeat"]
     assert beat["retune_refused_publisher"] == 3 and beat["retune_refused_used"] == 0
+
+
+def test_a_report_while_a_publisher_the_graph_does_not_name_yet_is_matched_is_refused(planner, ros_context):
+    """Two real writers matched (the monitor's stand-in and a stranger) while the graph names the monitor alone, as
+    it does for a moment after a new node joins."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from flexaxis_msgs_py import qos, topics
+
+    node, statuses = planner({"retune": "apply"})
+    planned_move(node)
+    (subscription,) = [s for s in node.subscriptions if s.topic_name == f"/{topics.MOVE_REPORT}"]
+    writers = rclpy.create_node("writers", context=ros_context)
+    try:
+        first, second = (writers.create_publisher(DiagnosticArray, topics.MOVE_REPORT, qos.REPORT_QOS) for _ in range(2))
+        wait_publishers(subscription, 2)
+        node._on_move_report(reports_to_msg([node_report(node, "x")]))
+        assert node.get_parameter("modes.x.frequency_hz").value is None  # before: applied (8.24 Hz)
+        (said,) = [s for s in statuses if s.get("event") == "retune"]
+        assert said["refusal"] == "publisher" and "2 publishers matched, the graph names 1" in said["reason"]
+        writers.destroy_publisher(second)
+        wait_publishers(subscription, 1)
+        node._on_move_report(reports_to_msg([node_report(node, "x")]))  # the graph and the match agree: taken
+        assert node.get_parameter("modes.x.frequency_hz").value == pytest.approx([8.24])
+        writers.destroy_publisher(first)
+    finally:
+        writers.destroy_node()
 
 
 def test_reset_modes_returns_to_the_nominal_and_an_operators_change_is_the_new_nominal(planner):

@@ -160,6 +160,14 @@ def test_a_report_is_taken_only_while_the_monitor_alone_publishes(endpoints, ref
     assert reason is None if refused is None else refused in reason
 
 
+def test_a_publisher_matched_before_the_graph_names_it_is_refused():
+    """DDS delivers only from a matched writer; the graph may name a new one later: more matched than named is a
+    stranger not told apart yet (the second-publisher check of the axis's inputs saw the same lag)."""
+    assert publisher_refusal([MONITOR], "/monitor", matched=1) is None
+    assert "2 publishers matched, the graph names 1" in publisher_refusal([MONITOR], "/monitor", matched=2)
+    assert "2 publishers matched, the graph names 0" in publisher_refusal([], "/monitor", matched=2)
+
+
 def test_an_unnamed_endpoint_of_the_trusted_nodes_participant_is_its_own_and_no_other():
     """The graph names an endpoint's node only once its discovery info arrived: after a SIGSTOP beside CPU hogs the
     monitor saw the planner's status writer unnamed for two minutes and refused every event of the move."""

@@ -6,7 +6,9 @@ info holds the source and reception timestamps and sequence numbers only, not th
 of ``rmw_message_info_t``. So a message is attributed through the graph: it is taken only while
 every publisher of its topic is an endpoint of the configured node, and only one node of that name
 publishes there (:func:`publisher_refusal`, fed by ``Node.get_publishers_info_by_topic``, which
-names each endpoint's node and gid). While another publisher is on the topic (a forger, a second
+names each endpoint's node and gid), and only while the receiving subscription has matched no more writers
+than the graph names (a newcomer is matched, and delivers, a moment before the graph names it). While another
+publisher is on the topic (a forger, a second
 graph, a replayed bag) nothing on it is taken; once it has left, the trusted node's messages are
 taken again. A publisher that sends and leaves before its message is handled, or one that takes
 the trusted node's name, is not told apart: only DDS Security can do that.
@@ -77,13 +79,19 @@ class KnownParticipants:
                 else e for e in endpoints]
 
 
-def publisher_refusal(endpoints: Iterable[Endpoint], trusted: str, known: KnownParticipants | None = None) -> str | None:
+def publisher_refusal(endpoints: Iterable[Endpoint], trusted: str, known: KnownParticipants | None = None,
+                      matched: int = 0) -> str | None:
     """Why a message on a topic with these publishers cannot be taken as the ``trusted`` node's, or None.
 
     ``trusted``: the full node name (:func:`full_node_name`); ``known``: the participants seen as it (an unnamed
-    endpoint of one is its).
+    endpoint of one is its); ``matched``: the publishers the receiving subscription has matched. DDS delivers only
+    from a matched writer, and the graph can name a new writer after it matched: more matched than named is a
+    publisher not told apart yet.
     """
     endpoints = list(endpoints) if known is None else known.named(endpoints, trusted)
+    if matched > len(endpoints):
+        return (f"{matched} publishers matched, the graph names {len(endpoints)}: one not named yet (a node that just "
+                "joined) cannot be told apart")
     others = sorted({e.node for e in endpoints if e.node != trusted})
     if others:
         listed = ", ".join(others[:3]) + (f" and {len(others) - 3} more" if len(others) > 3 else "")

@@ -269,7 +269,7 @@ class PlannerNode(Node):
         self.one_graph = OwnTopicsGuard(self, owned, DiagnosticArray,
                                         lambda change: self._status(change.level, change.message(), **change.values()))
         self.create_subscription(JointTrajectory, topics.GOAL, self._on_goal, qos.GOAL_QOS, raw=True)
-        self.create_subscription(DiagnosticArray, topics.MOVE_REPORT, self._on_move_report, qos.STATUS_QOS)
+        self._report_sub = self.create_subscription(DiagnosticArray, topics.MOVE_REPORT, self._on_move_report, qos.STATUS_QOS)
         self.create_service(Trigger, "~/reset_modes", self._on_reset_modes)
         self.create_subscription(DiagnosticArray, topics.AXIS_LIMITS, self._on_axis_declaration, qos.DECLARATION_QOS)
         self._progress_sub = None
@@ -742,7 +742,7 @@ class PlannerNode(Node):
             return
         monitor = full_node_name(settings[0].monitor_node, self.get_namespace())
         publishers = self._report_publishers()
-        not_monitor = publisher_refusal(publishers, monitor, self._known_participants)
+        not_monitor = publisher_refusal(publishers, monitor, self._known_participants, self._report_sub.get_publisher_count())
         if not_monitor is not None:  # one refusal per message: nothing in it is read
             self._refuse(Refusal("publisher", f"move report not from {monitor}: {not_monitor}"), started)
             return

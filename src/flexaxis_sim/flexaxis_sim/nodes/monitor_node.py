@@ -109,7 +109,7 @@ class MonitorNode(Node):
         self.bag.add_topic(self.report_topic, topics.TYPES[topics.MOVE_REPORT], qos.REPORT_QOS)
         self._recorded: dict[str, str] = {}
         self._added: set[str] = {self.report_topic, self.progress_topic, self.status_topic}
-        self._recorders: list[Any] = []
+        self._recorders: dict[str, Any] = {}  # topic -> its recording subscription
         self.arrival_clock: Callable[[], int] = time.time_ns  # a message's arrival and log time, ns
         measured = topics.LOAD_STATES if config["measure"] == "load" else topics.JOINT_STATES
         handlers = {
@@ -177,7 +177,7 @@ class MonitorNode(Node):
 
         batched = BatchedSubscription(self, message_class(type_name), topic, on_message, profile, qos.backlog_limit(profile),
                                       on_error)
-        self._recorders.append(batched.subscription)  # its callback takes what the reader holds into the backlog
+        self._recorders[topic] = batched.subscription  # its callback takes what the reader holds into the backlog
 
     def _record(self, topic: str, type_name: str, data: bytes, log_time_ns: int) -> None:
         if topic not in self._added:
@@ -272,7 +272,9 @@ class MonitorNode(Node):
 
     def _publisher_refusal(self) -> str | None:
         """Why a planner status is not the planner's (another node publishes there), or None."""
-        refusal = publisher_refusal(self._endpoints_of(topics.PLANNER_STATUS), self.planner_node, self._known_participants)
+        matched = self._recorders[self.resolve_topic_name(topics.PLANNER_STATUS)].get_publisher_count()
+        refusal = publisher_refusal(self._endpoints_of(topics.PLANNER_STATUS), self.planner_node, self._known_participants,
+                                    matched)
         return None if refusal is None else f"planner status not from {self.planner_node}: {refusal}"
 
     def _endpoints_of(self, topic: str) -> list[Endpoint]:
