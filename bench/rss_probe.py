@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from soak import STROKE, law_tour, parameter_change, stop_world  # noqa: E402
@@ -72,7 +73,7 @@ def probe(args: argparse.Namespace, out_dir: Path) -> dict:
     for item in args.param:
         node, assignment = item.split(":", 1)
         name, value = assignment.split(":=", 1)
-        overrides.setdefault(node, {})[name] = value
+        overrides.setdefault(node, {})[name] = yaml.safe_load(value)  # a YAML value, as `ros2 run ... -p` reads it
     env = dict(os.environ)
     for item in args.env:
         key, value = item.split("=", 1)

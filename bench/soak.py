@@ -17,7 +17,8 @@ At the end, from the monitor's recording and the nodes' last statuses:
 - every goal answered (started or rejected); every move the planner started reported by the monitor,
   except moves beside a burst, which may be refused whole (while a stranger publishes on a topic, the
   nodes take nothing on it: counted apart);
-- forgeries sent against refusals the planner and the monitor counted;
+- forgeries sent against refusals the planner and the monitor counted (each refused at least as many messages
+  from another publisher as were forged to it: ``forgeries_refused``);
 - each node's resident memory growth (least-squares slope after a warm-up), MB/h.
 
 Exit status 1 when any of it fails. Run: .venv/bin/python bench/soak.py [--duration-s 3600] [--hogs 1]
@@ -379,11 +380,30 @@ def soak(seconds: float, hogs: int, seed: int, out_dir: Path) -> dict:
         "rss_growth_mb_per_h": {name: growth_mb_per_h(samples) for name, samples in memory.items()},
         "rss_mb_first_last": {name: (samples[0][1], samples[-1][1]) for name, samples in memory.items()},
     }
+    result["forgeries_refused"] = forgeries_refused(result["forgeries_sent"], result["refusals_counted"])
     result["ok"] = bool(result["setpoints"]["ok"] and counts["unanswered"] == 0
+                        and all(result["forgeries_refused"].values())
                         and not lost and all(c == 0 for c in codes.values())
                         and all(g < 10.0 for g in result["rss_growth_mb_per_h"].values() if g == g))
     result["rss_judged"] = all(g == g for g in result["rss_growth_mb_per_h"].values())  # NaN: a run shorter than the warm-up
     return result
+
+
+REPORT_FORGERIES = ("report_moved", "report_replayed")
+"""The intruder's forged move reports (to the planner); its other kinds are planner events (to the monitor)."""
+
+
+def forgeries_refused(sent: dict[str, int], refusals: dict[str, dict[str, str]]) -> dict[str, bool]:
+    """Per node, whether it refused at least as many messages from another publisher as were forged to it.
+
+    While a stranger publishes on a topic every message there is refused, real ones too, so a node may refuse
+    more than was forged, never fewer; the monitor refuses an oversized event before asking who sent it."""
+    reports = sum(n for kind, n in sent.items() if kind in REPORT_FORGERIES)
+    events = sum(n for kind, n in sent.items() if kind not in REPORT_FORGERIES)
+    planner, monitor = refusals.get("planner", {}), refusals.get("monitor", {})
+    return {"planner": int(planner.get("retune_refused_publisher", 0)) >= reports,
+            "monitor": int(monitor.get("planner_events_refused_publisher", 0))
+            + int(monitor.get("planner_events_refused_size", 0)) >= events}
 
 
 def main() -> int:
