@@ -286,14 +286,31 @@ def test_the_joint_trajectory_output_carries_the_shaped_path_at_its_rate():
     assert np.all(points.velocities[-1] == 0.0)
 
 
+def zvd_mean_delay(frequency_hz: float) -> float:
+    """Singer and Seering's ZVD, impulses (1, 2K, K²)/(1+K)² at 0, T_d/2, T_d: its mean delay T_d·K/(1+K)."""
+    k = np.exp(-ZETA * np.pi / np.sqrt(1 - ZETA**2))
+    return float(k / (1 + k) / (frequency_hz * np.sqrt(1 - ZETA**2)))
+
+
 def test_joints_tuned_to_their_own_modes_shape_the_path_with_their_own_filters():
+    """Each joint through its own ZVD, the 14 Hz joint's base later by the difference of the two mean delays, so
+    both lag the path by the 9.8 Hz ZVD's: the path keeps its geometry (the joint-space deviation is against that
+    one delay, and the via points are passed within it)."""
     s = streamer("zvd", frequency_hz=[9.8, 14.0])
     s.set_path(VIA)
+    values = s.motion.metadata["timed_path"]
     out = stream(s)
     path = timed_path(VIA.times_s, VIA.positions, VIA.velocities, start=rest())
-    offline = shape_path(path, [make_shaper("zvd", 9.8, ZETA), make_shaper("zvd", 14.0, ZETA)], DT)
-    assert out.shape == offline.shape  # until the longer filter (9.8 Hz) has ended
+    common = zvd_mean_delay(9.8)
+    offline = shape_path(path, [make_shaper("zvd", 9.8, ZETA), make_shaper("zvd", 14.0, ZETA)], DT,
+                         [0.0, common - zvd_mean_delay(14.0)])
+    assert out.shape == offline.shape  # until the longer filter (9.8 Hz) has ended: the shorter one, shifted, first
+    # one filter per joint, the same knots shifted by an exact difference: O(1) values, round-off ~1e-15
     np.testing.assert_allclose(out, offline, rtol=0, atol=1e-12)
+    assert values["mean_delay_s"] == pytest.approx([common, common], rel=1e-12)
+    error = out[:, 0] - path.at(np.arange(out.shape[0]) * DT - common)[:, 0]
+    assert values["deviation_joint_space_m"] == pytest.approx(np.linalg.norm(error, axis=1).max(), abs=1e-12)
+    assert max(values["points_passed_m"]) <= values["deviation_joint_space_m"]
     s = streamer("zvd", frequency_hz=[9.8, 14.0])
     s.set_path(VIA)
     before = stream(s, 1000)
@@ -301,3 +318,38 @@ def test_joints_tuned_to_their_own_modes_shape_the_path_with_their_own_filters()
     after = stream(s)
     _assert_continuous(np.concatenate([before, after]))
     np.testing.assert_array_equal(after[-1, 0], [0.2, 0.9])
+
+
+@pytest.mark.parametrize("at", [700, 1600])
+def test_a_replacement_with_joints_of_their_own_modes_is_the_replaced_base_delayed_per_joint(at):
+    """Joints tuned to 9.8 and 14 Hz: each joint's output is the JTC replacement of the previous test (the first
+    path to t_p, the second from its state there) delayed by that joint's alignment (0 and the difference of the
+    two ZVD mean delays, written out), through its own textbook ZVD; continuous, within the limits, at rest on
+    the second path's end."""
+    from flexaxis_planner.outputs.jtc import TrajectoryPoints, jtc_interpolate
+
+    s = streamer("zvd", frequency_hz=[9.8, 14.0])
+    s.set_path(VIA)
+    before = stream(s, at)
+    s.set_path(REPLACEMENT)
+    out = np.concatenate([before, stream(s)])
+    _assert_continuous(out)
+    np.testing.assert_array_equal(out[-1, 0], REPLACEMENT.positions[-1])
+    zero = np.zeros(2)
+    first = TrajectoryPoints(VIA.times_s, VIA.positions, VIA.velocities, np.zeros_like(VIA.positions))
+    second = TrajectoryPoints(REPLACEMENT.times_s, REPLACEMENT.positions, REPLACEMENT.velocities,
+                              np.zeros_like(REPLACEMENT.positions))
+    t_p = at * DT
+    state = [x[0] for x in jtc_interpolate(first, np.array([t_p]), interpolation="cubic", before=(0.0, zero, zero, zero))]
+
+    def base(t: np.ndarray) -> np.ndarray:
+        early = np.stack(jtc_interpolate(first, t, interpolation="cubic", before=(0.0, zero, zero, zero)), axis=1)
+        late = np.stack(jtc_interpolate(second, t - t_p, interpolation="cubic", before=(0.0, *state)), axis=1)
+        return np.where((t < t_p)[:, None, None], early, late)
+
+    t = np.arange(out.shape[0]) * DT
+    for j, (f_hz, tau) in enumerate(((9.8, 0.0), (14.0, zvd_mean_delay(9.8) - zvd_mean_delay(14.0)))):
+        zvd = make_shaper("zvd", f_hz, ZETA)
+        twin = sum(amp * base(t - tau - at_s)[:, 0, j] for amp, at_s in zip(zvd.amplitudes, zvd.times))
+        # cubic pieces of O(1) values, two evaluations: round-off ~1e-15
+        np.testing.assert_allclose(out[:, 0, j], twin, rtol=0, atol=1e-12)

@@ -187,3 +187,35 @@ def test_a_law_with_negative_impulses_or_a_joint_trajectory_output_is_refused_fo
                                       outputs=["flexaxis", "joint_trajectory"]))
     with pytest.raises(ValueError, match="law must have a positive filter"):
         make_input(["x"], law="um_zv")
+
+
+def test_joints_shaped_to_their_own_modes_lag_a_two_joint_stream_alike():
+    """Two joints tuned to 9.8 and 14 Hz, the same 200 Hz jog on both (2 m/s^2 to 0.3 m/s, cruise, brake: the
+    tracker follows it without catching up): in the cruise both outputs are the commands' line delayed by one lag,
+    the 9.8 Hz ZVD's mean delay (Singer and Seering's T_d·K/(1+K), written out) plus the hold's command period less
+    a tick, within half a tick (the 14 Hz joint's taps wait a whole number of ticks)."""
+    zeta, speed, accel = 0.0132, 0.3, 2.0
+    joints = ["x", "y"]
+    stream = StreamInput("stream_forward_command", joints,
+                         build_streamer(config(joints, frequency_hz=[9.8, 14.0]), start=[0.2, 0.2]), [0.2, 0.2], 0.5)
+    t_a = speed / accel
+
+    def jog(t: float) -> float:  # 0.2 -> 0.5 m: accelerate, cruise, brake
+        t_c = 0.3 / speed - t_a
+        if t <= t_a:
+            return 0.2 + 0.5 * accel * t * t
+        if t <= t_a + t_c:
+            return 0.2 + speed * (t - t_a / 2)
+        return 0.5 - 0.5 * accel * max(2 * t_a + t_c - t, 0.0) ** 2
+
+    commands = {k: jog((k - 50 + 5) * DT) for k in range(50, 1800, 5)}  # each command the jog's value 5 ms on
+    out, _, _ = run_input(stream, {k: [forward([v, v])] for k, v in commands.items()}, 1800)
+    k = np.exp(-zeta * np.pi / np.sqrt(1 - zeta**2))
+    lag = k / (1 + k) / (9.8 * np.sqrt(1 - zeta**2)) + 5 * DT - DT
+    t = np.arange(out.shape[0]) * DT
+    line = 0.2 + speed * (t - lag - 50 * DT + 5 * DT - t_a / 2)  # the cruise line of the commands, ``lag`` later
+    cruise = np.all((out[:, 0] > 0.28) & (out[:, 0] < 0.42), axis=1)
+    assert cruise.sum() > 300
+    for j in range(2):
+        # a linear ramp through a unit-gain FIR: the ramp delayed by the FIR's mean delay; half a tick at 0.3 m/s
+        np.testing.assert_allclose(out[cruise, 0, j], line[cruise], rtol=0, atol=speed * 0.5 * DT + 1e-9)

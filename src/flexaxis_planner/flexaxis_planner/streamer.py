@@ -69,8 +69,8 @@ import numpy as np
 from flexaxis_msgs_py.checks import require_int, require_positive, require_vector
 from flexaxis_planner.bases.jerk_limited import ruckig_move, ruckig_stop_position
 from flexaxis_planner.bases.plans import BASE_KINDS, SPACED_BANG_BANG, Followed, ReplanJob, base_states, max_window_variation
-from flexaxis_planner.bases.timed_path import (PathPoints, TimedPath, mean_delay_s, path_deviation, path_motion,
-                                              path_refusal, sample_path)
+from flexaxis_planner.bases.timed_path import (PathPoints, TimedPath, alignment_delays, mean_delay_s, path_deviation,
+                                               path_motion, path_refusal, sample_path)
 from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.filters import Filter
 from flexaxis_planner.joint_tuning import ModeSpec
@@ -262,9 +262,9 @@ def point_base_kind(law: str, limits: list[Limits]) -> str:
 
 
 def _path_values(path: TimedPath, filters: list[Filter], samples: np.ndarray, dt: float,
-                 max_deviation_m: float) -> dict[str, Any]:
+                 max_deviation_m: float, shifts: list[float]) -> dict[str, Any]:
     """The path's deviation (``path_deviation``, from the path's time 0 on), refused beyond ``max_deviation_m``."""
-    deviation = path_deviation(path, samples, filters, dt)
+    deviation = path_deviation(path, samples, filters, dt, shifts)
     if max_deviation_m > 0.0 and deviation.joint_space_m > max_deviation_m:
         raise ValueError(f"the timed path's shaping deviates from it by {deviation.joint_space_m:.6g} m, beyond "
                          f"max_path_deviation {max_deviation_m:g} m (0 = no limit)")
@@ -273,21 +273,24 @@ def _path_values(path: TimedPath, filters: list[Filter], samples: np.ndarray, dt
             "deviation_joint_space_m": deviation.joint_space_m,
             "points_passed_m": [float(x) for x in deviation.points_passed_m],
             "added_s": deviation.added_s,
-            "mean_delay_s": [mean_delay_s(f) for f in filters]}
+            "mean_delay_s": [mean_delay_s(f) + tau for f, tau in zip(filters, shifts)]}
 
 
 def _plan_path(c: PlanContext, path: TimedPath, filters: list[Filter], meta: dict[str, Any], first: int,
                before: np.ndarray, max_deviation_m: float, old: Motion | None = None) -> tuple[Motion, int, np.ndarray]:
-    """The path's motion sampled from tick index ``first`` (its time 0), every check of the module docs made."""
+    """The path's motion sampled from tick index ``first`` (its time 0), every check of the module docs made;
+    each joint's base delayed to the longest mean delay of the filters (``alignment_delays``)."""
+    shifts = alignment_delays(filters)
     if c.envelope is not None:
         reason = path_refusal(path, sample_path(path, c.dt), c.envelope, c.dt)
         if reason is not None:
             raise ValueError(f"timed path refused: {reason}")
     point_base = point_base_kind(c.law, c.limits)
     spacings = [f.duration_s if point_base == SPACED_BANG_BANG.kind else 0.0 for f in filters]
-    motion = path_motion(c.law, path, filters, c.limits, meta, point_base, spacings, old=old, t_p=first * c.dt)
+    motion = path_motion(c.law, path, filters, c.limits, meta, point_base, spacings, old=old, t_p=first * c.dt,
+                         shifts=shifts)
     last, samples = c.sample(motion, first)
-    motion.metadata["timed_path"] = _path_values(path, filters, samples, c.dt, max_deviation_m)
+    motion.metadata["timed_path"] = _path_values(path, filters, samples, c.dt, max_deviation_m, shifts)
     reason = c.outside(samples, before)
     if reason is not None:
         raise ValueError(f"the shaped timed path would leave the envelope ({reason})")
@@ -345,7 +348,10 @@ class PathPreemption:
         law_refusal = path_law_refusal(c.law)
         if law_refusal is not None:
             raise ValueError(law_refusal)
-        path = self.points.path(base_states(old, t_p).T, at_rest=False)  # from the base's p, v, a(t_p−)
+        shifts = alignment_delays(filters)  # type: ignore[arg-type]
+        # each joint from its base's p, v, a where its path begins (t_p, later by its alignment delay)
+        states = np.array([base_states(old, t_p + tau)[j] for j, tau in enumerate(shifts)])
+        path = self.points.path(states.T, at_rest=False)
         before = self.old_samples[k_p - 1 - self.old_first]
         meta = {k: old.metadata[k] for k in ("modes", "joint_modes", "options") if k in old.metadata}
         motion, last, samples = _plan_path(c, path, filters, meta, k_p, before, self.max_deviation_m,  # type: ignore[arg-type]

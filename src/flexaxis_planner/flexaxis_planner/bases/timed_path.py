@@ -13,8 +13,10 @@ the jumps of its derivatives 0…5) and its law's filter shapes it exactly, as e
 - :func:`path_bases` gives the bases, :func:`shape_path` samples the shaped path (p, v, a) at the servo
   period until every filter has ended;
 - :func:`path_deviation` is what shaping costs: with t_c the filter's mean delay (∫τ h(τ)dτ = T − H₂(T)),
-  the largest |y_j(t) − x_j(t − t_c,j)| per joint and its joint-space norm (Klipper's "smoothing" compares
-  the same two: the shaped toolpath and the given one, the shaper centred), the distance by which each
+  the largest |y_j(t) − x_j(t − t_c,j)| per joint, and in joint space the largest ‖y(t) − x(t − c)‖ for one
+  delay c shared by every joint (the smallest over the joints' t_c: joints shaped to different modes are
+  delayed differently, which bends the path in space; Klipper's "smoothing" compares the same two: the shaped
+  toolpath and the given one, the shaper centred), the distance by which each
   point is passed (joint space, to the polyline of the shaped samples while the filter sweeps over it:
   from one filter length before the point's time to two after) and the time the filter adds.
 """
@@ -37,7 +39,8 @@ from flexaxis_planner.machine import Limits
 from flexaxis_planner.motion import JointPlan, Motion
 from flexaxis_planner.outputs.jtc import TrajectoryPoints, segment_coefficients
 
-__all__ = ["PathDeviation", "PathPoints", "TimedPath", "mean_delay_s", "path_bases", "path_deviation", "path_motion",
+__all__ = ["PathDeviation", "PathPoints", "TimedPath", "alignment_delays", "mean_delay_s", "path_bases", "path_deviation",
+           "path_motion", "shifted",
            "path_refusal", "sample_path", "shape_path", "timed_path", "MAX_POINTS", "MAX_DURATION_S"]
 
 MAX_POINTS = MAX_PATH_POINTS
@@ -217,14 +220,17 @@ def path_refusal(path: TimedPath, samples: np.ndarray, envelope: Envelope, dt: f
     return f"point {point} at {path.points.times[point]:g} s: {text}{hint}"
 
 
-def shape_path(path: TimedPath, filters: Sequence[Filter | None], dt: float) -> np.ndarray:
-    """(n, 3, J): p, v, a of each joint's base through its filter (None: unshaped), at t_k = k·dt until the
-    path's end plus the longest filter's duration."""
+def shape_path(path: TimedPath, filters: Sequence[Filter | None], dt: float,
+               shifts: Sequence[float] | None = None) -> np.ndarray:
+    """(n, 3, J): p, v, a of each joint's base (``shifts[j]`` later: :func:`alignment_delays`) through its filter
+    (None: unshaped), at t_k = k·dt until the path's end plus the longest shift and filter."""
     if len(filters) != path.joints_count:
         raise ValueError(f"filters must give one filter per joint ({path.joints_count}), got {len(filters)}")
-    end = path.duration_s + max((f.duration_s for f in filters if f is not None), default=0.0)
+    taus = list(shifts or [0.0] * len(filters))
+    end = path.duration_s + max(tau + (0.0 if f is None else f.duration_s) for f, tau in zip(filters, taus))
     t = np.arange(int(math.ceil(end / dt - 1e-9)) + 1) * dt
-    return _states([b if f is None else f.prepare(b) for b, f in zip(path.bases, filters)], t)
+    bases = [shifted(b, tau) for b, tau in zip(path.bases, taus)]
+    return _states([b if f is None else f.prepare(b) for b, f in zip(bases, filters)], t)
 
 
 def mean_delay_s(filt: Filter | None) -> float:
@@ -233,6 +239,21 @@ def mean_delay_s(filt: Filter | None) -> float:
         return 0.0
     end = filt.duration_s
     return float(end - filt.ramp_response(2, np.array([end]))[0])
+
+
+def alignment_delays(filters: Sequence[Filter | None]) -> list[float]:
+    """τ_j = max_k t_c,k − t_c,j: how much later joint j's base runs so that every joint lags the path by the same
+    mean delay (joints shaped to different modes would otherwise be delayed differently, bending the path in
+    space by about the difference times the velocity). 0 for the joint(s) of the longest delay, and for all
+    when every joint has the same filter."""
+    delays = [mean_delay_s(f) for f in filters]
+    longest = max(delays)
+    return [longest - d for d in delays]
+
+
+def shifted(base: KnotProfile, delay: float) -> KnotProfile:
+    """b(t − delay), holding b(0) before (the base itself when ``delay`` is 0)."""
+    return base if delay == 0.0 else KnotProfile(base.initial, base.times + delay, base.orders, base.coefficients)
 
 
 @dataclass(frozen=True)
@@ -245,18 +266,32 @@ class PathDeviation:
     added_s: float
 
 
-def path_deviation(path: TimedPath, shaped: np.ndarray, filters: Sequence[Filter | None], dt: float) -> PathDeviation:
-    """Deviation of the shaped samples ``shaped`` (from :func:`shape_path`) from ``path`` (module docstring)."""
+def path_deviation(path: TimedPath, shaped: np.ndarray, filters: Sequence[Filter | None], dt: float,
+                   shifts: Sequence[float] | None = None) -> PathDeviation:
+    """Deviation of the shaped samples ``shaped`` (from :func:`shape_path`) from ``path`` (module docstring).
+
+    Per joint, against the path delayed by that joint's own mean delay. In joint space, against the whole path
+    delayed by one delay (the geometry of the path: joints with different filters are delayed differently, and
+    the shaped path then leaves the given one by about the difference times the velocity, across the path); the
+    smallest over the joints' mean delays. Any common delay bounds how closely a point is passed: the shaped
+    path at t_i + c is within that deviation of point i. ``shifts``: each joint's base delay
+    (:func:`alignment_delays`), added to its filter's."""
     t = np.arange(shaped.shape[0]) * dt
-    given = np.stack([b.derivative(t - mean_delay_s(f), 0) for b, f in zip(path.bases, filters)], axis=1)
-    error = shaped[:, 0, :] - given
-    added = max((f.duration_s for f in filters if f is not None), default=0.0)
+    delays = [mean_delay_s(f) + tau for f, tau in zip(filters, shifts or [0.0] * len(filters))]
+
+    def error(delay: Sequence[float]) -> np.ndarray:
+        return shaped[:, 0, :] - np.stack([b.derivative(t - d, 0) for b, d in zip(path.bases, delay)], axis=1)
+
+    per_joint = np.max(np.abs(error(delays)), axis=0)
+    joint_space = min(float(np.max(np.linalg.norm(error([c] * len(delays)), axis=1))) for c in sorted(set(delays)))
+    added = max((f.duration_s + tau for f, tau in zip(filters, shifts or [0.0] * len(filters)) if f is not None),
+                default=0.0)
     # each point is passed while the filter sweeps over it: the samples from one filter length before its time
     # to two after (the shaped path passes it about the mean delay later), not the whole path (n points x N samples)
     reach = int(math.ceil(added / dt)) + 1
     marks = np.rint(path.points.times / dt).astype(int)
     passed = _passing_distances(path.points.positions, shaped[:, 0, :], marks, reach)
-    return PathDeviation(np.max(np.abs(error), axis=0), float(np.max(np.linalg.norm(error, axis=1))), passed, added)
+    return PathDeviation(per_joint, joint_space, passed, added)
 
 
 def _passing_distances(points: np.ndarray, line: np.ndarray, marks: np.ndarray, reach: int) -> np.ndarray:
@@ -282,20 +317,24 @@ def _passing_distances(points: np.ndarray, line: np.ndarray, marks: np.ndarray, 
 
 
 def path_motion(law: str, path: TimedPath, filters: Sequence[Filter], limits: list[Limits], meta: dict[str, object],
-                point_base: str, spacings: Sequence[float], *, old: Motion | None = None, t_p: float = 0.0) -> Motion:
-    """The path as a move of the streamer: each joint's base through its filter, T_f = t_p + max_j (T + F_j).
+                point_base: str, spacings: Sequence[float], *, old: Motion | None = None, t_p: float = 0.0,
+                shifts: Sequence[float] | None = None) -> Motion:
+    """The path as a move of the streamer: each joint's base through its filter, T_f = t_p + max_j (T + τ_j + F_j).
 
-    From rest (``old`` None) the bases are the path's; replacing ``old`` at ``t_p`` (s from its origin, on the
-    tick grid), each is the old base before t_p and the path (its time 0 at t_p, from the old base's state
-    there) after, every derivative switched at t_p (``_splice``), so the shaped output carries on from the
-    old move's without a jump. ``point_base`` is the base kind a point goal mid-path replans it as."""
+    From rest (``old`` None) the bases are the path's, joint j's ``shifts[j]`` = τ_j later
+    (:func:`alignment_delays`); replacing ``old`` at ``t_p`` (s from its origin, on the tick grid), each is the
+    old base before t_p + τ_j and the path (its time 0 there, from the old base's state there: the path's start
+    state of that joint) after, every derivative switched there (``_splice``), so the shaped output carries on
+    from the old move's without a jump. ``point_base`` is the base kind a point goal mid-path replans it as."""
+    taus = list(shifts or [0.0] * len(filters))
     if old is None:
-        bases, start = path.bases, path.start[0].copy()
+        bases, start = [shifted(b, tau) for b, tau in zip(path.bases, taus)], path.start[0].copy()
     else:
         assert old.bases is not None
-        bases, start = [_splice(b, t_p, n, max_order=5) for b, n in zip(old.bases, path.bases)], old.start
-    end = t_p + path.duration_s
-    total = max(end + f.duration_s for f in filters)
+        bases = [_splice(b, t_p + tau, n, max_order=5) for b, n, tau in zip(old.bases, path.bases, taus)]
+        start = old.start
+    end = t_p + path.duration_s + max(taus)
+    total = max(t_p + path.duration_s + tau + f.duration_s for f, tau in zip(filters, taus))
     synchronised = all(f is filters[0] for f in filters)
     longest = max(filters, key=lambda f: f.duration_s)
     metadata = {**meta, "base": "timed_path", "point_base": point_base, "base_duration_s": end,

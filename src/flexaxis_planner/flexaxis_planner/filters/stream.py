@@ -16,6 +16,7 @@ so its output equals ``np.convolve(x, taps)[:len(x)]`` (with the line pre-filled
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -23,7 +24,7 @@ from flexaxis_msgs_py.checks import require_positive, require_vector
 from flexaxis_planner.filters.filter import Filter
 from flexaxis_planner.filters.impulse import ImpulseShaper
 
-__all__ = ["filter_taps", "StreamingFilter"]
+__all__ = ["aligned_taps", "filter_taps", "StreamingFilter"]
 
 
 def filter_taps(filt: Filter, dt: float) -> np.ndarray:
@@ -42,6 +43,16 @@ def filter_taps(filt: Filter, dt: float) -> np.ndarray:
     grid = np.arange(-1, count + 1) * step
     h2 = filt.ramp_response(2, grid)
     return (h2[2:] - 2.0 * h2[1:-1] + h2[:-2]) / step
+
+
+def aligned_taps(taps: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Each joint's taps with zeros ahead, so that every joint lags the commands by the longest mean delay
+    Σ k·h_k of them to within half a tick (joints shaped to different modes would otherwise be delayed
+    differently, bending a multi-joint stream's path by about the difference times the velocity); the taps of
+    the longest delay, and all when they are equal, unchanged."""
+    delays = [float(np.arange(t.size) @ t) for t in taps]
+    longest = max(delays)
+    return [np.concatenate([np.zeros(round(longest - d)), t]) if round(longest - d) else t for t, d in zip(taps, delays)]
 
 
 class StreamingFilter:

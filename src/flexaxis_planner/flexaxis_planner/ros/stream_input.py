@@ -35,7 +35,7 @@ import numpy as np
 from flexaxis_msgs_py.runtime.parameters import Config, per_joint
 from flexaxis_planner.command_stream import COMMAND_REFUSALS, CommandStream
 from flexaxis_planner.envelope import Envelope
-from flexaxis_planner.filters.stream import filter_taps
+from flexaxis_planner.filters.stream import aligned_taps, filter_taps
 from flexaxis_planner.laws import build_motion
 from flexaxis_planner.safe_stream import SafeStream
 from flexaxis_planner.streamer import SetpointStreamer
@@ -52,7 +52,8 @@ STARTED, FINISHED, STALE, RESUMED = "segment_started", "segment_finished", "stal
 
 def stream_taps(streamer: SetpointStreamer, start: np.ndarray) -> tuple[list[np.ndarray], dict[str, Any]]:
     """Each joint's FIR taps of the streamer's law (the law's filter tuned where the stream starts; ``[1]`` for a
-    law without one) and the motion's metadata (its tunings). ValueError for a filter with negative impulses."""
+    law without one; every joint delayed alike, ``aligned_taps``) and the motion's metadata (its tunings).
+    ValueError for a filter with negative impulses."""
     motion = build_motion(streamer.law, start, start, streamer.limits.per_joint(start.size), streamer.modes,
                           streamer.options)
     taps = []
@@ -63,7 +64,7 @@ def stream_taps(streamer: SetpointStreamer, start: np.ndarray) -> tuple[list[np.
             raise ValueError(f"law must have a positive filter for a command stream (input), got {streamer.law!r}: "
                              "negative impulses would carry the stream beyond its velocity and acceleration limits")
         taps.append(t)
-    return taps, motion.metadata
+    return aligned_taps(taps), motion.metadata
 
 
 def limit_extras(config: Config, joints: Sequence[str]) -> dict[str, str]:
