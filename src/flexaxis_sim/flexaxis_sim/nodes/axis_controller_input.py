@@ -48,6 +48,37 @@ PUBLISHERS_CHECK_S = 0.1
 """How often the publishers of the input's topic are counted (a second one: every message refused)."""
 
 
+class TrajectoryTiming:
+    """What the joint_trajectory input's timer did late (its status): ticks caught up in a later call (each
+    computed on its own stamp, so the commands and the plant are those of the grid, only their answers late),
+    the worst lateness, grid restarts (more than ``MAX_CATCH_UP_TICKS`` behind: those ticks are not stepped), and
+    trajectories that arrived after the tick of their start had been commanded (their first ticks held the state
+    before, as JTC holds it until a trajectory comes)."""
+
+    def __init__(self) -> None:
+        self.late_ticks = 0
+        self.max_late_ns = 0
+        self.grid_restarts = 0
+        self.trajectories_late = 0
+        self.max_trajectory_late_ns = 0
+
+    def ticked(self, behind: int, late_ns: int) -> None:
+        """A timer call ``behind`` ticks after the next tick's period began, ``late_ns`` after its stamp."""
+        self.late_ticks += max(0, behind)
+        self.max_late_ns = max(self.max_late_ns, late_ns)
+
+    def arrived(self, start_ns: int, commanded_ns: int) -> None:
+        """A trajectory starting at ``start_ns`` arrived once the tick of ``commanded_ns`` had been commanded."""
+        if start_ns <= commanded_ns:
+            self.trajectories_late += 1
+            self.max_trajectory_late_ns = max(self.max_trajectory_late_ns, commanded_ns - start_ns)
+
+    def values(self) -> dict[str, int | float]:
+        return {"trajectory_late_ticks": self.late_ticks, "trajectory_max_late_ms": self.max_late_ns * 1e-6,
+                "trajectory_grid_restarts": self.grid_restarts, "trajectories_late": self.trajectories_late,
+                "trajectory_max_start_late_ms": self.max_trajectory_late_ns * 1e-6}
+
+
 class ControllerInput:
     """Subscriptions, timer and ``joint_states`` publisher of one ros2_control input of ``node``."""
 
@@ -69,11 +100,17 @@ class ControllerInput:
         else:
             self.trajectory = TrajectoryInput(node.motor)
             self._next_tick: int | None = None
+            self.timing = TrajectoryTiming()
             self.topic = f"{config['trajectory_controller']}/joint_trajectory"
             self.input_sub = node.create_subscription(JointTrajectory, self.topic, self._on_trajectory, qos.GOAL_QOS)
             node.create_timer(self.period_ns / NS_PER_S, self._on_timer)
         self.publishers = 0
         node.create_timer(PUBLISHERS_CHECK_S, self._count_publishers)
+
+    def values(self) -> dict[str, int | float]:
+        """The input's counts for the axis's status (the trajectory input's timing)."""
+        timing = getattr(self, "timing", None)
+        return {} if timing is None else timing.values()
 
     def _now(self) -> int:
         return self.node.get_clock().now().nanoseconds
@@ -133,13 +170,18 @@ class ControllerInput:
             self.node.refuse(REFUSED_DISCONTINUOUS,
                              "trajectory rejected: the axis is stopping; send it again once the axis holds")
             return
+        if self._next_tick is not None:
+            self.timing.arrived(trajectory.start_ns, (self._next_tick - 1) * self.period_ns)
         self.trajectory.receive(trajectory)
 
     def _on_timer(self) -> None:
         now = self._now()
         due = now // self.period_ns
+        if self._next_tick is not None and due - self._next_tick > MAX_CATCH_UP_TICKS:
+            self.timing.grid_restarts += 1
         if self._next_tick is None or due - self._next_tick > MAX_CATCH_UP_TICKS:
             self._next_tick = due
+        self.timing.ticked(due - self._next_tick, now - self._next_tick * self.period_ns)
         while self._next_tick <= due:
             stamp = self._next_tick * self.period_ns
             mode = self.node.guard.mode

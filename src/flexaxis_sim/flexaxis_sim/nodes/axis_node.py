@@ -326,6 +326,7 @@ class AxisNode(Node):
         }
         if getattr(self, "controller_input", None) is not None:  # the drive's answers, as joint_state_broadcaster's
             values["joint_states_subscribers"] = self.controller_input.state_pub.get_subscription_count()
+            values.update(self.controller_input.values())
         dropped = sum(int(v) for k, v in values.items() if k.endswith("_publish_dropped"))
         if level == "ok" and dropped:
             level, message = "warn", f"{message}; {dropped} message(s) not published"

@@ -11,6 +11,7 @@ on the same plant and measured the same way (:func:`flexaxis_sim.study.measureme
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -20,7 +21,8 @@ from flexaxis_planner.outputs.jtc import jtc_interpolate, trajectory_points
 from flexaxis_sim.study.measurement import measure
 from flexaxis_sim.study.scenario import Scenario
 
-__all__ = ["JTC_LAWS", "JTC_RATES_HZ", "jtc_reference", "jtc_residual_table", "format_jtc_table"]
+__all__ = ["JTC_LAWS", "JTC_RATES_HZ", "jtc_reference", "jtc_residual_table", "format_jtc_table", "JtcGraphTwin",
+           "jtc_graph_twin"]
 
 JTC_LAWS = ("bangbang", "jerk", "zv", "zvd", "ei", "si", "sine")
 JTC_RATES_HZ = (50.0, 100.0, 250.0, 500.0)
@@ -67,3 +69,53 @@ def format_jtc_table(table: dict[str, Any]) -> str:
         cells = [f"{row['stream_residual_m'] * 1e3:.4f}"] + [f"{row['jtc_residual_m'][r] * 1e3:.4f}" for r in rates]
         lines.append(f"| {law} | {row['duration_s']:.3f} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class JtcGraphTwin:
+    """The offline twin of one move through a joint_trajectory controller (:func:`jtc_graph_twin`)."""
+
+    residual_m: float
+    t: np.ndarray
+    """s from the move's first setpoint, on the setpoint grid"""
+    reference: np.ndarray
+    """the planner's setpoints (m)"""
+    measured: np.ndarray
+    """the encoder, interpolated onto the setpoint grid (m)"""
+
+
+def jtc_graph_twin(motion: Motion, rate_hz: float, start_ns: int, period_ns: int, settle_s: float, plant: Any,
+                   band_m: float, kv: float, mode: tuple[float, float], joint: int = 0) -> JtcGraphTwin:
+    """What the graph measures of ``motion`` sent as one JointTrajectory at ``rate_hz`` (stamped ``start_ns``, the
+    move's first setpoint) to a controller that ticks on the wall-clock grid k·``period_ns``, as the simulated axis
+    does, with its encoder resampled onto the setpoint grid start_ns + j·period as the monitor does.
+
+    Each controller tick g_k ≥ start_ns commands JTC's interpolation at g_k − start_ns (quintic), earlier ticks
+    hold the start; the plant steps once per tick; the encoder sample of g_k (before that tick's command acts) is
+    interpolated linearly onto the setpoint stamps; the residual is the monitor's metric
+    (:func:`~flexaxis_sim.measure.move_tracker.measure_move`). The grid's phase against the setpoints
+    ((−start_ns) mod period) is what makes the twin differ from :func:`jtc_reference` (which samples JTC on the
+    setpoint grid itself)."""
+    from flexaxis_msgs_py.moves import MoveStart
+    from flexaxis_sim.measure.move_tracker import measure_move
+
+    dt = period_ns * 1e-9
+    points = trajectory_points(motion, rate_hz)
+    count = int(round((motion.duration_s + settle_s) / dt)) + 1
+    first_tick = start_ns // period_ns  # the controller tick at or before the move's first setpoint
+    ticks = (first_tick + np.arange(count + 2)) * period_ns
+    rel = (ticks - start_ns) * 1e-9
+    p, v, a = jtc_interpolate(points, np.maximum(rel, 0.0))
+    start = points.positions[0]
+    before = rel < 0.0
+    p[before], v[before], a[before] = start, 0.0, 0.0
+    reference = type("Commanded", (), {"position": p[:, joint], "velocity": v[:, joint], "acceleration": a[:, joint]})
+    encoder = plant.simulate(reference, dt, output="motor")
+    grid = start_ns + np.arange(count) * period_ns
+    measured = np.interp((grid - ticks[0]) * 1e-9, (ticks - ticks[0]) * 1e-9, encoder)
+    t = np.arange(count) * dt
+    setpoints = motion.at_time(t)[0].reshape(count, -1)[:, joint]
+    move = MoveStart(0, "twin", 0, motion.duration_s, ("j",), np.array([float(motion.at_time(np.array([motion.duration_s]))[0].reshape(-1)[joint])]),
+                     frequency_hz=mode[0], damping_ratio=mode[1])
+    residual = float(measure_move(t, setpoints, measured, move, 0, band_m, kv=kv)["residual_vibration_m"])
+    return JtcGraphTwin(residual, t, setpoints, measured)
