@@ -104,6 +104,59 @@ def test_demo_learns_the_mistuned_axes_and_shapes_each_joint_of_the_machine(quie
         assert len({machine[(law, "per_joint", j)]["duration_s"] for j in "xyz"}) == 1  # finishing together
 
 
+def test_demo_shapes_a_timed_path_with_via_points_and_a_command_stream(quiet_demo):
+    """The paths part: each law's residual against the given path's own (offline, the same plants), the time it adds
+    against the textbook shapers' durations at X's mode (the lowest: the longest filter), the deviations consistent;
+    the stream's residual against the unshaped stream's, and its lag while few commands were superseded."""
+    result, run_dir, _ = quiet_demo
+    assert "Any trajectory" in result.stdout and "Any trajectory" in (run_dir / "report.md").read_text()
+    assert (run_dir / "figures" / "paths.png").is_file()
+    part = json.loads((run_dir / "summary.json").read_text())["parts"]["paths"]
+    joints = {j["name"]: j for j in part["joints"]}
+    unshaped = {(u["way"], u["joint"]): u["residual_vibration_m"] for u in part["unshaped_offline"]}
+    moves = {(m["law"], m["joint"]): m for m in part["moves"]}
+    assert {law for law, _ in moves} == {"zv", "zvd", "ei", "jerk"}
+    x = joints["x"]
+    f_d = x["frequency_hz"] * math.sqrt(1 - x["damping_ratio"] ** 2)
+    # Singer and Seering: ZV's impulses span half a damped period, ZVD's one (EI's damped design moves its last
+    # impulse off the period: not a closed form)
+    added = {"zv": 0.5 / f_d, "zvd": 1.0 / f_d}
+    for (law, joint), m in moves.items():
+        assert m["lost_setpoints"] == 0
+        reference = unshaped[(m["way"], joint)]
+        assert reference > 2e-5  # the path ends with an acceleration step: unshaped, every joint rings
+        if law in ("zv", "zvd"):  # cancel their own mode: at most 2 % of the given path's residual
+            assert m["residual_vibration_m"] <= 0.02 * reference, (law, joint, m, reference)
+        elif law == "ei":  # leaves its design V (0.05) at the mode, times the decay over its span e^(zeta omega T)
+            j = joints[joint]
+            span = 1.0 / (j["frequency_hz"] * math.sqrt(1 - j["damping_ratio"] ** 2))
+            bound = 0.05 * math.exp(j["damping_ratio"] * 2 * math.pi * j["frequency_hz"] * span)
+            assert m["residual_vibration_m"] <= 1.1 * bound * reference, (joint, m, reference, bound)
+        if law in added:
+            assert m["path_added_s"] == pytest.approx(added[law], rel=1e-9)
+        # every joint lags the path by one delay: the joint-space deviation is at least each joint's and at most
+        # their root sum of squares, and the via points are passed within it
+        per_joint = [moves[(law, n)]["path_deviation_m"] for n in joints]
+        assert max(per_joint) <= m["path_deviation_joint_space_m"] * (1 + 1e-12)
+        assert m["path_deviation_joint_space_m"] <= math.hypot(*per_joint) * (1 + 1e-12)
+        assert m["path_points_passed_m"] <= m["path_deviation_joint_space_m"]
+    # a longer filter strays further from the path
+    assert moves[("zv", "x")]["path_deviation_joint_space_m"] < moves[("zvd", "x")]["path_deviation_joint_space_m"]
+    stream = part["stream"]
+    # realtime pacing: the monitor records best effort; at most a tenth of the segment's window lost
+    window = (stream["duration_s"] + 1.5) / 1e-3
+    assert stream["lost_setpoints"] <= 0.1 * window and stream["unshaped_offline_residual_m"] > 2e-5, stream
+    assert stream["residual_vibration_m"] <= 0.02 * stream["unshaped_offline_residual_m"], stream
+    # the lag is the filter's mean delay plus the hold: lines through ~130 cruise commands at their publish times
+    # and through the setpoints at their stamps, one clock (the tick that takes a command waits < 1 ms, DDS < 1 ms);
+    # within half a command period while at most a fifth of the commands were superseded (a late tick takes the
+    # newer of two, up to a period early). More superseded: the planner's ticks ran in bursts and the stream it shaped
+    # is not the one sent.
+    if stream["superseded"] <= 0.2 * stream["commands"]:
+        assert stream["lag_s"] == pytest.approx(stream["filter_mean_delay_s"] + stream["hold_s"],
+                                                abs=0.5 * stream["period_s"]), stream
+
+
 @pytest.mark.timeout(LOAD_SLOWDOWN * QUIET_TIMEOUT_S + 60)
 def test_demo_under_cpu_load_equals_the_quiet_run_bit_for_bit(quiet_demo, tmp_path):
     _, quiet_dir, quiet_s = quiet_demo
@@ -117,7 +170,7 @@ def test_demo_under_cpu_load_equals_the_quiet_run_bit_for_bit(quiet_demo, tmp_pa
     assert differing_moves(quiet, loaded) == [], f"quiet {quiet_s:.1f} s, loaded {loaded_s:.1f} s"
     quiet_parts = json.loads((quiet_dir / "summary.json").read_text())["parts"]
     loaded_parts = json.loads((loaded_dir / "summary.json").read_text())["parts"]
-    for part in ("learn", "machine"):
+    for part in ("learn", "machine", "paths"):  # the paths part's moves in lockstep; its stream runs in realtime
         assert quiet_parts[part]["moves"] == loaded_parts[part]["moves"], part
     # The moves ran from different wall-clock stamps: the equality is not one run read twice.
     assert {m["start_stamp_ns"] for m in quiet}.isdisjoint(m["start_stamp_ns"] for m in loaded)

@@ -13,10 +13,11 @@ goal: one graph run per law instead of three. Planner, axis and monitor run as
 three processes in lockstep pacing; the monitor's bag is then analysed
 (:mod:`flexaxis_sim.analysis.recompute`) into ``summary.json``, ``report.md`` and figures.
 
-Two more parts follow (``PARTS``), each in its own graph, its own section of ``summary.json``
+Three more parts run beside it (``PARTS``), each in its own graph, its own section of ``summary.json``
 and ``report.md`` and its own figure: *learn* (:mod:`flexaxis_sim.graph.demo_learn`, the
-mistuned axes retuned from the monitor's identification) and *machine*
-(:mod:`flexaxis_sim.graph.demo_machine`, an XYZ machine shaped per joint).
+mistuned axes retuned from the monitor's identification), *machine*
+(:mod:`flexaxis_sim.graph.demo_machine`, an XYZ machine shaped per joint) and *paths*
+(:mod:`flexaxis_sim.graph.demo_paths`, a pick-and-place path with via points and a teleop stream).
 """
 
 from __future__ import annotations
@@ -24,8 +25,10 @@ from __future__ import annotations
 import math
 import shutil
 import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import wait
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -34,6 +37,7 @@ from flexaxis_sim.graph.client import GraphClient
 from flexaxis_sim.graph.demo_graph import lockstep_overrides, set_parameters
 from flexaxis_sim.graph.demo_learn import learn_figure, learn_table, run_learn
 from flexaxis_sim.graph.demo_machine import machine_figure, machine_table, run_machine
+from flexaxis_sim.graph.demo_paths import paths_figure, paths_table, run_paths
 from flexaxis_sim.graph.launcher import Graph, default_params_file
 from flexaxis_sim.plant.nominal import AxisParameters
 
@@ -47,8 +51,9 @@ move is a band residual up to about 0.13 a_max/ω² with dips near the ×0.7 and
 ``optimal_robust``'s the band residual of the whole move at every frequency of the same ±30 %. At 0.05
 ``optimal_robust`` leaves more than SI at ×0.7 and ×1.3; at 0.02 less in all three cases, still shorter
 (``bench/bench_optimal.py``, demo cases)."""
-PARTS: tuple[str, ...] = ("main", "learn", "machine")
-"""main: every law at three stiffness cases; learn: retune from identification; machine: modes per joint."""
+PARTS: tuple[str, ...] = ("main", "learn", "machine", "paths")
+"""main: every law at three stiffness cases; learn: retune from identification; machine: modes per joint; paths: a
+timed path with via points and a command stream."""
 
 
 @dataclass(frozen=True)
@@ -206,35 +211,40 @@ def run_demo(config: DemoConfig, log: Callable[[str], None] = lambda s: print(s,
     run_dir = config.out_dir / time.strftime("%Y%m%d-%H%M%S")
     run_dir.mkdir(parents=True, exist_ok=False)
     started = time.monotonic()
-    parts = start_parts(config.parts, run_dir, log)
+    lockstep_done = threading.Event()  # the paths part's realtime stream waits for every lockstep graph and the analysis
+    parts = start_parts(config.parts, run_dir, log, lockstep_done)
     settle_s = config.settle_s
-    for attempt in range(1, MAX_WINDOW_RUNS + 1):
-        bag = run_dir / ("bag" if attempt == 1 else f"bag-window-{settle_s:g}s")
-        reports = run_graph_moves(replace(config, settle_s=settle_s), bag, log)
-        needed = window_needed_s(reports, settle_s)
-        if needed is None or attempt == MAX_WINDOW_RUNS:
-            break
-        log(f"a move needs a {needed:.3f} s window after T_f, more than {settle_s:g} s: running again with "
-            f"{math.ceil(needed * WINDOW_GROWTH):g} s")
-        shutil.rmtree(bag)  # the short window's record would only mislead
-        settle_s = float(math.ceil(needed * WINDOW_GROWTH))
-    log(f"graph runs done in {time.monotonic() - started:.1f} s (window {settle_s:g} s after T_f); analysing the bag")
-    analysis = analyze_bag(bag)
-    axis = AxisParameters()
-    written = write_outputs(
-        analysis,
-        run_dir,
-        max_move_figures=len(analysis.moves),  # reference, position and error of every move
-        config_overrides={
-            "plant": "two_mass",
-            "distance_m": config.distance_m,
-            "cases": {case: {"stiffness_scale": CASES[case]} for case in config.cases},
-            "kv": axis.kv,
-            "kfv": axis.kfv,
-            "max_jerk": config.max_jerk_m_s3,
-            "settle_s": settle_s,
-        },
-    )
+    try:
+        for attempt in range(1, MAX_WINDOW_RUNS + 1):
+            bag = run_dir / ("bag" if attempt == 1 else f"bag-window-{settle_s:g}s")
+            reports = run_graph_moves(replace(config, settle_s=settle_s), bag, log)
+            needed = window_needed_s(reports, settle_s)
+            if needed is None or attempt == MAX_WINDOW_RUNS:
+                break
+            log(f"a move needs a {needed:.3f} s window after T_f, more than {settle_s:g} s: running again with "
+                f"{math.ceil(needed * WINDOW_GROWTH):g} s")
+            shutil.rmtree(bag)  # the short window's record would only mislead
+            settle_s = float(math.ceil(needed * WINDOW_GROWTH))
+        log(f"graph runs done in {time.monotonic() - started:.1f} s (window {settle_s:g} s after T_f); analysing the bag")
+        analysis = analyze_bag(bag)
+        axis = AxisParameters()
+        written = write_outputs(
+            analysis,
+            run_dir,
+            max_move_figures=len(analysis.moves),  # reference, position and error of every move
+            config_overrides={
+                "plant": "two_mass",
+                "distance_m": config.distance_m,
+                "cases": {case: {"stiffness_scale": CASES[case]} for case in config.cases},
+                "kv": axis.kv,
+                "kfv": axis.kfv,
+                "max_jerk": config.max_jerk_m_s3,
+                "settle_s": settle_s,
+            },
+        )
+        wait([future for part, future in parts.items() if part != "paths"])  # the other lockstep graphs
+    finally:
+        lockstep_done.set()
     extra = {part: future.result() for part, future in parts.items()}  # a part's failure is raised here
     if extra:
         add_parts(run_dir, extra, written)
@@ -253,11 +263,14 @@ def part_domains(parts: Sequence[str], base: int | None = None) -> dict[str, int
     return {part: (base + k) % 102 for k, part in enumerate(others, start=1)}
 
 
-def start_parts(parts: Sequence[str], run_dir: Path, log: Callable[[str], None]) -> dict[str, Any]:
+def start_parts(parts: Sequence[str], run_dir: Path, log: Callable[[str], None],
+                lockstep_done: threading.Event | None = None) -> dict[str, Any]:
     """Start the parts besides main, each in a thread and a ROS domain of its own; returns their futures.
 
     A lockstep graph waits on its own answers more than it computes (its three processes keep about one
-    core busy), so the parts run beside the main part instead of after it.
+    core busy), so the parts run beside the main part instead of after it. The paths part's command stream
+    runs in realtime pacing, where the lockstep graphs and the analysis beside it would starve its ticks: it
+    waits for ``lockstep_done``, set once the main part's bag is analysed and the other parts have ended.
     """
     from concurrent.futures import ThreadPoolExecutor
 
@@ -265,15 +278,17 @@ def start_parts(parts: Sequence[str], run_dir: Path, log: Callable[[str], None])
     if not domains:
         return {}
     pool = ThreadPoolExecutor(max_workers=len(domains), thread_name_prefix="demo-part")
-    futures = {part: pool.submit(run_part, part, run_dir, log, domain) for part, domain in domains.items()}
+    futures = {part: pool.submit(run_part, part, run_dir, log, domain, lockstep_done) for part, domain in domains.items()}
     pool.shutdown(wait=False)
     return futures
 
 
-def run_part(part: str, run_dir: Path, log: Callable[[str], None], domain_id: int) -> dict[str, Any]:
+def run_part(part: str, run_dir: Path, log: Callable[[str], None], domain_id: int,
+             lockstep_done: threading.Event | None = None) -> dict[str, Any]:
     """One more part of the demo in a graph of its own (``PARTS``) in ROS domain ``domain_id``; returns its summary."""
     started = time.monotonic()
-    data = (run_learn if part == "learn" else run_machine)(run_dir, log, domain_id=domain_id)
+    extra = {"realtime_after": lockstep_done} if part == "paths" else {}
+    data = PART_RUNNERS[part][0](run_dir, log, domain_id=domain_id, **extra)
     data["wall_time_s"] = time.monotonic() - started
     data["ros_domain_id"] = domain_id
     log(f"{part} part done in {data['wall_time_s']:.1f} s (ROS domain {domain_id})")
@@ -283,12 +298,20 @@ def run_part(part: str, run_dir: Path, log: Callable[[str], None], domain_id: in
 PART_TITLES = {
     "learn": "Learning the mode: retune from the monitor's identification",
     "machine": "An XYZ machine: every joint shaped to its own mode",
+    "paths": "Any trajectory: a timed path with via points, and a command stream",
 }
+PART_RUNNERS: dict[str, tuple[Callable[..., dict[str, Any]], Callable[[dict[str, Any]], list[str]],
+                              Callable[[dict[str, Any], Path], Path]]] = {
+    "learn": (run_learn, learn_table, learn_figure),
+    "machine": (run_machine, machine_table, machine_figure),
+    "paths": (run_paths, paths_table, paths_figure),
+}
+"""Each part besides main: how it runs (into a run directory, in a ROS domain), its table, its figure."""
 
 
 def part_lines(part: str, data: dict[str, Any]) -> list[str]:
     """The part's table (markdown lines)."""
-    return learn_table(data) if part == "learn" else machine_table(data)
+    return PART_RUNNERS[part][1](data)
 
 
 def add_parts(run_dir: Path, parts: dict[str, dict[str, Any]], written: dict[str, Any]) -> None:
@@ -303,7 +326,7 @@ def add_parts(run_dir: Path, parts: dict[str, dict[str, Any]], written: dict[str
     summary_path.write_text(dumps(data) + "\n", encoding="utf-8")
     sections = []
     for part, values in parts.items():
-        figure = (learn_figure if part == "learn" else machine_figure)(values, run_dir / "figures" / f"{part}.png")
+        figure = PART_RUNNERS[part][2](values, run_dir / "figures" / f"{part}.png")
         written[part] = figure
         sections += ["", f"## {PART_TITLES[part]}", "", *part_lines(part, values), "",
                      f"![{part}](figures/{figure.name})", ""]

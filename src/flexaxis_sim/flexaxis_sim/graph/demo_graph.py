@@ -15,10 +15,13 @@ LOCKSTEP_WINDOW = 1000
 work side by side instead of waiting on each other's answers; the stream, and so every result, is the same."""
 
 
-def part_graph(overrides: Sequence[str], run_dir: Path, name: str, domain_id: int | None) -> Graph:
-    """A demo part's graph: its processes in ROS domain ``domain_id`` (None: the caller's), logs in ``run_dir/logs-<name>``."""
+def part_graph(overrides: Sequence[str], run_dir: Path, name: str, domain_id: int | None,
+               node_args: dict[str, Sequence[str]] | None = None) -> Graph:
+    """A demo part's graph: its processes in ROS domain ``domain_id`` (None: the caller's), logs in ``run_dir/logs-<name>``;
+    ``overrides`` for every node, ``node_args`` for one node each."""
     env = None if domain_id is None else {**os.environ, "ROS_DOMAIN_ID": str(domain_id)}
-    return Graph(params_file=default_params_file(), ros_args=list(overrides), log_dir=run_dir / f"logs-{name}", env=env)
+    return Graph(params_file=default_params_file(), ros_args=list(overrides), node_args=dict(node_args or {}),
+                 log_dir=run_dir / f"logs-{name}", env=env)
 
 
 def lockstep_overrides(joints: Sequence[str], bag_dir: Path, settle_s: float) -> list[str]:

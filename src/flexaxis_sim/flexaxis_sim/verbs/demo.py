@@ -19,7 +19,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("runs"), help="parent directory of the run (default runs/)")
     parser.add_argument("--parts", default=None,
                         help="comma-separated parts: main (every law, three stiffness cases), learn (retune from "
-                             "identification), machine (an XYZ machine, modes per joint); default: all")
+                             "identification), machine (an XYZ machine, modes per joint), paths (a timed path with via "
+                             "points and a command stream); default: all")
     parser.add_argument("--max-jerk", type=float, default=None,
                         help="jerk limit every law holds, m/s^3 (default: none, as in the paper and the study)")
 
