@@ -41,6 +41,8 @@ from flexaxis_planner.command_stream import CommandStream
 from flexaxis_planner.envelope import Envelope
 from flexaxis_planner.filters.shapers import make_shaper
 from flexaxis_planner.filters.stream import filter_taps
+from flexaxis_sim.graph.demo_paths import (STREAM_ACCELERATION, STREAM_END_M, STREAM_SPEED, STREAM_START_M,
+                                           stream_commands)
 from flexaxis_sim.measure.move_tracker import measure_move
 from flexaxis_sim.plant import TwoMassAxis
 
@@ -48,8 +50,8 @@ pytestmark = pytest.mark.graph
 
 DT = 1e-3
 PERIOD_S = 0.005  # 200 Hz
-START, END, SPEED, ACCELERATION = 0.2, 0.5, 0.3, 2.0  # m, m, m/s, m/s^2: 0.15 s of acceleration, 1.5 mode periods
-HOLD_COMMANDS = 60  # the last command repeated for 0.3 s, then silence
+START, END, SPEED, ACCELERATION = STREAM_START_M, STREAM_END_M, STREAM_SPEED, STREAM_ACCELERATION
+"""m, m, m/s, m/s^2: 0.15 s of acceleration, 1.5 mode periods; the last command repeated for 0.3 s, then silence"""
 FREQUENCY_HZ, DAMPING = 9.8, 0.0132
 SHAPER = make_shaper("zvd", FREQUENCY_HZ, DAMPING)
 ZVD = filter_taps(SHAPER, DT)
@@ -60,21 +62,10 @@ TOPIC = "flexaxis/command_stream"
 
 def commands() -> list[float]:
     """A trapezoidal-velocity ramp START -> END sampled at 200 Hz (a teleop's move: accelerate, cruise, brake),
-    then END repeated. Its acceleration is half the planner's, so the tracker follows each command without
-    being held at a_max for long: the tick a command was taken at shows in the output of that tick."""
-    t_a = SPEED / ACCELERATION
-    t_c = (END - START) / SPEED - t_a
-
-    def at(t: float) -> float:
-        if t <= t_a:
-            return START + 0.5 * ACCELERATION * t * t
-        if t <= t_a + t_c:
-            return START + SPEED * (t - t_a / 2)
-        r = max(2 * t_a + t_c - t, 0.0)
-        return END - 0.5 * ACCELERATION * r * r
-
-    n = int(np.ceil((2 * t_a + t_c) / PERIOD_S))
-    return [at((k + 1) * PERIOD_S) for k in range(n)] + [END] * HOLD_COMMANDS
+    then END repeated: the demo's jog (``demo_paths.stream_commands``). Its acceleration is half the planner's, so
+    the tracker follows each command without being held at a_max for long: the tick a command was taken at shows in
+    the output of that tick."""
+    return stream_commands()
 
 
 def offline(taps: np.ndarray) -> CommandStream:

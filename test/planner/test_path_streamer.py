@@ -223,29 +223,37 @@ def test_a_replacement_past_the_limits_is_refused_and_the_path_in_progress_runs_
     np.testing.assert_array_equal(np.concatenate([before, stream(s)]), stream(twin))
 
 
-@pytest.mark.parametrize("at", [700, 1600])
-def test_a_replacement_is_the_old_path_then_the_new_one_from_the_old_base_s_state_through_the_filter(at):
-    """Independent twin: JTC's interpolation (``jtc_interpolate``) of the first path up to the replacement
-    instant t_p, of the second from the first's state at t_p (JTC replacing a trajectory from the state it
-    commands), and ZVD's impulses summed over that base by hand."""
+def replaced_base(t_p: float):
+    """JTC's interpolation (``jtc_interpolate``) of VIA up to t_p, then of REPLACEMENT from VIA's state at t_p
+    (JTC replacing a trajectory from the state it commands): t -> (n, 3, J) p, v, a."""
     from flexaxis_planner.outputs.jtc import TrajectoryPoints, jtc_interpolate
 
-    s = streamer("zvd")
-    s.set_path(VIA)
-    before = stream(s, at)
-    s.set_path(REPLACEMENT)
-    out = np.concatenate([before, stream(s)])
     zero = np.zeros(2)
     first = TrajectoryPoints(VIA.times_s, VIA.positions, VIA.velocities, np.zeros_like(VIA.positions))
     second = TrajectoryPoints(REPLACEMENT.times_s, REPLACEMENT.positions, REPLACEMENT.velocities,
                               np.zeros_like(REPLACEMENT.positions))
-    t_p = at * DT
     state = [x[0] for x in jtc_interpolate(first, np.array([t_p]), interpolation="cubic", before=(0.0, zero, zero, zero))]
 
     def base(t: np.ndarray) -> np.ndarray:
         early = np.stack(jtc_interpolate(first, t, interpolation="cubic", before=(0.0, zero, zero, zero)), axis=1)
         late = np.stack(jtc_interpolate(second, t - t_p, interpolation="cubic", before=(0.0, *state)), axis=1)
         return np.where((t < t_p)[:, None, None], early, late)
+
+    return base
+
+
+@pytest.mark.parametrize("at", [700, 1600])
+def test_a_replacement_is_the_old_path_then_the_new_one_from_the_old_base_s_state_through_the_filter(at):
+    """Independent twin: JTC's interpolation (``jtc_interpolate``) of the first path up to the replacement
+    instant t_p, of the second from the first's state at t_p (JTC replacing a trajectory from the state it
+    commands), and ZVD's impulses summed over that base by hand."""
+    s = streamer("zvd")
+    s.set_path(VIA)
+    before = stream(s, at)
+    s.set_path(REPLACEMENT)
+    out = np.concatenate([before, stream(s)])
+    t_p = at * DT
+    base = replaced_base(t_p)
 
     zvd = make_shaper("zvd", F_HZ, ZETA)
     t = np.arange(out.shape[0]) * DT
@@ -326,8 +334,6 @@ def test_a_replacement_with_joints_of_their_own_modes_is_the_replaced_base_delay
     path to t_p, the second from its state there) delayed by that joint's alignment (0 and the difference of the
     two ZVD mean delays, written out), through its own textbook ZVD; continuous, within the limits, at rest on
     the second path's end."""
-    from flexaxis_planner.outputs.jtc import TrajectoryPoints, jtc_interpolate
-
     s = streamer("zvd", frequency_hz=[9.8, 14.0])
     s.set_path(VIA)
     before = stream(s, at)
@@ -335,17 +341,8 @@ def test_a_replacement_with_joints_of_their_own_modes_is_the_replaced_base_delay
     out = np.concatenate([before, stream(s)])
     _assert_continuous(out)
     np.testing.assert_array_equal(out[-1, 0], REPLACEMENT.positions[-1])
-    zero = np.zeros(2)
-    first = TrajectoryPoints(VIA.times_s, VIA.positions, VIA.velocities, np.zeros_like(VIA.positions))
-    second = TrajectoryPoints(REPLACEMENT.times_s, REPLACEMENT.positions, REPLACEMENT.velocities,
-                              np.zeros_like(REPLACEMENT.positions))
     t_p = at * DT
-    state = [x[0] for x in jtc_interpolate(first, np.array([t_p]), interpolation="cubic", before=(0.0, zero, zero, zero))]
-
-    def base(t: np.ndarray) -> np.ndarray:
-        early = np.stack(jtc_interpolate(first, t, interpolation="cubic", before=(0.0, zero, zero, zero)), axis=1)
-        late = np.stack(jtc_interpolate(second, t - t_p, interpolation="cubic", before=(0.0, *state)), axis=1)
-        return np.where((t < t_p)[:, None, None], early, late)
+    base = replaced_base(t_p)
 
     t = np.arange(out.shape[0]) * DT
     for j, (f_hz, tau) in enumerate(((9.8, 0.0), (14.0, zvd_mean_delay(9.8) - zvd_mean_delay(14.0)))):

@@ -49,6 +49,17 @@ def true_modes(joints: Sequence[MachineJoint]) -> tuple[list[float], list[tuple[
     return scales, [closed_loop_mode(params, s) for s in scales]
 
 
+def machine_overrides(joints: Sequence[MachineJoint], scales: Sequence[float], bag: Path, settle_s: float) -> list[str]:
+    """The machine's graph in lockstep: its joints, each axis's stiffness and limits, no jerk limit."""
+    return [
+        *lockstep_overrides([j.name for j in joints], bag, settle_s),
+        "-p", f"stiffness_scale:={list(scales)}",
+        "-p", f"max_velocity:={[j.max_velocity for j in joints]}",
+        "-p", f"max_acceleration:={[j.max_acceleration for j in joints]}",
+        "-p", "max_jerk:=[0.0]",
+    ]
+
+
 def run_machine(run_dir: Path, log: Callable[[str], None], laws: Sequence[str] = MACHINE_LAWS,
                 settle_s: float = 2.0, domain_id: int | None = None) -> dict[str, Any]:
     """Run the machine part into ``run_dir/machine-bag``; returns the part's summary (JSON-ready)."""
@@ -58,14 +69,7 @@ def run_machine(run_dir: Path, log: Callable[[str], None], laws: Sequence[str] =
     per_joint = {"frequency_hz": [f for f, _ in modes], "damping_ratio": [z for _, z in modes]}
     x_only = {"frequency_hz": [modes[0][0]], "damping_ratio": [modes[0][1]]}
     bag = run_dir / "machine-bag"
-    overrides = [
-        *lockstep_overrides(names, bag, settle_s),
-        "-p", f"stiffness_scale:={scales}",
-        "-p", f"max_velocity:={[j.max_velocity for j in joints]}",
-        "-p", f"max_acceleration:={[j.max_acceleration for j in joints]}",
-        "-p", "max_jerk:=[0.0]",
-    ]
-    graph = part_graph(overrides, run_dir, "machine", domain_id)
+    graph = part_graph(machine_overrides(joints, scales, bag, settle_s), run_dir, "machine", domain_id)
     moves: list[dict[str, Any]] = []
     start = [0.0] * len(joints)
     far = [j.distance_m for j in joints]

@@ -35,8 +35,8 @@ import numpy as np
 from flexaxis_msgs_py.convert import PathGoal
 from flexaxis_msgs_py.moves import MoveStart, move_start_from_report, parse_report_values
 from flexaxis_sim.graph.client import GraphClient
-from flexaxis_sim.graph.demo_graph import lockstep_overrides, part_graph, set_parameters
-from flexaxis_sim.graph.demo_machine import MACHINE, true_modes
+from flexaxis_sim.graph.demo_graph import part_graph, set_parameters
+from flexaxis_sim.graph.demo_machine import MACHINE, machine_overrides, true_modes
 
 DT = 1e-3
 BAND_M = 2e-4  # the monitor's band (the shipped parameter file's band_m)
@@ -136,13 +136,7 @@ def run_pick_and_place(run_dir: Path, log: Callable[[str], None], laws: Sequence
     names = [j.name for j in joints]
     scales, modes = true_modes(joints)
     bag = run_dir / "paths-bag"
-    overrides = [
-        *lockstep_overrides(names, bag, settle_s),
-        "-p", f"stiffness_scale:={scales}",
-        "-p", f"max_velocity:={[j.max_velocity for j in joints]}",
-        "-p", f"max_acceleration:={[j.max_acceleration for j in joints]}",
-        "-p", "max_jerk:=[0.0]",
-    ]
+    overrides = machine_overrides(joints, scales, bag, settle_s)
     per_joint = {"frequency_hz": [f for f, _ in modes], "damping_ratio": [z for _, z in modes]}
     ways = (PICK_PLACE, reversed_path(PICK_PLACE))
     moves: list[dict[str, Any]] = []

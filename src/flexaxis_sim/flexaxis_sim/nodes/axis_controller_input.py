@@ -59,8 +59,10 @@ class TrajectoryTiming:
         self.late_ticks = 0
         self.max_late_ns = 0
         self.grid_restarts = 0
+        self.trajectories = 0
         self.trajectories_late = 0
         self.max_trajectory_late_ns = 0
+        self.last_start_late_ns = 0
 
     def ticked(self, behind: int, late_ns: int) -> None:
         """A timer call ``behind`` ticks after the next tick's period began, ``late_ns`` after its stamp."""
@@ -68,15 +70,20 @@ class TrajectoryTiming:
         self.max_late_ns = max(self.max_late_ns, late_ns)
 
     def arrived(self, start_ns: int, commanded_ns: int) -> None:
-        """A trajectory starting at ``start_ns`` arrived once the tick of ``commanded_ns`` had been commanded."""
+        """A trajectory starting at ``start_ns`` arrived once the tick of ``commanded_ns`` had been commanded: the
+        ticks from its start to that one held the state before (``last_start_late_ns``, 0 when none did)."""
+        self.trajectories += 1
+        self.last_start_late_ns = max(0, commanded_ns - start_ns + 1) if start_ns <= commanded_ns else 0
         if start_ns <= commanded_ns:
             self.trajectories_late += 1
             self.max_trajectory_late_ns = max(self.max_trajectory_late_ns, commanded_ns - start_ns)
 
     def values(self) -> dict[str, int | float]:
         return {"trajectory_late_ticks": self.late_ticks, "trajectory_max_late_ms": self.max_late_ns * 1e-6,
-                "trajectory_grid_restarts": self.grid_restarts, "trajectories_late": self.trajectories_late,
-                "trajectory_max_start_late_ms": self.max_trajectory_late_ns * 1e-6}
+                "trajectory_grid_restarts": self.grid_restarts, "trajectories": self.trajectories,
+                "trajectories_late": self.trajectories_late,
+                "trajectory_max_start_late_ms": self.max_trajectory_late_ns * 1e-6,
+                "trajectory_last_start_late_ns": self.last_start_late_ns}
 
 
 class ControllerInput:

@@ -85,37 +85,42 @@ class JtcGraphTwin:
 
 
 def jtc_graph_twin(motion: Motion, rate_hz: float, start_ns: int, period_ns: int, settle_s: float, plant: Any,
-                   band_m: float, kv: float, mode: tuple[float, float], joint: int = 0) -> JtcGraphTwin:
+                   band_m: float, kv: float, mode: tuple[float, float], joint: int = 0,
+                   held_ns: int = 0, from_s: float = 0.0) -> JtcGraphTwin:
     """What the graph measures of ``motion`` sent as one JointTrajectory at ``rate_hz`` (stamped ``start_ns``, the
     move's first setpoint) to a controller that ticks on the wall-clock grid k·``period_ns``, as the simulated axis
     does, with its encoder resampled onto the setpoint grid start_ns + j·period as the monitor does.
 
     Each controller tick g_k ≥ start_ns commands JTC's interpolation at g_k − start_ns (quintic), earlier ticks
-    hold the start; the plant steps once per tick; the encoder sample of g_k (before that tick's command acts) is
+    hold the start, as do the ticks less than ``held_ns`` after it (a trajectory that arrived late: the axis's
+    ``trajectory_last_start_late_ns``); the plant steps once per tick; the encoder sample of g_k (before that
+    tick's command acts) is
     interpolated linearly onto the setpoint stamps; the residual is the monitor's metric
     (:func:`~flexaxis_sim.measure.move_tracker.measure_move`). The grid's phase against the setpoints
     ((−start_ns) mod period) is what makes the twin differ from :func:`jtc_reference` (which samples JTC on the
-    setpoint grid itself)."""
+    setpoint grid itself). ``from_s``: the move's first tick is this far into ``motion`` (a move begun late is
+    announced, and sent, from the tick it begins: the remainder)."""
     from flexaxis_msgs_py.moves import MoveStart
     from flexaxis_sim.measure.move_tracker import measure_move
 
     dt = period_ns * 1e-9
-    points = trajectory_points(motion, rate_hz)
-    count = int(round((motion.duration_s + settle_s) / dt)) + 1
+    points = trajectory_points(motion, rate_hz, from_s)
+    duration = motion.duration_s - from_s
+    count = int(round((duration + settle_s) / dt)) + 1
     first_tick = start_ns // period_ns  # the controller tick at or before the move's first setpoint
     ticks = (first_tick + np.arange(count + 2)) * period_ns
     rel = (ticks - start_ns) * 1e-9
     p, v, a = jtc_interpolate(points, np.maximum(rel, 0.0))
     start = points.positions[0]
-    before = rel < 0.0
+    before = (rel < 0.0) | ((ticks - start_ns) < held_ns)
     p[before], v[before], a[before] = start, 0.0, 0.0
     reference = type("Commanded", (), {"position": p[:, joint], "velocity": v[:, joint], "acceleration": a[:, joint]})
     encoder = plant.simulate(reference, dt, output="motor")
     grid = start_ns + np.arange(count) * period_ns
     measured = np.interp((grid - ticks[0]) * 1e-9, (ticks - ticks[0]) * 1e-9, encoder)
     t = np.arange(count) * dt
-    setpoints = motion.at_time(t)[0].reshape(count, -1)[:, joint]
-    move = MoveStart(0, "twin", 0, motion.duration_s, ("j",), np.array([float(motion.at_time(np.array([motion.duration_s]))[0].reshape(-1)[joint])]),
-                     frequency_hz=mode[0], damping_ratio=mode[1])
+    setpoints = motion.at_time(t + from_s)[0].reshape(count, -1)[:, joint]
+    target = float(motion.at_time(np.array([motion.duration_s]))[0].reshape(-1)[joint])
+    move = MoveStart(0, "twin", 0, duration, ("j",), np.array([target]), frequency_hz=mode[0], damping_ratio=mode[1])
     residual = float(measure_move(t, setpoints, measured, move, 0, band_m, kv=kv)["residual_vibration_m"])
     return JtcGraphTwin(residual, t, setpoints, measured)
