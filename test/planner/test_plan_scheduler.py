@@ -177,6 +177,28 @@ def test_a_move_from_rest_is_due_at_the_first_tick_after_its_plan_and_never_anno
     assert not taken.late and s.start(taken.planned).start_tick == s.tick
 
 
+def test_with_a_start_lead_a_move_from_rest_is_announced_when_ready_and_begins_that_many_ticks_later(scheduler):
+    """A trajectory controller's move is sent when the plan is ready, stamped with a first tick LEAD later."""
+    _, executor, switch, _ = scheduler
+    plans = PlanScheduler(executor.submit, switch, start_lead_ticks=LEAD)
+    s = streamer()
+    plans.start(s.start_request(FIRST), ScheduledMove(1, np.array(FIRST), 5, None))
+    assert plans.start_announcement(s.tick) is None  # not planned yet
+    executor.jobs[0].run_in_thread()
+    ready_tick = s.tick
+    planned, first = plans.start_announcement(ready_tick)
+    assert first == ready_tick + LEAD and planned.samples is not None
+    assert plans.start_announcement(ready_tick) is None  # once
+    for _ in range(LEAD):
+        assert plans.has_work(s.tick) and not plans.due(s.tick)
+        s.step()  # the axis holds meanwhile
+    assert plans.due(s.tick)
+    taken = plans.take()
+    info = s.start(taken.planned)
+    assert info.start_tick == first  # the tick the announcement named
+    np.testing.assert_array_equal(s.step()[0], planned.samples[0, 0])  # and the plan announced is the one begun
+
+
 def test_goals_queue_behind_the_plan_in_flight_latest_wins_and_one_plan_at_a_time(scheduler):
     plans, _, _, _ = scheduler
     s = moving()

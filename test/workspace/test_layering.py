@@ -27,10 +27,11 @@ FORBIDDEN = {
     "flexaxis_planner": ("flexaxis_sim",),
     "flexaxis_sim": (),
 }
-PLANNER_USERS = ("flexaxis_sim.study", "flexaxis_sim.graph.demo", "flexaxis_sim.verbs.demo",
+PLANNER_USERS = ("flexaxis_sim.study", "flexaxis_sim.graph.demo", "flexaxis_sim.graph.demo_paths", "flexaxis_sim.verbs.demo",
                  "flexaxis_sim.identify.recommend", "flexaxis_sim.plant.controller_inputs", "flexaxis_sim.analysis.bound")
 """The flexaxis_sim modules (or sub-packages) that may import flexaxis_planner: the study,
-the demo's list of law names, identify's recommendation (law selection and planning), the
+the demo's list of law names, the demo's paths part (the given path as JTC interpolates it and the planner's
+command stream, offline: its unshaped figures), identify's recommendation (law selection and planning), the
 axis's joint_trajectory_controller stand-in (JTC's interpolation, one implementation) and
 the analysis's zero-vibration bound (law optimal)."""
 

@@ -152,6 +152,11 @@ AXIS_CHECK_PERIOD_S = 0.05
 unless the check itself runs late: the event then says by how much, ``check_late_s``)."""
 PREEMPT_LEAD_TICKS = 20
 """A preempting goal takes effect this many ticks after it arrives, planned meanwhile off the tick path."""
+JTC_LEAD_TICKS = 20
+"""With the joint_trajectory output in realtime pacing, a move from rest begins this many ticks after its plan is
+ready, and its trajectory is sent at once, stamped with that first tick: sent on the first tick itself, it would
+reach the controller after it (by the planner's lateness and the transport's), which then holds the start for the
+ticks it missed and takes the trajectory where it stands, a step."""
 DESIGN_NICENESS = 19
 """The design process yields the CPU to the servo loop (a design is never due by a tick)."""
 REPORT_SOURCE_CHECK_S = 0.1
@@ -249,7 +254,11 @@ class PlannerNode(Node):
         self._switch = SwitchInterval()  # lowered while a worker plans or designs
         self._trimmer = Trimmer(self._release_native)  # once after each move (heartbeat)
         self._planner_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="preempt")
-        self.plans = PlanScheduler(self._planner_pool.submit, self._switch)  # moves planned off the tick path
+        # moves planned off the tick path; with a trajectory controller, in realtime, a move from rest begins
+        # JTC_LEAD_TICKS after its plan is ready, its trajectory sent then (it arrives before its first tick)
+        lead = JTC_LEAD_TICKS if "joint_trajectory" in self.config["outputs"] and self.config["pacing"] == "realtime" else 0
+        self.plans = PlanScheduler(self._planner_pool.submit, self._switch, start_lead_ticks=lead)
+        self._jtc_sent_for: int | None = None  # the move whose trajectory went out ahead of its first tick
         if not self.lockstep:  # its own thread: a design never delays a preemption's plan
             self._design_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="design")
             self._designer = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
@@ -654,8 +663,8 @@ class PlannerNode(Node):
         (and the move, from that tick, to a trajectory controller)."""
         start_ns = self.servo_clock.stamp_ns(self._streamer_origin + first)
         duration = info.duration_s - (first - info.start_tick) * self.servo_clock.period_ns / NS_PER_S
-        if motion is not None:
-            self._jtc_move(motion, info.duration_s - duration, start_ns)
+        if motion is not None and not (self._jtc_sent_for == move_id and first == info.start_tick):
+            self._jtc_move(motion, info.duration_s - duration, start_ns)  # (a move begun on its lead was sent then)
         tunings = move_tunings(info.metadata, len(self.joints))
         first = tunings[0][0] if tunings and tunings[0] else (float("nan"), float("nan"))
         extra: dict[str, str | float | int] = {
@@ -685,6 +694,11 @@ class PlannerNode(Node):
         ready = self.plans.announcement()
         if ready is not None:
             self._announce_preemption(ready)
+        early = self.plans.start_announcement(self.streamer.tick)
+        if early is not None and early[0].samples is not None and self.plans.move is not None:
+            planned, first = early
+            self._jtc_sent_for = self.plans.move.move_id
+            self._jtc_move(planned.motion, 0.0, self.servo_clock.stamp_ns(self._streamer_origin + first))
         if self.plans.due(self.streamer.tick):
             self._take_plan()
 
@@ -711,6 +725,8 @@ class PlannerNode(Node):
                 self.pacer.on_move(self._streamer_origin + info.end_tick, self.config["lockstep_hold_s"], self.tick,
                                    time.monotonic_ns())
         except ValueError as exc:
+            if self._jtc_sent_for == move.move_id:  # its trajectory went out ahead: the controller holds instead
+                self.outputs.hold(self.safe.last[0], self.servo_clock.stamp_ns(self._streamer_origin + self.streamer.tick))
             self._reject_goal(str(exc), move.goal_stamp)
         queued = self.plans.take_queued()
         if queued is not None:

@@ -8,7 +8,8 @@
   ``trajectory_rate_hz`` with p, v, a and exact ``time_from_start``
   (:func:`~flexaxis_planner.outputs.jtc.trajectory_points`), ``header.stamp`` the move's first tick.
   A preempting goal sends the remainder from the tick it takes effect, stamped with that tick: JTC
-  replaces the old trajectory from the new one's start. Every point is checked against the envelope
+  replaces the old trajectory from the new one's start. In realtime pacing a move from rest is sent ahead of its
+  first tick (the node's ``JTC_LEAD_TICKS``); one that then does not begin is replaced by a hold (:meth:`hold`). Every point is checked against the envelope
   (the stroke and the limits) first: a trajectory with a point outside it is not sent.
 """
 
@@ -68,6 +69,15 @@ class ControllerOutputs:
         """One servo tick: the commanded positions to the forward_command controller."""
         if self.commands is not None:
             self.commands.publish(Float64MultiArray(data=[float(x) for x in position]))
+
+    def hold(self, position: np.ndarray, stamp_ns: int) -> None:
+        """The trajectory controller holds ``position`` from ``stamp_ns`` (one point at rest at 0 s): it replaces a
+        trajectory sent ahead for a move that did not begin."""
+        if self.trajectory is None:
+            return
+        zeros = np.zeros((1, len(self.joints)))
+        points = TrajectoryPoints(np.array([0.0]), np.asarray(position, dtype=float).reshape(1, -1), zeros, zeros)
+        self.trajectory.publish(trajectory_msg(points, self.joints, stamp_ns))
 
     def move(self, motion: Motion, from_s: float, stamp_ns: int, envelope: Envelope | None = None) -> str | None:
         """A move (or the remainder of a preempted one from ``from_s``) that starts at ``stamp_ns``.

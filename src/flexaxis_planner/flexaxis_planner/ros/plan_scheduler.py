@@ -152,9 +152,14 @@ Submit = Callable[..., Future]
 class PlanScheduler:
     """The plan in flight (at most one) and the goal queued behind it; used on the tick path only (module doc)."""
 
-    def __init__(self, submit: Submit, switch: SwitchInterval) -> None:
+    def __init__(self, submit: Submit, switch: SwitchInterval, start_lead_ticks: int = 0) -> None:
+        """``start_lead_ticks``: a move from rest begins this many ticks after the tick its plan was seen ready
+        (:meth:`start_announcement`), so that what is sent at once (a trajectory controller's whole move, stamped
+        with its first tick) arrives before that tick; 0: at the first tick after its plan is ready."""
         self._submit = submit
         self._switch = switch
+        self.start_lead_ticks = start_lead_ticks
+        self._start_tick: int | None = None
         self.move: ScheduledMove | None = None
         """The move being planned, None when no plan is in flight."""
         self._future: Future | None = None
@@ -191,6 +196,7 @@ class PlanScheduler:
             self._switch.restore()
             raise
         self.move, self._future, self._ready, self._announced = move, future, False, False
+        self._start_tick = None
         future.add_done_callback(self._finished.put)  # in the worker when it finishes (here if it already has)
 
     def _done(self) -> bool:
@@ -238,13 +244,29 @@ class PlanScheduler:
         planned, info = future.result()
         return Announcement(move, info, planned.motion)
 
+    def start_announcement(self, streamer_tick: int) -> tuple[PlannedStart, int] | None:
+        """With a start lead: a move from rest's plan just became ready (and did not fail), seen on the tick
+        the streamer is about to step: the plan and the streamer tick it begins at, ``start_lead_ticks`` later;
+        once, else None."""
+        move, future = self.move, self._future
+        if (self.start_lead_ticks == 0 or self._announced or move is None or move.at_tick is not None
+                or future is None or not self._done()):
+            return None
+        self._announced = True
+        self._start_tick = streamer_tick + self.start_lead_ticks
+        if future.exception() is not None:
+            return None
+        return future.result(), self._start_tick
+
     def due(self, streamer_tick: int) -> bool:
         """The plan takes effect on the tick the streamer is about to step (``streamer_tick``)."""
         move = self.move
         if move is None:
             return False
         if move.at_tick is None:
-            return self._done()
+            if not self._done():
+                return False
+            return self.start_lead_ticks == 0 or (self._start_tick is not None and streamer_tick >= self._start_tick)
         return streamer_tick == move.at_tick
 
     def take(self) -> Taken:
