@@ -277,15 +277,15 @@ def path_deviation(path: TimedPath, shaped: np.ndarray, filters: Sequence[Filter
     path at t_i + c is within that deviation of point i. ``shifts``: each joint's base delay
     (:func:`alignment_delays`), added to its filter's."""
     t = np.arange(shaped.shape[0]) * dt
-    delays = [mean_delay_s(f) + tau for f, tau in zip(filters, shifts or [0.0] * len(filters))]
+    taus = list(shifts or [0.0] * len(filters))
+    delays = [mean_delay_s(f) + tau for f, tau in zip(filters, taus)]
 
     def error(delay: Sequence[float]) -> np.ndarray:
         return shaped[:, 0, :] - np.stack([b.derivative(t - d, 0) for b, d in zip(path.bases, delay)], axis=1)
 
     per_joint = np.max(np.abs(error(delays)), axis=0)
     joint_space = min(float(np.max(np.linalg.norm(error([c] * len(delays)), axis=1))) for c in sorted(set(delays)))
-    added = max((f.duration_s + tau for f, tau in zip(filters, shifts or [0.0] * len(filters)) if f is not None),
-                default=0.0)
+    added = max((f.duration_s + tau for f, tau in zip(filters, taus) if f is not None), default=0.0)
     # each point is passed while the filter sweeps over it: the samples from one filter length before its time
     # to two after (the shaped path passes it about the mean delay later), not the whole path (n points x N samples)
     reach = int(math.ceil(added / dt)) + 1

@@ -187,6 +187,8 @@ def run_pick_and_place(run_dir: Path, log: Callable[[str], None], laws: Sequence
 def run_stream(run_dir: Path, log: Callable[[str], None], domain_id: int | None,
                settle_s: float = STREAM_SETTLE_S) -> dict[str, Any]:
     """The teleop-like stream on X through a realtime graph (module docstring); its summary."""
+    from flexaxis_planner.bases.timed_path import mean_delay_s
+
     bag = run_dir / "stream-bag"
     overrides = ["-p", "joints:=['x']", "-p", f"output_dir:={bag.parent}", "-p", f"bag_name:={bag.name}",
                  "-p", f"settle_s:={settle_s}", "-p", f"initial_position:=[{STREAM_START_M}]"]
@@ -230,7 +232,7 @@ def run_stream(run_dir: Path, log: Callable[[str], None], domain_id: int | None,
         segments = sum(1 for r in client.statuses if move_start_from_report(r) is not None)
     reported = parse_report_values(report.values)
     lag = stream_lag_s(bag, move, values, sent)
-    shaper_delay = mean_delay_of(STREAM_LAW)
+    shaper_delay = mean_delay_s(filter_of(STREAM_LAW))
     unshaped = stream_offline(values, None, settle_s)[0]
     shaped_offline = stream_offline(values, STREAM_LAW, settle_s)[0]
     log(f"[paths] stream ({STREAM_LAW}): residual {float(reported['residual_vibration_m']) * 1e3:.5f} mm through the "
@@ -252,12 +254,6 @@ def filter_of(law: str):
     from flexaxis_planner.filters.shapers import make_shaper
 
     return make_shaper(law, 9.8, 0.0132)
-
-
-def mean_delay_of(law: str) -> float:
-    """Σ A_i t_i of the shaper's impulses: a ramp through it comes out this much later."""
-    shaper = filter_of(law)
-    return float(np.sum(shaper.amplitudes * shaper.times))
 
 
 def stream_offline(values: Sequence[float], law: str | None, settle_s: float) -> tuple[float, np.ndarray, np.ndarray, float]:
@@ -288,6 +284,7 @@ def stream_lag_s(bag: Path, move: MoveStart, values: Sequence[float], sent: Sequ
     """How much later the recorded output's cruise line reaches a level than the commands' line: the setpoints'
     stamps against the commands' publish times, both on the system clock (no anchor: a late tick that took the first
     command shifts nothing)."""
+    from flexaxis_planner.bases.timed_path import mean_delay_s
     from flexaxis_sim.analysis.recompute import analyze_bag
 
     analysis = analyze_bag(bag)
@@ -300,7 +297,7 @@ def stream_lag_s(bag: Path, move: MoveStart, values: Sequence[float], sent: Sequ
     t_in = np.asarray(sent) - origin
     y_in = np.asarray(values, dtype=float)
     cruise_in = (y_in > low) & (y_in < high)
-    window = mean_delay_of(STREAM_LAW) + filter_of(STREAM_LAW).duration_s + 0.02
+    window = mean_delay_s(filter_of(STREAM_LAW)) + filter_of(STREAM_LAW).duration_s + 0.02
     t_out, y_out = moved.samples.t + (move.start_ns * 1e-9 - origin), moved.samples.reference
     cruise_out = (y_out > low) & (y_out < high) & (t_out >= t_in[cruise_in][0] + window)
     level = 0.5 * (low + high)

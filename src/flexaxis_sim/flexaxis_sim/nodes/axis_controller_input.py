@@ -72,11 +72,12 @@ class TrajectoryTiming:
     def arrived(self, start_ns: int, commanded_ns: int) -> None:
         """A trajectory starting at ``start_ns`` arrived once the tick of ``commanded_ns`` had been commanded: the
         ticks from its start to that one held the state before (``last_start_late_ns``, 0 when none did)."""
+        late_ns = commanded_ns - start_ns
         self.trajectories += 1
-        self.last_start_late_ns = max(0, commanded_ns - start_ns + 1) if start_ns <= commanded_ns else 0
-        if start_ns <= commanded_ns:
+        self.last_start_late_ns = late_ns + 1 if late_ns >= 0 else 0  # the held ticks are < start + this
+        if late_ns >= 0:
             self.trajectories_late += 1
-            self.max_trajectory_late_ns = max(self.max_trajectory_late_ns, commanded_ns - start_ns)
+            self.max_trajectory_late_ns = max(self.max_trajectory_late_ns, late_ns)
 
     def values(self) -> dict[str, int | float]:
         return {"trajectory_late_ticks": self.late_ticks, "trajectory_max_late_ms": self.max_late_ns * 1e-6,
