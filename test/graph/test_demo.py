@@ -149,12 +149,14 @@ def test_demo_shapes_a_timed_path_with_via_points_and_a_command_stream(quiet_dem
     assert stream["residual_vibration_m"] <= 0.02 * stream["unshaped_offline_residual_m"], stream
     # the lag is the filter's mean delay plus the hold: lines through ~130 cruise commands at their publish times
     # and through the setpoints at their stamps, one clock (the tick that takes a command waits < 1 ms, DDS < 1 ms);
-    # within half a command period while at most a fifth of the commands were superseded (a late tick takes the
-    # newer of two, up to a period early). More superseded: the planner's ticks ran in bursts and the stream it shaped
-    # is not the one sent.
+    # no less than that less half a command period while at most a fifth of the commands were superseded (a late tick
+    # takes the newer of two, up to a period early), and no more than that plus half a period and the planner's worst
+    # lateness during the segment (a late tick takes its command late). More superseded: the planner's ticks ran in
+    # bursts and the stream it shaped is not the one sent.
     if stream["superseded"] <= 0.2 * stream["commands"]:
-        assert stream["lag_s"] == pytest.approx(stream["filter_mean_delay_s"] + stream["hold_s"],
-                                                abs=0.5 * stream["period_s"]), stream
+        expected = stream["filter_mean_delay_s"] + stream["hold_s"]
+        half = 0.5 * stream["period_s"]
+        assert expected - half <= stream["lag_s"] <= expected + half + float(stream["worst_lateness_s"]), stream
 
 
 @pytest.mark.timeout(LOAD_SLOWDOWN * QUIET_TIMEOUT_S + 60)

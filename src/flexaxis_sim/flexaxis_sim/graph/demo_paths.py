@@ -242,6 +242,7 @@ def run_stream(run_dir: Path, log: Callable[[str], None], domain_id: int | None,
             "move_id": move.move_id, "duration_s": move.duration_s,
             "residual_vibration_m": reported.get("residual_vibration_m"),
             "lost_setpoints": reported.get("lost_setpoints"),
+            "worst_lateness_s": reported.get("worst_lateness_s"),  # the planner's ticks during the segment
             "unshaped_offline_residual_m": unshaped, "shaped_offline_residual_m": shaped_offline,
             "lag_s": lag, "filter_mean_delay_s": shaper_delay, "hold_s": STREAM_PERIOD_S - DT,
             "filter_duration_s": filter_of(STREAM_LAW).duration_s, "superseded": superseded,
